@@ -1,0 +1,127 @@
+from __future__ import annotations
+
+import csv
+import io
+from collections.abc import Iterator
+from typing import Annotated, Any, Literal
+
+from fastapi import APIRouter, HTTPException, Query, Request
+from fastapi.responses import StreamingResponse
+from pydantic import ValidationError
+from starlette.concurrency import run_in_threadpool
+
+from schemas import MAX_BATCH_ROWS, IngestResponse, ResultBatch, UnitTable
+
+from ...db import experiments, results
+from ...errors import Invalid
+from ..deps import ProducerRole, ReadRole, SessionDep
+
+router = APIRouter(prefix="/experiments/{name}", tags=["results"])
+
+_BATCH_SCHEMA = ResultBatch.model_json_schema()
+
+
+def _parse_batch(body: bytes) -> ResultBatch:
+    try:
+        return ResultBatch.model_validate_json(body)
+    except ValidationError as exc:
+        errors = exc.errors(include_url=False, include_context=False, include_input=False)
+        if any(e["type"] == "too_long" and tuple(e["loc"]) == ("rows",) for e in errors):
+            raise HTTPException(
+                413, f"a batch holds at most {MAX_BATCH_ROWS} rows; split it"
+            ) from exc
+        raise Invalid([{**e, "loc": ["body", *e["loc"]]} for e in errors]) from exc
+
+
+@router.post(
+    "/results",
+    dependencies=[ProducerRole],
+    openapi_extra={
+        "requestBody": {"required": True, "content": {"application/json": {"schema": _BATCH_SCHEMA}}}
+    },
+)
+async def post_results(name: str, request: Request, session: SessionDep) -> IngestResponse:
+    """Ingest a batch (≤ 10,000 rows) in one transaction: all rows land or none.
+
+    Identical re-posts count as duplicates; the same key with other values is 409.
+    """
+    # Parse the raw bytes with pydantic-core directly: much faster than a dict round trip.
+    batch = _parse_batch(await request.body())
+    return await run_in_threadpool(results.ingest, session, name, batch.rows)
+
+
+def _csv_lines(session: SessionDep, name: str) -> Iterator[str]:
+    _, spec = experiments.require(session, name)
+    header: list[str] = list(spec.unit_keys)
+    if spec.replicate_key:
+        header.append(spec.replicate_key)
+    header += list(spec.measures) + list(spec.covariates)
+    header += ["producer_name", "producer_version", "run_id"]
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(header)
+    for row in results.iter_rows(session, name):
+        line: list[Any] = [row.unit[k] for k in spec.unit_keys]
+        if spec.replicate_key:
+            line.append(row.replicate)
+        line += [row.measures[m] for m in spec.measures]
+        line += [row.covariates.get(c) for c in spec.covariates]
+        line += [row.producer["name"], row.producer["version"], row.producer["run_id"]]
+        writer.writerow(line)
+        if buffer.tell() > 64 * 1024:
+            yield buffer.getvalue()
+            buffer.seek(0)
+            buffer.truncate()
+    yield buffer.getvalue()
+
+
+@router.get("/results", dependencies=[ReadRole], response_model=None)
+def get_results(
+    name: str,
+    session: SessionDep,
+    format: Literal["json", "csv"] = "json",
+    after: Annotated[int, Query(ge=0, description="cursor: the next_after of the last page")] = 0,
+    limit: Annotated[int, Query(ge=1, le=MAX_BATCH_ROWS)] = 1000,
+) -> dict[str, Any] | StreamingResponse:
+    """Stored rows, paginated by cursor; ``?format=csv`` streams every row as CSV."""
+    if format == "csv":
+        experiments.require(session, name)  # 404 before the stream starts
+        return StreamingResponse(
+            _csv_lines(session, name),
+            media_type="text/csv",
+            headers={"content-disposition": f'attachment; filename="{name}.csv"'},
+        )
+    page = list(results.iter_rows(session, name, after_id=after, limit=limit))
+    return {
+        "experiment": name,
+        "rows": [
+            {
+                "unit": r.unit,
+                "replicate": r.replicate,
+                "measures": r.measures,
+                "covariates": r.covariates,
+                "producer": r.producer,
+            }
+            for r in page
+        ],
+        "next_after": page[-1].id if len(page) == limit else None,
+    }
+
+
+@router.get("/units", dependencies=[ReadRole])
+def get_units(name: str, session: SessionDep) -> UnitTable:
+    """The collapsed table of independent units (mean or pooled over replicates)."""
+    return results.unit_table(session, name)
+
+
+@router.get("/keys", dependencies=[ReadRole])
+def get_keys(name: str, session: SessionDep) -> dict[str, Any]:
+    """Every stored (unit, replicate): what a resuming producer skips."""
+    _, spec = experiments.require(session, name)
+    return {
+        "experiment": name,
+        "keys": [
+            {"unit": dict(zip(spec.unit_keys, unit, strict=True)), "replicate": rep}
+            for unit, rep in results.stored_keys(session, name)
+        ],
+    }

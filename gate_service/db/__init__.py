@@ -1,0 +1,1 @@
+"""Storage: SQLAlchemy models, engines, and the store functions routes call."""

@@ -1,0 +1,86 @@
+"""Experiments: register (idempotent), read, list."""
+
+from __future__ import annotations
+
+from sqlalchemy import func, select
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import Session
+
+from schemas import ExperimentInfo, ExperimentSpec, canonical_json
+
+from ..errors import Conflict, NotFound
+from .engine import begin_write
+from .models import ExperimentRow, ResultRecord
+from .store_util import iso, sha256_text, utcnow
+
+
+def spec_hash(spec: ExperimentSpec) -> str:
+    return sha256_text(canonical_json(spec.model_dump(mode="json")))
+
+
+def _row(session: Session, name: str) -> ExperimentRow | None:
+    return session.scalars(select(ExperimentRow).where(ExperimentRow.name == name)).one_or_none()
+
+
+def require(session: Session, name: str) -> tuple[ExperimentRow, ExperimentSpec]:
+    row = _row(session, name)
+    if row is None:
+        raise NotFound(f"experiment {name!r} is not registered")
+    return row, ExperimentSpec.model_validate_json(row.spec)
+
+
+def _info(session: Session, row: ExperimentRow) -> ExperimentInfo:
+    n_rows, n_units = session.execute(
+        select(func.count(), func.count(func.distinct(ResultRecord.unit_key))).where(
+            ResultRecord.experiment_id == row.id
+        )
+    ).one()
+    return ExperimentInfo(
+        spec=ExperimentSpec.model_validate_json(row.spec),
+        spec_hash=row.spec_hash,
+        created_at=iso(row.created_at),
+        n_rows=n_rows,
+        n_units=n_units,
+    )
+
+
+def register(session: Session, spec: ExperimentSpec) -> tuple[ExperimentInfo, bool]:
+    """Store a new experiment; an identical re-registration is a no-op (created=False)."""
+    digest = spec_hash(spec)
+    begin_write(session)
+    existing = _row(session, spec.name)
+    if existing is None:
+        row = ExperimentRow(
+            name=spec.name,
+            spec=spec.model_dump_json(),  # declared order kept; the hash is order-free
+            spec_hash=digest,
+            created_at=utcnow(),
+        )
+        session.add(row)
+        try:
+            session.flush()
+        except IntegrityError:  # a concurrent registration won the race; compare with it
+            session.rollback()
+            return register(session, spec)
+        info = _info(session, row)
+        session.commit()
+        return info, True
+    if existing.spec_hash != digest:
+        session.rollback()
+        raise Conflict(
+            f"experiment {spec.name!r} is already registered with a different spec; "
+            "register the changed spec under a new name (e.g. a .v2 suffix)"
+        )
+    info = _info(session, existing)
+    session.rollback()
+    return info, False
+
+
+def get(session: Session, name: str) -> ExperimentInfo:
+    row, _ = require(session, name)
+    return _info(session, row)
+
+
+def list_all(session: Session) -> list[ExperimentInfo]:
+    rows = session.scalars(select(ExperimentRow).order_by(ExperimentRow.name)).all()
+    return [_info(session, row) for row in rows]

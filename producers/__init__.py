@@ -1,0 +1,1 @@
+"""Producer workers: they run experiments and post rows to the gate over HTTP."""

@@ -1,0 +1,130 @@
+"""The HTTP client producers (and the CLI) use to talk to the gate.
+
+Retries with exponential backoff on connection errors and 5xx/429; a 4xx answer is
+final and raised as ``ServiceRefused`` carrying the service's detail. Posting a batch
+again is safe: the service counts identical rows as duplicates.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import httpx
+
+from schemas import Entity, ExperimentSpec, IngestResponse, ResultRow
+
+RETRY_STATUS = {429, 500, 502, 503, 504}
+
+
+class ServiceError(RuntimeError):
+    """The service could not be reached, or kept failing, after bounded retries."""
+
+
+class ServiceRefused(RuntimeError):
+    """The service answered with a 4xx: the request itself is wrong; retrying won't help."""
+
+    def __init__(self, status: int, detail: Any, what: str) -> None:
+        super().__init__(f"{what}: the service refused it ({status}): {detail}")
+        self.status = status
+        self.detail = detail
+
+
+class GateClient:
+    def __init__(
+        self,
+        url: str,
+        token: str | None = None,
+        *,
+        timeout: float = 60.0,
+        retries: int = 5,
+        backoff: float = 0.5,
+    ) -> None:
+        headers = {"authorization": f"Bearer {token}"} if token else {}
+        self.url = url.rstrip("/")
+        self.retries = retries
+        self.backoff = backoff
+        self._http = httpx.Client(base_url=self.url, headers=headers, timeout=timeout)
+
+    def close(self) -> None:
+        self._http.close()
+
+    def __enter__(self) -> GateClient:
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        self.close()
+
+    def request(self, method: str, path: str, what: str, **kwargs: Any) -> httpx.Response:
+        last: str = ""
+        for attempt in range(self.retries + 1):
+            try:
+                response = self._http.request(method, path, **kwargs)
+            except httpx.TransportError as exc:
+                last = f"cannot reach {self.url} ({type(exc).__name__}: {exc})"
+            else:
+                if response.status_code < 400:
+                    return response
+                if response.status_code not in RETRY_STATUS:
+                    try:
+                        detail = response.json().get("detail")
+                    except ValueError:
+                        detail = response.text
+                    raise ServiceRefused(response.status_code, detail, what)
+                last = f"{self.url} answered {response.status_code}"
+            if attempt < self.retries:
+                time.sleep(self.backoff * 2**attempt)
+        raise ServiceError(f"{what}: {last} (gave up after {self.retries + 1} attempts)")
+
+    def health(self) -> dict[str, Any]:
+        result: dict[str, Any] = self.request("GET", "/healthz", "health check").json()
+        return result
+
+    def register_experiment(self, spec: ExperimentSpec) -> dict[str, Any]:
+        body = spec.model_dump(mode="json", exclude_none=True)
+        result: dict[str, Any] = self.request(
+            "POST", "/experiments", f"registering experiment {spec.name}", json=body
+        ).json()
+        return result
+
+    def put_entity(self, entity: Entity, *, force: bool = False) -> dict[str, Any]:
+        result: dict[str, Any] = self.request(
+            "PUT",
+            f"/entities/{entity.kind}/{entity.name}",
+            f"registering entity {entity.kind}/{entity.name}",
+            json={"attributes": entity.attributes},
+            params={"force": "true"} if force else None,
+        ).json()
+        return result
+
+    def post_results(self, experiment: str, rows: Sequence[ResultRow]) -> IngestResponse:
+        payload = "".join(
+            ['{"rows":[', ",".join(r.model_dump_json(exclude_none=True) for r in rows), "]}"]
+        )
+        response = self.request(
+            "POST",
+            f"/experiments/{experiment}/results",
+            f"posting {len(rows)} rows to {experiment}",
+            content=payload,
+            headers={"content-type": "application/json"},
+        )
+        return IngestResponse.model_validate_json(response.content)
+
+    def stored_keys(self, experiment: str) -> list[dict[str, Any]]:
+        keys: list[dict[str, Any]] = self.request(
+            "GET", f"/experiments/{experiment}/keys", f"reading stored keys of {experiment}"
+        ).json()["keys"]
+        return keys
+
+    def units(self, experiment: str) -> dict[str, Any]:
+        result: dict[str, Any] = self.request(
+            "GET", f"/experiments/{experiment}/units", f"reading units of {experiment}"
+        ).json()
+        return result
+
+    def get(self, path: str, what: str, **kwargs: Any) -> Any:
+        return self.request("GET", path, what, **kwargs).json()
+
+    def post(self, path: str, what: str, body: Any) -> Any:
+        return self.request("POST", path, what, json=body).json()
