@@ -61,9 +61,8 @@ def _db_upgrade(_args: argparse.Namespace) -> int:
 
 
 def _token_create(args: argparse.Namespace) -> int:
-    from .server import prepare_database
-
     from .db import tokens
+    from .server import prepare_database
 
     database = prepare_database(get_settings())
     with database.session() as session:
@@ -113,7 +112,9 @@ def build_parser() -> argparse.ArgumentParser:
     token.set_defaults(handler=_token_create)
 
     schemas_cmd = sub.add_parser("schemas", help="wire-model JSON Schemas")
-    schemas_sub = schemas_cmd.add_subparsers(dest="schemas_command", required=True, metavar="ACTION")
+    schemas_sub = schemas_cmd.add_subparsers(
+        dest="schemas_command", required=True, metavar="ACTION"
+    )
     export = schemas_sub.add_parser("export", help="write the JSON Schemas into DIR")
     export.add_argument("directory", metavar="DIR")
     schemas_cmd.set_defaults(handler=_schemas_export)

@@ -73,8 +73,7 @@ def _print_units(table: dict[str, object]) -> None:
     units = table["units"]
     assert isinstance(units, list)
     print(
-        f"{table['experiment']}: {table['n_units']} independent units from "
-        f"{table['n_rows']} rows"
+        f"{table['experiment']}: {table['n_units']} independent units from {table['n_rows']} rows"
     )
     print(f"{'source':<8} {'target':<8} {'reps':>4} {'transfer':>9} {'scratch':>8} {'gain':>7}")
     for unit in units:
@@ -100,7 +99,9 @@ def run_demo(data: str | None = None) -> int:
             client.register_experiment(EXAMPLE)
             rows = example_rows()
             answer = client.post_results(EXAMPLE.name, rows)
-            print(f"posted {len(rows)} rows: {answer.inserted} inserted, {answer.duplicates} duplicates")
+            print(
+                f"posted {len(rows)} rows: {answer.inserted} inserted, {answer.duplicates} duplicates"
+            )
             _print_units(client.units(EXAMPLE.name))
         database.dispose()
     return 0

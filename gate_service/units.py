@@ -40,9 +40,7 @@ def _collapse_measures(
     return out
 
 
-def collapse(
-    spec: ExperimentSpec, records: Iterable[tuple[str, str, str, str]]
-) -> UnitTable:
+def collapse(spec: ExperimentSpec, records: Iterable[tuple[str, str, str, str]]) -> UnitTable:
     """Collapse stored records ``(unit_key, replicate, measures_json, covariates_json)``."""
     grouped: dict[str, tuple[list[dict[str, Any]], str]] = {}
     n_rows = 0

@@ -4,20 +4,23 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Annotated, Any
 
-from pydantic import Field, StrictBool, StrictFloat, StrictInt, StringConstraints
+from pydantic import Field, StrictBool, StrictFloat, StrictInt, StringConstraints, ValidationError
 
-from ._base import Name, WireModel
+from ._base import NAME_PATTERN, Name, WireModel
 from .experiments import ExperimentSpec
 
 MAX_BATCH_ROWS = 10_000
 
 KeyValue = Annotated[str, StringConstraints(min_length=1, max_length=256)]
 MeasureValue = StrictInt | StrictFloat
-CovariateValue = StrictBool | StrictInt | StrictFloat | Annotated[str, StringConstraints(max_length=256)]
+CovariateValue = (
+    StrictBool | StrictInt | StrictFloat | Annotated[str, StringConstraints(max_length=256)]
+)
 
 
 class ProducerInfo(WireModel):
@@ -191,24 +194,161 @@ def canonical_row(spec: ExperimentSpec, row: ResultRow) -> CanonicalRow:
     )
 
 
-def validate_batch(
-    spec: ExperimentSpec, rows: Sequence[ResultRow]
-) -> tuple[list[CanonicalRow], list[RowError]]:
-    """Validate every row, then check covariates agree across the replicates of a unit.
+def _plain(text: str) -> bool:
+    """True when ``json.dumps(text)`` is just the text in quotes."""
+    return text.isascii() and text.isprintable() and '"' not in text and "\\" not in text
 
-    Returns the canonical rows (only meaningful when there are no errors) and all errors.
+
+_ROW_FIELDS = frozenset(ResultRow.model_fields)
+_PRODUCER_FIELDS = frozenset(ProducerInfo.model_fields)
+_NAME_RE = re.compile(NAME_PATTERN)
+ProducerKey = tuple[str, str, str] | None
+
+
+def _short_str(value: object, longest: int) -> bool:
+    return type(value) is str and 0 < len(value) <= longest
+
+
+def _producer_key(producer: object) -> ProducerKey | bool:
+    """The producer as a key, None when absent, False when it is not a valid ProducerInfo."""
+    if producer is None:
+        return None
+    if type(producer) is not dict or producer.keys() != _PRODUCER_FIELDS:
+        return False
+    name, version, run_id = producer["name"], producer["version"], producer["run_id"]
+    if not (
+        type(name) is str
+        and _NAME_RE.match(name)
+        and _short_str(version, 64)
+        and _short_str(run_id, 128)
+    ):
+        return False
+    return (name, version, run_id)
+
+
+class RowCanonicaliser:
+    """A per-experiment fast path: one pass per raw JSON row that checks and serialises.
+
+    It accepts a row only when both the wire model (``ResultRow``) and the experiment
+    would (names of declared keys already match NAME_PATTERN, so they need no escaping
+    either), and then produces exactly what ``validate_row`` + ``canonical_row`` give; a
+    test holds the two paths equal. Anything it does not accept goes through pydantic
+    and ``validate_row`` for located error messages.
     """
-    errors: list[RowError] = []
-    canonical: list[CanonicalRow] = []
-    for index, row in enumerate(rows):
-        row_errors = validate_row(spec, row, index)
-        errors += row_errors
-        if not row_errors:
-            canonical.append(canonical_row(spec, row))
-    if errors:
-        return canonical, errors
+
+    def __init__(self, spec: ExperimentSpec) -> None:
+        self.spec = spec
+        self.unit_keys = spec.unit_keys
+        self.unit_key_set = set(spec.unit_keys)
+        self.measure_names = sorted(spec.measures)
+        self.measure_set = set(spec.measures)
+        self.measure_kinds = [spec.measures[n].type for n in self.measure_names]
+        self.trials = {m.trials for m in spec.measures.values() if m.trials}
+        self.covariate_names = sorted(spec.covariates)
+        self.covariate_set = set(spec.covariates)
+        self.covariate_kinds = [spec.covariates[n] for n in self.covariate_names]
+        self.wants_replicate = spec.replicate_key is not None
+
+    def _measures(self, measures: dict[str, object]) -> str | None:
+        parts = []
+        for name, kind in zip(self.measure_names, self.measure_kinds, strict=True):
+            value = measures[name]
+            if kind == "count":
+                if type(value) is not int or value < 0 or (value == 0 and name in self.trials):
+                    return None
+                parts.append(f'"{name}":{value}')
+                continue
+            if type(value) is not float and type(value) is not int:
+                return None
+            number = float(value)
+            if not math.isfinite(number) or (kind == "proportion" and not 0.0 <= number <= 1.0):
+                return None
+            parts.append(f'"{name}":{number!r}')
+        return "{" + ",".join(parts) + "}"
+
+    def _covariates(self, covariates: dict[str, object]) -> str | None:
+        parts = []
+        for name, kind in zip(self.covariate_names, self.covariate_kinds, strict=True):
+            value = covariates[name]
+            if kind == "bool":
+                if type(value) is not bool:
+                    return None
+                parts.append(f'"{name}":{"true" if value else "false"}')
+            elif kind == "category":
+                if type(value) is not str or len(value) > 256:
+                    return None
+                parts.append(f'"{name}":{json.dumps(value)}')
+            else:
+                if type(value) is not float and type(value) is not int:
+                    return None
+                number = float(value)
+                if not math.isfinite(number):
+                    return None
+                parts.append(f'"{name}":{number!r}')
+        return "{" + ",".join(parts) + "}"
+
+    def one(self, row: object) -> tuple[CanonicalRow, ProducerKey] | None:
+        """The canonical row and its producer, or None when the row is not valid."""
+        if type(row) is not dict or not row.keys() <= _ROW_FIELDS:
+            return None
+        unit, measures = row.get("unit"), row.get("measures")
+        covariates = row.get("covariates", {})
+        replicate = row.get("replicate")
+        if (
+            type(unit) is not dict
+            or type(measures) is not dict
+            or type(covariates) is not dict
+            or unit.keys() != self.unit_key_set
+            or measures.keys() != self.measure_set
+            or covariates.keys() != self.covariate_set
+            or (replicate is None) == self.wants_replicate
+        ):
+            return None
+        if replicate is not None and type(replicate) is not int and not _short_str(replicate, 256):
+            return None
+        values = [unit[key] for key in self.unit_keys]
+        if not all(_short_str(v, 256) for v in values):
+            return None
+        producer = _producer_key(row.get("producer"))
+        measures_text = self._measures(measures)
+        covariates_text = self._covariates(covariates)
+        if producer is False or measures_text is None or covariates_text is None:
+            return None
+        if all(_plain(v) for v in values):
+            unit_key = '["' + '","'.join(values) + '"]'
+        else:
+            unit_key = canonical_json(values)
+        canonical = CanonicalRow(
+            unit_key=unit_key,
+            replicate=replicate_text(replicate),  # type: ignore[arg-type]
+            measures=measures_text,
+            covariates=covariates_text,
+            unit=dict(zip(self.unit_keys, values, strict=True)),
+        )
+        return canonical, producer  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class PreparedBatch:
+    """A batch that passed every check: canonical rows and each row's producer."""
+
+    rows: list[CanonicalRow]
+    producers: list[ProducerKey]
+
+
+class BatchRejected(ValueError):
+    """A batch that fails the wire model or its experiment; ``errors`` are located details."""
+
+    def __init__(self, errors: list[dict[str, Any]], *, too_many_rows: bool = False) -> None:
+        super().__init__(f"{len(errors)} error(s) in the batch")
+        self.errors = errors
+        self.too_many_rows = too_many_rows
+
+
+def _covariate_agreement(rows: Sequence[CanonicalRow]) -> list[RowError]:
+    errors = []
     first: dict[str, tuple[int, str]] = {}
-    for index, row in enumerate(canonical):
+    for index, row in enumerate(rows):
         seen = first.setdefault(row.unit_key, (index, row.covariates))
         if seen[1] != row.covariates:
             errors.append(
@@ -219,4 +359,80 @@ def validate_batch(
                     "covariate_mismatch",
                 )
             )
+    return errors
+
+
+def _fast(spec: ExperimentSpec, data: object) -> PreparedBatch | None:
+    if type(data) is not dict or data.keys() != {"rows"}:
+        return None
+    rows = data["rows"]
+    if type(rows) is not list or not 0 < len(rows) <= MAX_BATCH_ROWS:
+        return None
+    fast = RowCanonicaliser(spec)
+    canonical, producers = [], []
+    for row in rows:
+        done = fast.one(row)
+        if done is None:
+            return None
+        canonical.append(done[0])
+        producers.append(done[1])
+    return PreparedBatch(canonical, producers)
+
+
+def _body_errors(errors: Sequence[RowError]) -> list[dict[str, Any]]:
+    return [{**e.as_detail(), "loc": ["body", *e.loc]} for e in errors]
+
+
+def prepare_batch(spec: ExperimentSpec, body: bytes | str | ResultBatch) -> PreparedBatch:
+    """Check a raw JSON batch (or a parsed one) against the wire model and its experiment.
+
+    Raises ``BatchRejected`` with every located error; nothing about the batch is partial.
+    """
+    prepared = None
+    if not isinstance(body, ResultBatch):
+        try:
+            prepared = _fast(spec, json.loads(body))
+        except ValueError:
+            prepared = None
+    if prepared is None:
+        if isinstance(body, ResultBatch):
+            batch = body
+        else:
+            try:
+                batch = ResultBatch.model_validate_json(body)
+            except ValidationError as exc:
+                errors = exc.errors(include_url=False, include_context=False, include_input=False)
+                too_many = any(e["type"] == "too_long" and e["loc"] == ("rows",) for e in errors)
+                raise BatchRejected(
+                    [{**e, "loc": ["body", *e["loc"]]} for e in errors], too_many_rows=too_many
+                ) from exc
+        canonical, errors = validate_batch(spec, batch.rows)
+        if errors:
+            raise BatchRejected(_body_errors(errors))
+        producers: list[ProducerKey] = [
+            None if r.producer is None else (r.producer.name, r.producer.version, r.producer.run_id)
+            for r in batch.rows
+        ]
+        prepared = PreparedBatch(canonical, producers)
+    errors = _covariate_agreement(prepared.rows)
+    if errors:
+        raise BatchRejected(_body_errors(errors))
+    return prepared
+
+
+def validate_batch(
+    spec: ExperimentSpec, rows: Sequence[ResultRow]
+) -> tuple[list[CanonicalRow], list[RowError]]:
+    """Validate parsed rows one by one: the canonical rows of the valid ones, and all errors.
+
+    This is the reference path (``prepare_batch`` takes a faster one when it can); it
+    does not check covariate agreement across rows, which ``prepare_batch`` adds.
+    """
+    errors: list[RowError] = []
+    canonical: list[CanonicalRow] = []
+    for index, row in enumerate(rows):
+        row_errors = validate_row(spec, row, index)
+        errors += row_errors
+        if not row_errors:
+            canonical.append(canonical_row(spec, row))
     return canonical, errors

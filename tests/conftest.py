@@ -117,8 +117,16 @@ def start_server(database_url: str, log: Path, **env: str) -> LiveServer:
     port = free_port()
     handle = log.open("ab")
     process = subprocess.Popen(
-        [sys.executable, "-m", "gate_service.cli", "serve", "--port", str(port),
-         "--log-level", "warning"],
+        [
+            sys.executable,
+            "-m",
+            "gate_service.cli",
+            "serve",
+            "--port",
+            str(port),
+            "--log-level",
+            "warning",
+        ],
         env=gate_env(database_url, **env),
         stdout=handle,
         stderr=subprocess.STDOUT,
@@ -148,7 +156,9 @@ def live_server(database: Database, tmp_path: Path) -> Iterator[LiveServer]:
 
 
 @pytest.fixture(params=["in_process", "uvicorn"])
-def api(request: pytest.FixtureRequest, database: Database, tmp_path: Path) -> Iterator[httpx.Client]:
+def api(
+    request: pytest.FixtureRequest, database: Database, tmp_path: Path
+) -> Iterator[httpx.Client]:
     """The API over both transports: in-process (TestClient) and a real uvicorn server."""
     if request.param == "in_process":
         yield request.getfixturevalue("client")

@@ -54,7 +54,9 @@ def require(role: tokens.Role) -> object:
             )
         found = tokens.role_of(session, authorization[7:].strip())
         if found is None:
-            raise HTTPException(401, "unknown or revoked token", headers={"WWW-Authenticate": "Bearer"})
+            raise HTTPException(
+                401, "unknown or revoked token", headers={"WWW-Authenticate": "Bearer"}
+            )
         if tokens.ROLE_RANK[found] < tokens.ROLE_RANK[role]:
             raise HTTPException(403, f"this route needs role {role!r}; the token has {found!r}")
 

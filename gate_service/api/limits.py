@@ -45,7 +45,9 @@ class BodyLimitMiddleware:
                 seen += len(message.get("body", b""))
                 if seen > self.max_bytes:
                     # FastAPI re-raises HTTPExceptions from body reading as they are.
-                    raise HTTPException(413, f"request body exceeds the limit of {self.max_bytes} bytes")
+                    raise HTTPException(
+                        413, f"request body exceeds the limit of {self.max_bytes} bytes"
+                    )
             return message
 
         await self.app(scope, limited_receive, send)

@@ -47,7 +47,9 @@ def upsert(
     try:
         text = canonical_json(attributes)
     except ValueError as exc:
-        raise Invalid([{"loc": ["body", "attributes"], "msg": str(exc), "type": "value_error"}]) from exc
+        raise Invalid(
+            [{"loc": ["body", "attributes"], "msg": str(exc), "type": "value_error"}]
+        ) from exc
     begin_write(session)
     row = session.scalars(
         select(EntityRow).where(EntityRow.kind == kind, EntityRow.name == name)

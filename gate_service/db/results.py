@@ -13,16 +13,20 @@ from sqlalchemy.exc import IntegrityError, OperationalError
 from sqlalchemy.orm import Session
 
 from schemas import (
+    MAX_BATCH_ROWS,
+    BatchRejected,
     CanonicalRow,
     ExperimentSpec,
     IngestResponse,
-    ResultRow,
+    PreparedBatch,
+    ResultBatch,
     UnitTable,
+    prepare_batch,
     replicate_value,
-    validate_batch,
 )
+from schemas.results import ProducerKey
 
-from ..errors import Conflict, Invalid
+from ..errors import Conflict, Invalid, TooLarge
 from ..units import collapse
 from . import experiments
 from .engine import begin_write
@@ -71,8 +75,11 @@ def _in_batch_duplicates(
             clashes.append(_describe(spec, *key))
     if clashes:
         raise Conflict(
-            {"message": "the batch holds the same key twice with different values; "
-             "nothing was stored", "keys": clashes}
+            {
+                "message": "the batch holds the same key twice with different values; "
+                "nothing was stored",
+                "keys": clashes,
+            }
         )
     return list(unique.values()), duplicates
 
@@ -89,7 +96,9 @@ def _stored_for_units(
                     ResultRecord.replicate,
                     ResultRecord.measures,
                     ResultRecord.covariates,
-                ).where(ResultRecord.experiment_id == experiment_id, ResultRecord.unit_key.in_(part))
+                ).where(
+                    ResultRecord.experiment_id == experiment_id, ResultRecord.unit_key.in_(part)
+                )
             )
         )
     return found
@@ -117,70 +126,60 @@ def _new_rows(
         new.append(row)
     if clashes:
         raise Conflict(
-            {"message": "rows with these keys are already stored with other values; "
-             "nothing of the batch was stored", "keys": clashes}
+            {
+                "message": "rows with these keys are already stored with other values; "
+                "nothing of the batch was stored",
+                "keys": clashes,
+            }
         )
     if covariate_clashes:
         raise Conflict(
-            {"message": "covariates differ from those stored for other replicates of the "
-             "same unit; nothing of the batch was stored", "keys": covariate_clashes}
+            {
+                "message": "covariates differ from those stored for other replicates of the "
+                "same unit; nothing of the batch was stored",
+                "keys": covariate_clashes,
+            }
         )
     return new, duplicates
-
-
-def _producer_groups(batch_rows: Sequence[ResultRow]) -> dict[tuple[str | None, ...], list[int]]:
-    groups: dict[tuple[str | None, ...], list[int]] = {}
-    for index, row in enumerate(batch_rows):
-        p = row.producer
-        key = (None, None, None) if p is None else (p.name, p.version, p.run_id)
-        groups.setdefault(key, []).append(index)
-    return groups
 
 
 def _write(
     session: Session,
     spec: ExperimentSpec,
     experiment_id: int,
-    batch_rows: Sequence[ResultRow],
-    canonical: Sequence[CanonicalRow],
+    batch: PreparedBatch,
     new: Sequence[CanonicalRow],
-    duplicates: int,
 ) -> None:
+    """One provenance record per distinct producer in the batch, then the new rows."""
     request_id = str(uuid.uuid4())
     now = utcnow()
     new_ids = {id(row) for row in new}
-    records: list[dict[str, Any]] = []
-    for (name, version, run_id), indices in _producer_groups(batch_rows).items():
-        mine = [canonical[i] for i in indices if id(canonical[i]) in new_ids]
-        batch = IngestBatchRow(
+    groups: dict[ProducerKey, list[CanonicalRow]] = {}
+    for row, producer in zip(batch.rows, batch.producers, strict=True):
+        groups.setdefault(producer, []).append(row)
+    records: list[tuple[Any, ...]] = []
+    for producer, rows in groups.items():
+        mine = [row for row in rows if id(row) in new_ids]
+        name, version, run_id = producer if producer is not None else (None, None, None)
+        record = IngestBatchRow(
             experiment_id=experiment_id,
             request_id=request_id,
             producer_name=name,
             producer_version=version,
             run_id=run_id,
-            n_rows=len(indices),
+            n_rows=len(rows),
             inserted=len(mine),
-            duplicates=len(indices) - len(mine),
+            duplicates=len(rows) - len(mine),
             received_at=now,
         )
-        session.add(batch)
+        session.add(record)
         session.flush()
         records.extend(
-            {
-                "experiment_id": experiment_id,
-                "unit_key": row.unit_key,
-                "replicate": row.replicate,
-                "measures": row.measures,
-                "covariates": row.covariates,
-                "batch_id": batch.id,
-            }
-            for row in mine
+            (experiment_id, r.unit_key, r.replicate, r.measures, r.covariates, record.id)
+            for r in mine
         )
-    if records:
-        session.execute(ResultRecord.__table__.insert(), records)
-    refs = {
-        (kind, row.unit[key]) for row in new for key, kind in spec.entities.items()
-    }
+    _insert_many(session, records)
+    refs = {(kind, row.unit[key]) for row in new for key, kind in spec.entities.items()}
     insert_ignoring_conflicts(
         session,
         EntityRefRow.__table__,  # type: ignore[arg-type]
@@ -188,24 +187,41 @@ def _write(
     )
 
 
-def ingest(session: Session, experiment: str, batch_rows: Sequence[ResultRow]) -> IngestResponse:
+_INSERT_COLUMNS = "experiment_id, unit_key, replicate, measures, covariates, batch_id"
+
+
+def _insert_many(session: Session, records: list[tuple[Any, ...]]) -> None:
+    """A plain DBAPI executemany: the ORM/Core layer costs more than the insert itself here."""
+    if not records:
+        return
+    connection = session.connection()
+    marker = "?" if connection.dialect.paramstyle == "qmark" else "%s"
+    sql = f"INSERT INTO results ({_INSERT_COLUMNS}) VALUES ({', '.join([marker] * 6)})"
+    connection.exec_driver_sql(sql, records)
+
+
+def ingest(session: Session, experiment: str, body: bytes | str | ResultBatch) -> IngestResponse:
     """Store a batch in one transaction: all rows land or none.
 
-    Rows identical to stored ones (same key, same measures and covariates) are counted
-    as duplicates, so a retried batch is safe. The same key with other values is a 409
-    naming the keys. Canonical rows are built in the same order as ``batch_rows``.
+    ``body`` is the raw JSON of a ResultBatch (or a parsed one). Rows identical to stored
+    ones (same key, same measures and covariates) count as duplicates, so a retried batch
+    is safe; the same key with other values is a 409 naming the keys.
     """
     for attempt in range(MAX_RACE_RETRIES):
         begin_write(session)
         try:
             row, spec = experiments.require(session, experiment)
-            canonical, errors = validate_batch(spec, batch_rows)
-            if errors:
-                raise Invalid([{**e.as_detail(), "loc": ["body", *e.loc]} for e in errors])
-            unique, in_batch = _in_batch_duplicates(spec, canonical)
+            try:
+                batch = prepare_batch(spec, body)
+            except BatchRejected as exc:
+                if exc.too_many_rows:
+                    raise TooLarge(
+                        f"a batch holds at most {MAX_BATCH_ROWS} rows; split it"
+                    ) from exc
+                raise Invalid(exc.errors) from exc
+            unique, in_batch = _in_batch_duplicates(spec, batch.rows)
             new, stored = _new_rows(session, spec, row.id, unique)
-            # Keep ``canonical`` aligned with ``batch_rows`` for provenance grouping.
-            _write(session, spec, row.id, batch_rows, canonical, new, in_batch + stored)
+            _write(session, spec, row.id, batch, new)
             session.commit()
             return IngestResponse(inserted=len(new), duplicates=in_batch + stored)
         except (IntegrityError, OperationalError) as exc:

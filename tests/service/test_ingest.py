@@ -21,7 +21,9 @@ def registered(api: httpx.Client) -> httpx.Client:
 
 
 def stored(api: httpx.Client, experiment: str = EXP) -> list[dict[str, Any]]:
-    rows: list[dict[str, Any]] = api.get(f"/experiments/{experiment}/results", params={"limit": 10000}).json()["rows"]
+    rows: list[dict[str, Any]] = api.get(
+        f"/experiments/{experiment}/results", params={"limit": 10000}
+    ).json()["rows"]
     return rows
 
 
@@ -54,7 +56,9 @@ def test_same_key_other_values_is_409_naming_keys_and_stores_nothing(
     clash = [row("fresh", "b", 0), row("a", "b", 0, transfer=0.9)]
     answer = registered.post(RESULTS, json={"rows": clash})
     assert answer.status_code == 409
-    assert answer.json()["detail"]["keys"] == [{"unit": {"source": "a", "target": "b"}, "replicate": 0}]
+    assert answer.json()["detail"]["keys"] == [
+        {"unit": {"source": "a", "target": "b"}, "replicate": 0}
+    ]
     assert [r["unit"]["source"] for r in stored(registered)] == ["a"]
 
 
@@ -81,9 +85,13 @@ def test_covariates_must_agree_across_replicates_in_a_batch(registered: httpx.Cl
 
 def test_covariates_must_agree_with_stored_replicates(registered: httpx.Client) -> None:
     registered.post(RESULTS, json={"rows": [row(seed=0)]})
-    answer = registered.post(RESULTS, json={"rows": [row("x", "y", 0), row(seed=1, class_match=False)]})
+    answer = registered.post(
+        RESULTS, json={"rows": [row("x", "y", 0), row(seed=1, class_match=False)]}
+    )
     assert answer.status_code == 409
-    assert answer.json()["detail"]["keys"] == [{"unit": {"source": "ur5e", "target": "panda"}, "replicate": 1}]
+    assert answer.json()["detail"]["keys"] == [
+        {"unit": {"source": "ur5e", "target": "panda"}, "replicate": 1}
+    ]
     assert len(stored(registered)) == 1
 
 
@@ -108,17 +116,57 @@ BAD_ROWS = [
     ("missing replicate", ["replicate"], _DELETE, ["body", "rows", 1, "replicate"]),
     ("missing measure", ["measures", "n_eval"], _DELETE, ["body", "rows", 1, "measures", "n_eval"]),
     ("undeclared measure", ["measures", "reward"], 1.0, ["body", "rows", 1, "measures", "reward"]),
-    ("proportion above 1", ["measures", "success_transfer"], 1.5, ["body", "rows", 1, "measures", "success_transfer"]),
-    ("proportion below 0", ["measures", "success_scratch"], -0.01, ["body", "rows", 1, "measures", "success_scratch"]),
+    (
+        "proportion above 1",
+        ["measures", "success_transfer"],
+        1.5,
+        ["body", "rows", 1, "measures", "success_transfer"],
+    ),
+    (
+        "proportion below 0",
+        ["measures", "success_scratch"],
+        -0.01,
+        ["body", "rows", 1, "measures", "success_scratch"],
+    ),
     ("negative count", ["measures", "n_eval"], -1, ["body", "rows", 1, "measures", "n_eval"]),
     ("fractional count", ["measures", "n_eval"], 2.5, ["body", "rows", 1, "measures", "n_eval"]),
     ("zero trials", ["measures", "n_eval"], 0, ["body", "rows", 1, "measures", "n_eval"]),
-    ("string measure", ["measures", "transfer_gain"], "0.1", ["body", "rows", 1, "measures", "transfer_gain", "int"]),
-    ("bool measure", ["measures", "transfer_gain"], True, ["body", "rows", 1, "measures", "transfer_gain", "int"]),
-    ("missing covariate", ["covariates", "distance"], _DELETE, ["body", "rows", 1, "covariates", "distance"]),
-    ("undeclared covariate", ["covariates", "mass"], 1.0, ["body", "rows", 1, "covariates", "mass"]),
-    ("bool covariate as number", ["covariates", "class_match"], 1, ["body", "rows", 1, "covariates", "class_match"]),
-    ("real covariate as string", ["covariates", "distance"], "far", ["body", "rows", 1, "covariates", "distance"]),
+    (
+        "string measure",
+        ["measures", "transfer_gain"],
+        "0.1",
+        ["body", "rows", 1, "measures", "transfer_gain", "int"],
+    ),
+    (
+        "bool measure",
+        ["measures", "transfer_gain"],
+        True,
+        ["body", "rows", 1, "measures", "transfer_gain", "int"],
+    ),
+    (
+        "missing covariate",
+        ["covariates", "distance"],
+        _DELETE,
+        ["body", "rows", 1, "covariates", "distance"],
+    ),
+    (
+        "undeclared covariate",
+        ["covariates", "mass"],
+        1.0,
+        ["body", "rows", 1, "covariates", "mass"],
+    ),
+    (
+        "bool covariate as number",
+        ["covariates", "class_match"],
+        1,
+        ["body", "rows", 1, "covariates", "class_match"],
+    ),
+    (
+        "real covariate as string",
+        ["covariates", "distance"],
+        "far",
+        ["body", "rows", 1, "covariates", "distance"],
+    ),
     ("unknown row field", ["weight"], 1, ["body", "rows", 1, "weight"]),
     ("unit value not a string", ["unit", "source"], 3, ["body", "rows", 1, "unit", "source"]),
     ("bad producer", ["producer", "run_id"], _DELETE, ["body", "rows", 1, "producer", "run_id"]),
@@ -168,7 +216,9 @@ def test_replicate_on_an_experiment_without_replicates_is_422(api: httpx.Client)
 
 
 def test_malformed_json_is_422(registered: httpx.Client) -> None:
-    answer = registered.post(RESULTS, content=b'{"rows": [', headers={"content-type": "application/json"})
+    answer = registered.post(
+        RESULTS, content=b'{"rows": [', headers={"content-type": "application/json"}
+    )
     assert answer.status_code == 422
     assert stored(registered) == []
 
@@ -197,7 +247,8 @@ def test_more_than_10000_rows_is_413(registered: httpx.Client) -> None:
 def test_body_over_the_byte_limit_is_413(registered: httpx.Client) -> None:
     padding = "x" * (33 * 1024 * 1024)
     answer = registered.post(
-        RESULTS, content=b'{"rows": [], "pad": "' + padding.encode() + b'"}',
+        RESULTS,
+        content=b'{"rows": [], "pad": "' + padding.encode() + b'"}',
         headers={"content-type": "application/json"},
     )
     assert answer.status_code == 413
@@ -236,7 +287,9 @@ def test_csv_export(registered: httpx.Client) -> None:
         "source,target,seed,success_transfer,success_scratch,transfer_gain,n_eval,"
         "distance,class_match,producer_name,producer_version,run_id"
     )
-    assert lines[1].startswith("a,b,0,0.42,0.38,") and lines[1].endswith(",50,1.7,True,embodiment,0.1.0,r1")
+    assert lines[1].startswith("a,b,0,0.42,0.38,") and lines[1].endswith(
+        ",50,1.7,True,embodiment,0.1.0,r1"
+    )
     assert len(lines) == 3
 
 

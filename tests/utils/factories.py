@@ -54,7 +54,9 @@ def row(
     return out
 
 
-def pair_rows(n: int, *, prefix: str = "s", seeds: int = 1, run_id: str = "r1") -> list[dict[str, Any]]:
+def pair_rows(
+    n: int, *, prefix: str = "s", seeds: int = 1, run_id: str = "r1"
+) -> list[dict[str, Any]]:
     """``n`` distinct units (source = prefix+i, target = 't'), ``seeds`` replicates each."""
     return [
         row(f"{prefix}{i}", "t", seed, run_id=run_id, distance=float(i % 7))

@@ -1,5 +1,7 @@
 from __future__ import annotations
 
+from typing import Annotated
+
 from fastapi import APIRouter, Path, Response
 
 from schemas import NAME_PATTERN, EntityAttributes, EntityInfo
@@ -9,16 +11,17 @@ from ..deps import ProducerRole, ReadRole, SessionDep
 
 router = APIRouter(prefix="/entities", tags=["entities"])
 
-NamePath = Path(pattern=NAME_PATTERN)
+# Annotated, so each parameter gets its own Path(): one shared FieldInfo confuses FastAPI.
+NamePath = Annotated[str, Path(pattern=NAME_PATTERN)]
 
 
 @router.put("/{kind}/{name}", dependencies=[ProducerRole])
 def upsert(
+    kind: NamePath,
+    name: NamePath,
     body: EntityAttributes,
     session: SessionDep,
     response: Response,
-    kind: str = NamePath,
-    name: str = NamePath,
     force: bool = False,
 ) -> EntityInfo:
     """Create (201) or update an entity; changing one that results reference needs ?force=true."""
@@ -28,5 +31,5 @@ def upsert(
 
 
 @router.get("/{kind}", dependencies=[ReadRole])
-def list_kind(session: SessionDep, kind: str = NamePath) -> list[EntityInfo]:
+def list_kind(kind: NamePath, session: SessionDep) -> list[EntityInfo]:
     return entities.list_kind(session, kind)

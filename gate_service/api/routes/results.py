@@ -5,15 +5,13 @@ import io
 from collections.abc import Iterator
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, HTTPException, Query, Request
+from fastapi import APIRouter, Query, Request
 from fastapi.responses import StreamingResponse
-from pydantic import ValidationError
 from starlette.concurrency import run_in_threadpool
 
 from schemas import MAX_BATCH_ROWS, IngestResponse, ResultBatch, UnitTable
 
 from ...db import experiments, results
-from ...errors import Invalid
 from ..deps import ProducerRole, ReadRole, SessionDep
 
 router = APIRouter(prefix="/experiments/{name}", tags=["results"])
@@ -21,23 +19,14 @@ router = APIRouter(prefix="/experiments/{name}", tags=["results"])
 _BATCH_SCHEMA = ResultBatch.model_json_schema()
 
 
-def _parse_batch(body: bytes) -> ResultBatch:
-    try:
-        return ResultBatch.model_validate_json(body)
-    except ValidationError as exc:
-        errors = exc.errors(include_url=False, include_context=False, include_input=False)
-        if any(e["type"] == "too_long" and tuple(e["loc"]) == ("rows",) for e in errors):
-            raise HTTPException(
-                413, f"a batch holds at most {MAX_BATCH_ROWS} rows; split it"
-            ) from exc
-        raise Invalid([{**e, "loc": ["body", *e["loc"]]} for e in errors]) from exc
-
-
 @router.post(
     "/results",
     dependencies=[ProducerRole],
     openapi_extra={
-        "requestBody": {"required": True, "content": {"application/json": {"schema": _BATCH_SCHEMA}}}
+        "requestBody": {
+            "required": True,
+            "content": {"application/json": {"schema": _BATCH_SCHEMA}},
+        }
     },
 )
 async def post_results(name: str, request: Request, session: SessionDep) -> IngestResponse:
@@ -45,9 +34,8 @@ async def post_results(name: str, request: Request, session: SessionDep) -> Inge
 
     Identical re-posts count as duplicates; the same key with other values is 409.
     """
-    # Parse the raw bytes with pydantic-core directly: much faster than a dict round trip.
-    batch = _parse_batch(await request.body())
-    return await run_in_threadpool(results.ingest, session, name, batch.rows)
+    # The raw bytes go to the store, which parses them once against the experiment.
+    return await run_in_threadpool(results.ingest, session, name, await request.body())
 
 
 def _csv_lines(session: SessionDep, name: str) -> Iterator[str]:

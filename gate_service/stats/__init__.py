@@ -1,0 +1,82 @@
+"""The statistics core: pure numpy/scipy functions over independent units.
+
+Bootstrap draws are integer weight matrices (`weights`), weighted
+statistics evaluate every draw of a chunk at once (`weighted`, `ranks`),
+one engine bootstraps any weight statistic (`bootstrap`) with percentile or
+BCa intervals (`intervals`); tests of hypotheses (`significance`,
+`overdispersion`, `variance`, `homogeneity`) and power (`power`) complete
+it. Nothing here imports anything beyond numpy and scipy.
+"""
+
+from .bootstrap import (
+    BootstrapResult,
+    WeightStatistic,
+    bootstrap_correlation,
+    bootstrap_correlation_difference,
+    bootstrap_mean,
+    bootstrap_p_value,
+    bootstrap_paired_difference,
+    bootstrap_statistic,
+)
+from .intervals import Interval, IntervalMethod, acceleration, bca_interval, percentile_interval
+from .ranks import TieStructure, WeightedMidranks, tie_structure, weighted_midranks
+from .weighted import (
+    CorrelationKind,
+    CorrelationStatistic,
+    MeanStatistic,
+    WeightedValues,
+    correlation_difference_statistic,
+    correlation_statistic,
+    mean_statistic,
+    paired_difference_statistic,
+    weighted_mean,
+    weighted_pearson,
+    weighted_spearman,
+)
+from .weights import (
+    ResamplingScheme,
+    SchemeKind,
+    chunk_rows,
+    draw_weights,
+    iter_jackknife_chunks,
+    iter_weight_chunks,
+    make_scheme,
+)
+
+__all__ = [
+    "BootstrapResult",
+    "CorrelationKind",
+    "CorrelationStatistic",
+    "Interval",
+    "IntervalMethod",
+    "MeanStatistic",
+    "ResamplingScheme",
+    "SchemeKind",
+    "TieStructure",
+    "WeightStatistic",
+    "WeightedMidranks",
+    "WeightedValues",
+    "acceleration",
+    "bca_interval",
+    "bootstrap_correlation",
+    "bootstrap_correlation_difference",
+    "bootstrap_mean",
+    "bootstrap_p_value",
+    "bootstrap_paired_difference",
+    "bootstrap_statistic",
+    "chunk_rows",
+    "correlation_difference_statistic",
+    "correlation_statistic",
+    "draw_weights",
+    "iter_jackknife_chunks",
+    "iter_weight_chunks",
+    "make_scheme",
+    "mean_statistic",
+    "paired_difference_statistic",
+    "percentile_interval",
+    "tie_structure",
+    "weighted_mean",
+    "weighted_midranks",
+    "weighted_pearson",
+    "weighted_spearman",
+]

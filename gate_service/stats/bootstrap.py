@@ -1,0 +1,290 @@
+"""The bootstrap engine: any weight statistic, any scheme, chunked draws.
+
+A statistic is a callable mapping a weight chunk of shape (b, n) to (b,)
+values (NaN for a degenerate draw); the objects in `weighted` are such
+callables. The engine evaluates it at unit weights (the estimate), on every
+chunk of `iter_weight_chunks` (the distribution) and, for BCa, on the
+scheme's jackknife rows. The full B x n matrix is never built.
+
+Bootstrap p-value for the null value theta_0 (two-sided), over the B'
+finite draws:
+
+    p_boot = min(1, 2 * min(1 + #{theta* <= theta_0}, 1 + #{theta* >= theta_0}) / (B' + 1))
+
+The +1 terms count the observed data as one more draw, so p_boot is never
+0 and its smallest value is 2 / (B' + 1).
+
+Degenerate draws (NaN) stay in `distribution` at their position and are
+counted in `n_degenerate`; the interval, standard error and p-value use the
+finite draws only. A caller should treat a large `n_degenerate` as a sign
+the statistic is ill-defined for this design.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .intervals import INTERVAL_METHODS, Interval, IntervalMethod, _bca, _percentile
+from .validation import (
+    FloatArray,
+    check_choice,
+    check_generator,
+    check_int,
+    check_probability,
+    check_real,
+    read_only,
+)
+from .weighted import (
+    correlation_difference_statistic,
+    correlation_statistic,
+    mean_statistic,
+    paired_difference_statistic,
+)
+from .weights import (
+    ResamplingScheme,
+    _check_scheme,
+    _iter_chunks,
+    _iter_jackknife,
+    chunk_rows,
+)
+
+WeightStatistic = Callable[[np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True, eq=False)
+class BootstrapResult:
+    """A bootstrap estimate with its interval and distribution.
+
+    Attributes:
+        estimate: the statistic at unit weights (all ones): the original data.
+        ci: (low, high) two-sided interval at `level`.
+        level: confidence level.
+        method: "percentile" | "bca".
+        distribution: (B,) the statistic per draw, in draw order; NaN for
+            degenerate draws.
+        standard_error: standard deviation (ddof=1) of the finite draws.
+        p_boot: two-sided bootstrap p-value for `null` (formula in the module
+            docstring).
+        null: the null value tested.
+        n_boot: B.
+        n_degenerate: number of NaN draws.
+        scheme: the scheme kind.
+        bias_correction: BCa's z0, None for percentile.
+        acceleration: BCa's a, None for percentile.
+        jackknife: (J,) BCa's leave-one-out values, None for percentile.
+    """
+
+    estimate: float
+    ci: tuple[float, float]
+    level: float
+    method: IntervalMethod
+    distribution: FloatArray
+    standard_error: float
+    p_boot: float
+    null: float
+    n_boot: int
+    n_degenerate: int
+    scheme: str
+    bias_correction: float | None = None
+    acceleration: float | None = None
+    jackknife: FloatArray | None = None
+
+
+def bootstrap_p_value(distribution: FloatArray, null: float) -> float:
+    """Two-sided p-value (1 + count)/(B' + 1) style over finite draws; NaN if none."""
+    finite = distribution[np.isfinite(distribution)]
+    if finite.shape[0] == 0:
+        return float("nan")
+    at_most = 1 + np.count_nonzero(finite <= null)
+    at_least = 1 + np.count_nonzero(finite >= null)
+    return float(min(1.0, 2.0 * min(at_most, at_least) / (finite.shape[0] + 1)))
+
+
+def _evaluate(statistic: WeightStatistic, weights: np.ndarray) -> FloatArray:
+    values = np.asarray(statistic(weights), dtype=np.float64)
+    if values.shape != (weights.shape[0],):
+        raise ValueError(
+            f"statistic must map weights of shape (b, n) to values of shape (b,); "
+            f"got {values.shape} for b = {weights.shape[0]}"
+        )
+    return values
+
+
+def bootstrap_statistic(
+    statistic: WeightStatistic,
+    scheme: ResamplingScheme,
+    *,
+    n_boot: int = 10_000,
+    rng: np.random.Generator,
+    method: str = "percentile",
+    level: float = 0.95,
+    null: float = 0.0,
+    chunk_size: int | None = None,
+) -> BootstrapResult:
+    """Bootstrap any weight statistic under a scheme.
+
+    Args:
+        statistic: callable, weights (b, n) -> values (b,); NaN marks a
+            degenerate draw. Must be deterministic.
+        scheme: from `make_scheme`, over the same n units as the statistic.
+        n_boot: B, number of draws (>= 2).
+        rng: the only randomness; the same seed gives the same result for
+            any chunk_size.
+        method: "percentile" | "bca".
+        level: confidence level in (0, 1).
+        null: null value for `p_boot`.
+        chunk_size: draws per chunk (memory is O(chunk_size x n)); None for
+            the default of `chunk_rows`. Never changes the result.
+
+    Returns:
+        `BootstrapResult`.
+    """
+    if not callable(statistic):
+        raise ValueError("statistic must be callable: weights (b, n) -> values (b,)")
+    _check_scheme(scheme)
+    n_boot = check_int(n_boot, "n_boot", minimum=2)
+    check_generator(rng)
+    checked_method = check_choice(method, "method", INTERVAL_METHODS)
+    level = check_probability(level, "level")
+    null = check_real(null, "null")
+    rows = chunk_rows(chunk_size, scheme.n_units)
+    n_units = getattr(statistic, "n_units", scheme.n_units)
+    if n_units != scheme.n_units:
+        raise ValueError(
+            f"statistic is over {n_units} units but scheme is over {scheme.n_units}"
+        )
+
+    estimate = float(_evaluate(statistic, np.ones((1, scheme.n_units)))[0])
+    distribution = np.empty(n_boot, dtype=np.float64)
+    start = 0
+    for chunk in _iter_chunks(scheme, n_boot, rng, rows):
+        distribution[start : start + chunk.shape[0]] = _evaluate(statistic, chunk)
+        start += chunk.shape[0]
+    finite = distribution[np.isfinite(distribution)]
+
+    jackknife: FloatArray | None = None
+    interval: Interval
+    if checked_method == "bca":
+        jackknife = np.concatenate(
+            [_evaluate(statistic, rows) for rows in _iter_jackknife(scheme, rows)]
+        )
+        interval = _bca(finite, estimate, jackknife[np.isfinite(jackknife)], level)
+    else:
+        interval = _percentile(finite, level)
+
+    return BootstrapResult(
+        estimate=estimate,
+        ci=(interval.low, interval.high),
+        level=level,
+        method=interval.method,
+        distribution=read_only(distribution),
+        standard_error=float(np.std(finite, ddof=1)) if finite.shape[0] > 1 else float("nan"),
+        p_boot=bootstrap_p_value(distribution, null),
+        null=null,
+        n_boot=n_boot,
+        n_degenerate=int(n_boot - finite.shape[0]),
+        scheme=scheme.kind,
+        bias_correction=interval.bias_correction,
+        acceleration=interval.acceleration,
+        jackknife=None if jackknife is None else read_only(jackknife),
+    )
+
+
+def _check_length(n: int, scheme: ResamplingScheme, name: str) -> None:
+    _check_scheme(scheme)
+    if n != scheme.n_units:
+        raise ValueError(f"{name} must have one value per unit of the scheme ({scheme.n_units}), got {n}")
+
+
+def bootstrap_mean(
+    values: ArrayLike,
+    scheme: ResamplingScheme,
+    *,
+    n_boot: int = 10_000,
+    rng: np.random.Generator,
+    method: str = "percentile",
+    level: float = 0.95,
+    null: float = 0.0,
+    chunk_size: int | None = None,
+) -> BootstrapResult:
+    """Bootstrap the mean of per-unit `values` (n,)."""
+    statistic = mean_statistic(values)
+    _check_length(statistic.n_units, scheme, "values")
+    return bootstrap_statistic(
+        statistic, scheme, n_boot=n_boot, rng=rng, method=method, level=level, null=null,
+        chunk_size=chunk_size,
+    )
+
+
+def bootstrap_paired_difference(
+    a: ArrayLike,
+    b: ArrayLike,
+    scheme: ResamplingScheme,
+    *,
+    n_boot: int = 10_000,
+    rng: np.random.Generator,
+    method: str = "percentile",
+    level: float = 0.95,
+    null: float = 0.0,
+    chunk_size: int | None = None,
+) -> BootstrapResult:
+    """Bootstrap the mean paired difference mean(a - b); a, b of shape (n,), paired by unit."""
+    statistic = paired_difference_statistic(a, b)
+    _check_length(statistic.n_units, scheme, "a")
+    return bootstrap_statistic(
+        statistic, scheme, n_boot=n_boot, rng=rng, method=method, level=level, null=null,
+        chunk_size=chunk_size,
+    )
+
+
+def bootstrap_correlation(
+    x: ArrayLike,
+    y: ArrayLike,
+    scheme: ResamplingScheme,
+    *,
+    kind: str = "spearman",
+    n_boot: int = 10_000,
+    rng: np.random.Generator,
+    method: str = "percentile",
+    level: float = 0.95,
+    null: float = 0.0,
+    chunk_size: int | None = None,
+) -> BootstrapResult:
+    """Bootstrap corr(x, y), x and y of shape (n,); kind "spearman" | "pearson"."""
+    statistic = correlation_statistic(x, y, kind=kind)
+    _check_length(statistic.n_units, scheme, "x")
+    return bootstrap_statistic(
+        statistic, scheme, n_boot=n_boot, rng=rng, method=method, level=level, null=null,
+        chunk_size=chunk_size,
+    )
+
+
+def bootstrap_correlation_difference(
+    a: ArrayLike,
+    b: ArrayLike,
+    y: ArrayLike,
+    scheme: ResamplingScheme,
+    *,
+    kind: str = "spearman",
+    n_boot: int = 10_000,
+    rng: np.random.Generator,
+    method: str = "percentile",
+    level: float = 0.95,
+    null: float = 0.0,
+    chunk_size: int | None = None,
+) -> BootstrapResult:
+    """Bootstrap corr(a, y) - corr(b, y) on the same draws; a, b, y of shape (n,).
+
+    This is `beats_baseline`'s contrast: a = the claim's predictions, b =
+    the baseline's, y = the outcome.
+    """
+    statistic = correlation_difference_statistic(a, b, y, kind=kind)
+    _check_length(statistic.n_units, scheme, "y")
+    return bootstrap_statistic(
+        statistic, scheme, n_boot=n_boot, rng=rng, method=method, level=level, null=null,
+        chunk_size=chunk_size,
+    )

@@ -1,0 +1,147 @@
+"""Percentile and BCa confidence intervals from a bootstrap distribution.
+
+Quantiles are numpy's default ("linear", Hyndman-Fan type 7), the same as
+`scipy.stats.bootstrap`, so a shared bootstrap distribution gives the same
+interval as scipy.
+
+BCa (Efron & Tibshirani 1993, 14.3):
+    z0 = Phi^-1((#{theta* < theta_hat} + #{theta* <= theta_hat}) / (2 B))
+    (ties with the estimate count one half, as in scipy),
+    a = sum(d^3) / (6 (sum d^2)^(3/2)), d = mean(theta_(j)) - theta_(j)
+    over the jackknife values theta_(j),
+    alpha_lo = Phi(z0 + (z0 + z_(alpha/2)) / (1 - a (z0 + z_(alpha/2)))),
+    alpha_hi the same with z_(1 - alpha/2),
+    interval = the alpha_lo and alpha_hi quantiles of the distribution.
+Choices where the formula breaks down: when the jackknife values do not
+vary (sum d^2 = 0) the acceleration is taken as 0 (the bias-corrected
+percentile interval); when the estimate lies outside the distribution
+(z0 infinite) BCa is undefined and the interval is (NaN, NaN), as in scipy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy.special import ndtr, ndtri
+
+from .validation import FloatArray, check_probability
+
+IntervalMethod = Literal["percentile", "bca"]
+INTERVAL_METHODS: tuple[str, ...] = ("percentile", "bca")
+
+
+@dataclass(frozen=True)
+class Interval:
+    """A two-sided confidence interval.
+
+    Attributes:
+        low, high: the bounds (NaN when undefined, e.g. no finite draws).
+        level: the confidence level, e.g. 0.95.
+        method: "percentile" | "bca".
+        n_used: number of finite bootstrap values the interval used.
+        bias_correction: BCa's z0 (None for percentile).
+        acceleration: BCa's a (None for percentile).
+    """
+
+    low: float
+    high: float
+    level: float
+    method: IntervalMethod
+    n_used: int
+    bias_correction: float | None = None
+    acceleration: float | None = None
+
+
+def _finite(values: ArrayLike, name: str) -> FloatArray:
+    try:
+        array = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{name} must be an array of real numbers") from error
+    if array.ndim != 1:
+        raise ValueError(f"{name} must be one-dimensional, got shape {array.shape}")
+    return array[np.isfinite(array)]
+
+
+def percentile_interval(distribution: ArrayLike, *, level: float = 0.95) -> Interval:
+    """Percentile interval: the (1 - level)/2 and (1 + level)/2 quantiles.
+
+    Args:
+        distribution: (B,) bootstrap values; NaN entries (degenerate draws)
+            are ignored.
+        level: confidence level in (0, 1).
+    """
+    finite = _finite(distribution, "distribution")
+    level = check_probability(level, "level")
+    return _percentile(finite, level)
+
+
+def _percentile(finite: FloatArray, level: float) -> Interval:
+    if finite.shape[0] == 0:
+        return Interval(np.nan, np.nan, level, "percentile", 0)
+    alpha = (1.0 - level) / 2.0
+    low, high = np.quantile(finite, [alpha, 1.0 - alpha])
+    return Interval(float(low), float(high), level, "percentile", int(finite.shape[0]))
+
+
+def acceleration(jackknife_values: ArrayLike) -> float:
+    """BCa acceleration from leave-one-out values (J,); NaN entries ignored; 0 if constant."""
+    finite = _finite(jackknife_values, "jackknife_values")
+    return _acceleration(finite)
+
+
+def _acceleration(finite: FloatArray) -> float:
+    if finite.shape[0] < 2:
+        return 0.0
+    deviations = finite.mean() - finite
+    squares = float(np.sum(deviations**2))
+    if squares <= 0.0:
+        return 0.0
+    return float(np.sum(deviations**3) / (6.0 * squares**1.5))
+
+
+def bca_interval(
+    distribution: ArrayLike,
+    estimate: float,
+    jackknife_values: ArrayLike,
+    *,
+    level: float = 0.95,
+) -> Interval:
+    """Bias-corrected and accelerated interval (formulas in the module docstring).
+
+    Args:
+        distribution: (B,) bootstrap values; NaN entries ignored.
+        estimate: the statistic at the original data (unit weights).
+        jackknife_values: (J,) leave-one-out values (units, clusters or
+            levels, per the scheme); NaN entries ignored.
+        level: confidence level in (0, 1).
+    """
+    finite = _finite(distribution, "distribution")
+    jackknife = _finite(jackknife_values, "jackknife_values")
+    level = check_probability(level, "level")
+    try:
+        theta = float(estimate)
+    except (TypeError, ValueError) as error:
+        raise ValueError("estimate must be a real number") from error
+    return _bca(finite, theta, jackknife, level)
+
+
+def _bca(finite: FloatArray, estimate: float, jackknife: FloatArray, level: float) -> Interval:
+    n_used = int(finite.shape[0])
+    accel = _acceleration(jackknife)
+    if n_used == 0 or not np.isfinite(estimate):
+        return Interval(np.nan, np.nan, level, "bca", n_used, np.nan, accel)
+    below = np.count_nonzero(finite < estimate) + np.count_nonzero(finite <= estimate)
+    proportion = below / (2.0 * n_used)
+    z0 = float(ndtri(proportion))
+    if not np.isfinite(z0):
+        return Interval(np.nan, np.nan, level, "bca", n_used, z0, accel)
+    z_low = float(ndtri((1.0 - level) / 2.0))
+    bounds = []
+    for z in (z_low, -z_low):
+        shifted = z0 + z
+        bounds.append(float(ndtr(z0 + shifted / (1.0 - accel * shifted))))
+    low, high = np.quantile(finite, bounds)
+    return Interval(float(low), float(high), level, "bca", n_used, z0, accel)

@@ -1,0 +1,283 @@
+"""Bootstrap draws as integer weight matrices over independent units.
+
+A bootstrap draw is a weight vector of shape (n,): unit i enters the
+resample w[i] times. B draws form a (B, n) matrix, produced here in chunks
+of rows so that memory stays bounded for any B.
+
+Every scheme is built from "slots": one draw picks, for each slot, a
+category uniformly at random, and a category's count is how many slots
+picked it. Counting n uniform picks among n categories is exactly a
+multinomial(n, 1/n) draw. Schemes and the row sums of their weights:
+
+- ``iid``: n slots over the n units; w = counts. Row sum: n.
+- ``cluster`` (one key, L levels): L slots over the L levels; a unit's
+  weight is its level's count. Row sum: sum over levels of count x level
+  size, which is n when all clusters have equal size and random otherwise.
+- ``crossed`` (two keys, L1 and L2 levels; Owen's pigeonhole bootstrap):
+  independent multinomials over each key's levels, a[k1] and b[k2]; a unit's
+  weight is a[k1] * b[k2]. Row sum: sum over units of a[k1] * b[k2]; it is
+  L1 * L2 (= n) for a complete grid with one unit per cell, random for an
+  incomplete or replicated one, and may be 0 (then weighted statistics of
+  that draw are NaN).
+- ``stratified`` (one key): a multinomial within each level of the key, so
+  each stratum keeps its size. Row sum: n.
+
+Draw order (why the chunk size never changes the draws): each chunk of b
+draws is one call ``rng.integers(0, high, size=(b, T))`` over the T slots
+of the scheme, consumed row by row. Numpy's bounded integers consume the
+bit stream sequentially, so chunks of any size concatenate to the same
+(B, T) array, and the same seed gives the same weights for every chunk size.
+For ``iid`` this is also exactly the index matrix that
+``scipy.stats.bootstrap(..., paired=True)`` draws from the same seed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .validation import IntArray, as_level_codes, check_choice, check_generator, check_int
+
+SchemeKind = Literal["iid", "cluster", "crossed", "stratified"]
+SCHEME_KINDS: tuple[str, ...] = ("iid", "cluster", "crossed", "stratified")
+MAX_CHUNK_ROWS = 2000
+CHUNK_ELEMENTS = 2_000_000
+_KEY_COUNT = {"iid": 0, "cluster": 1, "crossed": 2, "stratified": 1}
+
+
+@dataclass(frozen=True, eq=False)
+class ResamplingScheme:
+    """A validated bootstrap scheme over n units (build it with `make_scheme`).
+
+    Attributes:
+        kind: "iid" | "cluster" | "crossed" | "stratified".
+        n_units: n, the number of independent units.
+        codes: one array of shape (n,) per key, level codes relabelled 0..L-1
+            in sorted order of the original codes.
+        n_levels: L per key (() for iid).
+        n_jackknife: number of leave-one-out rows used by BCa: n for iid and
+            stratified (units), L for cluster (clusters), L1 + L2 for crossed
+            (each level of either key left out in turn).
+    """
+
+    kind: SchemeKind
+    n_units: int
+    codes: tuple[IntArray, ...]
+    n_levels: tuple[int, ...]
+    n_jackknife: int
+    # Slot layout: the upper bound and category offset of each of the T slots.
+    _slot_high: IntArray | int = field(repr=False)
+    _slot_offset: IntArray | None = field(repr=False)
+    _n_categories: int = field(repr=False)
+    # Stratified: column of `counts` that holds each unit's weight, shape (n,).
+    _unit_column: IntArray | None = field(repr=False)
+    # Jackknife row j drops every unit whose membership code equals j; shape (m, n).
+    _membership: IntArray = field(repr=False)
+
+
+def make_scheme(
+    kind: str, keys: Sequence[ArrayLike] = (), *, n: int | None = None
+) -> ResamplingScheme:
+    """Validate a scheme spec and precompute its slot layout.
+
+    Args:
+        kind: "iid" | "cluster" | "crossed" | "stratified".
+        keys: level codes, one integer array of shape (n,) per key: none for
+            iid, one for cluster and stratified, two for crossed.
+        n: number of units; required for iid, checked against the keys otherwise.
+
+    Returns:
+        A frozen `ResamplingScheme`.
+    """
+    checked_kind = check_choice(kind, "kind", SCHEME_KINDS)
+    if isinstance(keys, str | bytes) or not isinstance(keys, Sequence):
+        raise ValueError("keys must be a sequence of integer code arrays")
+    expected = _KEY_COUNT[checked_kind]
+    if len(keys) != expected:
+        raise ValueError(
+            f"keys must hold {expected} code array(s) for scheme {checked_kind!r}, got {len(keys)}"
+        )
+    n_units = None if n is None else check_int(n, "n", minimum=2)
+    codes: list[IntArray] = []
+    for index, key in enumerate(keys):
+        key_codes = as_level_codes(key, f"keys[{index}]", n=n_units)
+        n_units = key_codes.shape[0]
+        codes.append(key_codes)
+    if n_units is None:
+        raise ValueError("n is required for scheme 'iid'")
+    if n_units < 2:
+        raise ValueError(f"the scheme needs at least 2 units, got {n_units}")
+    n_levels = tuple(int(key_codes.max()) + 1 for key_codes in codes)
+    if checked_kind in ("cluster", "crossed"):
+        for index, levels in enumerate(n_levels):
+            if levels < 2:
+                raise ValueError(
+                    f"keys[{index}] must have at least 2 levels for scheme {checked_kind!r}, "
+                    f"got {levels}"
+                )
+    return _build(checked_kind, n_units, tuple(codes), n_levels)
+
+
+def _build(
+    kind: str, n: int, codes: tuple[IntArray, ...], n_levels: tuple[int, ...]
+) -> ResamplingScheme:
+    slot_high: IntArray | int
+    slot_offset: IntArray | None = None
+    unit_column: IntArray | None = None
+    if kind == "iid":
+        slot_high, n_categories = n, n
+        membership = np.arange(n, dtype=np.int64)[np.newaxis, :]
+    elif kind == "cluster":
+        slot_high, n_categories = n_levels[0], n_levels[0]
+        membership = codes[0][np.newaxis, :]
+    elif kind == "crossed":
+        first, second = n_levels
+        slot_high = np.repeat(np.array([first, second], dtype=np.int64), [first, second])
+        slot_offset = np.repeat(np.array([0, first], dtype=np.int64), [first, second])
+        n_categories = first + second
+        membership = np.stack([codes[0], codes[1] + first])
+    else:  # stratified: slots are the units sorted by stratum
+        order = np.argsort(codes[0], kind="stable")
+        sizes = np.bincount(codes[0], minlength=n_levels[0])
+        starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+        stratum_of_slot = codes[0][order]
+        slot_high = sizes[stratum_of_slot].astype(np.int64)
+        slot_offset = starts[stratum_of_slot].astype(np.int64)
+        n_categories = n
+        unit_column = np.empty(n, dtype=np.int64)
+        unit_column[order] = np.arange(n, dtype=np.int64)
+        membership = np.arange(n, dtype=np.int64)[np.newaxis, :]
+    n_jackknife = int(membership.max()) + 1
+    return ResamplingScheme(
+        kind=kind,  # type: ignore[arg-type]
+        n_units=n,
+        codes=codes,
+        n_levels=n_levels,
+        n_jackknife=n_jackknife,
+        _slot_high=slot_high,
+        _slot_offset=slot_offset,
+        _n_categories=n_categories,
+        _unit_column=unit_column,
+        _membership=membership,
+    )
+
+
+def _draw_chunk(scheme: ResamplingScheme, b: int, rng: np.random.Generator) -> IntArray:
+    """One chunk of b draws, int64 of shape (b, n).
+
+    The array is the transpose of a C-contiguous (n, b) array: the weighted
+    statistics work unit-major and take it without a copy.
+    """
+    high = scheme._slot_high
+    n_slots = high if isinstance(high, int) else high.shape[0]
+    picks = rng.integers(0, high, size=(b, n_slots))
+    if scheme._slot_offset is not None:
+        picks += scheme._slot_offset
+    # count category c of draw r at c * b + r: a (categories, b) layout
+    picks *= b
+    picks += np.arange(b, dtype=np.int64)[:, np.newaxis]
+    n_categories = scheme._n_categories
+    counts = np.bincount(picks.ravel(), minlength=n_categories * b).reshape(n_categories, b)
+    if scheme.kind == "iid":
+        unit_major = counts
+    elif scheme.kind == "cluster":
+        unit_major = np.take(counts, scheme.codes[0], axis=0)
+    elif scheme.kind == "crossed":
+        first = np.take(counts, scheme.codes[0], axis=0)
+        first *= np.take(counts, scheme.codes[1] + scheme.n_levels[0], axis=0)
+        unit_major = first
+    else:
+        assert scheme._unit_column is not None
+        unit_major = np.take(counts, scheme._unit_column, axis=0)
+    return unit_major.T
+
+
+def iter_weight_chunks(
+    scheme: ResamplingScheme,
+    *,
+    n_boot: int,
+    rng: np.random.Generator,
+    chunk_size: int | None = None,
+) -> Iterator[IntArray]:
+    """Yield the B = n_boot bootstrap draws in chunks.
+
+    Args:
+        scheme: from `make_scheme`.
+        n_boot: B, the number of draws.
+        rng: the only source of randomness; advanced by the draws.
+        chunk_size: rows per chunk (memory is O(chunk_size x n)); None for
+            the default of `chunk_rows`.
+
+    Yields:
+        int64 weight chunks of shape (b, n), b <= chunk_size, in draw order;
+        the chunks concatenate to the same (B, n) matrix for any chunk_size.
+    """
+    _check_scheme(scheme)
+    n_boot = check_int(n_boot, "n_boot", minimum=1)
+    check_generator(rng)
+    return _iter_chunks(scheme, n_boot, rng, chunk_rows(chunk_size, scheme.n_units))
+
+
+def _iter_chunks(
+    scheme: ResamplingScheme, n_boot: int, rng: np.random.Generator, chunk_size: int
+) -> Iterator[IntArray]:
+    for start in range(0, n_boot, chunk_size):
+        yield _draw_chunk(scheme, min(chunk_size, n_boot - start), rng)
+
+
+def draw_weights(
+    scheme: ResamplingScheme, *, n_boot: int, rng: np.random.Generator
+) -> IntArray:
+    """All B draws at once, int64 of shape (B, n): a convenience for small B.
+
+    Identical to concatenating `iter_weight_chunks` for the same seed.
+    """
+    return np.concatenate(list(iter_weight_chunks(scheme, n_boot=n_boot, rng=rng)), axis=0)
+
+
+def iter_jackknife_chunks(
+    scheme: ResamplingScheme, *, chunk_size: int | None = None
+) -> Iterator[IntArray]:
+    """Yield the leave-one-out weights that BCa's acceleration uses.
+
+    Row j (of scheme.n_jackknife) is all ones except zeros on the units left
+    out: unit j (iid, stratified), cluster j (cluster), or level j of the
+    first key then level j - L1 of the second key (crossed).
+
+    Yields:
+        int64 chunks of shape (b, n), b <= chunk_size.
+    """
+    _check_scheme(scheme)
+    return _iter_jackknife(scheme, chunk_rows(chunk_size, scheme.n_units))
+
+
+def _iter_jackknife(scheme: ResamplingScheme, chunk_size: int) -> Iterator[IntArray]:
+    membership = scheme._membership
+    for start in range(0, scheme.n_jackknife, chunk_size):
+        rows = np.arange(start, min(start + chunk_size, scheme.n_jackknife), dtype=np.int64)
+        left_out = np.zeros((rows.shape[0], scheme.n_units), dtype=bool)
+        for member in membership:
+            left_out |= member[np.newaxis, :] == rows[:, np.newaxis]
+        yield (~left_out).astype(np.int64)
+
+
+def chunk_rows(chunk_size: int | None, n_units: int) -> int:
+    """Rows per chunk: `chunk_size`, or by default min(2000, max(64, 2e6 // n)).
+
+    The default keeps one float64 chunk near 16 MB while leaving enough
+    rows to vectorise over.
+    """
+    if chunk_size is None:
+        return min(MAX_CHUNK_ROWS, max(64, CHUNK_ELEMENTS // n_units))
+    return check_int(chunk_size, "chunk_size", minimum=1)
+
+
+def _check_scheme(scheme: object) -> None:
+    if not isinstance(scheme, ResamplingScheme):
+        raise ValueError(
+            f"scheme must be a ResamplingScheme from make_scheme, got {type(scheme).__name__}"
+        )

@@ -1,0 +1,171 @@
+"""The ingest fast path must decide exactly as the reference path (pydantic + validate_row)."""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from pydantic import ValidationError
+
+from schemas import BatchRejected, ExperimentSpec, ResultBatch, prepare_batch, validate_batch
+from schemas.experiments import MeasureSpec
+from schemas.results import RowCanonicaliser, _fast
+from tests.utils.factories import PAIRWISE, row
+
+SPEC = ExperimentSpec.model_validate(
+    {**PAIRWISE, "covariates": {**PAIRWISE["covariates"], "source_class": "category"}}
+)
+
+ODD = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(min_value=-3, max_value=3),
+    st.sampled_from([0.0, 0.5, 1.0, 1.5, -0.1, 1e308, 2**70]),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from(["", "x", "panda", 'q"uote', "back\\slash", "ü", "a" * 257, "Bad Name"]),
+    st.just([1]),
+    st.just({"a": 1}),
+)
+
+
+def reference(body: str) -> tuple[Any, ...] | None:
+    try:
+        batch = ResultBatch.model_validate_json(body)
+    except ValidationError:
+        return None
+    canonical, errors = validate_batch(SPEC, batch.rows)
+    return None if errors else tuple(canonical)
+
+
+def _mutations() -> st.SearchStrategy[dict[str, Any]]:
+    paths = st.sampled_from(
+        [
+            ("unit", "source"),
+            ("unit", "target"),
+            ("unit", "extra"),
+            ("replicate",),
+            ("measures", "success_transfer"),
+            ("measures", "n_eval"),
+            ("measures", "transfer_gain"),
+            ("measures", "other"),
+            ("covariates", "distance"),
+            ("covariates", "class_match"),
+            ("covariates", "source_class"),
+            ("producer", "name"),
+            ("producer", "run_id"),
+            ("producer",),
+            ("covariates",),
+            ("weird",),
+        ]
+    )
+    return st.lists(st.tuples(paths, ODD, st.booleans()), max_size=3).map(_apply)
+
+
+def _apply(changes: list[tuple[tuple[str, ...], Any, bool]]) -> dict[str, Any]:
+    out = row()
+    out["covariates"]["source_class"] = "arm"
+    for path, value, delete in changes:
+        node = out
+        for key in path[:-1]:
+            if not isinstance(node.get(key), dict):
+                node[key] = {}
+            node = node[key]
+        if delete:
+            node.pop(path[-1], None)
+        else:
+            node[path[-1]] = value
+    return out
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.lists(_mutations(), min_size=1, max_size=3))
+def test_fast_path_agrees_with_the_reference(rows: list[dict[str, Any]]) -> None:
+    body = json.dumps({"rows": rows})
+    expected = reference(body)
+    fast = _fast(SPEC, json.loads(body))
+    if fast is not None:
+        assert expected is not None, f"fast path accepted what the reference refuses: {body}"
+        assert tuple(fast.rows) == expected
+    try:
+        prepared = prepare_batch(SPEC, body)
+    except BatchRejected:
+        # refused: either invalid, or only covariates disagree across replicates
+        if expected is not None:
+            assert len({r.unit_key for r in expected}) < len(expected)
+        return
+    assert expected is not None and tuple(prepared.rows) == expected
+
+
+def test_valid_rows_take_the_fast_path() -> None:
+    rows = [row(), row(seed=1), row("a", "b", "s1")]
+    for r in rows:
+        r["covariates"]["source_class"] = "arm"
+    assert _fast(SPEC, {"rows": rows}) is not None
+    assert RowCanonicaliser(SPEC).one({**rows[0], "replicate": True}) is None
+
+
+def test_measure_spec_is_strict() -> None:
+    assert MeasureSpec(type="real").trials is None
+
+
+SINGLE_VALUES = [
+    None,
+    True,
+    False,
+    -1,
+    0,
+    1,
+    3,
+    0.0,
+    0.5,
+    1.0,
+    1.5,
+    -0.1,
+    1e308,
+    2**70,
+    float("nan"),
+    float("inf"),
+    "",
+    "x",
+    "panda",
+    'q"uote',
+    "back\\slash",
+    "ü",
+    "a" * 256,
+    "a" * 257,
+    "Bad Name",
+    [1],
+    {"a": 1},
+]
+SINGLE_PATHS = [
+    ("unit", "source"),
+    ("unit", "extra"),
+    ("replicate",),
+    ("measures", "success_transfer"),
+    ("measures", "n_eval"),
+    ("measures", "transfer_gain"),
+    ("measures", "other"),
+    ("covariates", "distance"),
+    ("covariates", "class_match"),
+    ("covariates", "source_class"),
+    ("producer", "name"),
+    ("producer", "version"),
+    ("producer", "run_id"),
+    ("producer",),
+    ("covariates",),
+    ("weird",),
+]
+
+
+def test_every_single_change_is_decided_as_the_reference_decides() -> None:
+    for path in SINGLE_PATHS:
+        for value in SINGLE_VALUES:
+            for delete in (False, True):
+                body = json.dumps({"rows": [_apply([(path, value, delete)])]})
+                expected = reference(body)
+                fast = _fast(SPEC, json.loads(body))
+                if fast is not None:
+                    assert expected is not None, body
+                    assert tuple(fast.rows) == expected, body

@@ -1,0 +1,119 @@
+"""Many writers at once on SQLite, and a server killed with SIGKILL mid-ingest."""
+
+from __future__ import annotations
+
+import multiprocessing
+import threading
+import time
+from pathlib import Path
+
+import httpx
+import pytest
+from sqlalchemy import create_engine, func, select
+
+from gate_service.db.engine import Database
+from gate_service.db.models import IngestBatchRow, ResultRecord
+from tests.conftest import start_server
+from tests.utils.factories import PAIRWISE
+from tests.utils.load import batch_rows, post_many
+
+EXP = PAIRWISE["name"]
+
+
+@pytest.mark.slow
+def test_eight_processes_posting_at_once_store_exactly_80000_rows(
+    sqlite_url: str, tmp_path: Path
+) -> None:
+    from gate_service.db.migrate import upgrade
+
+    database = Database(sqlite_url)
+    upgrade(database.engine)
+    server = start_server(sqlite_url, tmp_path / "server.log")
+    try:
+        httpx.post(f"{server.url}/experiments", json=PAIRWISE).raise_for_status()
+        start_at = time.time() + 2.0
+        context = multiprocessing.get_context("spawn")
+        with context.Pool(8) as pool:
+            jobs = [
+                pool.apply_async(post_many, (server.url, EXP, f"w{w}-", 10_000, 1_000, start_at))
+                for w in range(8)
+            ]
+            reports = [job.get(timeout=600) for job in jobs]
+        errors = [e for r in reports for e in r["errors"]]
+        assert errors == []
+        assert sum(r["inserted"] for r in reports) == 80_000
+        with database.session() as session:
+            assert session.scalar(select(func.count()).select_from(ResultRecord)) == 80_000
+        assert "database is locked" not in (tmp_path / "server.log").read_text()
+    finally:
+        server.stop()
+        database.dispose()
+
+
+@pytest.mark.slow
+def test_sigkill_mid_ingest_leaves_no_partial_batch_and_keeps_acknowledged_ones(
+    database: Database, tmp_path: Path
+) -> None:
+    url = database.url
+    log = tmp_path / "server.log"
+    server = start_server(url, log)
+    httpx.post(f"{server.url}/experiments", json=PAIRWISE).raise_for_status()
+    acknowledged: list[str] = []
+    sent: list[str] = []
+    stop = threading.Event()
+
+    def writer(worker: int) -> None:
+        with httpx.Client(base_url=server.url, timeout=30) as client:
+            for n in range(10_000):
+                if stop.is_set():
+                    return
+                run_id = f"k{worker}-{n}"
+                sent.append(run_id)
+                try:
+                    answer = client.post(
+                        f"/experiments/{EXP}/results",
+                        json={"rows": batch_rows(f"{run_id}-", 0, 2_000, run_id)},
+                    )
+                except httpx.TransportError:
+                    return
+                if answer.status_code == 200:
+                    acknowledged.append(run_id)
+
+    threads = [threading.Thread(target=writer, args=(w,)) for w in range(3)]
+    for thread in threads:
+        thread.start()
+    while len(acknowledged) < 6:
+        time.sleep(0.01)
+    server.kill()  # SIGKILL while the other writers' batches are in flight
+    stop.set()
+    for thread in threads:
+        thread.join(timeout=60)
+
+    restarted = start_server(url, log)
+    try:
+        engine = create_engine(url)
+        with engine.connect() as conn:
+            per_batch = dict(
+                conn.execute(
+                    select(IngestBatchRow.run_id, func.count(ResultRecord.id))
+                    .join(ResultRecord, ResultRecord.batch_id == IngestBatchRow.id)
+                    .group_by(IngestBatchRow.run_id)
+                ).all()
+            )
+            total = conn.scalar(select(func.count()).select_from(ResultRecord))
+        engine.dispose()
+        assert set(acknowledged) <= set(per_batch), "an acknowledged batch was lost"
+        assert all(count == 2_000 for count in per_batch.values()), "a partial batch survived"
+        assert total == 2_000 * len(per_batch)
+        assert len(sent) > len(acknowledged)  # something really was in flight
+        # and the restarted server accepts the lost batches when the producer retries
+        missing = [r for r in sent if r not in per_batch][:2]
+        for run_id in missing:
+            answer = httpx.post(
+                f"{restarted.url}/experiments/{EXP}/results",
+                json={"rows": batch_rows(f"{run_id}-", 0, 2_000, run_id)},
+                timeout=30,
+            )
+            assert answer.json() == {"inserted": 2_000, "duplicates": 0}
+    finally:
+        restarted.stop()
