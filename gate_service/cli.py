@@ -5,12 +5,13 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 from sqlalchemy.exc import SQLAlchemyError
 
 from . import __version__
+from .cli_client import ClientCommandError
 from .errors import GateError
 from .settings import get_settings
 
@@ -123,13 +124,10 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--data", default=None, help="a folder of committed result CSVs")
     demo.set_defaults(handler=_demo)
 
-    for extra in _EXTRA_COMMANDS:
-        extra(sub)
+    from .cli_client import register_commands
+
+    register_commands(sub)
     return parser
-
-
-#: Later parts of the CLI (produce, import, check) register their subparsers here.
-_EXTRA_COMMANDS: list[Callable[[argparse._SubParsersAction[argparse.ArgumentParser]], None]] = []
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -137,6 +135,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         status: int = args.handler(args)
         return status
+    except ClientCommandError as exc:
+        print(f"gate: error: {exc}", file=sys.stderr)
+        return EXIT_ERROR
     except CliError as exc:
         print(f"gate: error: {exc}", file=sys.stderr)
         return exc.status

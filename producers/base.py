@@ -42,7 +42,9 @@ class Producer(Protocol):
 
     def experiments(self) -> Sequence[ExperimentSpec]: ...
 
-    def entities(self) -> Sequence[Entity]: ...
+    def entities(self, plan: str) -> Sequence[Entity]:
+        """The entities the plan's units name (a plan may use only some bodies)."""
+        ...
 
     def plans(self) -> Sequence[str]:
         """Names of the plans ``work`` accepts."""

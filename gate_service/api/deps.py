@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Iterator
-from typing import Annotated
+from typing import Annotated, Any
 
 from fastapi import Depends, Header, HTTPException, Request
 from sqlalchemy.orm import Session
@@ -28,7 +28,7 @@ def get_session(database: Annotated[Database, Depends(get_database)]) -> Iterato
 SessionDep = Annotated[Session, Depends(get_session)]
 
 
-def require(role: tokens.Role) -> object:
+def require(role: tokens.Role) -> Any:
     """A dependency that admits a request when its bearer token has at least ``role``.
 
     While no token exists the service is in open mode, and the CLI has bound it to

@@ -27,7 +27,7 @@ def _digest(token: str) -> str:
 def create(session: Session, role: str, name: str = "") -> str:
     """Store a new token of ``role`` and return it; only its digest is kept."""
     if role not in ROLE_RANK:
-        raise Invalid(f"role: must be one of {sorted(ROLE_RANK, key=ROLE_RANK.get)}, got {role!r}")
+        raise Invalid(f"role: must be one of {list(ROLE_RANK)}, got {role!r}")
     token = TOKEN_PREFIX + secrets.token_urlsafe(32)
     begin_write(session)
     session.add(ApiTokenRow(token_hash=_digest(token), role=role, name=name, created_at=utcnow()))

@@ -18,8 +18,18 @@ from .bootstrap import (
     bootstrap_paired_difference,
     bootstrap_statistic,
 )
+from .homogeneity import HomogeneityResult, homogeneity_test, proportion_homogeneity_test
 from .intervals import Interval, IntervalMethod, acceleration, bca_interval, percentile_interval
+from .overdispersion import GroupDispersion, OverdispersionResult, overdispersion_test
+from .power import PowerResult, minimum_detectable_correlation, minimum_detectable_mean_difference
 from .ranks import TieStructure, WeightedMidranks, tie_structure, weighted_midranks
+from .significance import PairedTResult, SignFlipResult, paired_t_test, sign_flip_test
+from .variance import (
+    AnovaResult,
+    VarianceDecomposition,
+    one_way_anova,
+    two_way_variance_decomposition,
+)
 from .weighted import (
     CorrelationKind,
     CorrelationStatistic,
@@ -44,15 +54,23 @@ from .weights import (
 )
 
 __all__ = [
+    "AnovaResult",
     "BootstrapResult",
     "CorrelationKind",
     "CorrelationStatistic",
+    "GroupDispersion",
+    "HomogeneityResult",
     "Interval",
     "IntervalMethod",
     "MeanStatistic",
+    "OverdispersionResult",
+    "PairedTResult",
+    "PowerResult",
     "ResamplingScheme",
     "SchemeKind",
+    "SignFlipResult",
     "TieStructure",
+    "VarianceDecomposition",
     "WeightStatistic",
     "WeightedMidranks",
     "WeightedValues",
@@ -68,13 +86,22 @@ __all__ = [
     "correlation_difference_statistic",
     "correlation_statistic",
     "draw_weights",
+    "homogeneity_test",
     "iter_jackknife_chunks",
     "iter_weight_chunks",
     "make_scheme",
     "mean_statistic",
+    "minimum_detectable_correlation",
+    "minimum_detectable_mean_difference",
+    "one_way_anova",
+    "overdispersion_test",
     "paired_difference_statistic",
+    "paired_t_test",
     "percentile_interval",
+    "proportion_homogeneity_test",
+    "sign_flip_test",
     "tie_structure",
+    "two_way_variance_decomposition",
     "weighted_mean",
     "weighted_midranks",
     "weighted_pearson",

@@ -154,9 +154,7 @@ def bootstrap_statistic(
     rows = chunk_rows(chunk_size, scheme.n_units)
     n_units = getattr(statistic, "n_units", scheme.n_units)
     if n_units != scheme.n_units:
-        raise ValueError(
-            f"statistic is over {n_units} units but scheme is over {scheme.n_units}"
-        )
+        raise ValueError(f"statistic is over {n_units} units but scheme is over {scheme.n_units}")
 
     estimate = float(_evaluate(statistic, np.ones((1, scheme.n_units)))[0])
     distribution = np.empty(n_boot, dtype=np.float64)
@@ -197,7 +195,9 @@ def bootstrap_statistic(
 def _check_length(n: int, scheme: ResamplingScheme, name: str) -> None:
     _check_scheme(scheme)
     if n != scheme.n_units:
-        raise ValueError(f"{name} must have one value per unit of the scheme ({scheme.n_units}), got {n}")
+        raise ValueError(
+            f"{name} must have one value per unit of the scheme ({scheme.n_units}), got {n}"
+        )
 
 
 def bootstrap_mean(
@@ -215,7 +215,13 @@ def bootstrap_mean(
     statistic = mean_statistic(values)
     _check_length(statistic.n_units, scheme, "values")
     return bootstrap_statistic(
-        statistic, scheme, n_boot=n_boot, rng=rng, method=method, level=level, null=null,
+        statistic,
+        scheme,
+        n_boot=n_boot,
+        rng=rng,
+        method=method,
+        level=level,
+        null=null,
         chunk_size=chunk_size,
     )
 
@@ -236,7 +242,13 @@ def bootstrap_paired_difference(
     statistic = paired_difference_statistic(a, b)
     _check_length(statistic.n_units, scheme, "a")
     return bootstrap_statistic(
-        statistic, scheme, n_boot=n_boot, rng=rng, method=method, level=level, null=null,
+        statistic,
+        scheme,
+        n_boot=n_boot,
+        rng=rng,
+        method=method,
+        level=level,
+        null=null,
         chunk_size=chunk_size,
     )
 
@@ -258,7 +270,13 @@ def bootstrap_correlation(
     statistic = correlation_statistic(x, y, kind=kind)
     _check_length(statistic.n_units, scheme, "x")
     return bootstrap_statistic(
-        statistic, scheme, n_boot=n_boot, rng=rng, method=method, level=level, null=null,
+        statistic,
+        scheme,
+        n_boot=n_boot,
+        rng=rng,
+        method=method,
+        level=level,
+        null=null,
         chunk_size=chunk_size,
     )
 
@@ -285,6 +303,12 @@ def bootstrap_correlation_difference(
     statistic = correlation_difference_statistic(a, b, y, kind=kind)
     _check_length(statistic.n_units, scheme, "y")
     return bootstrap_statistic(
-        statistic, scheme, n_boot=n_boot, rng=rng, method=method, level=level, null=null,
+        statistic,
+        scheme,
+        n_boot=n_boot,
+        rng=rng,
+        method=method,
+        level=level,
+        null=null,
         chunk_size=chunk_size,
     )

@@ -118,9 +118,7 @@ def cumulative_rows(matrix: FloatArray) -> FloatArray:
     return result
 
 
-def doubled_centred_group_ranks(
-    group_totals: FloatArray, total: FloatArray
-) -> FloatArray:
+def doubled_centred_group_ranks(group_totals: FloatArray, total: FloatArray) -> FloatArray:
     """2 (rank - (N + 1)/2) per tie group: (G, b) group weights, (b,) N -> (G, b).
 
     With C the cumulative weight through a group and t its weight, the

@@ -107,9 +107,7 @@ def _all_pattern_sums(values: FloatArray) -> FloatArray:
     return sums
 
 
-def _count_extreme(
-    totals: FloatArray, observed: float, alternative: str, tolerance: float
-) -> int:
+def _count_extreme(totals: FloatArray, observed: float, alternative: str, tolerance: float) -> int:
     if alternative == "greater":
         return int(np.count_nonzero(totals >= observed - tolerance))
     if alternative == "less":

@@ -30,6 +30,8 @@ def as_float_vector(
         raise ValueError(f"{name} must be one-dimensional, got shape {array.shape}")
     if n is not None and array.shape[0] != n:
         raise ValueError(f"{name} must have length {n}, got {array.shape[0]}")
+    if array.shape[0] == 0:
+        raise ValueError(f"{name} must not be empty")
     if array.shape[0] < min_size:
         raise ValueError(f"{name} must have at least {min_size} values, got {array.shape[0]}")
     if not np.all(np.isfinite(array)):
@@ -42,12 +44,12 @@ def as_level_codes(value: ArrayLike, name: str, *, n: int | None = None) -> IntA
     array = np.asarray(value)
     if array.ndim != 1:
         raise ValueError(f"{name} must be one-dimensional, got shape {array.shape}")
+    if array.shape[0] == 0:
+        raise ValueError(f"{name} must not be empty")
     if array.dtype.kind not in "iub":
         raise ValueError(f"{name} must be integer level codes, got dtype {array.dtype}")
     if n is not None and array.shape[0] != n:
         raise ValueError(f"{name} must have length {n}, got {array.shape[0]}")
-    if array.shape[0] == 0:
-        raise ValueError(f"{name} must not be empty")
     _, codes = np.unique(array, return_inverse=True)
     return codes.astype(np.int64).reshape(-1)
 
@@ -68,6 +70,21 @@ def as_group_labels(value: ArrayLike, name: str, *, n: int) -> tuple[IntArray, t
     return codes.astype(np.int64).reshape(-1), tuple(
         label.item() if isinstance(label, np.generic) else label for label in labels
     )
+
+
+def as_trials(trials: ArrayLike | float, n: int) -> FloatArray:
+    """Trials per unit, (n,) positive, from an array of shape (n,) or one common number."""
+    if np.ndim(trials) == 0:
+        try:
+            common = float(trials)  # type: ignore[arg-type]
+        except (TypeError, ValueError) as error:
+            raise ValueError("trials must be a positive number or an array of them") from error
+        m = as_float_vector(np.full(n, common), "trials")
+    else:
+        m = as_float_vector(trials, "trials", n=n)
+    if np.any(m <= 0):
+        raise ValueError("trials must be positive")
+    return m
 
 
 def as_weight_matrix(value: ArrayLike, name: str, *, n: int) -> FloatArray:

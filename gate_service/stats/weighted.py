@@ -146,7 +146,6 @@ class CorrelationStatistic:
         ]
 
 
-
 def _correlations(
     predictors: tuple[FloatArray, ...], outcome: FloatArray, kind: str
 ) -> CorrelationStatistic:
@@ -220,7 +219,9 @@ def weighted_mean(values: ArrayLike, weights: ArrayLike) -> WeightedValues:
     return _result(_mean(vector, np.ascontiguousarray(matrix.T)))
 
 
-def _weighted_correlation(x: ArrayLike, y: ArrayLike, weights: ArrayLike, kind: str) -> WeightedValues:
+def _weighted_correlation(
+    x: ArrayLike, y: ArrayLike, weights: ArrayLike, kind: str
+) -> WeightedValues:
     first = as_float_vector(x, "x", min_size=2)
     second = as_float_vector(y, "y", n=first.shape[0])
     matrix = as_weight_matrix(weights, "weights", n=first.shape[0])

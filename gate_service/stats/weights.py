@@ -229,9 +229,7 @@ def _iter_chunks(
         yield _draw_chunk(scheme, min(chunk_size, n_boot - start), rng)
 
 
-def draw_weights(
-    scheme: ResamplingScheme, *, n_boot: int, rng: np.random.Generator
-) -> IntArray:
+def draw_weights(scheme: ResamplingScheme, *, n_boot: int, rng: np.random.Generator) -> IntArray:
     """All B draws at once, int64 of shape (B, n): a convenience for small B.
 
     Identical to concatenating `iter_weight_chunks` for the same seed.

@@ -1,0 +1,169 @@
+"""The producer runner against a real server: posting, resume, and clear failures."""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import httpx
+import pytest
+
+from producers.client import GateClient, ServiceRefused
+from producers.runner import run_producer
+from producers.synthetic import DIVERSITY, PAIRWISE, SAMEBODY, SyntheticProducer
+from tests.conftest import REPO, LiveServer
+
+
+def counts(url: str, experiment: str) -> tuple[int, int]:
+    table = httpx.get(f"{url}/experiments/{experiment}/units", timeout=30).json()
+    return table["n_units"], table["n_rows"]
+
+
+def test_smoke_plan_posts_exactly_the_planned_units(live_server: LiveServer) -> None:
+    with GateClient(live_server.url) as client:
+        summary = run_producer("synthetic", "smoke", client, workers=2, progress=False)
+    items = SyntheticProducer().work("smoke")
+    assert summary.items_total == summary.items_run == len(items) == 114
+    assert summary.rows_posted == summary.inserted == 114 and summary.duplicates == 0
+    assert counts(live_server.url, PAIRWISE) == (30, 60)  # 6 x 5 pairs, 2 seeds
+    assert counts(live_server.url, DIVERSITY) == (12, 24)
+    assert counts(live_server.url, SAMEBODY) == (6, 6)
+    bodies = httpx.get(f"{live_server.url}/entities/synthetic_body").json()
+    assert len(bodies) == 6 and {b["attributes"]["class"] for b in bodies} == {
+        "arm",
+        "quadruped",
+        "humanoid",
+    }
+    rows = httpx.get(f"{live_server.url}/experiments/{SAMEBODY}/results").json()["rows"]
+    assert {r["producer"]["run_id"] for r in rows} == {summary.run_id}
+
+    with GateClient(live_server.url) as client:
+        again = run_producer("synthetic", "smoke", client, workers=2, progress=False)
+    assert (again.items_run, again.items_skipped, again.rows_posted) == (0, 114, 0)
+
+
+def test_rows_are_deterministic_given_the_item(tmp_path: Path) -> None:
+    producer = SyntheticProducer()
+    items = producer.work("smoke")
+    first = [producer.run(item) for item in items[::7]]
+    second = [SyntheticProducer().run(item) for item in items[::7]]
+    assert first == second
+
+
+def test_progress_bar_reports_an_eta(live_server: LiveServer) -> None:
+    stream = io.StringIO()
+    with GateClient(live_server.url) as client:
+        run_producer("synthetic", "smoke", client, workers=0, stream=stream)
+    assert "114/114 items" in stream.getvalue() and "ETA" in stream.getvalue()
+
+
+def _produce(url: str, *extra: str, timeout: int = 300) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "gate_service.cli", "produce", "synthetic", "--url", url, *extra],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        cwd=REPO,
+        env=dict(os.environ),
+    )
+
+
+@pytest.mark.slow
+def test_a_killed_run_resumes_with_no_duplicate_and_no_missing_unit(
+    live_server: LiveServer,
+) -> None:
+    command = [
+        sys.executable,
+        "-m",
+        "gate_service.cli",
+        "produce",
+        "synthetic",
+        "--plan",
+        "null",
+        "--url",
+        live_server.url,
+        "--workers",
+        "1",
+        "--batch-rows",
+        "2",
+        "--quiet",
+    ]
+    process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    stored = 0
+    while time.monotonic() < deadline and stored < 50:
+        try:
+            stored = counts(live_server.url, PAIRWISE)[1]
+        except (httpx.HTTPError, KeyError):
+            stored = 0
+        time.sleep(0.02)
+    process.send_signal(signal.SIGKILL)
+    process.wait(timeout=30)
+    expected = 29 * 28
+    partial = counts(live_server.url, PAIRWISE)[1]
+    assert 0 < partial < expected, "the run was not killed halfway"
+
+    resumed = _produce(live_server.url, "--plan", "null", "--workers", "2", "--quiet")
+    assert resumed.returncode == 0, resumed.stderr
+    assert "skipped (already stored)" in resumed.stdout and "0 duplicates" in resumed.stdout
+    assert counts(live_server.url, PAIRWISE) == (expected, expected)
+    keys = httpx.get(f"{live_server.url}/experiments/{PAIRWISE}/keys").json()["keys"]
+    pairs = {(k["unit"]["source"], k["unit"]["target"]) for k in keys}
+    assert len(keys) == len(pairs) == expected
+
+
+def test_unreachable_service_is_one_line_and_nonzero() -> None:
+    done = _produce("http://127.0.0.1:9", "--plan", "smoke", "--retries", "1", timeout=60)
+    assert done.returncode == 2
+    assert done.stderr.count("\n") == 1 and "cannot reach http://127.0.0.1:9" in done.stderr
+    assert "gave up after 2 attempts" in done.stderr
+
+
+def test_unknown_producer_and_plan(live_server: LiveServer) -> None:
+    unknown = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "gate_service.cli",
+            "produce",
+            "nope",
+            "--plan",
+            "smoke",
+            "--url",
+            live_server.url,
+        ],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+    )
+    assert unknown.returncode == 2 and "no producer named 'nope'" in unknown.stderr
+    plan = _produce(live_server.url, "--plan", "nosuchplan")
+    assert plan.returncode == 2 and "plan 'nosuchplan'" in plan.stderr
+
+
+def test_a_service_refusing_the_rows_ends_the_run(live_server: LiveServer, tmp_path: Path) -> None:
+    spec = SyntheticProducer().experiments()[0].model_dump(mode="json")
+    spec["description"] = "someone else's experiment under this name"
+    httpx.post(f"{live_server.url}/experiments", json=spec).raise_for_status()
+    done = _produce(live_server.url, "--plan", "smoke")
+    assert done.returncode == 2 and done.stderr.count("\n") == 1
+    assert "refused it (409)" in done.stderr
+    with GateClient(live_server.url) as client, pytest.raises(ServiceRefused):
+        run_producer("synthetic", "smoke", client, progress=False)
+
+
+def test_plan_file(live_server: LiveServer, tmp_path: Path) -> None:
+    plan = tmp_path / "tiny.json"
+    plan.write_text(
+        json.dumps({"pairwise": {"n_bodies": 3, "seeds": 1}, "diversity": None, "samebody": None})
+    )
+    done = _produce(live_server.url, "--plan", str(plan), "--quiet")
+    assert done.returncode == 0, done.stderr
+    assert "6 items run" in done.stdout
+    assert counts(live_server.url, PAIRWISE) == (6, 6)
