@@ -148,3 +148,7 @@ def register_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) 
     i.add_argument("--batch-rows", type=int, default=5000)
     add_connection_args(i)
     i.set_defaults(handler=import_csv)
+
+    from .check import register_command
+
+    register_command(sub)

@@ -10,7 +10,7 @@ from ..db.engine import Database
 from ..errors import GateError
 from ..settings import Settings, get_settings
 from .limits import BodyLimitMiddleware
-from .routes import entities, experiments, health, results
+from .routes import claims, entities, experiments, health, results
 
 
 async def _gate_error(_request: Request, exc: Exception) -> JSONResponse:
@@ -32,6 +32,6 @@ def create_app(settings: Settings | None = None, database: Database | None = Non
     app.state.settings = settings
     app.add_exception_handler(GateError, _gate_error)
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
-    for module in (health, experiments, entities, results):
+    for module in (health, experiments, entities, results, claims):
         app.include_router(module.router)
     return app

@@ -26,6 +26,7 @@ def get_session(database: Annotated[Database, Depends(get_database)]) -> Iterato
 
 
 SessionDep = Annotated[Session, Depends(get_session)]
+DatabaseDep = Annotated[Database, Depends(get_database)]
 
 
 def require(role: tokens.Role) -> Any:
