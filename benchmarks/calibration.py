@@ -1,0 +1,141 @@
+"""Calibration of the gate's rules on simulated data (a study, not a test).
+
+    python benchmarks/calibration.py [--datasets 500] [--n-boot 1000] [--seed 0]
+
+For each setting, ``--datasets`` independent datasets are simulated and scored the way
+the gate scores a claim; printed is the rate at which a 95% interval excludes the
+null (false passes under a null; misses under a planted effect), with its exact
+(Clopper–Pearson) binomial 95% CI.
+
+(a) crossed pairwise null: 29 bodies, all 812 ordered pairs; x = source + target
+    effects + noise (like morphology distance), y = independent source + target
+    effects + pair noise. Association Spearman(x, y) with an iid bootstrap over pairs
+    vs the crossed (pigeonhole) bootstrap over sources and targets.
+(b) pseudo-replicated seeds: 40 units x 3 seeds, y = unit effect + small seed noise,
+    x a unit-level covariate, no association. Seeds counted as units (n = 120) vs
+    seeds collapsed to units first (n = 40), iid bootstrap.
+(c) coverage under a planted effect: a paired contrast (n = 10, mean difference 0.05,
+    sd 0.03) and a correlation (n = 50 bivariate normal units, rho = 0.4, population
+    Spearman 6/pi·asin(rho/2)), percentile and BCa intervals.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+from scipy.stats import binomtest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from gate_service.stats import (  # noqa: E402
+    bootstrap_correlation,
+    bootstrap_mean,
+    make_scheme,
+)
+
+
+def crossed_null(rng: np.random.Generator, bodies: int = 29) -> tuple[np.ndarray, ...]:
+    source, target = np.array(
+        [(s, t) for s in range(bodies) for t in range(bodies) if s != t]
+    ).T
+    u, v = rng.normal(0, 1, bodies), rng.normal(0, 1, bodies)
+    a, b = rng.normal(0, 1, bodies), rng.normal(0, 1, bodies)
+    x = u[source] + v[target] + rng.normal(0, 0.5, source.size)
+    y = a[source] + b[target] + rng.normal(0, 1, source.size)
+    return x, y, source, target
+
+
+def seeds_null(rng: np.random.Generator, units: int = 40, seeds: int = 3) -> tuple[np.ndarray, ...]:
+    x = rng.normal(0, 1, units)
+    effect = rng.normal(0, 1, units)
+    y = effect[:, None] + rng.normal(0, 0.1, (units, seeds))
+    return np.repeat(x, seeds), y.ravel(), x, y.mean(axis=1)
+
+
+def excludes(ci: tuple[float, float], value: float) -> bool:
+    return not ci[0] <= value <= ci[1]
+
+
+def rate(hits: int, n: int) -> str:
+    ci = binomtest(hits, n).proportion_ci(method="exact")
+    return f"{hits / n:6.3f}  [{ci.low:.3f}, {ci.high:.3f}]"
+
+
+def study(name: str, n: int, trial: Callable[[np.random.Generator], bool], seed: int) -> str:
+    rng = np.random.default_rng(seed)
+    started = time.perf_counter()
+    hits = sum(trial(rng) for _ in range(n))
+    return f"| {name} | {n} | {rate(hits, n)} | {time.perf_counter() - started:.0f} s |"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--datasets", type=int, default=500)
+    parser.add_argument("--n-boot", type=int, default=1000)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    b, n = args.n_boot, args.datasets
+
+    def crossed(kind: str) -> Callable[[np.random.Generator], bool]:
+        def trial(rng: np.random.Generator) -> bool:
+            x, y, source, target = crossed_null(rng)
+            scheme = (
+                make_scheme("iid", n=x.size) if kind == "iid"
+                else make_scheme("crossed", [source, target])
+            )
+            result = bootstrap_correlation(x, y, scheme, n_boot=b, rng=rng)
+            return excludes(result.ci, 0.0)
+        return trial
+
+    def seeds(collapsed: bool) -> Callable[[np.random.Generator], bool]:
+        def trial(rng: np.random.Generator) -> bool:
+            x_rows, y_rows, x_units, y_units = seeds_null(rng)
+            x, y = (x_units, y_units) if collapsed else (x_rows, y_rows)
+            result = bootstrap_correlation(x, y, make_scheme("iid", n=x.size), n_boot=b, rng=rng)
+            return excludes(result.ci, 0.0)
+        return trial
+
+    def contrast_miss(method: str) -> Callable[[np.random.Generator], bool]:
+        def trial(rng: np.random.Generator) -> bool:
+            d = rng.normal(0.05, 0.03, 10)
+            result = bootstrap_mean(d, make_scheme("iid", n=10), n_boot=b, rng=rng, method=method)
+            return excludes(result.ci, 0.05)
+        return trial
+
+    rho = 0.4
+    spearman_true = 6 / math.pi * math.asin(rho / 2)
+
+    def correlation_miss(method: str) -> Callable[[np.random.Generator], bool]:
+        def trial(rng: np.random.Generator) -> bool:
+            z = rng.multivariate_normal([0, 0], [[1, rho], [rho, 1]], size=50)
+            result = bootstrap_correlation(
+                z[:, 0], z[:, 1], make_scheme("iid", n=50), n_boot=b, rng=rng, method=method
+            )
+            return excludes(result.ci, spearman_true)
+        return trial
+
+    print(f"datasets per setting: {n}; bootstrap draws per interval: {b}; seed {args.seed}")
+    print("| setting | datasets | rate the 95% CI excludes the truth [95% CI] | time |")
+    print("|---|---|---|---|")
+    rows = [
+        ("(a) crossed null, iid bootstrap over 812 pairs: false passes", crossed("iid")),
+        ("(a) crossed null, crossed bootstrap (source x target): false passes", crossed("crossed")),
+        ("(b) seeds counted as units (n = 120): false passes", seeds(False)),
+        ("(b) seeds collapsed to units (n = 40): false passes", seeds(True)),
+        ("(c) paired contrast n = 10, percentile: misses (1 - coverage)", contrast_miss("percentile")),
+        ("(c) paired contrast n = 10, BCa: misses", contrast_miss("bca")),
+        ("(c) Spearman n = 50, percentile: misses", correlation_miss("percentile")),
+        ("(c) Spearman n = 50, BCa: misses", correlation_miss("bca")),
+    ]
+    for index, (name, trial) in enumerate(rows):
+        print(study(name, n, trial, args.seed + index), flush=True)
+
+
+if __name__ == "__main__":
+    main()
