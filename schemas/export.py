@@ -5,14 +5,14 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from pydantic import TypeAdapter
+from pydantic import BaseModel, TypeAdapter
 
 from . import ClaimSpec, Entity, ExperimentSpec, ResultBatch, ResultRow, Verdict
 from .entities import EntityAttributes
 from .results import IngestResponse
 from .units import UnitTable
 
-MODELS = {
+MODELS: dict[str, type[BaseModel]] = {
     "ExperimentSpec": ExperimentSpec,
     "Entity": Entity,
     "EntityAttributes": EntityAttributes,

@@ -156,9 +156,9 @@ def validate_row(spec: ExperimentSpec, row: ResultRow, index: int) -> list[RowEr
     errors += _key_errors(
         (*base, "covariates"), list(row.covariates), list(spec.covariates), "covariate"
     )
-    for name, value in row.covariates.items():
+    for name, covariate in row.covariates.items():
         kind = spec.covariates.get(name)
-        message = None if kind is None else _covariate_error(kind, value)
+        message = None if kind is None else _covariate_error(kind, covariate)
         if message:
             errors.append(RowError((*base, "covariates", name), message, "value_error"))
     for measure_name, measure in spec.measures.items():
@@ -194,9 +194,8 @@ def canonical_row(spec: ExperimentSpec, row: ResultRow) -> CanonicalRow:
     )
 
 
-def _plain(text: str) -> bool:
-    """True when ``json.dumps(text)`` is just the text in quotes."""
-    return text.isascii() and text.isprintable() and '"' not in text and "\\" not in text
+#: Strings that ``json.dumps`` writes as themselves in quotes: printable ASCII but " and \\.
+_PLAIN = re.compile(r"[ !#-\[\]-~]*")
 
 
 _ROW_FIELDS = frozenset(ResultRow.model_fields)
@@ -248,23 +247,34 @@ class RowCanonicaliser:
         self.covariate_set = set(spec.covariates)
         self.covariate_kinds = [spec.covariates[n] for n in self.covariate_names]
         self.wants_replicate = spec.replicate_key is not None
+        self.measure_plan = list(zip(self.measure_names, self.measure_kinds, strict=True))
+        # '%d' for counts, '%r' (= float repr, what json.dumps writes) for the rest
+        self.measure_template = (
+            "{"
+            + ",".join(
+                f'"{name}":' + ("%d" if kind == "count" else "%r")
+                for name, kind in self.measure_plan
+            )
+            + "}"
+        )
 
     def _measures(self, measures: dict[str, object]) -> str | None:
-        parts = []
-        for name, kind in zip(self.measure_names, self.measure_kinds, strict=True):
+        values: list[object] = []
+        for name, kind in self.measure_plan:
             value = measures[name]
+            kind_of = type(value)
             if kind == "count":
-                if type(value) is not int or value < 0 or (value == 0 and name in self.trials):
+                if kind_of is not int or value < 0 or (value == 0 and name in self.trials):  # type: ignore[operator]
                     return None
-                parts.append(f'"{name}":{value}')
+                values.append(value)
                 continue
-            if type(value) is not float and type(value) is not int:
+            if kind_of is not float and kind_of is not int:
                 return None
-            number = float(value)
+            number = float(value)  # type: ignore[arg-type]
             if not math.isfinite(number) or (kind == "proportion" and not 0.0 <= number <= 1.0):
                 return None
-            parts.append(f'"{name}":{number!r}')
-        return "{" + ",".join(parts) + "}"
+            values.append(number)
+        return self.measure_template % tuple(values)
 
     def _covariates(self, covariates: dict[str, object]) -> str | None:
         parts = []
@@ -307,17 +317,17 @@ class RowCanonicaliser:
         if replicate is not None and type(replicate) is not int and not _short_str(replicate, 256):
             return None
         values = [unit[key] for key in self.unit_keys]
-        if not all(_short_str(v, 256) for v in values):
-            return None
+        plain = True
+        for value in values:
+            if type(value) is not str or not 0 < len(value) <= 256:
+                return None
+            plain = plain and _PLAIN.fullmatch(value) is not None
         producer = _producer_key(row.get("producer"))
         measures_text = self._measures(measures)
-        covariates_text = self._covariates(covariates)
+        covariates_text = self._covariates(covariates) if self.covariate_names else "{}"
         if producer is False or measures_text is None or covariates_text is None:
             return None
-        if all(_plain(v) for v in values):
-            unit_key = '["' + '","'.join(values) + '"]'
-        else:
-            unit_key = canonical_json(values)
+        unit_key = '["' + '","'.join(values) + '"]' if plain else canonical_json(values)
         canonical = CanonicalRow(
             unit_key=unit_key,
             replicate=replicate_text(replicate),  # type: ignore[arg-type]
@@ -401,10 +411,10 @@ def prepare_batch(spec: ExperimentSpec, body: bytes | str | ResultBatch) -> Prep
             try:
                 batch = ResultBatch.model_validate_json(body)
             except ValidationError as exc:
-                errors = exc.errors(include_url=False, include_context=False, include_input=False)
-                too_many = any(e["type"] == "too_long" and e["loc"] == ("rows",) for e in errors)
+                details = exc.errors(include_url=False, include_context=False, include_input=False)
+                too_many = any(e["type"] == "too_long" and e["loc"] == ("rows",) for e in details)
                 raise BatchRejected(
-                    [{**e, "loc": ["body", *e["loc"]]} for e in errors], too_many_rows=too_many
+                    [{**e, "loc": ["body", *e["loc"]]} for e in details], too_many_rows=too_many
                 ) from exc
         canonical, errors = validate_batch(spec, batch.rows)
         if errors:
