@@ -94,8 +94,27 @@ class BootstrapResult:
     jackknife: FloatArray | None = None
 
 
-def bootstrap_p_value(distribution: FloatArray, null: float) -> float:
-    """Two-sided p-value (1 + count)/(B' + 1) style over finite draws; NaN if none."""
+def bootstrap_p_value(distribution: ArrayLike, null: float = 0.0) -> float:
+    """Two-sided bootstrap p-value for `null` (formula in the module docstring).
+
+    Args:
+        distribution: (B,) bootstrap values; NaN entries (degenerate draws)
+            are left out of B.
+        null: the null value.
+
+    Returns:
+        p in (0, 1], or NaN when no draw is finite.
+    """
+    try:
+        values = np.asarray(distribution, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise ValueError("distribution must be an array of real numbers") from error
+    if values.ndim != 1:
+        raise ValueError(f"distribution must be one-dimensional, got shape {values.shape}")
+    return _p_value(values, check_real(null, "null"))
+
+
+def _p_value(distribution: FloatArray, null: float) -> float:
     finite = distribution[np.isfinite(distribution)]
     if finite.shape[0] == 0:
         return float("nan")
@@ -132,13 +151,16 @@ def bootstrap_statistic(
             degenerate draw. Must be deterministic.
         scheme: from `make_scheme`, over the same n units as the statistic.
         n_boot: B, number of draws (>= 2).
-        rng: the only randomness; the same seed gives the same result for
-            any chunk_size.
+        rng: the only randomness; the same seed gives the same draws (and,
+            for a fixed chunk_size, the same result byte for byte).
         method: "percentile" | "bca".
         level: confidence level in (0, 1).
         null: null value for `p_boot`.
         chunk_size: draws per chunk (memory is O(chunk_size x n)); None for
-            the default of `chunk_rows`. Never changes the result.
+            the default of `chunk_rows`. It never changes the draws; the
+            statistic values agree across chunk sizes exactly for the rank
+            statistics (integer arithmetic) and to rounding (~1e-16
+            relative, BLAS summation order) for means and Pearson.
 
     Returns:
         `BootstrapResult`.
@@ -168,7 +190,7 @@ def bootstrap_statistic(
     interval: Interval
     if checked_method == "bca":
         jackknife = np.concatenate(
-            [_evaluate(statistic, rows) for rows in _iter_jackknife(scheme, rows)]
+            [_evaluate(statistic, left_out) for left_out in _iter_jackknife(scheme, rows)]
         )
         interval = _bca(finite, estimate, jackknife[np.isfinite(jackknife)], level)
     else:
@@ -181,7 +203,7 @@ def bootstrap_statistic(
         method=interval.method,
         distribution=read_only(distribution),
         standard_error=float(np.std(finite, ddof=1)) if finite.shape[0] > 1 else float("nan"),
-        p_boot=bootstrap_p_value(distribution, null),
+        p_boot=_p_value(distribution, null),
         null=null,
         n_boot=n_boot,
         n_degenerate=int(n_boot - finite.shape[0]),

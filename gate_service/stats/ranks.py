@@ -7,13 +7,14 @@ expanded resample is
     rank_i = (weight strictly below x_i) + (weight tied with x_i) / 2 + 1/2.
 
 The values are sorted once (`tie_structure`); for a chunk of draws the
-weights are gathered into sorted order, summed per tie group, and
-cumulated along the sorted order. Units with weight 0 get the rank their
-value would have; their weight removes them from every sum.
+weights are summed per tie group and cumulated along the sorted order
+(for a variable without ties, directly in sort order without gathering).
+Units with weight 0 get the rank their value would have; their weight
+removes them from every sum.
 
 Layout: internally a chunk is held unit-major, shape (n, b), so that the
 cumulative sum over units is a loop of vectorised row additions across the
-b draws (numpy's own cumsum along either axis is several times slower).
+b draws (numpy's own cumsum along either axis is two to four times slower).
 """
 
 from __future__ import annotations
@@ -91,7 +92,12 @@ def build_tie_structure(values: FloatArray) -> TieStructure:
 
 
 def sum_over_groups(ties: TieStructure, unit_major: FloatArray) -> FloatArray:
-    """Per-group sums in value order: (n, b) unit-major rows -> (G, b)."""
+    """Per-group sums in value order: (n, b) unit-major rows -> (G, b).
+
+    (A matrix product with the group indicator is faster single-threaded,
+    but multi-threaded BLAS on a shared machine made it several times
+    slower, so the gather + `np.add.reduceat` stays.)
+    """
     ordered = np.take(unit_major, ties.order, axis=0)
     if not ties.has_ties:
         return ordered
@@ -115,6 +121,29 @@ def cumulative_rows(matrix: FloatArray) -> FloatArray:
     out_rows = list(result)
     for previous, current, row in zip(out_rows, out_rows[1:], matrix[1:], strict=False):
         np.add(previous, row, out=current)
+    return result
+
+
+def cumulative_in_order(matrix: FloatArray, order: IntArray) -> FloatArray:
+    """Cumulative sums of the rows of an (m, b) array taken in `order`, left in row order.
+
+    result[order[k]] = matrix[order[0]] + ... + matrix[order[k]]: the weight
+    at or below each unit in the sort order, without gathering the weights
+    into sorted order first.
+    """
+    if matrix.shape[1] < _LOOP_MIN_WIDTH:
+        result = np.empty_like(matrix)
+        result[order] = np.cumsum(np.take(matrix, order, axis=0), axis=0)
+        return result
+    result = np.empty_like(matrix)
+    source, target = list(matrix), list(result)
+    first = int(order[0])
+    result[first] = matrix[first]
+    previous = target[first]
+    for index in order[1:].tolist():
+        current = target[index]
+        np.add(previous, source[index], out=current)
+        previous = current
     return result
 
 

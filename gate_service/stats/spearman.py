@@ -26,8 +26,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .ranks import TieStructure, build_tie_structure, cumulative_rows, doubled_centred_group_ranks
-from .validation import BoolArray, FloatArray, IntArray
+from .ranks import (
+    TieStructure,
+    build_tie_structure,
+    cumulative_in_order,
+    cumulative_rows,
+    doubled_centred_group_ranks,
+    sum_over_groups,
+)
+from .validation import BoolArray, FloatArray
 
 _DEGENERATE_TOLERANCE = 1e-12
 
@@ -38,20 +45,16 @@ class SpearmanPair:
 
     Attributes:
         predictor: tie structure of the predictor, (n,).
-        outcome: tie structure of the outcome, (n,).
-        outcome_group_in_predictor_order: (n,) the outcome tie group of the
-            unit at each position of the predictor's sorted order.
+        outcome: tie structure of the outcome, (n,), shared between pairs.
     """
 
     predictor: TieStructure
     outcome: TieStructure
-    outcome_group_in_predictor_order: IntArray
 
 
 def spearman_pair(predictor: FloatArray, outcome: TieStructure) -> SpearmanPair:
     """Prepare a predictor (n,) against an already prepared outcome."""
-    ties = build_tie_structure(predictor)
-    return SpearmanPair(ties, outcome, outcome.group_of_unit[ties.order])
+    return SpearmanPair(build_tie_structure(predictor), outcome)
 
 
 @dataclass(frozen=True, eq=False)
@@ -74,6 +77,7 @@ class PreparedOutcome:
 
     Attributes:
         doubled_ranks: (G, b) d per outcome tie group.
+        unit_scores: (n, b) d of every unit, in unit order.
         weighted_square: (b,) sum_i w_i^2 d_i.
         weighted_sum: (b,) sum_i w_i d_i (0 up to rounding).
         sum_of_squares: (b,) sum_i w_i d_i^2.
@@ -81,6 +85,7 @@ class PreparedOutcome:
     """
 
     doubled_ranks: FloatArray
+    unit_scores: FloatArray
     weighted_square: FloatArray
     weighted_sum: FloatArray
     sum_of_squares: FloatArray
@@ -94,22 +99,20 @@ def _sum_of_squares(chunk: SpearmanChunk, cubes: FloatArray) -> tuple[FloatArray
 
 
 def prepare_outcome(ties: TieStructure, chunk: SpearmanChunk) -> PreparedOutcome:
-    ordered = np.take(chunk.weights, ties.order, axis=0)
+    group_totals = sum_over_groups(ties, chunk.weights)
+    doubled = doubled_centred_group_ranks(group_totals, chunk.total)
+    unit_scores = np.take(doubled, ties.group_of_unit, axis=0)
+    w = chunk.weights
+    weighted_square = np.einsum("ij,ij,ij->j", w, w, unit_scores)
+    weighted_sum = np.einsum("ij,ij->j", doubled, group_totals)
     if ties.has_ties:
-        group_totals = np.add.reduceat(ordered, ties.group_starts, axis=0)
-        doubled = doubled_centred_group_ranks(group_totals, chunk.total)
-        np.square(ordered, out=ordered)
-        squares = np.add.reduceat(ordered, ties.group_starts, axis=0)
-        weighted_square = np.einsum("ij,ij->j", doubled, squares)
-        weighted_sum = np.einsum("ij,ij->j", doubled, group_totals)
         cubes = np.einsum("ij,ij,ij->j", group_totals, group_totals, group_totals)
     else:
-        doubled = doubled_centred_group_ranks(ordered, chunk.total)
-        weighted_square = np.einsum("ij,ij,ij->j", ordered, ordered, doubled)
-        weighted_sum = np.einsum("ij,ij->j", ordered, doubled)
         cubes = chunk.cube_sum
     sum_of_squares, degenerate = _sum_of_squares(chunk, cubes)
-    return PreparedOutcome(doubled, weighted_square, weighted_sum, sum_of_squares, degenerate)
+    return PreparedOutcome(
+        doubled, unit_scores, weighted_square, weighted_sum, sum_of_squares, degenerate
+    )
 
 
 def correlate(pair: SpearmanPair, outcome: PreparedOutcome, chunk: SpearmanChunk) -> FloatArray:
@@ -121,20 +124,17 @@ def correlate(pair: SpearmanPair, outcome: PreparedOutcome, chunk: SpearmanChunk
     w_i e_i over the predictor's tie group g.
     """
     ties = pair.predictor
-    ordered = np.take(chunk.weights, ties.order, axis=0)
-    outcome_scores = np.take(outcome.doubled_ranks, pair.outcome_group_in_predictor_order, axis=0)
     if ties.has_ties:
-        group_totals = np.add.reduceat(ordered, ties.group_starts, axis=0)
-        np.multiply(outcome_scores, ordered, out=outcome_scores)
-        grouped = np.add.reduceat(outcome_scores, ties.group_starts, axis=0)
+        group_totals = sum_over_groups(ties, chunk.weights)
+        grouped = sum_over_groups(ties, chunk.weights * outcome.unit_scores)
         doubled = cumulative_rows(group_totals)
         doubled *= 2.0
         doubled -= group_totals
         cross = np.einsum("ij,ij->j", doubled, grouped)
         cubes = np.einsum("ij,ij,ij->j", group_totals, group_totals, group_totals)
     else:
-        cumulative = cumulative_rows(ordered)
-        cross = 2.0 * np.einsum("ij,ij,ij->j", cumulative, ordered, outcome_scores)
+        cumulative = cumulative_in_order(chunk.weights, ties.order)
+        cross = 2.0 * np.einsum("ij,ij,ij->j", cumulative, chunk.weights, outcome.unit_scores)
         cross -= outcome.weighted_square
         cubes = chunk.cube_sum
     cross -= chunk.total * outcome.weighted_sum

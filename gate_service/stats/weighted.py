@@ -17,8 +17,7 @@ The statistic objects (`MeanStatistic`, `CorrelationStatistic`,
 `CorrelationStatistic`) hold the data and its sort order, so each
 variable is sorted once, not once per draw or per chunk; they are the
 callables `bootstrap_statistic` consumes. Internally a chunk is handled
-unit-major, (n, b); the chunks of `iter_weight_chunks` are transposed views
-of such arrays, so they need no copy.
+unit-major, (n, b), after one transposing copy.
 """
 
 from __future__ import annotations
@@ -60,15 +59,19 @@ class WeightedValues:
 
 
 def unit_major(weights: ArrayLike, n: int) -> FloatArray:
-    """Weights (b, n) -> float64 (n, b), C-contiguous.
+    """Weights (b, n) -> float64 (n, b), C-contiguous (one transposing copy).
 
     Only the shape is checked: this is the per-chunk path of the engine,
     whose weights are valid by construction.
     """
-    matrix = np.asarray(weights, dtype=np.float64)
+    matrix = np.asarray(weights)
     if matrix.ndim != 2 or matrix.shape[1] != n:
         raise ValueError(f"weights must have shape (b, {n}), got {matrix.shape}")
-    return np.ascontiguousarray(matrix.T)
+    if matrix.dtype == np.float64 and matrix.T.flags.c_contiguous:
+        return matrix.T
+    result = np.empty((n, matrix.shape[0]), dtype=np.float64)
+    result[...] = matrix.T
+    return result
 
 
 def _mean(values: FloatArray, weights: FloatArray) -> FloatArray:

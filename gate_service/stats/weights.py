@@ -40,12 +40,19 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .validation import IntArray, as_level_codes, check_choice, check_generator, check_int
+from .validation import (
+    IntArray,
+    as_level_codes,
+    check_choice,
+    check_generator,
+    check_int,
+    read_only,
+)
 
 SchemeKind = Literal["iid", "cluster", "crossed", "stratified"]
 SCHEME_KINDS: tuple[str, ...] = ("iid", "cluster", "crossed", "stratified")
-MAX_CHUNK_ROWS = 2000
-CHUNK_ELEMENTS = 2_000_000
+MAX_CHUNK_ROWS = 1000
+CHUNK_ELEMENTS = 1_000_000
 _KEY_COUNT = {"iid": 0, "cluster": 1, "crossed": 2, "stratified": 1}
 
 
@@ -106,7 +113,7 @@ def make_scheme(
     for index, key in enumerate(keys):
         key_codes = as_level_codes(key, f"keys[{index}]", n=n_units)
         n_units = key_codes.shape[0]
-        codes.append(key_codes)
+        codes.append(read_only(key_codes))
     if n_units is None:
         raise ValueError("n is required for scheme 'iid'")
     if n_units < 2:
@@ -167,33 +174,27 @@ def _build(
 
 
 def _draw_chunk(scheme: ResamplingScheme, b: int, rng: np.random.Generator) -> IntArray:
-    """One chunk of b draws, int64 of shape (b, n).
-
-    The array is the transpose of a C-contiguous (n, b) array: the weighted
-    statistics work unit-major and take it without a copy.
-    """
+    """One chunk of b draws, int64 of shape (b, n), C-contiguous."""
     high = scheme._slot_high
     n_slots = high if isinstance(high, int) else high.shape[0]
     picks = rng.integers(0, high, size=(b, n_slots))
-    if scheme._slot_offset is not None:
-        picks += scheme._slot_offset
-    # count category c of draw r at c * b + r: a (categories, b) layout
-    picks *= b
-    picks += np.arange(b, dtype=np.int64)[:, np.newaxis]
     n_categories = scheme._n_categories
-    counts = np.bincount(picks.ravel(), minlength=n_categories * b).reshape(n_categories, b)
+    # count category c of draw r at r * C + c, i.e. a (b, C) table of counts
+    offsets = np.arange(b, dtype=np.int64)[:, np.newaxis] * n_categories
+    if scheme._slot_offset is not None:
+        offsets = offsets + scheme._slot_offset
+    picks += offsets
+    counts = np.bincount(picks.ravel(), minlength=b * n_categories).reshape(b, n_categories)
     if scheme.kind == "iid":
-        unit_major = counts
-    elif scheme.kind == "cluster":
-        unit_major = np.take(counts, scheme.codes[0], axis=0)
-    elif scheme.kind == "crossed":
-        first = np.take(counts, scheme.codes[0], axis=0)
-        first *= np.take(counts, scheme.codes[1] + scheme.n_levels[0], axis=0)
-        unit_major = first
-    else:
-        assert scheme._unit_column is not None
-        unit_major = np.take(counts, scheme._unit_column, axis=0)
-    return unit_major.T
+        return counts
+    if scheme.kind == "cluster":
+        return np.take(counts, scheme.codes[0], axis=1)
+    if scheme.kind == "crossed":
+        weights = np.take(counts, scheme.codes[0], axis=1)
+        weights *= np.take(counts, scheme.codes[1] + scheme.n_levels[0], axis=1)
+        return weights
+    assert scheme._unit_column is not None
+    return np.take(counts, scheme._unit_column, axis=1)
 
 
 def iter_weight_chunks(
@@ -264,10 +265,10 @@ def _iter_jackknife(scheme: ResamplingScheme, chunk_size: int) -> Iterator[IntAr
 
 
 def chunk_rows(chunk_size: int | None, n_units: int) -> int:
-    """Rows per chunk: `chunk_size`, or by default min(2000, max(64, 2e6 // n)).
+    """Rows per chunk: `chunk_size`, or by default min(1000, max(64, 1e6 // n)).
 
-    The default keeps one float64 chunk near 16 MB while leaving enough
-    rows to vectorise over.
+    The default keeps one float64 chunk near 8 MB (cache-friendly; larger
+    chunks measured slower) while leaving enough rows to vectorise over.
     """
     if chunk_size is None:
         return min(MAX_CHUNK_ROWS, max(64, CHUNK_ELEMENTS // n_units))

@@ -1,0 +1,286 @@
+"""The bootstrap engine against scipy.stats.bootstrap, and its own contract."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from gate_service.stats import (
+    bootstrap_correlation,
+    bootstrap_correlation_difference,
+    bootstrap_mean,
+    bootstrap_p_value,
+    bootstrap_paired_difference,
+    bootstrap_statistic,
+    make_scheme,
+    mean_statistic,
+)
+
+
+def _spearman_rows(x: np.ndarray, y: np.ndarray, axis: int = -1) -> np.ndarray:
+    rx = stats.rankdata(x, axis=axis)
+    ry = stats.rankdata(y, axis=axis)
+    rx = rx - rx.mean(axis=-1, keepdims=True)
+    ry = ry - ry.mean(axis=-1, keepdims=True)
+    return np.sum(rx * ry, axis=-1) / np.sqrt(np.sum(rx * rx, axis=-1) * np.sum(ry * ry, axis=-1))
+
+
+@pytest.mark.parametrize("method", ["percentile", "bca"])
+def test_mean_equals_scipy_bootstrap_with_the_same_seed(method: str) -> None:
+    # same seed -> same resample indices, so the whole distribution and interval agree
+    x = np.random.default_rng(0).exponential(size=25)
+    ours = bootstrap_mean(
+        x, make_scheme("iid", n=25), n_boot=2000, rng=np.random.default_rng(1), method=method
+    )
+    theirs = stats.bootstrap(
+        (x,),
+        np.mean,
+        n_resamples=2000,
+        rng=np.random.default_rng(1),
+        method="BCa" if method == "bca" else "percentile",
+    )
+    np.testing.assert_allclose(ours.distribution, theirs.bootstrap_distribution, rtol=0, atol=1e-12)
+    assert ours.ci[0] == pytest.approx(theirs.confidence_interval.low, abs=1e-12)
+    assert ours.ci[1] == pytest.approx(theirs.confidence_interval.high, abs=1e-12)
+    assert ours.standard_error == pytest.approx(theirs.standard_error, abs=1e-12)
+    assert ours.estimate == pytest.approx(x.mean(), abs=1e-14)
+
+
+@pytest.mark.parametrize("method", ["percentile", "bca"])
+def test_spearman_equals_scipy_paired_bootstrap_with_the_same_seed(method: str) -> None:
+    rng = np.random.default_rng(2)
+    x = rng.integers(0, 8, 40).astype(float)
+    y = np.round(x + rng.normal(0, 3, 40))
+    ours = bootstrap_correlation(
+        x, y, make_scheme("iid", n=40), n_boot=1000, rng=np.random.default_rng(3), method=method
+    )
+    theirs = stats.bootstrap(
+        (x, y),
+        _spearman_rows,
+        paired=True,
+        vectorized=True,
+        n_resamples=1000,
+        rng=np.random.default_rng(3),
+        method="BCa" if method == "bca" else "percentile",
+    )
+    np.testing.assert_allclose(ours.distribution, theirs.bootstrap_distribution, rtol=0, atol=1e-12)
+    assert ours.ci[0] == pytest.approx(theirs.confidence_interval.low, abs=1e-12)
+    assert ours.ci[1] == pytest.approx(theirs.confidence_interval.high, abs=1e-12)
+    assert ours.estimate == pytest.approx(stats.spearmanr(x, y).statistic, abs=1e-12)
+
+
+def test_bca_agrees_with_scipy_within_monte_carlo_error() -> None:
+    x = np.random.default_rng(4).exponential(size=40)
+    ours = bootstrap_mean(
+        x, make_scheme("iid", n=40), n_boot=20_000, rng=np.random.default_rng(5), method="bca"
+    )
+    theirs = stats.bootstrap(
+        (x,), np.mean, n_resamples=20_000, rng=np.random.default_rng(6), method="BCa"
+    ).confidence_interval
+    # Different seeds: only Monte Carlo error separates the two. Across seeds the
+    # upper BCa endpoint of this skewed case spreads by ~0.03 of the width at
+    # B = 20,000 (sd ~0.01), so 0.02 would be a 1.4-sigma test; 0.05 is ~3.3 sigma.
+    # With the same seed the two agree to 1e-12 (the tests above).
+    width = theirs.high - theirs.low
+    assert abs(ours.ci[0] - theirs.low) < 0.05 * width
+    assert abs(ours.ci[1] - theirs.high) < 0.05 * width
+    assert ours.acceleration is not None and ours.acceleration > 0  # right-skewed data
+
+
+def test_correlation_difference_uses_the_same_draws_for_both_correlations() -> None:
+    rng = np.random.default_rng(7)
+    n = 60
+    y = rng.integers(0, 6, n).astype(float)
+    a = y + rng.normal(0, 1, n)
+    b = rng.normal(0, 1, n)
+    scheme = make_scheme("iid", n=n)
+    difference = bootstrap_correlation_difference(
+        a, b, y, scheme, n_boot=500, rng=np.random.default_rng(8)
+    )
+    first = bootstrap_correlation(a, y, scheme, n_boot=500, rng=np.random.default_rng(8))
+    second = bootstrap_correlation(b, y, scheme, n_boot=500, rng=np.random.default_rng(8))
+    np.testing.assert_allclose(
+        difference.distribution, first.distribution - second.distribution, rtol=0, atol=1e-14
+    )
+    assert difference.estimate == pytest.approx(
+        stats.spearmanr(a, y).statistic - stats.spearmanr(b, y).statistic, abs=1e-12
+    )
+
+
+def test_p_value_formula_hand_computed() -> None:
+    # (1 + #{<= 0}) = 1, (1 + #{>= 0}) = 5, B = 4: p = 2 * 1 / 5
+    assert bootstrap_p_value(np.array([1.0, 2.0, 3.0, 4.0]), 0.0) == pytest.approx(0.4)
+    # (1 + 2) and (1 + 4) over B + 1 = 6: p = min(1, 2 * 3 / 6) = 1
+    assert bootstrap_p_value(np.array([-1.0, 0.0, 1.0, 2.0, 3.0]), 0.0) == 1.0
+    # NaN (degenerate) draws are left out of B
+    assert bootstrap_p_value(np.array([np.nan, 1.0, 2.0, 3.0, 4.0]), 0.0) == pytest.approx(0.4)
+    assert np.isnan(bootstrap_p_value(np.array([np.nan]), 0.0))
+    with pytest.raises(ValueError, match="distribution must be one-dimensional"):
+        bootstrap_p_value(np.zeros((2, 2)), 0.0)
+    with pytest.raises(ValueError, match="null must be a finite real number"):
+        bootstrap_p_value(np.zeros(3), np.nan)
+
+
+def test_p_boot_in_a_result_follows_the_formula() -> None:
+    x = np.random.default_rng(9).normal(0.3, 1.0, 30)
+    result = bootstrap_mean(
+        x, make_scheme("iid", n=30), n_boot=999, rng=np.random.default_rng(10), null=0.1
+    )
+    dist = result.distribution
+    expected = min(1.0, 2 * min(1 + np.sum(dist <= 0.1), 1 + np.sum(dist >= 0.1)) / 1000)
+    assert result.p_boot == pytest.approx(expected)
+    assert result.null == 0.1
+
+
+@pytest.mark.parametrize("kind", ["iid", "cluster", "crossed", "stratified"])
+def test_chunk_size_and_seed_determinism(kind: str) -> None:
+    rng = np.random.default_rng(11)
+    first = np.repeat(np.arange(6), 5)
+    second = np.tile(np.arange(5), 6)
+    keys = {"iid": [], "cluster": [first], "crossed": [first, second], "stratified": [second]}[kind]
+    scheme = make_scheme(kind, keys, n=30)
+    x = rng.integers(0, 4, 30).astype(float)
+    y = x + rng.normal(0, 1, 30)
+    runs = [
+        bootstrap_correlation(
+            x, y, scheme, n_boot=300, rng=np.random.default_rng(12), chunk_size=size, method="bca"
+        )
+        for size in (None, 1, 37, 300)
+    ]
+    for run in runs[1:]:
+        # integer rank arithmetic: exactly equal whatever the chunking
+        np.testing.assert_array_equal(run.distribution, runs[0].distribution)
+        assert run.ci == runs[0].ci
+    again = bootstrap_correlation(
+        x, y, scheme, n_boot=300, rng=np.random.default_rng(12), method="bca"
+    )
+    np.testing.assert_array_equal(again.distribution, runs[0].distribution)
+    assert again.jackknife is not None and again.jackknife.shape == (scheme.n_jackknife,)
+    means = [
+        bootstrap_mean(
+            y, scheme, n_boot=300, rng=np.random.default_rng(12), chunk_size=size
+        ).distribution
+        for size in (None, 7)
+    ]
+    np.testing.assert_allclose(means[0], means[1], rtol=1e-14, atol=0)
+
+
+def test_estimate_is_the_statistic_at_unit_weights_for_every_scheme() -> None:
+    a = np.arange(12.0) ** 1.5
+    b = np.linspace(3.0, 1.0, 12)
+    key = np.repeat(np.arange(4), 3)
+    other = np.tile(np.arange(3), 4)
+    for scheme in (make_scheme("cluster", [key]), make_scheme("crossed", [key, other])):
+        result = bootstrap_paired_difference(a, b, scheme, n_boot=50, rng=np.random.default_rng(0))
+        assert result.estimate == pytest.approx(np.mean(a - b))
+        assert result.scheme == scheme.kind
+        assert result.n_boot == 50
+        assert result.distribution.shape == (50,)
+        assert not result.distribution.flags.writeable
+
+
+def test_degenerate_draws_are_counted_and_skipped() -> None:
+    # an incomplete crossed design: units only on the diagonal of a 3 x 3 grid,
+    # so a draw whose source and target levels never meet has total weight 0
+    key = np.array([0, 1, 2])
+    result = bootstrap_mean(
+        np.array([1.0, 2.0, 4.0]),
+        make_scheme("crossed", [key, key]),
+        n_boot=400,
+        rng=np.random.default_rng(1),
+    )
+    assert result.n_degenerate > 0
+    assert result.n_degenerate == int(np.sum(np.isnan(result.distribution)))
+    assert np.isfinite(result.ci[0]) and np.isfinite(result.standard_error)
+    # a constant outcome: every draw is degenerate
+    constant = bootstrap_correlation(
+        np.arange(5.0), np.ones(5), make_scheme("iid", n=5), n_boot=20, rng=np.random.default_rng(2)
+    )
+    assert constant.n_degenerate == 20
+    assert np.isnan(constant.estimate) and np.isnan(constant.ci[0]) and np.isnan(constant.p_boot)
+
+
+def test_a_generic_statistic() -> None:
+    values = np.array([0.0, 1.0, 5.0, 2.0])
+
+    def weighted_max(weights: np.ndarray) -> np.ndarray:
+        return np.where(np.asarray(weights) > 0, values, -np.inf).max(axis=1)
+
+    result = bootstrap_statistic(
+        weighted_max, make_scheme("iid", n=4), n_boot=200, rng=np.random.default_rng(3)
+    )
+    assert result.estimate == 5.0
+    assert set(np.unique(result.distribution)) <= {0.0, 1.0, 2.0, 5.0}
+
+
+def test_engine_errors() -> None:
+    scheme = make_scheme("iid", n=4)
+    rng = np.random.default_rng(0)
+    statistic = mean_statistic([1.0, 2.0, 3.0, 4.0])
+    cases = [
+        (lambda: bootstrap_statistic(3, scheme, rng=rng), "statistic must be callable"),  # type: ignore[arg-type]
+        (
+            lambda: bootstrap_statistic(statistic, "iid", rng=rng),  # type: ignore[arg-type]
+            "scheme must be a ResamplingScheme",
+        ),  # type: ignore[arg-type]
+        (
+            lambda: bootstrap_statistic(statistic, scheme, n_boot=1, rng=rng),
+            "n_boot must be at least 2",
+        ),
+        (
+            lambda: bootstrap_statistic(statistic, scheme, rng=None),  # type: ignore[arg-type]
+            "rng must be a numpy.random.Generator",
+        ),  # type: ignore[arg-type]
+        (
+            lambda: bootstrap_statistic(statistic, scheme, rng=rng, method="basic"),
+            "method must be one of",
+        ),
+        (
+            lambda: bootstrap_statistic(statistic, scheme, rng=rng, level=95),
+            "level must be strictly between 0 and 1",
+        ),
+        (
+            lambda: bootstrap_statistic(statistic, scheme, rng=rng, null=np.nan),
+            "null must be a finite real number",
+        ),
+        (
+            lambda: bootstrap_statistic(statistic, scheme, rng=rng, chunk_size=0),
+            "chunk_size must be at least 1",
+        ),
+        (
+            lambda: bootstrap_statistic(statistic, make_scheme("iid", n=5), rng=rng),
+            "statistic is over 4 units but scheme is over 5",
+        ),
+        (
+            lambda: bootstrap_statistic(lambda w: np.zeros(3), scheme, rng=rng),
+            r"statistic must map weights of shape \(b, n\) to values of shape \(b,\)",
+        ),
+        (
+            lambda: bootstrap_mean([1.0, 2.0, 3.0], scheme, rng=rng),
+            r"values must have one value per unit of the scheme \(4\), got 3",
+        ),
+        (
+            lambda: bootstrap_paired_difference([1.0, 2.0], [1.0, 2.0], scheme, rng=rng),
+            "a must have one value per unit",
+        ),
+        (
+            lambda: bootstrap_correlation([1.0, 2.0], [1.0, 2.0], scheme, rng=rng),
+            "x must have one value per unit",
+        ),
+        (
+            lambda: bootstrap_correlation_difference(
+                [1.0, 2.0], [1.0, 2.0], [1.0, 2.0], scheme, rng=rng
+            ),
+            "y must have one value per unit",
+        ),
+        (
+            lambda: bootstrap_correlation(
+                [1.0, 2.0, 3.0, 4.0], [1.0, 2.0, 3.0, 4.0], scheme, rng=rng, kind="tau"
+            ),
+            "kind must be one of",
+        ),
+    ]
+    for call, message in cases:
+        with pytest.raises(ValueError, match=message):
+            call()
