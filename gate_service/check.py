@@ -23,7 +23,7 @@ from schemas import ClaimSpec
 
 from .cli_client import ClientCommandError, add_connection_args, connect
 
-CLAIMS = TypeAdapter(ClaimSpec)
+CLAIMS: TypeAdapter[ClaimSpec] = TypeAdapter(ClaimSpec)
 EXIT_OK, EXIT_MISMATCH, EXIT_INVALID = 0, 1, 2
 
 

@@ -26,7 +26,7 @@ from .db.store_util import iso, sha256_text, utcnow
 from .errors import Conflict, Invalid, NotFound
 from .families import adjust
 
-CLAIM = TypeAdapter(ClaimSpec)
+CLAIM: TypeAdapter[ClaimSpec] = TypeAdapter(ClaimSpec)
 
 
 def claim_hash(spec: Any) -> str:

@@ -1,0 +1,100 @@
+"""Claim evaluation: a claim spec and its data -> an `Evaluation` (DESIGN §6).
+
+Public API (what the service calls):
+
+- `validate_against_experiment(spec, experiment)`: at registration, before any
+  data exist; raises `ClaimRefused` (HTTP 422) naming the field.
+- `needs_rows(spec)`: whether `ClaimData.rows` (raw replicate rows) must be given.
+- `evaluate_claim(spec, data) -> Evaluation`: deterministic (same spec and data
+  give an equal Evaluation); every number finite or None. Raises `ClaimRefused`
+  where the data contradict the spec (unequal budgets of a volume-controlled
+  contrast, unknown entities, a label that varies within the claim's unit).
+
+One module per kind: beats_baseline, association, contrast, flatness,
+overdispersion, variance_components; shared: frame (units as arrays),
+resampling (schemes and minimum counts), predictors, guards, validate.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import replace
+from typing import Any
+
+from schemas import ExperimentSpec
+from schemas.claims import ClaimBase
+
+from . import (
+    association,
+    beats_baseline,
+    contrast,
+    flatness,
+    overdispersion,
+    variance_components,
+)
+from .base import ClaimData, ClaimRefused, Evaluation, Inconclusive, RawRow, Report
+from .guards import morphology_varies
+from .names import effective_unit, uses_replicates
+from .validate import validate_against_experiment
+
+__all__ = [
+    "ClaimData",
+    "ClaimRefused",
+    "Evaluation",
+    "RawRow",
+    "evaluate_claim",
+    "needs_rows",
+    "validate_against_experiment",
+]
+
+_KINDS: dict[str, Callable[[Any, ClaimData, Report], Evaluation]] = {
+    "beats_baseline": beats_baseline.evaluate,
+    "association": association.evaluate,
+    "contrast": contrast.evaluate,
+    "flatness": flatness.evaluate,
+    "overdispersion": overdispersion.evaluate,
+    "variance_components": variance_components.evaluate,
+}
+
+
+def needs_rows(spec: ClaimBase, experiment: ExperimentSpec | None = None) -> bool:
+    """Whether evaluation needs the raw replicate rows (`ClaimData.rows`).
+
+    True for variance_components (ANOVA over replicates), for `morphology_varies`
+    (a real measure with one unit per target is tested over replicates), and for
+    a unit that includes the replicate key. Without `experiment` the last is
+    not decidable, so any explicit `unit` counts (rows are then fetched for
+    nothing at worst).
+    """
+    if getattr(spec, "kind", None) == "variance_components" or "morphology_varies" in spec.requires:
+        return True
+    if experiment is None:
+        return spec.unit is not None
+    return uses_replicates(spec, experiment)
+
+
+def evaluate_claim(spec: ClaimBase, data: ClaimData) -> Evaluation:
+    """Evaluate a validated claim on its data (see the module docstring)."""
+    validate_against_experiment(spec, data.experiment)
+    kind: str = getattr(spec, "kind")  # noqa: B009 - every member of the union has one
+    report = Report(
+        unit=effective_unit(spec, data.experiment),
+        unit_exception=spec.unit_exception,
+        ci_level=1.0 - spec.alpha,
+    )
+    guard_reason: str | None = None
+    if "morphology_varies" in spec.requires:
+        entry, guard_reason = morphology_varies(spec, data)
+        report.tests["homogeneity"] = entry
+    try:
+        evaluation = _KINDS[kind](spec, data, report)
+    except Inconclusive as error:
+        evaluation = report.build("inconclusive", error.reason)
+    if guard_reason is not None and evaluation.verdict != "descriptive":
+        tests = dict(evaluation.tests)
+        tests["homogeneity"] = {**tests["homogeneity"], "verdict_without_guard": evaluation.verdict}
+        reason = guard_reason
+        if evaluation.verdict == "inconclusive":
+            reason = f"{guard_reason}; and {evaluation.reason}"
+        evaluation = replace(evaluation, verdict="inconclusive", reason=reason, tests=tests)
+    return evaluation

@@ -1,0 +1,216 @@
+"""`contrast`: does condition A beat condition B, paired by unit?
+
+Two forms:
+- by levels: `factor` (a unit key or covariate), `levels: [A, B]` (compared
+  as text: 6 matches "6"), `paired_by` keys (default: the claim's unit keys
+  other than the factor). One difference d = y(A) - y(B) per pairing group;
+  several units of one level in a group are averaged; groups lacking a level
+  are dropped (counted in tests["pairs"]).
+- by measures: `measures: [a, b]`, d = a - b within each unit.
+
+Passes iff the bootstrap interval of mean d lies on the stated side of 0
+(`nonzero`: excludes 0) and, where n <= 20 (exact enumeration), the exact
+two-sided sign-flip p < alpha. Above n = 20 the sign-flip test is Monte
+Carlo and only reported.
+
+Volume guard: a contrast over a diversity factor needs `volume_control`
+(checked at registration); the compared arms must then have equal budget
+in every pair, else the claim is refused as volume-confounded.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from gate_service.stats import (
+    bootstrap_mean,
+    minimum_detectable_mean_difference,
+    paired_t_test,
+    sign_flip_test,
+)
+from schemas.claims import ContrastClaim, PowerReport
+
+from .base import (
+    ClaimData,
+    ClaimRefused,
+    Evaluation,
+    Inconclusive,
+    Report,
+    finite,
+    interval,
+    level_text,
+    metric_value,
+    p_text,
+    pvalue,
+    signed,
+)
+from .frame import FloatArray, Frame, build_frame, normalise
+from .resampling import MIN_PAIRS, bootstrap_entry, checked, resampling, rng
+
+MAX_EXACT_N = 20
+SIGN_FLIP_RESAMPLES = 10_000
+_BUDGET_TOLERANCE = 1e-9
+
+
+def _same(values: list[float]) -> bool:
+    low, high = min(values), max(values)
+    return high - low <= _BUDGET_TOLERANCE * max(1.0, abs(high), abs(low))
+
+
+def _by_levels(spec: ContrastClaim, frame: Frame) -> tuple[FloatArray, Frame, dict[str, Any]]:
+    """Per-group differences, the frame of pairs, and the pairs' test entries."""
+    factor, levels = spec.factor, spec.levels
+    assert factor is not None and levels is not None and spec.outcome is not None
+    wanted = (normalise(levels[0]), normalise(levels[1]))
+    in_levels = np.array([k in wanted for k in frame.keys(factor)], dtype=bool)
+    arms = frame.subset(in_levels)
+    pairing = spec.paired_by or tuple(k for k in frame.unit if k != factor)
+    level_of = arms.keys(factor)
+    group_keys = list(zip(*(arms.keys(k) for k in pairing), strict=True)) if arms.n else []
+    y = arms.numeric(spec.outcome)
+    budget_name = spec.volume_control.budget if spec.volume_control is not None else None
+    budget = arms.numeric(budget_name) if budget_name is not None and arms.n else None
+
+    cells: dict[tuple[str, ...], dict[str, list[int]]] = {}
+    for i, (group, level) in enumerate(zip(group_keys, level_of, strict=True)):
+        cells.setdefault(group, {wanted[0]: [], wanted[1]: []})[level].append(i)
+    complete = [g for g in sorted(cells) if all(cells[g][lv] for lv in wanted)]
+    dropped = len(cells) - len(complete)
+
+    differences, labels, rows, unequal = [], [], [], []
+    for group in complete:
+        first, second = cells[group][wanted[0]], cells[group][wanted[1]]
+        differences.append(float(np.mean(y[first])) - float(np.mean(y[second])))
+        members = [arms.labels[i] for i in first + second]
+        labels.append(
+            {
+                k: v
+                for k, v in members[0].items()
+                if all(m.get(k, object()) == v for m in members[1:])
+            }
+        )
+        rows.append(int(arms.n_rows[first + second].sum()))
+        if budget is not None and not _same([float(budget[i]) for i in first + second]):
+            unequal.append(
+                f"{'/'.join(group)}: {sorted({float(budget[i]) for i in first})} vs "
+                f"{sorted({float(budget[i]) for i in second})}"
+            )
+    tests: dict[str, Any] = {
+        "pairs": {
+            "factor": factor,
+            "levels": list(wanted),
+            "paired_by": list(pairing),
+            "n_pairs": len(complete),
+            "n_dropped": dropped,
+        }
+    }
+    if budget_name is not None:
+        if unequal:
+            shown = "; ".join(unequal[:5]) + ("; ..." if len(unequal) > 5 else "")
+            raise ClaimRefused(
+                f"volume_control.budget: {budget_name!r} differs between {factor} = {wanted[0]} "
+                f"and {factor} = {wanted[1]} in {len(unequal)} of {len(complete)} pairs "
+                f"({shown}); the contrast is volume-confounded"
+            )
+        tests["volume_control"] = {"budget": budget_name, "equal": True, "n_pairs": len(complete)}
+    pairs = Frame(
+        unit=tuple(pairing),
+        labels=tuple(labels),
+        measures={"difference": np.array(differences, dtype=np.float64)},
+        n_rows=np.array(rows, dtype=np.int64),
+        experiment=frame.experiment,
+    )
+    return pairs.measures["difference"], pairs, tests
+
+
+def _by_measures(spec: ContrastClaim, frame: Frame) -> tuple[FloatArray, Frame, dict[str, Any]]:
+    assert spec.measures is not None
+    a, b = spec.measures
+    tests: dict[str, Any] = {}
+    if spec.volume_control is not None:
+        tests["volume_control"] = {
+            "budget": spec.volume_control.budget,
+            "equal": True,
+            "n_pairs": frame.n,
+            "note": "both measures are taken on the same unit",
+        }
+    return frame.numeric(a) - frame.numeric(b), frame, tests
+
+
+def evaluate(spec: ContrastClaim, data: ClaimData, report: Report) -> Evaluation:
+    frame = build_frame(spec, data)
+    if spec.measures is not None:
+        d, pairs, tests = _by_measures(spec, frame)
+        label = "mean paired difference"
+    else:
+        d, pairs, tests = _by_levels(spec, frame)
+        label = "mean paired difference"
+    report.tests.update(tests)
+    report.n_units, report.n_rows = pairs.n, pairs.total_rows
+    scheme = resampling(spec, pairs, minimum=MIN_PAIRS, what="a paired contrast")
+    report.n_clusters, report.bootstrap = scheme.n_clusters, scheme.report
+    n = pairs.n
+    mean = float(np.mean(d))
+    sd = float(np.std(d, ddof=1))
+    report.metric = metric_value("mean_difference", mean)
+    report.estimate = mean
+    report.power = PowerReport(
+        mde=finite(minimum_detectable_mean_difference(n, sd, alpha=spec.alpha, method="t").effect),
+        note=f"minimum detectable mean difference at n = {n} pairs (80% power, two-sided "
+        f"alpha = {spec.alpha:g}, t quantiles)",
+    )
+    if not np.any(d != 0.0):
+        raise Inconclusive(f"all {n} paired differences are 0: nothing to contrast")
+    if not sd > 0.0 or not math.isfinite(sd):
+        raise Inconclusive(
+            f"the {n} paired differences have zero variance (all {signed(mean)}): "
+            "the t-test and the interval are undefined"
+        )
+    t = paired_t_test(d)
+    flip = sign_flip_test(
+        d,
+        rng=np.random.default_rng([spec.seed, 1]),
+        n_resamples=SIGN_FLIP_RESAMPLES,
+        max_exact_n=MAX_EXACT_N,
+    )
+    report.tests["t"] = {"statistic": t.statistic, "df": t.df, "p": t.p}
+    report.tests["sign_flip"] = {
+        "p": flip.p,
+        "exact": flip.exact,
+        "min_attainable_p": flip.min_attainable_p,
+    }
+    result = checked(
+        bootstrap_mean(
+            d,
+            scheme.scheme,
+            n_boot=spec.n_boot,
+            rng=rng(spec),
+            method=spec.bootstrap.interval,
+            level=1.0 - spec.alpha,
+        ),
+        "the mean difference",
+    )
+    report.tests["bootstrap"] = bootstrap_entry(result)
+    report.ci, report.p_boot = result.ci, result.p_boot
+    low, high = result.ci
+    head = f"{label} {signed(mean)}, {level_text(spec.alpha)} CI {interval(result.ci)}"
+    side_ok = {"greater": low > 0.0, "less": high < 0.0, "nonzero": low > 0.0 or high < 0.0}[
+        spec.direction
+    ]
+    if not side_ok:
+        if low > 0.0 or high < 0.0:
+            wrong = "above" if low > 0.0 else "below"
+            stated = "above" if spec.direction == "greater" else "below"
+            return report.build("fail", f"{head} lies {wrong} 0, not {stated} as claimed")
+        return report.build("fail", f"{head} includes 0")
+    if flip.exact and flip.p >= spec.alpha:
+        return report.build(
+            "fail",
+            f"{head} excludes 0, but the exact sign-flip {p_text(flip.p)} >= {spec.alpha:g} "
+            f"(the smallest attainable at n = {n} is {pvalue(flip.min_attainable_p)})",
+        )
+    tail = f" and the exact sign-flip {p_text(flip.p)} < {spec.alpha:g}" if flip.exact else ""
+    return report.build("pass", f"{head} excludes 0{tail}")

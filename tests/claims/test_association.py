@@ -1,0 +1,125 @@
+"""Associations: planted and null pairwise laws, directions, degenerate data."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from gate_service.claims import evaluate_claim
+from producers.synthetic import PAIRWISE
+from producers.synthetic.models import PairwiseConfig
+from tests.claims.datasets import claim, pairwise
+
+CROSSED = {"scheme": "crossed", "keys": ["source", "target"]}
+
+
+def _law(**fields):
+    base = dict(
+        kind="association",
+        experiment=PAIRWISE,
+        outcome="transfer_gain",
+        x={"covariate": "distance"},
+        direction="negative",
+        n_boot=1000,
+        bootstrap=CROSSED,
+    )
+    return claim(**{**base, **fields})
+
+
+def _world(slope: float, **config):
+    return pairwise(
+        PairwiseConfig(n_bodies=8, seeds=2, distance_slope=slope, interaction_sd=0.2, **config)
+    )
+
+
+def test_planted_negative_law_passes() -> None:
+    data = _world(-0.8)
+    evaluation = evaluate_claim(_law(), data)
+    assert evaluation.verdict == "pass", evaluation.reason
+    assert (evaluation.n_units, evaluation.n_rows, evaluation.n_clusters) == (56, 112, 8)
+    assert evaluation.ci is not None and evaluation.ci[1] < 0
+    distance = [u.covariates["distance"] for u in data.table.units]
+    gain = [u.measures["transfer_gain"] for u in data.table.units]
+    assert evaluation.estimate == pytest.approx(stats.spearmanr(distance, gain).statistic)
+    assert evaluation.metric is not None and evaluation.metric.name == "spearman"
+    assert evaluation.reason.startswith("spearman(distance, transfer_gain) -0.9")
+    assert evaluation.reason.endswith("lies below 0")
+    assert evaluation.power is not None
+    assert evaluation.power.mde == pytest.approx(np.tanh(2.8015852 / np.sqrt(53)), abs=1e-6)
+
+
+@pytest.mark.parametrize("dataset_seed", [0, 1, 2])
+def test_null_law_fails(dataset_seed: int) -> None:
+    evaluation = evaluate_claim(_law(), _world(0.0, dataset_seed=dataset_seed))
+    assert evaluation.verdict == "fail", evaluation.reason
+    assert evaluation.ci is not None and evaluation.ci[0] < 0 < evaluation.ci[1]
+
+
+def test_direction_matters() -> None:
+    data = _world(-0.8)
+    assert evaluate_claim(_law(direction="positive"), data).verdict == "fail"
+    assert evaluate_claim(_law(direction="nonzero"), data).verdict == "pass"
+
+
+def test_pearson_and_measure_x() -> None:
+    data = _world(-0.8)
+    evaluation = evaluate_claim(
+        _law(metric="pearson", x={"measure": "success_transfer"}, direction="positive"), data
+    )
+    x = [u.measures["success_transfer"] for u in data.table.units]
+    y = [u.measures["transfer_gain"] for u in data.table.units]
+    assert evaluation.estimate == pytest.approx(np.corrcoef(x, y)[0, 1])
+
+
+def test_constant_outcome_is_inconclusive_not_nan() -> None:
+    data = _world(-0.8)
+    evaluation = evaluate_claim(_law(outcome="n_eval"), data)
+    assert evaluation.verdict == "inconclusive"
+    assert "n_eval is constant over the 56 units" in evaluation.reason
+    assert evaluation.estimate is None and evaluation.ci is None
+
+
+def test_too_few_units_is_inconclusive_with_the_count_needed() -> None:
+    evaluation = evaluate_claim(
+        _law(bootstrap={"scheme": "iid"}, where={"source": "b00", "target": ["b01", "b02", "b03"]}),
+        _world(-0.8),
+    )
+    assert evaluation.verdict == "inconclusive"
+    assert evaluation.reason == "3 independent units: a correlation needs at least 5"
+
+
+def test_too_few_clusters_is_inconclusive_with_the_count_needed() -> None:
+    evaluation = evaluate_claim(_law(where={"target": ["b01", "b02", "b03", "b04"]}), _world(-0.8))
+    assert evaluation.verdict == "inconclusive"
+    assert evaluation.reason == (
+        "4 levels of 'target': a crossed bootstrap needs at least 5 clusters per key"
+    )
+
+
+def test_stratified_scheme_reports_strata() -> None:
+    evaluation = evaluate_claim(
+        _law(bootstrap={"scheme": "stratified", "keys": ["target_class"]}), _world(-0.8)
+    )
+    assert evaluation.verdict == "pass"
+    assert evaluation.n_clusters == 3
+    assert evaluation.bootstrap is not None and evaluation.bootstrap.keys == ("target_class",)
+
+
+def test_bca_interval() -> None:
+    evaluation = evaluate_claim(_law(bootstrap={**CROSSED, "interval": "bca"}), _world(-0.8))
+    assert evaluation.verdict == "pass"
+    assert evaluation.bootstrap is not None and evaluation.bootstrap.interval == "bca"
+
+
+def test_seeds_counted_as_units_need_and_report_the_exception() -> None:
+    data = _world(-0.8)
+    evaluation = evaluate_claim(
+        _law(unit=["source", "target", "seed"], unit_exception="pseudo-replication on purpose"),
+        data,
+    )
+    assert (evaluation.n_units, evaluation.n_rows) == (112, 112)
+    assert evaluation.unit == ("source", "target", "seed")
+    assert evaluation.unit_exception == "pseudo-replication on purpose"
+    collapsed = evaluate_claim(_law(), data)
+    assert collapsed.unit == ("source", "target") and collapsed.unit_exception is None

@@ -1,0 +1,194 @@
+"""beats_baseline: planted and null predictors, the class-bit oracle, within-class rule."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gate_service.claims import ClaimRefused, evaluate_claim
+from producers.synthetic import PAIRWISE
+from producers.synthetic.models import PairwiseConfig
+from schemas import ExperimentSpec
+from tests.claims.datasets import claim, from_rows, oracle, pairwise
+
+N_BOOT = 800
+NAMES = ["target_prior", "scratch_only", "class_bit", "within_class", "zero_correlation"]
+
+
+def _distance(**fields):
+    base = dict(
+        kind="beats_baseline",
+        experiment=PAIRWISE,
+        outcome="transfer_gain",
+        predictor={"covariate": "distance", "sign": -1},
+        n_boot=N_BOOT,
+        bootstrap={"scheme": "cluster", "keys": ["target"]},
+    )
+    return claim(**{**base, **fields})
+
+
+def _world(slope: float, dataset_seed: int = 0):
+    return pairwise(
+        PairwiseConfig(
+            n_bodies=8, seeds=2, distance_slope=slope, interaction_sd=0.2, dataset_seed=dataset_seed
+        )
+    )
+
+
+@pytest.mark.parametrize("dataset_seed", [0, 1])
+def test_planted_distance_beats_every_baseline(dataset_seed: int) -> None:
+    evaluation = evaluate_claim(_distance(), _world(-0.8, dataset_seed))
+    assert evaluation.verdict == "pass", evaluation.reason
+    assert [b.name for b in evaluation.baselines] == NAMES
+    competing = {
+        b.name: b.value
+        for b in evaluation.baselines
+        if b.name not in ("within_class",) and b.value is not None
+    }
+    assert evaluation.strongest_baseline == max(competing, key=lambda k: competing[k])
+    assert evaluation.metric is not None and evaluation.metric.value is not None
+    assert evaluation.estimate == pytest.approx(
+        evaluation.metric.value - competing[evaluation.strongest_baseline], abs=1e-12
+    )
+    assert evaluation.n_clusters == 8 and evaluation.n_units == 56
+    assert evaluation.power is not None and evaluation.power.mde is not None
+
+
+@pytest.mark.parametrize("dataset_seed", [0, 1, 2])
+def test_null_distance_fails(dataset_seed: int) -> None:
+    evaluation = evaluate_claim(_distance(), _world(0.0, dataset_seed))
+    assert evaluation.verdict == "fail", evaluation.reason
+    assert "does not lie above the margin +0.000" in evaluation.reason
+
+
+def test_oracle_predicts_class_and_loses_to_the_trivial_baselines() -> None:
+    spec = claim(
+        kind="beats_baseline",
+        experiment="oracle.v1",
+        outcome="gain",
+        predictor={"model": "ridge", "features": "target"},
+        n_boot=N_BOOT,
+    )
+    evaluation = evaluate_claim(spec, oracle())
+    assert evaluation.verdict == "fail", evaluation.reason
+    values = {b.name: b for b in evaluation.baselines}
+    # scratch success and the class bit both carry exactly the class: 2-valued predictions
+    assert values["class_bit"].value == pytest.approx(values["scratch_only"].value)
+    assert values["class_bit"].value is not None and values["class_bit"].value > 0.8
+    assert evaluation.strongest_baseline in ("scratch_only", "class_bit")
+    assert values["target_prior"].value is None
+    assert "identical to the claim's predictor" in (values["target_prior"].note or "")
+
+
+def test_unlisted_baselines_are_reported_but_do_not_compete() -> None:
+    spec = claim(
+        kind="beats_baseline",
+        experiment="oracle.v1",
+        outcome="gain",
+        predictor={"model": "knn", "features": "target"},
+        n_boot=N_BOOT,
+        baselines=["target_prior"],
+    )
+    evaluation = evaluate_claim(spec, oracle())
+    values = {b.name: b for b in evaluation.baselines}
+    assert "reported only" in (values["class_bit"].note or "")
+    assert values["class_bit"].value is not None
+    assert evaluation.strongest_baseline == "zero_correlation"
+
+
+def test_random_forest_under_leave_one_group_out_is_deterministic() -> None:
+    spec = claim(
+        kind="beats_baseline",
+        experiment="oracle.v1",
+        outcome="gain",
+        predictor={
+            "model": "random_forest",
+            "features": "target",
+            "cv": {"leave_one_group_out": "fold"},
+        },
+        baselines=["class_bit"],
+        n_boot=N_BOOT,
+        seed=3,
+    )
+    data = oracle(16)
+    first, second = evaluate_claim(spec, data), evaluate_claim(spec, data)
+    assert first == second
+    assert first.verdict in ("pass", "fail")
+
+
+TARGETS = ExperimentSpec.model_validate(
+    {
+        "name": "targets.v1",
+        "unit_keys": ["target"],
+        "measures": {"y": {"type": "real"}},
+        "covariates": {"x": "real", "target_class": "category"},
+    }
+)
+
+
+def _class_driven():
+    """y and x both rise with class; inside a class x says nothing about y."""
+    rng = np.random.default_rng(4)
+    rows = []
+    for i in range(30):
+        group = ("arm", "legged", "humanoid")[i % 3]
+        shift = {"arm": 2.0, "legged": 1.0, "humanoid": 0.0}[group]
+        rows.append(
+            (
+                {"target": f"t{i:02d}"},
+                None,
+                {"y": shift + float(rng.normal(0, 0.3))},
+                {"x": shift + float(rng.normal(0, 0.3)), "target_class": group},
+            )
+        )
+    return from_rows(TARGETS, rows)
+
+
+def test_within_class_rule_blocks_only_when_listed() -> None:
+    data = _class_driven()
+    common = dict(
+        kind="beats_baseline",
+        experiment="targets.v1",
+        outcome="y",
+        predictor={"covariate": "x"},
+        n_boot=N_BOOT,
+    )
+    listed = evaluate_claim(claim(**common, baselines=["within_class"]), data)
+    assert listed.tests["within_class"]["class"] == "arm"
+    assert listed.tests["within_class"]["n_units"] == 10
+    assert listed.tests["within_class"]["ci"][0] <= 0
+    assert listed.verdict == "fail"
+    assert "does not survive inside one class" in listed.reason
+    unlisted = evaluate_claim(claim(**common, baselines=["target_prior"]), data)
+    assert unlisted.verdict == "pass", unlisted.reason
+    # the class bit (from covariate target_class) is the strongest when it competes
+    with_bit = evaluate_claim(claim(**common), data)
+    assert with_bit.strongest_baseline == "class_bit"
+    assert with_bit.verdict == "fail"
+
+
+def test_unknown_entity_is_refused() -> None:
+    data = _world(-0.8)
+    entities = {kind: dict(list(named.items())[1:]) for kind, named in data.entities.items()}
+    spec = _distance(predictor={"model": "ridge", "features": "pair_difference"})
+    with pytest.raises(ClaimRefused, match=r"^entities\.synthetic_body\.b00: unknown entity"):
+        evaluate_claim(spec, type(data)(data.experiment, data.table, data.rows, entities))
+
+
+def test_missing_entities_leave_target_prior_unavailable_not_refused() -> None:
+    data = _world(-0.8)
+    bare = type(data)(data.experiment, data.table, data.rows, {})
+    evaluation = evaluate_claim(_distance(), bare)
+    values = {b.name: b for b in evaluation.baselines}
+    assert values["target_prior"].value is None
+    assert "unknown entity" in (values["target_prior"].note or "")
+    assert values["class_bit"].value is not None  # from the covariate target_class
+
+
+def test_too_few_units_is_inconclusive() -> None:
+    evaluation = evaluate_claim(
+        _distance(bootstrap={"scheme": "iid"}, where={"source": "b00", "target": ["b01", "b02"]}),
+        _world(-0.8),
+    )
+    assert evaluation.verdict == "inconclusive"
+    assert evaluation.reason == "2 independent units: a correlation needs at least 5"

@@ -1,0 +1,157 @@
+"""Contrasts: hand-computed cases, planted effects, the volume guard."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from gate_service.claims import ClaimRefused, evaluate_claim
+from producers.synthetic import DIVERSITY, DIVERSITY_UNCONTROLLED, SAMEBODY
+from producers.synthetic.models import DiversityConfig, SameBodyConfig
+from tests.claims.datasets import SPECS, claim, diversity, from_rows, samebody
+
+N_BOOT = 1000
+
+
+def _seeds(differences: list[float]):
+    rows = [
+        ({"seed": str(i)}, None, {"gain_same": 1.0 + d, "gain_cross": 1.0}, {})
+        for i, d in enumerate(differences)
+    ]
+    return from_rows(SPECS[SAMEBODY], rows)
+
+
+def _same_body(**fields):
+    fields.setdefault("direction", "greater")
+    return claim(
+        kind="contrast",
+        experiment=SAMEBODY,
+        measures=["gain_same", "gain_cross"],
+        n_boot=N_BOOT,
+        **fields,
+    )
+
+
+def test_five_known_differences() -> None:
+    d = [0.1, 0.2, 0.3, 0.4, 0.5]
+    evaluation = evaluate_claim(_same_body(), _seeds(d))
+    assert evaluation.metric is not None and evaluation.metric.name == "mean_difference"
+    assert evaluation.estimate == pytest.approx(0.3, abs=1e-12)
+    reference = stats.ttest_1samp(d, 0.0)
+    t = evaluation.tests["t"]
+    assert t["statistic"] == pytest.approx(reference.statistic, rel=1e-9)
+    assert t["p"] == pytest.approx(reference.pvalue, rel=1e-9)
+    assert t["df"] == 4
+    # all five positive: exact two-sided sign-flip p = 2 / 2^5, also the smallest attainable
+    assert evaluation.tests["sign_flip"] == {"p": 2 / 32, "exact": True, "min_attainable_p": 2 / 32}
+    # the interval excludes 0, but at n = 5 the exact test cannot reach p < 0.05
+    assert evaluation.ci is not None and evaluation.ci[0] > 0
+    assert evaluation.verdict == "fail"
+    assert "sign-flip p = 0.062 >= 0.05" in evaluation.reason
+    sd = float(np.std(d, ddof=1))
+    mde = (stats.t.ppf(0.975, 4) + stats.t.ppf(0.8, 4)) * sd / math.sqrt(5)
+    assert evaluation.power is not None and evaluation.power.mde == pytest.approx(mde)
+    assert (evaluation.n_units, evaluation.n_rows, evaluation.n_clusters) == (5, 5, None)
+
+
+def test_six_positive_differences_pass() -> None:
+    evaluation = evaluate_claim(_same_body(), _seeds([0.1, 0.2, 0.3, 0.4, 0.5, 0.25]))
+    assert evaluation.tests["sign_flip"]["p"] == 2 / 64
+    assert evaluation.verdict == "pass"
+    assert evaluation.reason.startswith("mean paired difference +0.292, 95% CI [+")
+    assert "excludes 0 and the exact sign-flip p = 0.031 < 0.05" in evaluation.reason
+
+
+def test_wrong_direction_fails() -> None:
+    evaluation = evaluate_claim(
+        _same_body(direction="less"), _seeds([0.1, 0.2, 0.3, 0.4, 0.5, 0.2])
+    )
+    assert evaluation.verdict == "fail"
+    assert "lies above 0, not below as claimed" in evaluation.reason
+
+
+def test_planted_same_body_passes_and_null_fails() -> None:
+    planted = evaluate_claim(_same_body(), samebody(SameBodyConfig()))
+    assert planted.verdict == "pass", planted.reason
+    assert planted.n_units == 10
+    null = evaluate_claim(_same_body(), samebody(SameBodyConfig(same_effect=0.0)))
+    assert null.verdict == "fail", null.reason
+
+
+def _diversity_claim(experiment: str = DIVERSITY, **fields):
+    base = dict(
+        kind="contrast",
+        experiment=experiment,
+        outcome="success_fewshot",
+        factor="k",
+        levels=[6, 1],
+        paired_by=["heldout"],
+        direction="greater",
+        volume_control={"budget": "total_episodes"},
+        n_boot=N_BOOT,
+    )
+    return claim(**{**base, **fields})
+
+
+def test_diversity_at_fixed_budget_planted_passes_and_null_fails() -> None:
+    planted = evaluate_claim(_diversity_claim(), diversity(DiversityConfig(diversity_effect=0.6)))
+    assert planted.verdict == "pass", planted.reason
+    assert (planted.n_units, planted.n_rows) == (7, 42)
+    assert planted.tests["volume_control"] == {
+        "budget": "total_episodes",
+        "equal": True,
+        "n_pairs": 7,
+    }
+    assert planted.tests["pairs"]["levels"] == ["6", "1"]
+    null = evaluate_claim(_diversity_claim(), diversity(DiversityConfig()))
+    assert null.verdict == "fail", null.reason
+
+
+def test_unequal_budgets_are_refused_as_volume_confounded() -> None:
+    data = diversity(DiversityConfig(volume_controlled=False))
+    with pytest.raises(
+        ClaimRefused,
+        match=r"^volume_control\.budget: 'total_episodes' differs "
+        r"between k = 6 and k = 1 in 7 of 7 pairs \(h0: \[360\.0\] vs \[60\.0\]",
+    ):
+        evaluate_claim(_diversity_claim(DIVERSITY_UNCONTROLLED), data)
+
+
+def test_levels_match_unit_key_text_and_missing_levels_drop_pairs() -> None:
+    data = diversity(DiversityConfig(diversity_effect=0.6))
+    by_text = evaluate_claim(_diversity_claim(levels=["6", "1"]), data)
+    assert by_text.estimate == evaluate_claim(_diversity_claim(), data).estimate
+    dropped = evaluate_claim(_diversity_claim(where={"k": [1, 6], "heldout": ["h0", "h1"]}), data)
+    assert dropped.tests["pairs"]["n_pairs"] == 2
+    assert dropped.verdict == "inconclusive"
+    assert dropped.reason == "2 independent units: a paired contrast needs at least 3"
+
+
+def test_too_few_clusters_is_inconclusive_with_the_count_needed() -> None:
+    evaluation = evaluate_claim(
+        _same_body(bootstrap={"scheme": "cluster", "keys": ["seed"]}), _seeds([0.1, 0.2, 0.3, 0.4])
+    )
+    assert evaluation.verdict == "inconclusive"
+    assert "4 levels of 'seed': a cluster bootstrap needs at least 5 clusters per key" in (
+        evaluation.reason
+    )
+
+
+def test_degenerate_differences_are_inconclusive() -> None:
+    constant = evaluate_claim(_same_body(), _seeds([0.25] * 6))
+    assert constant.verdict == "inconclusive"
+    assert "zero variance" in constant.reason
+    zeros = evaluate_claim(_same_body(), _seeds([0.0] * 6))
+    assert zeros.verdict == "inconclusive"
+    assert "all 6 paired differences are 0" in zeros.reason
+
+
+def test_monte_carlo_sign_flip_above_twenty_does_not_gate() -> None:
+    d = list(np.linspace(0.05, 0.3, 24))
+    evaluation = evaluate_claim(_same_body(), _seeds(d))
+    assert evaluation.tests["sign_flip"]["exact"] is False
+    assert evaluation.verdict == "pass"
+    assert "sign-flip" not in evaluation.reason
