@@ -40,6 +40,23 @@ def _entry(result: HomogeneityResult | None, measure: str, key: str) -> dict[str
     return entry
 
 
+def _one_run_per_shared_group(
+    values: np.ndarray, groups: np.ndarray, trials: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Keep one unit of a group whose units all report the same (proportion, trials).
+
+    A pairwise design evaluates each target's scratch policy once and shares that
+    result across all of the target's pairs; pooling its trials once per pair would
+    count the same episodes 28 times and make the test anti-conservative.
+    """
+    keep = np.ones(values.shape[0], dtype=bool)
+    for group in sorted(set(groups.tolist()), key=str):
+        members = np.flatnonzero(groups == group)
+        if members.size > 1 and len({(values[i], trials[i]) for i in members}) == 1:
+            keep[members[1:]] = False
+    return values[keep], groups[keep], trials[keep]
+
+
 def morphology_varies(spec: ClaimBase, data: ClaimData) -> tuple[dict[str, Any], str | None]:
     """The guard's test entry and, when it fails, the reason (None when it holds)."""
     experiment = data.experiment
@@ -64,7 +81,8 @@ def morphology_varies(spec: ClaimBase, data: ClaimData) -> tuple[dict[str, Any],
         keep = trials > 0
         if int(np.count_nonzero(keep)) < 2 or len(set(groups[keep].tolist())) < 2:
             return _entry(None, measure, key), f"morphology_varies: {measure} has no trials"
-        result = proportion_homogeneity_test(values[keep], groups[keep], trials[keep])
+        values, groups, trials = _one_run_per_shared_group(values[keep], groups[keep], trials[keep])
+        result = proportion_homogeneity_test(values, groups, trials)
     else:
         source = frame
         if frame.n <= n_groups:

@@ -60,14 +60,17 @@ def test_varying_scratch_lets_the_claim_stand() -> None:
     entry = evaluation.tests["homogeneity"]
     assert entry["measure"] == "success_scratch" and entry["method"] == "chi2"
     assert entry["df"] == 7 and entry["p"] < 0.05
-    # pooled successes / failures per target, as a k x 2 contingency table
+    # successes / failures per target as a k x 2 contingency table; the scratch run of a
+    # target is shared by all of its pairs, so it counts once, not once per pair
     successes: dict[str, float] = {}
     trials: dict[str, float] = {}
     for unit in data.table.units:
         target = unit.unit["target"]
+        if target in trials:
+            continue
         m = unit.measures["n_eval"]
-        successes[target] = successes.get(target, 0.0) + unit.measures["success_scratch"] * m
-        trials[target] = trials.get(target, 0.0) + m
+        successes[target] = unit.measures["success_scratch"] * m
+        trials[target] = m
     table = [[successes[t], trials[t] - successes[t]] for t in sorted(trials)]
     chi2 = stats.chi2_contingency(table, correction=False).statistic
     assert entry["statistic"] == pytest.approx(chi2)
@@ -119,3 +122,16 @@ def test_descriptive_claims_stay_descriptive() -> None:
     evaluation = evaluate_claim(spec, _homogeneous())
     assert evaluation.verdict == "descriptive"
     assert evaluation.tests["homogeneity"]["p"] == 1.0
+
+
+def test_a_shared_scratch_run_counts_once() -> None:
+    """28 pairs reporting one target's scratch run must not multiply its trials by 28."""
+    data = pairwise(PairwiseConfig(n_bodies=8, seeds=1, distance_slope=-0.8))
+    entry = evaluate_claim(_law(), data).tests["homogeneity"]
+    per_target = {u.unit["target"]: u for u in data.table.units}
+    table = [
+        [u.measures["success_scratch"] * u.measures["n_eval"],
+         (1 - u.measures["success_scratch"]) * u.measures["n_eval"]]
+        for _, u in sorted(per_target.items())
+    ]
+    assert entry["statistic"] == pytest.approx(stats.chi2_contingency(table, correction=False).statistic)
