@@ -11,6 +11,7 @@ from pathlib import Path
 import httpx
 import pytest
 
+from gate_service.db.migrate import head_revision
 from tests.conftest import REPO, gate_env, start_server
 
 
@@ -46,7 +47,7 @@ def test_db_upgrade_then_token_create(db_url: str) -> None:
     assert refused.returncode == 2
     assert refused.stderr.count("\n") == 1 and "gate db upgrade" in refused.stderr
     upgraded = gate("db", "upgrade", env=env)
-    assert upgraded.returncode == 0 and "revision 0001" in upgraded.stdout
+    assert upgraded.returncode == 0 and f"revision {head_revision()}" in upgraded.stdout
     created = gate("token", "create", "--role", "producer", env=env)
     assert created.returncode == 0
     token = created.stdout.strip()
