@@ -1,0 +1,118 @@
+"""Benchmark: the embodiment producer's simulation against a raw ``mj_step`` loop.
+
+For one body of each class, a 50-episode evaluation (the expert's tracking
+controller, 40 control steps per episode) on the MuJoCo C backend, beside a
+plain Python loop of ``mujoco.mj_step(model, data)`` on the same task model
+for the same number of physics steps, in the same run. The ratio is the
+backend's physics steps per second over the raw loop's (goal: >= 0.5). IK
+planning happens once per goal before the episodes and is timed apart.
+
+Where JAX sees a GPU, the MJX backend's env-steps/s at a batch of 4,096
+episodes is printed too (compilation excluded: one warm-up run first);
+otherwise it says that part is skipped.
+
+Run: MENAGERIE_ROOT=../shared/menagerie python3 benchmarks/producer.py
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from producers.embodiment import backend_mujoco  # noqa: E402
+from producers.embodiment.expert import plan  # noqa: E402
+from producers.embodiment.task import make_task, sample_goals  # noqa: E402
+
+BODIES = ("ur5e", "go2", "unitree_h1")  # an arm, a quadruped, a humanoid
+N_EPISODES, MJX_BATCH, REPEATS, SEED = 50, 4096, 3, 0
+
+
+def raw_loop_seconds(
+    model: mujoco.MjModel, home: np.ndarray, ctrl: np.ndarray, steps: int
+) -> float:
+    data = mujoco.MjData(model)
+    data.qpos[:] = home
+    data.ctrl[:] = ctrl
+    start = time.perf_counter()
+    for _ in range(steps):
+        mujoco.mj_step(model, data)
+    return time.perf_counter() - start
+
+
+def cpu_row(robot: str) -> str:
+    task = make_task(robot)
+    goals = sample_goals(task, np.random.default_rng(SEED), N_EPISODES)
+    start = time.perf_counter()
+    expert = plan(task, goals)
+    planning = time.perf_counter() - start
+    env_steps = N_EPISODES * task.config.horizon
+    physics_steps = env_steps * task.n_substeps
+    backend, raw = [], []
+    for _ in range(REPEATS):  # interleaved, best of REPEATS each: a shared machine is noisy
+        start = time.perf_counter()
+        backend_mujoco.run(task, goals, expert)
+        backend.append(time.perf_counter() - start)
+        raw.append(raw_loop_seconds(task.model, task.body.home_qpos, task.home_ctrl, physics_steps))
+    b, r = min(backend), min(raw)
+    return (
+        f"| {robot} | {task.robot.robot_class} | {task.n_substeps} | {env_steps / b:,.0f} | "
+        f"{physics_steps / b:,.0f} | {physics_steps / r:,.0f} | {r / b:.2f} | {planning:.2f} |"
+    )
+
+
+def mjx_rows() -> list[str]:
+    try:
+        import jax
+    except ImportError:
+        return ["MJX: skipped (JAX is not installed)."]
+    device = jax.devices()[0]
+    if device.platform != "gpu":
+        return [
+            f"MJX: skipped, no GPU (JAX's default device is {device.platform}: {device.device_kind})."
+        ]
+    from producers.embodiment.backend_mjx import MjxRunner
+
+    rows = [
+        f"MJX on {device.device_kind}, batch {MJX_BATCH}:",
+        "",
+        "| body | env-steps/s | physics steps/s |",
+        "|---|---|---|",
+    ]
+    for robot in BODIES:
+        task = make_task(robot)
+        goals = sample_goals(task, np.random.default_rng(SEED), MJX_BATCH)
+        expert = plan(task, goals)
+        runner = MjxRunner(task)
+        runner.run(goals, expert)  # compile
+        start = time.perf_counter()
+        runner.run(goals, expert)
+        seconds = time.perf_counter() - start
+        env_steps = MJX_BATCH * task.config.horizon
+        rows.append(
+            f"| {robot} | {env_steps / seconds:,.0f} | {env_steps * task.n_substeps / seconds:,.0f} |"
+        )
+    return rows
+
+
+def main() -> None:
+    print(
+        f"MuJoCo {mujoco.__version__}; {N_EPISODES}-episode evaluation vs a raw mj_step loop, best of {REPEATS}\n"
+    )
+    print(
+        "| body | class | physics steps / env step | env-steps/s | physics steps/s | raw mj_step/s | ratio | IK plan s |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    for robot in BODIES:
+        print(cpu_row(robot), flush=True)
+    print()
+    print("\n".join(mjx_rows()))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,126 @@
+"""MJX backend (for GPUs): episodes under ``jax.vmap``, time under ``jax.lax.scan``.
+
+The task arithmetic (observation, action to ctrl, success) and the
+controllers are the very functions the MuJoCo backend runs, called with
+``xp = jax.numpy``. JAX and MJX are imported only when a runner is made, so
+the CPU path never needs them. MJX computes in float32 unless the caller
+enables ``jax_enable_x64``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from producers.embodiment.expert import Expert
+from producers.embodiment.rollout import Controller, ObservationPolicy, Replay, Rollout, SimState
+from producers.embodiment.task import (
+    ReachTask,
+    action_to_ctrl,
+    effector_distance,
+    is_success,
+    observe,
+)
+
+_REGISTERED = False
+
+
+def _register_controllers() -> None:
+    """Make the built-in controllers pytrees, so one compiled rollout serves many plans."""
+    global _REGISTERED
+    if _REGISTERED:
+        return
+    import jax
+
+    jax.tree_util.register_dataclass(
+        Expert, data_fields=["q_goal", "velocity_gain"], meta_fields=["task", "max_step"]
+    )
+    jax.tree_util.register_dataclass(Replay, data_fields=["actions"], meta_fields=[])
+    jax.tree_util.register_dataclass(ObservationPolicy, data_fields=[], meta_fields=["fn"])
+    _REGISTERED = True
+
+
+class MjxRunner:
+    """Runs batches of one task's episodes on the default JAX device."""
+
+    def __init__(self, task: ReachTask) -> None:
+        import jax
+        from mujoco import mjx
+
+        _register_controllers()
+        self.task = task
+        self.model = mjx.put_model(task.model)
+        self.device = jax.devices()[0]
+        self._compiled: dict[Any, Any] = {}
+
+    def run(
+        self, goals: np.ndarray, controller: Controller, *, horizon: int | None = None
+    ) -> Rollout:
+        """Like ``backend_mujoco.run``: ``B = len(goals)`` episodes under ``controller``."""
+        import jax
+
+        goals = np.asarray(goals, dtype=float)
+        if goals.ndim != 2 or goals.shape[1] != 3:
+            raise ValueError(f"goals: expected shape (B, 3), got {goals.shape}")
+        steps = self.task.config.horizon if horizon is None else horizon
+        treedef = jax.tree_util.tree_structure(controller)
+        key = (steps, treedef)
+        if key not in self._compiled:
+            self._compiled[key] = jax.jit(self._rollout_fn(steps))
+        obs, act, qpos, dist = jax.device_get(self._compiled[key](goals, controller))
+        dist = np.asarray(dist, dtype=float)
+        return Rollout(
+            goals=goals.astype(float),
+            observations=np.asarray(obs, dtype=float),
+            actions=np.asarray(act, dtype=float),
+            qpos=np.asarray(qpos, dtype=float),
+            distances=dist,
+            success=np.asarray(is_success(self.task, dist[:, -1])),
+        )
+
+    def _rollout_fn(self, steps: int):
+        import jax
+        import jax.numpy as jnp
+        from mujoco import mjx
+
+        task, mx = self.task, self.model
+        site, n_sub = task.body.effector_site, task.n_substeps
+        home = jnp.asarray(task.body.home_qpos)
+        home_ctrl = jnp.asarray(task.home_ctrl)
+
+        def effector(d):
+            return mjx.kinematics(mx, d).site_xpos[site]
+
+        def physics(d, ctrl):
+            def substep(d, _):
+                return mjx.step(mx, d), None
+
+            d, _ = jax.lax.scan(substep, d.replace(ctrl=ctrl), None, length=n_sub)
+            return d
+
+        def rollout(goals, controller):
+            def fresh(_):
+                return mjx.make_data(mx).replace(qpos=home, ctrl=home_ctrl)
+
+            data = jax.vmap(fresh)(jnp.arange(goals.shape[0]))
+
+            def control_step(d, t):
+                eff = jax.vmap(effector)(d)
+                obs = observe(task, d.qpos, d.qvel, eff, goals, jnp)
+                act = controller(obs, SimState(t, d.qpos, d.qvel, eff, goals), jnp)
+                dist = effector_distance(eff, goals, jnp)
+                d_next = jax.vmap(physics)(d, action_to_ctrl(task, act, jnp))
+                return d_next, (obs, act, d.qpos, dist)
+
+            last, (obs, act, qpos, dist) = jax.lax.scan(control_step, data, jnp.arange(steps))
+            final = effector_distance(jax.vmap(effector)(last), goals, jnp)
+            # scan stacks time first; Rollout wants (B, T, ...).
+            return (
+                jnp.swapaxes(obs, 0, 1),
+                jnp.swapaxes(act, 0, 1),
+                jnp.concatenate([jnp.swapaxes(qpos, 0, 1), last.qpos[:, None]], axis=1),
+                jnp.concatenate([dist.T, final[:, None]], axis=1),
+            )
+
+        return rollout
