@@ -6,3 +6,7 @@ task, one definition for every body), ``expert`` (the DLS-IK demonstrator),
 ``backend_mujoco``/``backend_mjx`` (the two backends) and ``episodes`` (what
 the producer calls).
 """
+
+from .producer import EmbodimentProducer
+
+__all__ = ["EmbodimentProducer"]

@@ -1,0 +1,213 @@
+"""The embodiment producer: wraps the simulation and learning modules in the producer
+protocol (DESIGN §8). Nothing here talks HTTP; the runner posts what ``run`` returns.
+
+Experiments:
+
+- ``embodiment.expert.v1``: the IK expert's success per body (the task is solvable).
+- ``embodiment.pairwise.v1``: frozen-core BC transfer over ordered pairs (paper §4.3).
+- ``embodiment.loo.v1``: the leave-one-morphology-out oracle (paper §4.2).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from functools import cache
+from typing import Any
+
+import numpy as np
+
+from schemas import Entity, ExperimentSpec, ResultRow
+
+from ..base import UnknownPlan, WorkItem
+from .features import FEATURE_NAMES, feature_table, fit_normalisation
+from .robots import ROBOT_NAMES, ROBOTS, get_robot
+
+VERSION = "0.1.0"
+KIND = "morphology"
+EXPERT = "embodiment.expert.v1"
+PAIRWISE = "embodiment.pairwise.v1"
+LOO = "embodiment.loo.v1"
+_SUCCESS = {"type": "proportion", "trials": "n_eval"}
+
+EXPERIMENTS = (
+    ExperimentSpec.model_validate(
+        {
+            "name": EXPERT,
+            "description": "damped least-squares IK expert on the reach task, per body",
+            "unit_keys": ["robot"],
+            "replicate_key": "seed",
+            "measures": {
+                "success": _SUCCESS,
+                "n_eval": {"type": "count"},
+                "mean_final_distance": {"type": "real"},
+                "tolerance": {"type": "real"},
+            },
+            "covariates": {"robot_class": "category"},
+            "entities": {"robot": KIND},
+        }
+    ),
+    ExperimentSpec.model_validate(
+        {
+            "name": PAIRWISE,
+            "description": "frozen-core BC transfer over ordered cross-morphology pairs",
+            "unit_keys": ["source", "target"],
+            "replicate_key": "seed",
+            "measures": {
+                "success_transfer": _SUCCESS,
+                "success_scratch": _SUCCESS,
+                "transfer_gain": {"type": "real"},
+                "n_eval": {"type": "count"},
+            },
+            "covariates": {
+                "distance": "real",
+                "class_match": "bool",
+                "source_class": "category",
+                "target_class": "category",
+            },
+            "entities": {"source": KIND, "target": KIND},
+        }
+    ),
+    ExperimentSpec.model_validate(
+        {
+            "name": LOO,
+            "description": "leave-one-morphology-out: conditioned multi-source pretraining on "
+            "the other bodies, few-shot adaptation on the held-out one",
+            "unit_keys": ["target"],
+            "replicate_key": "seed",
+            "measures": {
+                "success_fewshot": _SUCCESS,
+                "success_scratch": _SUCCESS,
+                "transfer_gain": {"type": "real"},
+                "n_eval": {"type": "count"},
+            },
+            "covariates": {"target_class": "category"},
+            "entities": {"target": KIND},
+        }
+    ),
+)
+
+
+@cache
+def suite_features() -> tuple[np.ndarray, np.ndarray]:
+    """Raw ``(29, 13)`` features and their z-scores over the whole suite."""
+    raw = feature_table(ROBOTS)
+    return raw, fit_normalisation(raw).apply(raw)
+
+
+def normalised(robot: str) -> np.ndarray:
+    return suite_features()[1][ROBOT_NAMES.index(robot)]
+
+
+def _load(plan: str) -> Any:
+    from . import plans
+
+    try:
+        return plans.load_plan(plan)
+    except plans.PlanError as exc:
+        raise UnknownPlan(str(exc)) from exc
+
+
+class EmbodimentProducer:
+    name = "embodiment"
+    version = VERSION
+
+    def experiments(self) -> Sequence[ExperimentSpec]:
+        return EXPERIMENTS
+
+    def plans(self) -> Sequence[str]:
+        from . import plans
+
+        return plans.plan_names()
+
+    def entities(self, plan: str) -> Sequence[Entity]:
+        """All 29 bodies (normalisation is over the whole suite, whatever the plan uses)."""
+        raw, z = suite_features()
+        return tuple(
+            Entity(
+                kind=KIND,
+                name=robot.name,
+                attributes={
+                    "class": robot.robot_class,
+                    "base_type": robot.base_type,
+                    "registry": robot.registry,
+                    "features": dict(zip(FEATURE_NAMES, map(float, raw[i]), strict=True)),
+                    "features_normalized": dict(zip(FEATURE_NAMES, map(float, z[i]), strict=True)),
+                },
+            )
+            for i, robot in enumerate(ROBOTS)
+        )
+
+    def work(self, plan: str) -> Sequence[WorkItem]:
+        from . import plans
+
+        loaded = _load(plan)
+        n_eval = loaded.budget.n_eval
+        items = [
+            WorkItem(EXPERT, {"robot": body}, 0, 0, {"n_episodes": n_eval})
+            for body in loaded.bodies
+        ]
+        experiment = {"pairwise": PAIRWISE, "loo": LOO}
+        items += [
+            WorkItem(experiment[p.experiment], dict(p.unit), p.seed, p.seed, dict(p.params))
+            for p in plans.plan_items(loaded)
+        ]
+        return items
+
+    def run(self, item: WorkItem) -> list[ResultRow]:
+        if item.experiment == EXPERT:
+            measures, covariates = self._expert(item)
+        elif item.experiment == PAIRWISE:
+            measures, covariates = self._pairwise(item)
+        elif item.experiment == LOO:
+            measures, covariates = self._loo(item)
+        else:
+            raise ValueError(f"embodiment cannot run items of {item.experiment!r}")
+        return [
+            ResultRow(
+                unit=item.unit, replicate=item.replicate, measures=measures, covariates=covariates
+            )
+        ]
+
+    @staticmethod
+    def _expert(item: WorkItem) -> tuple[dict[str, Any], dict[str, Any]]:
+        from .episodes import run_expert_episodes
+
+        robot = item.unit["robot"]
+        stats = run_expert_episodes(robot, int(item.params["n_episodes"]), item.seed)
+        n = int(item.params["n_episodes"])
+        return (
+            {
+                "success": float(stats.success_rate),
+                "n_eval": n,
+                "mean_final_distance": float(stats.mean_final_distance),
+                "tolerance": float(stats.tolerance),
+            },
+            {"robot_class": get_robot(robot).robot_class},
+        )
+
+    @staticmethod
+    def _pairwise(item: WorkItem) -> tuple[dict[str, Any], dict[str, Any]]:
+        from . import plans
+
+        source, target = item.unit["source"], item.unit["target"]
+        measures = plans.run_item(
+            plans.PlanItem("pairwise", dict(item.unit), item.seed, dict(item.params))
+        )
+        distance = float(np.linalg.norm(normalised(source) - normalised(target)))
+        s_class, t_class = get_robot(source).robot_class, get_robot(target).robot_class
+        return dict(measures), {
+            "distance": round(distance, 9),
+            "class_match": s_class == t_class,
+            "source_class": s_class,
+            "target_class": t_class,
+        }
+
+    @staticmethod
+    def _loo(item: WorkItem) -> tuple[dict[str, Any], dict[str, Any]]:
+        from . import plans
+
+        features = {robot: normalised(robot) for robot in ROBOT_NAMES}
+        measures = plans.run_item(
+            plans.PlanItem("loo", dict(item.unit), item.seed, dict(item.params)), features
+        )
+        return dict(measures), {"target_class": get_robot(item.unit["target"]).robot_class}
