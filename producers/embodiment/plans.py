@@ -1,0 +1,228 @@
+"""Plans as data: which bodies, which seeds, which experiments, which budget.
+
+A plan is a JSON file, either registered (``plans/<name>.json`` beside this
+module: ``smoke``, ``full``) or given by path::
+
+    {
+      "name": "smoke",
+      "description": "...",
+      "bodies": ["robotstudio_so101", ...] | "all",
+      "experiments": {"pairwise": {"seeds": [0]}, "loo": {"seeds": [0]}},
+      "budget": "smoke" | {"base": "smoke", "n_eval": 20, ...}
+    }
+
+``plan_items`` lists the work: one ``pairwise`` item per ordered pair of
+distinct bodies and seed, one ``loo`` item per body and seed (its sources: the
+plan's other bodies). Each item's ``params`` is JSON and carries everything
+``run_item`` needs besides the morphology features.
+
+``python -m producers.embodiment.plans smoke`` lists a plan's items;
+``--run`` runs them here, in order, and prints per-phase timings.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from producers.embodiment import transfer
+from producers.embodiment.robots import ROBOT_NAMES, get_robot
+from producers.embodiment.transfer import BUDGETS, Budget
+
+PLANS_DIR = Path(__file__).resolve().parent / "plans"
+EXPERIMENTS: tuple[str, ...] = ("pairwise", "loo")
+_PLAN_FIELDS = {"name", "description", "bodies", "experiments", "budget"}
+
+
+class PlanError(ValueError):
+    """A plan that cannot be read: unknown name, bad field, unknown body."""
+
+
+@dataclass(frozen=True)
+class Plan:
+    name: str
+    bodies: tuple[str, ...]
+    pairwise_seeds: tuple[int, ...]
+    loo_seeds: tuple[int, ...]
+    budget: Budget
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class PlanItem:
+    """One unit of work: ``unit`` names the bodies, ``seed`` is the replicate."""
+
+    experiment: str  # "pairwise" | "loo"
+    unit: dict[str, str]  # {"source", "target"} | {"target"}
+    seed: int
+    params: dict[str, Any] = field(default_factory=dict)  # JSON: budget (+ LOO sources)
+
+
+def plan_names() -> tuple[str, ...]:
+    """The registered plans."""
+    return tuple(sorted(p.stem for p in PLANS_DIR.glob("*.json")))
+
+
+def load_plan(name_or_path: str | Path) -> Plan:
+    """A registered plan by name, or a plan JSON file by path."""
+    path = PLANS_DIR / f"{name_or_path}.json"
+    if not path.is_file():
+        path = Path(name_or_path)
+    if not path.is_file():
+        raise PlanError(f"plan {str(name_or_path)!r}: not one of {plan_names()} nor a file")
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as error:
+        raise PlanError(f"plan {str(path)!r}: not JSON ({error})") from None
+    return parse_plan(data, default_name=path.stem)
+
+
+def parse_plan(data: Mapping[str, Any], *, default_name: str = "plan") -> Plan:
+    """A ``Plan`` from its JSON object (see the module docstring)."""
+    if not isinstance(data, Mapping):
+        raise PlanError("plan: expected a JSON object")
+    unknown = sorted(set(data) - _PLAN_FIELDS)
+    if unknown:
+        raise PlanError(f"plan: unknown fields {unknown}; fields are {sorted(_PLAN_FIELDS)}")
+    experiments = data.get("experiments", {})
+    if not isinstance(experiments, Mapping) or not set(experiments) <= set(EXPERIMENTS):
+        raise PlanError(f"experiments: expected an object with keys among {EXPERIMENTS}")
+    bodies = _bodies(data.get("bodies", "all"))
+    seeds = {name: _seeds(name, spec) for name, spec in experiments.items()}
+    if any(seeds.values()) and len(bodies) < 2:
+        raise PlanError(f"bodies: pairs and leave-one-out need at least 2 bodies, got {bodies}")
+    return Plan(
+        name=str(data.get("name", default_name)),
+        bodies=bodies,
+        pairwise_seeds=seeds.get("pairwise", ()),
+        loo_seeds=seeds.get("loo", ()),
+        budget=_budget(data.get("budget", "full")),
+        description=str(data.get("description", "")),
+    )
+
+
+def _bodies(value: Any) -> tuple[str, ...]:
+    if value == "all":
+        return ROBOT_NAMES
+    if not isinstance(value, list) or not value or not all(isinstance(b, str) for b in value):
+        raise PlanError(f'bodies: expected "all" or a list of robot names, got {value!r}')
+    try:
+        names = tuple(get_robot(b).name for b in value)
+    except KeyError as error:
+        raise PlanError(f"bodies: {error.args[0]}") from None
+    if len(set(names)) != len(names):
+        raise PlanError(f"bodies: listed twice: {sorted({b for b in names if names.count(b) > 1})}")
+    return names
+
+
+def _seeds(experiment: str, spec: Any) -> tuple[int, ...]:
+    seeds = spec.get("seeds") if isinstance(spec, Mapping) else None
+    if set(spec or {}) - {"seeds"} or not isinstance(seeds, list) or not seeds:
+        raise PlanError(f'experiments.{experiment}: expected {{"seeds": [non-negative ints]}}')
+    if not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds):
+        raise PlanError(f"experiments.{experiment}.seeds: expected non-negative ints, got {seeds}")
+    if len(set(seeds)) != len(seeds):
+        raise PlanError(f"experiments.{experiment}.seeds: listed twice in {seeds}")
+    return tuple(seeds)
+
+
+def _budget(value: Any) -> Budget:
+    if isinstance(value, str):
+        if value not in BUDGETS:
+            raise PlanError(f"budget: {value!r} is not one of {sorted(BUDGETS)}")
+        return BUDGETS[value]
+    if not isinstance(value, Mapping):
+        raise PlanError(f"budget: expected a name or an object, got {value!r}")
+    overrides = dict(value)
+    base = overrides.pop("base", "full")
+    if base not in BUDGETS:
+        raise PlanError(f"budget.base: {base!r} is not one of {sorted(BUDGETS)}")
+    try:
+        return Budget.from_dict(overrides, BUDGETS[base])
+    except (TypeError, ValueError) as error:
+        raise PlanError(f"budget: {error}") from None
+
+
+def plan_items(plan: Plan) -> list[PlanItem]:
+    """The plan's work, pairwise first (by seed, source, target), then leave-one-out.
+
+    Consecutive pairwise items share a source, so a worker handed a run of them
+    trains that source once (``transfer.train_source`` is cached per process).
+    """
+    budget = plan.budget.to_dict()
+    items = [
+        PlanItem("pairwise", {"source": s, "target": t}, seed, {"budget": budget})
+        for seed in plan.pairwise_seeds
+        for s, t in itertools.permutations(plan.bodies, 2)
+    ]
+    items += [
+        PlanItem(
+            "loo",
+            {"target": t},
+            seed,
+            {"budget": budget, "sources": [b for b in plan.bodies if b != t]},
+        )
+        for seed in plan.loo_seeds
+        for t in plan.bodies
+    ]
+    return items
+
+
+def run_item(item: PlanItem, features: Mapping[str, Any] | None = None) -> dict[str, float | int]:
+    """The measures of one item; ``features`` (robot -> normalised 13-vector) for ``loo``."""
+    budget = Budget.from_dict(item.params.get("budget", {}))
+    if item.experiment == "pairwise":
+        return transfer.pairwise_item(item.unit["source"], item.unit["target"], item.seed, budget)
+    if item.experiment == "loo":
+        if features is None:
+            raise ValueError("features: a loo item needs the morphology features")
+        return transfer.loo_item(
+            item.unit["target"], item.seed, budget, features, sources=item.params.get("sources")
+        )
+    raise ValueError(f"experiment: {item.experiment!r} is not one of {EXPERIMENTS}")
+
+
+def suite_features() -> dict[str, Any]:
+    """Robot -> z-scored 13-vector over the 29 bodies, from ``features.py``."""
+    from producers.embodiment import features
+
+    table = features.feature_table(ROBOT_NAMES)
+    z = features.fit_normalisation(table).apply(table)
+    return dict(zip(ROBOT_NAMES, z, strict=True))
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("plan", help=f"a plan name {plan_names()} or a JSON file")
+    parser.add_argument("--run", action="store_true", help="run the items here, in order")
+    parser.add_argument("--limit", type=int, default=None, help="run only the first N items")
+    parser.add_argument("--experiment", choices=EXPERIMENTS, default=None)
+    args = parser.parse_args(argv)
+    plan = load_plan(args.plan)
+    items = [i for i in plan_items(plan) if args.experiment in (None, i.experiment)]
+    items = items[: args.limit]
+    if not args.run:
+        for item in items:
+            print(json.dumps({"experiment": item.experiment, "unit": item.unit, "seed": item.seed}))
+        print(f"# {len(items)} items", flush=True)
+        return
+    feats = suite_features() if any(i.experiment == "loo" for i in items) else None
+    start = time.perf_counter()
+    for item in items:
+        t = time.perf_counter()
+        out = run_item(item, feats)
+        row = {"experiment": item.experiment, **item.unit, "seed": item.seed, **out}
+        print(json.dumps({**row, "seconds": round(time.perf_counter() - t, 2)}), flush=True)
+    total = time.perf_counter() - start
+    phases = {k: round(v, 1) for k, v in transfer.phase_times().items()}
+    print(f"# {len(items)} items in {total:.1f} s; phases (s): {json.dumps(phases)}")
+
+
+if __name__ == "__main__":
+    main()

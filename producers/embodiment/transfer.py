@@ -1,0 +1,458 @@
+"""Source training, frozen-core transfer, scratch, evaluation, and the two experiment items.
+
+* ``train_source(robot, seed, budget)``: every part of a fresh actor is cloned
+  from ``budget.n_source`` expert demonstrations of the source body.
+* ``transfer(source, target, seed)``: the source's trunk and embedding are
+  frozen into an actor with a fresh target encoder and head, which are cloned
+  from ``n_adapt`` target demonstrations.
+* ``scratch(target, seed)``: the same architecture from random init, every part
+  trained on the *same* demonstrations, with the same fresh encoder/head init
+  and the same minibatch sequence as ``transfer``: the pair differs only in
+  the core.
+* ``evaluate(params, target, goals)``: closed-loop success over a batch of
+  episodes on the MuJoCo C backend, one jitted policy call per control step.
+
+Every draw is keyed by ``(purpose, body, seed)`` through ``_seed``, never by
+the other body of a pair: the target's adaptation demonstrations, its
+evaluation goals and its fresh encoder/head are the same for all 28 sources,
+and scratch is computed once per (target, seed, budget) per process.
+"""
+
+from __future__ import annotations
+
+import functools
+import time
+import zlib
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass, field, fields
+from types import ModuleType
+from typing import Any
+
+import jax
+import numpy as np
+
+from producers.embodiment import episodes
+from producers.embodiment import policy as pol
+from producers.embodiment.expert import Expert, plan
+from producers.embodiment.robots import ROBOT_NAMES, get_robot
+from producers.embodiment.rollout import ObservationPolicy, SimState
+from producers.embodiment.task import make_task, sample_goals
+
+Params = pol.Params
+
+
+@dataclass(frozen=True)
+class Budget:
+    """Data and optimisation sizes of one campaign (docs/policy.md gives the reasons)."""
+
+    n_source: int = 200  # source demonstrations (pairwise)
+    n_adapt: int = 30  # target demonstrations for transfer and scratch (paper: 30)
+    n_eval: int = 50  # evaluation episodes (paper: 50)
+    hidden: int = 128
+    embedding_dim: int = 16
+    trunk_depth: int = 2
+    batch_size: int = 256  # samples per body per Adam step
+    learning_rate: float = 3e-3  # peak, cosine-decayed to 0
+    source_steps: int = 3000
+    adapt_steps: int = 1000  # transfer fine-tune and scratch alike
+    loo_demos_per_body: int = 30  # each of the other bodies in LOO pretraining
+    loo_steps: int = 3000
+    loo_batch_per_body: int = 32
+    demo_noise: float = 0.1  # std of the DART perturbation, normalised action units
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name == "demo_noise" and not value >= 0:
+                raise ValueError(f"{f.name}: must be non-negative, got {value}")
+            if f.name != "demo_noise" and not value > 0:
+                raise ValueError(f"{f.name}: must be positive, got {value}")
+
+    def policy(self, *, conditioned: bool = False) -> pol.PolicyConfig:
+        return pol.PolicyConfig(self.hidden, self.embedding_dim, self.trunk_depth, conditioned)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, values: Mapping[str, Any], base: Budget | None = None) -> Budget:
+        """``base`` (default: ``FULL``) with ``values`` replacing its fields."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(f"budget: unknown fields {unknown}; fields are {sorted(known)}")
+        return cls(**{**asdict(base or FULL), **values})
+
+
+FULL = Budget()
+SMOKE = Budget(
+    n_source=20,
+    n_adapt=10,
+    n_eval=10,
+    hidden=64,
+    source_steps=300,
+    adapt_steps=100,
+    loo_demos_per_body=10,
+    loo_steps=300,
+    loo_batch_per_body=64,
+)
+BUDGETS: dict[str, Budget] = {"full": FULL, "smoke": SMOKE}
+
+# --- timing (per process, for the benchmark; never part of a result) -----------------
+
+_TIMES: dict[str, float] = {}
+_COMPILE_EVENTS = (
+    "/jax/core/compile/jaxpr_trace_duration",
+    "/jax/core/compile/jaxpr_to_mlir_module_duration",
+    "/jax/core/compile/backend_compile_duration",
+)
+
+
+@contextmanager
+def _phase(name: str) -> Iterator[None]:
+    start = time.perf_counter()
+    try:
+        yield
+    finally:
+        _TIMES[name] = _TIMES.get(name, 0.0) + time.perf_counter() - start
+
+
+def _on_jax_event(event: str, duration_secs: float, **_: str | int) -> None:
+    if event in _COMPILE_EVENTS:
+        _TIMES["jit_compile"] = _TIMES.get("jit_compile", 0.0) + duration_secs
+
+
+jax.monitoring.register_event_duration_secs_listener(_on_jax_event)
+
+
+def phase_times() -> dict[str, float]:
+    """Seconds spent in this process per phase: ``demos``, ``source``, ``transfer``,
+    ``scratch``, ``evaluate``, ``loo_pretrain`` (exclusive of each other) and
+    ``jit_compile`` (tracing + compiling, already inside the phase that triggered it)."""
+    return dict(_TIMES)
+
+
+def reset_phase_times() -> None:
+    _TIMES.clear()
+
+
+def clear_caches() -> None:
+    """Forget every cached dataset, policy and score of this process (for tests)."""
+    for cached in (
+        demonstrations,
+        evaluation_goals,
+        train_source,
+        scratch,
+        _scratch_success,
+    ):
+        cached.cache_clear()
+
+
+# --- seeds, bodies, data -------------------------------------------------------------
+
+
+def _seed(purpose: str, robot: str, seed: int) -> int:
+    """A 32-bit seed for one purpose, body and replicate (stable across processes)."""
+    words = [int(seed), zlib.crc32(purpose.encode()), zlib.crc32(robot.encode())]
+    return int(np.random.SeedSequence(words).generate_state(1)[0])
+
+
+def _key(purpose: str, robot: str, seed: int) -> jax.Array:
+    return jax.random.key(_seed(purpose, robot, seed))
+
+
+def _check_seed(seed: int) -> None:
+    if not isinstance(seed, int | np.integer) or isinstance(seed, bool) or seed < 0:
+        raise ValueError(f"seed: must be a non-negative integer, got {seed!r}")
+
+
+LAYOUT_EPISODES = 20  # expert episodes whose statistics standardise a body's observations
+LAYOUT_SEED = 0
+LAYOUT_STD_FLOOR = 0.1
+
+
+@functools.cache
+def layout_of(robot: str) -> pol.Layout:
+    """The body's padded layout, a property of the body alone.
+
+    Each effector-chain actuator skips from its joint's position; observations
+    are standardised by the mean and standard deviation (floored) of
+    ``LAYOUT_EPISODES`` expert episodes drawn with a fixed seed, so every arm of
+    every experiment on this body sees the same encoder input.
+    """
+    task = make_task(robot)
+    b = task.body
+    pairs = [(int(b.actuator_joint[c]), int(b.joint_actuators[c])) for c in b.chain]
+    with _phase("demos"):
+        ref = episodes.demonstrations(robot, LAYOUT_EPISODES, _seed("layout", robot, LAYOUT_SEED))
+    obs = ref.observations.reshape(-1, task.obs_dim)
+    scale = 1.0 / np.maximum(obs.std(axis=0), LAYOUT_STD_FLOOR)
+    return pol.make_layout(task.obs_dim, task.action_dim, pairs, obs.mean(axis=0), scale)
+
+
+@dataclass(eq=False)
+class _Perturbed:
+    """The expert executed with Gaussian noise on its chain actuators; records its clean actions.
+
+    Behaviour cloning from clean rollouts only sees the expert's own path and
+    drifts off it in closed loop; labelling perturbed states with the clean
+    expert action (DART, Laskey et al. 2017) shows the policy how to come back.
+    """
+
+    expert: Expert
+    chain_actuators: np.ndarray
+    sigma: float
+    rng: np.random.Generator
+    clean: list[np.ndarray] = field(default_factory=list)
+
+    def __call__(self, obs: Any, state: SimState, xp: ModuleType) -> np.ndarray:
+        action = np.asarray(self.expert(obs, state, xp), dtype=float)
+        self.clean.append(action)
+        noisy = action.copy()
+        cols = self.chain_actuators
+        noisy[:, cols] += self.sigma * self.rng.standard_normal((len(action), len(cols)))
+        return np.clip(noisy, -1.0, 1.0)
+
+
+@functools.lru_cache(maxsize=256)
+def demonstrations(robot: str, seed: int, n: int, role: str, noise: float) -> pol.Dataset:
+    """``n`` expert episodes of ``robot`` executed with ``noise`` and labelled with the clean
+    expert action; ``role`` ("source", "adapt") keys the goals and the noise."""
+    task, layout = make_task(robot), layout_of(robot)
+    goal_seq, noise_seq = np.random.SeedSequence(_seed(f"{role}-demos", robot, seed)).spawn(2)
+    with _phase("demos"):
+        goals = sample_goals(task, np.random.default_rng(goal_seq), n)
+        chain = task.body.joint_actuators[task.body.chain]
+        controller = _Perturbed(plan(task, goals), chain, noise, np.random.default_rng(noise_seq))
+        rollout = episodes.run_controller(task, goals, controller)
+        labels = np.stack(controller.clean, axis=1)
+        return pol.make_dataset(rollout.observations, labels, layout)
+
+
+@functools.lru_cache(maxsize=256)
+def evaluation_goals(target: str, seed: int, n_eval: int) -> np.ndarray:
+    """``(n_eval, 3)`` goals keyed by ``(target, seed)`` only: the same for every policy."""
+    goals = episodes.evaluation_goals(target, n_eval, _seed("eval-goals", target, seed))
+    goals.setflags(write=False)
+    return goals
+
+
+def _train(budget: Budget, steps: int, batch_size: int | None = None) -> pol.TrainConfig:
+    return pol.TrainConfig(steps, batch_size or budget.batch_size, budget.learning_rate)
+
+
+def _fresh_target_body(target: str, seed: int, budget: Budget) -> Params:
+    # Shared by transfer, scratch and the LOO few-shot arms (the shapes do not depend on
+    # conditioning), so paired arms start from the same encoder and head.
+    return pol.init_body(_key("target-body", target, seed), budget.policy())
+
+
+def _check_features(features: Any) -> np.ndarray:
+    f = np.asarray(features, dtype=np.float32)
+    if f.shape != (pol.N_FEATURES,) or not np.all(np.isfinite(f)):
+        raise ValueError(f"features: expected {pol.N_FEATURES} finite numbers, got shape {f.shape}")
+    return f
+
+
+# --- the arms ------------------------------------------------------------------------
+
+
+@functools.lru_cache(maxsize=64)
+def train_source(robot: str, seed: int, budget: Budget = FULL) -> Params:
+    """An actor with every part cloned from ``budget.n_source`` demonstrations of ``robot``."""
+    robot = get_robot(robot).name
+    _check_seed(seed)
+    data = demonstrations(robot, seed, budget.n_source, "source", budget.demo_noise)
+    with _phase("source"):
+        params = pol.init_params(_key("source-init", robot, seed), budget.policy())
+        out, _ = pol.behaviour_clone(
+            params, data, _key("source-batches", robot, seed), _train(budget, budget.source_steps)
+        )
+        return jax.block_until_ready(out)
+
+
+def _adapt(
+    phase: str,
+    initial: Params,
+    target: str,
+    seed: int,
+    n_adapt: int,
+    budget: Budget,
+    *,
+    frozen: frozenset[str],
+    features: Any = None,
+) -> Params:
+    """Clone ``initial`` on the target's adaptation demonstrations (the same for every arm)."""
+    data = demonstrations(target, seed, n_adapt, "adapt", budget.demo_noise)
+    with _phase(phase):
+        out, _ = pol.behaviour_clone(
+            initial,
+            data,
+            _key("adapt-batches", target, seed),
+            _train(budget, budget.adapt_steps),
+            frozen=frozen,
+            features=features,
+        )
+        return jax.block_until_ready(out)
+
+
+def transfer(
+    source_params: Params,
+    target: str,
+    seed: int,
+    n_adapt: int | None = None,
+    *,
+    budget: Budget = FULL,
+    features: Any = None,
+) -> Params:
+    """The source's trunk + embedding, frozen, under a fresh target encoder + head
+    cloned from ``n_adapt`` (default ``budget.n_adapt``) target demonstrations.
+
+    ``features`` (the target's 13-vector) is needed when the core is conditioned.
+    """
+    target = get_robot(target).name
+    _check_seed(seed)
+    n = budget.n_adapt if n_adapt is None else n_adapt
+    initial = pol.combine(_fresh_target_body(target, seed, budget), source_params)
+    return _adapt("transfer", initial, target, seed, n, budget, frozen=pol.CORE, features=features)
+
+
+@functools.lru_cache(maxsize=64)
+def scratch(
+    target: str,
+    seed: int,
+    n_adapt: int | None = None,
+    *,
+    budget: Budget = FULL,
+    features: tuple[float, ...] | None = None,
+) -> Params:
+    """The same architecture from random init, every part cloned from the same demonstrations.
+
+    With ``features`` (the target's 13-vector, a tuple so it can key the cache)
+    the architecture is the conditioned one of the LOO experiment.
+    """
+    target = get_robot(target).name
+    _check_seed(seed)
+    n = budget.n_adapt if n_adapt is None else n_adapt
+    config = budget.policy(conditioned=features is not None)
+    core = pol.init_core(_key("scratch-core", target, seed), config)
+    initial = pol.combine(_fresh_target_body(target, seed, budget), core)
+    return _adapt(
+        "scratch", initial, target, seed, n, budget, frozen=frozenset(), features=features
+    )
+
+
+def evaluate(params: Params, target: str, goals: np.ndarray, *, features: Any = None) -> float:
+    """Closed-loop success rate of ``params`` on ``target`` over ``goals (n_eval, 3)``.
+
+    All episodes run as one MuJoCo batch; the policy is called once per control step.
+    """
+    target = get_robot(target).name
+    task, layout = make_task(target), layout_of(target)
+    with _phase("evaluate"):
+        fn = pol.policy_fn(params, layout, features)
+        rollout = episodes.run_controller(task, goals, ObservationPolicy(fn))
+        return float(np.mean(rollout.success))
+
+
+@functools.lru_cache(maxsize=64)
+def _scratch_success(
+    target: str, seed: int, budget: Budget, features: tuple[float, ...] | None
+) -> float:
+    """The scratch arm's score: one per (target, seed, budget, variant) and process."""
+    params = scratch(target, seed, budget=budget, features=features)
+    return evaluate(
+        params, target, evaluation_goals(target, seed, budget.n_eval), features=features
+    )
+
+
+# --- experiment items ------------------------------------------------------------------
+
+
+def pairwise_item(
+    source: str, target: str, seed: int, budget: Budget = FULL
+) -> dict[str, float | int]:
+    """One ordered pair of the 812-pair suite at one seed.
+
+    ``success_scratch`` is the target's own: identical for every source at a seed.
+    """
+    source, target = get_robot(source).name, get_robot(target).name
+    _check_seed(seed)
+    goals = evaluation_goals(target, seed, budget.n_eval)
+    moved = transfer(train_source(source, seed, budget), target, seed, budget=budget)
+    success_transfer = evaluate(moved, target, goals)
+    success_scratch = _scratch_success(target, seed, budget, None)
+    return {
+        "success_transfer": success_transfer,
+        "success_scratch": success_scratch,
+        "transfer_gain": success_transfer - success_scratch,
+        "n_eval": budget.n_eval,
+    }
+
+
+def _pretrain_conditioned(
+    sources: Sequence[str], seed: int, budget: Budget, features: Mapping[str, Any], heldout: str
+) -> Params:
+    """Conditioned multi-source pretraining: own encoder/head per source, one shared core."""
+    datasets = [
+        demonstrations(s, seed, budget.loo_demos_per_body, "source", budget.demo_noise)
+        for s in sources
+    ]
+    config = budget.policy(conditioned=True)
+    with _phase("loo_pretrain"):
+        bodies = [pol.init_body(_key("loo-body", f"{heldout}/{s}", seed), config) for s in sources]
+        params = {
+            **pol.init_core(_key("loo-core", heldout, seed), config),
+            **pol.stack_bodies(bodies),
+        }
+        out, _ = pol.behaviour_clone_stacked(
+            params,
+            datasets,
+            _key("loo-batches", heldout, seed),
+            _train(budget, budget.loo_steps, budget.loo_batch_per_body),
+            features=np.stack([_check_features(features[s]) for s in sources]),
+        )
+        return jax.block_until_ready(out)
+
+
+def loo_item(
+    target: str,
+    seed: int,
+    budget: Budget,
+    features: Mapping[str, Any],
+    *,
+    sources: Sequence[str] | None = None,
+) -> dict[str, float | int]:
+    """Leave-one-morphology-out: pretrain the conditioned core on ``sources`` (default: the
+    other 28 bodies), adapt a fresh encoder/head on the held-out ``target`` with the core
+    frozen, and compare with the conditioned architecture trained from scratch on the same
+    ``n_adapt`` demonstrations. ``features`` maps each body to its normalised 13-vector.
+    """
+    target = get_robot(target).name
+    _check_seed(seed)
+    pool = (
+        [s for s in ROBOT_NAMES if s != target]
+        if sources is None
+        else [get_robot(s).name for s in sources]
+    )
+    if target in pool or not pool:
+        raise ValueError(
+            f"sources: need at least one body other than the target {target!r}, got {pool}"
+        )
+    missing = sorted({target, *pool} - set(features))
+    if missing:
+        raise ValueError(f"features: no vector for {missing}")
+    f_target = _check_features(features[target])
+    goals = evaluation_goals(target, seed, budget.n_eval)
+    pretrained = _pretrain_conditioned(pool, seed, budget, features, target)
+    core = {"trunk": pretrained["trunk"], "embedding": pretrained["embedding"]}
+    fewshot = transfer(core, target, seed, budget=budget, features=f_target)
+    success_fewshot = evaluate(fewshot, target, goals, features=f_target)
+    success_scratch = _scratch_success(target, seed, budget, tuple(f_target.tolist()))
+    return {
+        "success_fewshot": success_fewshot,
+        "success_scratch": success_scratch,
+        "transfer_gain": success_fewshot - success_scratch,
+        "n_eval": budget.n_eval,
+    }

@@ -1,0 +1,125 @@
+"""Source training, transfer, scratch and the experiment items, on real bodies."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import jax
+import numpy as np
+import pytest
+
+from producers.embodiment import episodes, expert, transfer
+from producers.embodiment import policy as pol
+from producers.embodiment.task import make_task
+from producers.embodiment.transfer import Budget
+
+pytestmark = pytest.mark.mujoco
+
+# Tiny sizes: these tests check plumbing, not learning.
+TINY = Budget(
+    n_source=6,
+    n_adapt=4,
+    n_eval=6,
+    hidden=32,
+    embedding_dim=8,
+    batch_size=64,
+    source_steps=20,
+    adapt_steps=20,
+    loo_demos_per_body=4,
+    loo_steps=20,
+    loo_batch_per_body=32,
+)
+ARM, OTHER_ARM, QUADRUPED = "robotstudio_so101", "ufactory_lite6", "spot"
+# Many demonstrations, the full network: cloning should nearly match the expert.
+MANY = Budget(n_source=300, source_steps=3000)
+BC_FRACTION_OF_EXPERT = 0.8
+
+
+def _equal(a: Any, b: Any) -> bool:
+    la, lb = jax.tree.leaves(a), jax.tree.leaves(b)
+    return len(la) == len(lb) and all(np.array_equal(x, y) for x, y in zip(la, lb, strict=True))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "robot", ["agilex_piper", "spot", "unitree_h1"]
+)  # arm, quadruped, humanoid
+def test_cloning_many_demonstrations_approaches_the_expert(robot: str) -> None:
+    goals = transfer.evaluation_goals(robot, 0, MANY.n_eval)
+    task = make_task(robot)
+    expert_success = episodes.run_controller(task, goals, expert.plan(task, goals)).success.mean()
+    cloned = transfer.evaluate(transfer.train_source(robot, 0, MANY), robot, goals)
+    assert cloned >= BC_FRACTION_OF_EXPERT * expert_success, (robot, cloned, expert_success)
+
+
+def test_transfer_keeps_the_source_core_bit_identical() -> None:
+    source = transfer.train_source(ARM, 0, TINY)
+    moved = transfer.transfer(source, OTHER_ARM, 0, budget=TINY)
+    for part in pol.CORE:
+        assert _equal(moved[part], source[part]), part
+    fresh = transfer.scratch(OTHER_ARM, 0, budget=TINY)
+    for part in pol.BODY:
+        assert not _equal(moved[part], source[part]), part
+        assert not _equal(moved[part], fresh[part]), part
+
+
+def test_transfer_and_scratch_are_scored_on_the_same_goals(monkeypatch: pytest.MonkeyPatch) -> None:
+    transfer.clear_caches()
+    seen: list[np.ndarray] = []
+    real = transfer.evaluate
+
+    def spy(params: Any, target: str, goals: np.ndarray, **kw: Any) -> float:
+        assert target == OTHER_ARM
+        seen.append(np.array(goals))
+        return real(params, target, goals, **kw)
+
+    monkeypatch.setattr(transfer, "evaluate", spy)
+    first = transfer.pairwise_item(ARM, OTHER_ARM, 0, TINY)
+    second = transfer.pairwise_item(QUADRUPED, OTHER_ARM, 0, TINY)
+    assert len(seen) == 3  # transfer from ARM, scratch (once), transfer from QUADRUPED
+    expected = transfer.evaluation_goals(OTHER_ARM, 0, TINY.n_eval)
+    assert expected.shape == (TINY.n_eval, 3)
+    for goals in seen:
+        np.testing.assert_array_equal(goals, expected)
+    assert first["success_scratch"] == second["success_scratch"]
+    assert first["n_eval"] == TINY.n_eval
+    assert first["transfer_gain"] == first["success_transfer"] - first["success_scratch"]
+    other_seed = transfer.evaluation_goals(OTHER_ARM, 1, TINY.n_eval)
+    assert not np.array_equal(other_seed, expected)
+
+
+def test_the_same_item_twice_gives_the_same_dict() -> None:
+    transfer.clear_caches()
+    first = transfer.pairwise_item(QUADRUPED, ARM, 3, TINY)
+    transfer.clear_caches()
+    assert transfer.pairwise_item(QUADRUPED, ARM, 3, TINY) == first
+    assert set(first) == {"success_transfer", "success_scratch", "transfer_gain", "n_eval"}
+
+
+def test_leave_one_out_item_is_deterministic() -> None:
+    bodies = (ARM, OTHER_ARM, QUADRUPED)
+    # A stand-in for features.py's normalised vectors: any fixed 13-vector per body.
+    features = {b: np.linspace(-1, 1, pol.N_FEATURES) * (i + 1) for i, b in enumerate(bodies)}
+    sources = [ARM, QUADRUPED]
+    transfer.clear_caches()
+    first = transfer.loo_item(OTHER_ARM, 0, TINY, features, sources=sources)
+    transfer.clear_caches()
+    assert transfer.loo_item(OTHER_ARM, 0, TINY, features, sources=sources) == first
+    assert set(first) == {"success_fewshot", "success_scratch", "transfer_gain", "n_eval"}
+    assert 0.0 <= first["success_fewshot"] <= 1.0
+    with pytest.raises(ValueError, match="features: no vector for \\['spot'\\]"):
+        transfer.loo_item(
+            OTHER_ARM, 0, TINY, {ARM: features[ARM], OTHER_ARM: features[ARM]}, sources=sources
+        )
+    with pytest.raises(ValueError, match="sources: need at least one body other than"):
+        transfer.loo_item(OTHER_ARM, 0, TINY, features, sources=[OTHER_ARM])
+
+
+def test_budget_validation() -> None:
+    with pytest.raises(ValueError, match="n_adapt: must be positive"):
+        Budget(n_adapt=0)
+    with pytest.raises(ValueError, match="demo_noise: must be non-negative"):
+        Budget(demo_noise=-0.1)
+    with pytest.raises(ValueError, match="budget: unknown fields \\['steps'\\]"):
+        Budget.from_dict({"steps": 3})
+    assert Budget.from_dict(TINY.to_dict()) == TINY
