@@ -72,14 +72,16 @@ def judged(verdict: dict[str, Any]) -> str:
     return str(family["verdict"]) if family else str(verdict["verdict"])
 
 
-def line(verdict: dict[str, Any], ok: bool) -> str:
+def line(verdict: dict[str, Any], ok: bool | None) -> str:
+    """One claim's line; ``ok`` None when no expectation is being checked."""
     ci = verdict.get("ci")
     interval = f"[{ci[0]:+.3f}, {ci[1]:+.3f}]" if ci else "—"
     expect = verdict.get("expect") or "pass"
     return (
-        f"{'ok  ' if ok else 'FAIL'} {verdict['claim']:<36} {judged(verdict):<12} "
+        f"{'    ' if ok is None else 'ok  ' if ok else 'FAIL'} {verdict['claim']:<36} {judged(verdict):<12} "
         f"est {_fmt(verdict.get('estimate')):>7} CI {interval:<18} "
-        f"vs {verdict.get('strongest_baseline') or '—':<13} expect {expect}"
+        f"vs {verdict.get('strongest_baseline') or '—':<13}"
+        + ("" if ok is None else f" expect {expect}")
     )
 
 

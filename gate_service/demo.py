@@ -1,107 +1,101 @@
-"""``gate demo``: the main job on the embedded default.
+"""``gate demo``: the main job on the embedded default (SQLite, local executor).
 
-For now it starts the service on a temporary SQLite file, registers an example
-experiment, posts one batch over real HTTP, and prints the collapsed unit table.
+Starts the service on a temporary SQLite file and, over the real HTTP API, either
+runs the embodiment producer's ``smoke`` plan (real MuJoCo simulation, behaviour
+cloning, transfer) or, with ``--data DIR``, loads the committed full results; then
+posts the paper's headline claims (``claims/paper.yaml``) and prints the verdicts.
 """
 
 from __future__ import annotations
 
+import json
+import os
 import tempfile
+import time
 from pathlib import Path
-
-import numpy as np
+from typing import Any
 
 from producers.client import GateClient
-from schemas import ExperimentSpec, ProducerInfo, ResultRow
+from schemas import Entity
 
+from .check import judged, line, load_claims
 from .settings import Settings
 
-EXAMPLE = ExperimentSpec.model_validate(
-    {
-        "name": "demo.pairwise.v1",
-        "description": "example: transfer over ordered pairs of four bodies, three seeds",
-        "unit_keys": ["source", "target"],
-        "replicate_key": "seed",
-        "measures": {
-            "success_transfer": {"type": "proportion", "trials": "n_eval"},
-            "success_scratch": {"type": "proportion", "trials": "n_eval"},
-            "transfer_gain": {"type": "real"},
-            "n_eval": {"type": "count"},
-        },
-        "covariates": {"distance": "real", "class_match": "bool"},
-        "entities": {"source": "morphology", "target": "morphology"},
-    }
-)
-BODIES = {"panda": "arm", "ur5e": "arm", "go2": "quadruped", "g1": "humanoid"}
+REPO = Path(__file__).resolve().parents[1]
+CLAIMS_FILE = REPO / "claims" / "paper.yaml"
+EXPERIMENTS = ("embodiment.expert.v1", "embodiment.pairwise.v1", "embodiment.loo.v1")
 
 
-def example_rows(seed: int = 0, n_eval: int = 50) -> list[ResultRow]:
-    """Binomial successes for every ordered pair and three seeds (no planted effect)."""
-    rng = np.random.default_rng(seed)
-    producer = ProducerInfo(name="demo", version="0.1.0", run_id=f"demo-{seed}")
-    scratch = {body: rng.uniform(0.1, 0.7) for body in BODIES}
-    rows = []
-    for source in BODIES:
-        for target in BODIES:
-            if source == target:
-                continue
-            distance = float(np.round(rng.uniform(0.5, 3.0), 3))
-            for replicate in range(3):
-                s_scratch = int(rng.binomial(n_eval, scratch[target])) / n_eval
-                s_transfer = int(rng.binomial(n_eval, scratch[target])) / n_eval
-                rows.append(
-                    ResultRow(
-                        unit={"source": source, "target": target},
-                        replicate=replicate,
-                        measures={
-                            "success_transfer": s_transfer,
-                            "success_scratch": s_scratch,
-                            "transfer_gain": s_transfer - s_scratch,
-                            "n_eval": n_eval,
-                        },
-                        covariates={
-                            "distance": distance,
-                            "class_match": BODIES[source] == BODIES[target],
-                        },
-                        producer=producer,
-                    )
-                )
-    return rows
+def _load_data(client: GateClient, data: Path) -> None:
+    """Register the experiments and entities, then import every committed CSV."""
+    from producers.embodiment.producer import EXPERIMENTS as SPECS
+
+    from .cli_client import read_csv_rows
+
+    for spec in SPECS:
+        client.register_experiment(spec)
+    entities = json.loads((data / "entities.morphology.json").read_text())
+    for entity in entities:
+        client.put_entity(Entity.model_validate(entity))
+    for spec in SPECS:
+        path = data / f"{spec.name}.csv"
+        if not path.is_file():
+            continue
+        rows = read_csv_rows(path, spec)
+        for start in range(0, len(rows), 5000):
+            client.post_results(spec.name, rows[start : start + 5000])
+        print(f"imported {len(rows)} rows of {spec.name} from {path}")
 
 
-def _print_units(table: dict[str, object]) -> None:
-    units = table["units"]
-    assert isinstance(units, list)
-    print(
-        f"{table['experiment']}: {table['n_units']} independent units from {table['n_rows']} rows"
-    )
-    print(f"{'source':<8} {'target':<8} {'reps':>4} {'transfer':>9} {'scratch':>8} {'gain':>7}")
-    for unit in units:
-        m = unit["measures"]
-        print(
-            f"{unit['unit']['source']:<8} {unit['unit']['target']:<8} {unit['n_replicates']:>4} "
-            f"{m['success_transfer']:>9.3f} {m['success_scratch']:>8.3f} {m['transfer_gain']:>+7.3f}"
-        )
+def _produce(client: GateClient) -> None:
+    from producers.runner import run_producer
+
+    summary = run_producer("embodiment", "smoke", client, workers=max(1, os.cpu_count() or 1))
+    print(summary.line())
 
 
-def run_demo(data: str | None = None) -> int:
+def _claims(
+    client: GateClient, claims: list[dict[str, Any]], *, check_expect: bool
+) -> list[dict[str, Any]]:
+    verdicts = []
+    for claim in claims:
+        verdict = client.post("/claims", f"claim {claim['name']}", claim)
+        verdicts.append(verdict)
+        ok = judged(verdict) == (claim.get("expect") or "pass") if check_expect else None
+        print(line(verdict, ok))
+        print(f"     {verdict['reason']}")
+    return verdicts
+
+
+def run_demo(data: str | None = None, claims_file: Path = CLAIMS_FILE) -> int:
     from .server import BackgroundServer, prepare_database
 
-    if data is not None:
-        from .cli import CliError
-
-        raise CliError("--data is not supported yet: the committed full results come later")
+    started = time.monotonic()
+    claims = load_claims(claims_file)
+    if data is None:
+        # the smoke plan is far too small for 10,000-draw intervals to matter; keep it quick
+        claims = [{**c, "n_boot": min(int(c.get("n_boot", 10_000)), 2_000)} for c in claims]
     with tempfile.TemporaryDirectory(prefix="gate-demo-") as tmp:
         settings = Settings(database_url=f"sqlite:///{Path(tmp) / 'gate.db'}")
         database = prepare_database(settings, migrate=True)
         with BackgroundServer(settings, database) as server, GateClient(server.url) as client:
-            print(f"gate demo: service on {server.url} (SQLite file {tmp}/gate.db)")
-            client.register_experiment(EXAMPLE)
-            rows = example_rows()
-            answer = client.post_results(EXAMPLE.name, rows)
-            print(
-                f"posted {len(rows)} rows: {answer.inserted} inserted, {answer.duplicates} duplicates"
-            )
-            _print_units(client.units(EXAMPLE.name))
+            print(f"gate demo: service on {server.url} (SQLite {tmp}/gate.db)")
+            if data is None:
+                _produce(client)
+            else:
+                _load_data(client, Path(data))
+            for experiment in EXPERIMENTS:
+                try:
+                    table = client.units(experiment)
+                except Exception:  # an experiment the data do not hold
+                    continue
+                print(f"{experiment}: {table['n_units']} units from {table['n_rows']} rows")
+            print(f"claims from {claims_file}: verdict, estimate, CI, strongest baseline")
+            # the expectations are those of the full data; the smoke plan only shows the path
+            verdicts = _claims(client, claims, check_expect=data is not None)
         database.dispose()
+    summary: dict[str, int] = {}
+    for verdict in verdicts:
+        summary[verdict["verdict"]] = summary.get(verdict["verdict"], 0) + 1
+    print(f"gate demo: {summary} in {time.monotonic() - started:.0f} s")
     return 0

@@ -11,7 +11,7 @@ from ._base import Name, WireModel
 Scheme = Literal["iid", "cluster", "crossed", "stratified"]
 Metric = Literal["spearman", "pearson"]
 Baseline = Literal["target_prior", "scratch_only", "class_bit", "within_class"]
-Expect = Literal["pass", "fail", "inconclusive"]
+Expect = Literal["pass", "fail", "inconclusive", "descriptive"]
 FeatureSet = Literal["pair_difference", "target", "source"]
 ModelName = Literal["ridge", "knn", "random_forest", "gradient_boosting"]
 

@@ -25,6 +25,9 @@ from gate_service.server import free_port
 from gate_service.settings import Settings
 
 REPO = Path(__file__).resolve().parents[1]
+# Real robot models: .ci/run sets MENAGERIE_ROOT; locally it defaults to ../shared/menagerie.
+if not os.environ.get("MENAGERIE_ROOT") and (REPO.parent / "shared" / "menagerie").is_dir():
+    os.environ["MENAGERIE_ROOT"] = str(REPO.parent / "shared" / "menagerie")
 POSTGRES_URL = os.environ.get("GATE_TEST_POSTGRES_URL")
 REQUIRE_POSTGRES = os.environ.get("GATE_REQUIRE_POSTGRES") == "1"
 

@@ -93,8 +93,12 @@ def test_a_token_lets_the_service_leave_loopback(sqlite_url: str, tmp_path: Path
 
 
 @pytest.mark.slow
-def test_demo_prints_the_unit_table() -> None:
-    done = gate("demo", timeout=300)
+def test_demo_runs_the_smoke_plan_and_prints_verdicts() -> None:
+    done = gate("demo", timeout=900)
     assert done.returncode == 0, done.stderr
-    assert "posted 36 rows: 36 inserted, 0 duplicates" in done.stdout
-    assert "12 independent units from 36 rows" in done.stdout
+    assert "embodiment plan smoke: 20 items run" in done.stdout
+    assert "embodiment.pairwise.v1: 12 units from 12 rows" in done.stdout
+    for name in ("distance-beats-target-prior", "oracle-beats-class-bit", "pairwise-law-distance",
+                 "sources-differ-beyond-noise", "transfer-gain-variance"):
+        assert name in done.stdout
+    assert "gate demo: {" in done.stdout
