@@ -104,28 +104,32 @@ def submit(database: Database, spec: Any) -> Verdict | Registration:
         validate_against_experiment(spec, experiment)
     except ClaimRefused as exc:
         raise _refused(exc) from exc
+    if current is not None and current.spec_hash == digest:
+        # the same claim again: a preregistered one waits for data, anything else is judged
+        if spec.preregister and not n_rows:
+            return Registration(current.name, current.version, current.preregistered, "unchanged")
+        return evaluate(database, spec.name)
     if spec.preregister and n_rows:
         raise Invalid(
             f"preregister: experiment {spec.experiment!r} already holds {n_rows} rows; a claim "
             "can only be preregistered before any of its data exist"
         )
-    if current is not None and current.spec_hash == digest:
-        if spec.preregister:
-            return Registration(current.name, current.version, current.preregistered, "unchanged")
-        return evaluate(database, spec.name)
-    spec_json = spec.model_dump_json()
+
+    def store(session: Any, preregistered: bool) -> ClaimRow:
+        return claim_store.store(
+            session,
+            name=spec.name,
+            kind=spec.kind,
+            experiment=spec.experiment,
+            spec_json=spec.model_dump_json(),
+            spec_hash=digest,
+            preregistered=preregistered,
+            now=utcnow(),
+        )
+
     if spec.preregister:
         with database.session() as session:
-            row = claim_store.store(
-                session,
-                name=spec.name,
-                kind=spec.kind,
-                experiment=spec.experiment,
-                spec_json=spec_json,
-                spec_hash=digest,
-                preregistered=True,
-                now=utcnow(),
-            )
+            row = store(session, True)
             session.commit()
             return Registration(row.name, row.version, True)
     data, data_hash, state, _ = _snapshot(database, spec)
@@ -137,16 +141,7 @@ def submit(database: Database, spec: Any) -> Verdict | Registration:
     )
     verdict = _verdict(spec, provisional, data, data_hash)
     with database.session() as session:
-        row = claim_store.store(
-            session,
-            name=spec.name,
-            kind=spec.kind,
-            experiment=spec.experiment,
-            spec_json=spec_json,
-            spec_hash=digest,
-            preregistered=False,
-            now=utcnow(),
-        )
+        row = store(session, False)
         if row.version != provisional.version:  # another writer registered a version meanwhile
             session.rollback()
             raise Conflict(f"claim {spec.name!r} changed while it was evaluated; post it again")
