@@ -156,9 +156,9 @@ def test_preregistration(live_server: LiveServer) -> None:
     assert verdict["preregistered"] is True and verdict["claim_version"] == 1
     # re-running the same claim file later judges the preregistered claim, it does not refuse it
     again = post(live_server, claim)
-    assert again.status_code == 200 and again.content == httpx.post(
-        f"{live_server.url}/claims/{claim['name']}/evaluate", timeout=300
-    ).content
+    evaluated = httpx.post(f"{live_server.url}/claims/{claim['name']}/evaluate", timeout=300)
+    assert again.status_code == 200, again.text
+    assert again.content == evaluated.content and again.json() == verdict
     late = post(live_server, {**claim, "name": "too-late", "preregister": True})
     assert late.status_code == 422 and "preregister" in late.json()["detail"]
 
