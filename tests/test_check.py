@@ -93,3 +93,12 @@ def test_invalid_file_connection_or_claim_exit_2(server: LiveServer, tmp_path: P
     done = check("http://127.0.0.1:9", write(tmp_path / "ok.yaml", [CLAIM]), "--retries", "0")
     assert done.returncode == 2 and "cannot reach" in done.stderr
     assert check(server.url, tmp_path / "missing.yaml").returncode == 2
+
+
+@pytest.mark.slow
+def test_the_example_workflow_claim_file_holds_on_the_planted_plan(live_server: LiveServer) -> None:
+    """What .github/workflows/gate.yml runs: the planted plan, then claims/synthetic.yaml."""
+    with GateClient(live_server.url) as client:
+        run_producer("synthetic", "planted", client, workers=2, progress=False)
+    done = check(live_server.url, REPO / "claims" / "synthetic.yaml")
+    assert done.returncode == 0, done.stdout + done.stderr

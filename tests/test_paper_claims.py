@@ -1,0 +1,53 @@
+"""The committed full results under data/ against claims/paper.yaml, through a real server.
+
+A regression in the gate (a verdict that changes) or in the data (a file that no
+longer loads or gives other verdicts) makes ``gate check`` exit non-zero here.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from gate_service.demo import _load_data
+from producers.client import GateClient
+from tests.conftest import REPO, LiveServer
+
+DATA = REPO / "data"
+
+
+@pytest.fixture
+def db_url(sqlite_url: str) -> str:
+    return sqlite_url
+
+
+def test_committed_data_give_the_expected_verdicts(live_server: LiveServer, tmp_path: Path) -> None:
+    assert (DATA / "embodiment.pairwise.v1.csv").is_file(), "data/ must hold the full results"
+    with GateClient(live_server.url) as client:
+        _load_data(client, DATA)
+        pairwise = client.units("embodiment.pairwise.v1")
+        loo = client.units("embodiment.loo.v1")
+    assert pairwise["n_units"] == 812
+    assert loo["n_units"] == 29 and loo["n_rows"] == 87
+    report = tmp_path / "report.xml"
+    done = subprocess.run(
+        [sys.executable, "-m", "gate_service.cli", "check", str(REPO / "claims" / "paper.yaml"),
+         "--url", live_server.url, "--junit", str(report)],
+        capture_output=True, text=True, cwd=REPO, env=dict(os.environ), timeout=900,
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "5 of 5 verdicts as expected" in done.stderr
+
+
+def test_demo_on_the_committed_data() -> None:
+    done = subprocess.run(
+        [sys.executable, "-m", "gate_service.cli", "demo", "--data", str(DATA)],
+        capture_output=True, text=True, cwd=REPO, env=dict(os.environ), timeout=900,
+    )
+    assert done.returncode == 0, done.stderr
+    assert "embodiment.pairwise.v1: 812 units from 812 rows" in done.stdout
+    assert done.stdout.count("\nok   ") == 5
