@@ -1,0 +1,46 @@
+"""Export a service's embodiment results as the files committed under data/.
+
+    python scripts/export_results.py --url http://127.0.0.1:8000 --out data
+
+Writes ``<experiment>.csv`` (``GET /experiments/{name}/results?format=csv``, every
+row with its provenance) for each embodiment experiment the service holds, and
+``entities.morphology.json`` (the 29 bodies as Entity objects), which is what
+``gate demo --data`` and ``gate import`` read back.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import httpx
+
+EXPERIMENTS = ("embodiment.expert.v1", "embodiment.pairwise.v1", "embodiment.loo.v1")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--url", required=True)
+    parser.add_argument("--out", default="data")
+    args = parser.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    with httpx.Client(base_url=args.url, timeout=300) as client:
+        for name in EXPERIMENTS:
+            answer = client.get(f"/experiments/{name}/results", params={"format": "csv"})
+            if answer.status_code == 404:
+                continue
+            answer.raise_for_status()
+            (out / f"{name}.csv").write_text(answer.text)
+            print(f"{out / f'{name}.csv'}: {answer.text.count(chr(10)) - 1} rows")
+        entities = [
+            {"kind": e["kind"], "name": e["name"], "attributes": e["attributes"]}
+            for e in client.get("/entities/morphology").raise_for_status().json()
+        ]
+        (out / "entities.morphology.json").write_text(json.dumps(entities, indent=1) + "\n")
+        print(f"{out / 'entities.morphology.json'}: {len(entities)} entities")
+
+
+if __name__ == "__main__":
+    main()
