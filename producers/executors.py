@@ -8,6 +8,9 @@ producers: it only has to run ``run_item(producer_name, item)`` somewhere.
 from __future__ import annotations
 
 import multiprocessing
+import os
+import threading
+import time
 from collections.abc import Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from typing import Protocol
@@ -26,6 +29,22 @@ def run_item(producer_name: str, item: WorkItem) -> list[ResultRow]:
     if producer is None:
         producer = _WORKER_PRODUCERS[producer_name] = load_producer(producer_name)
     return producer.run(item)
+
+
+def _exit_with_parent(parent: int) -> None:
+    """Worker initialiser: end this worker when the runner that started it is gone.
+
+    A pool's workers hold both ends of their task queue, so a runner killed with
+    SIGKILL would otherwise leave them waiting forever (each with its simulators
+    and JAX runtime loaded).
+    """
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(0)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
 
 
 class Executor(Protocol):
@@ -55,7 +74,10 @@ class LocalExecutor:
     def __init__(self, workers: int) -> None:
         self.workers = max(1, workers)
         self._pool = ProcessPoolExecutor(
-            max_workers=self.workers, mp_context=multiprocessing.get_context("spawn")
+            max_workers=self.workers,
+            mp_context=multiprocessing.get_context("spawn"),
+            initializer=_exit_with_parent,
+            initargs=(os.getpid(),),
         )
 
     def map_unordered(

@@ -63,6 +63,11 @@ def test_progress_bar_reports_an_eta(live_server: LiveServer) -> None:
     assert "114/114 items" in stream.getvalue() and "ETA" in stream.getvalue()
 
 
+def _children(pid: int) -> list[int]:
+    tasks = Path(f"/proc/{pid}/task")
+    return [int(c) for t in tasks.iterdir() for c in (t / "children").read_text().split()]
+
+
 def _produce(url: str, *extra: str, timeout: int = 300) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, "-m", "gate_service.cli", "produce", "synthetic", "--url", url, *extra],
@@ -103,8 +108,14 @@ def test_a_killed_run_resumes_with_no_duplicate_and_no_missing_unit(
         except (httpx.HTTPError, KeyError):
             stored = 0
         time.sleep(0.02)
+    workers = _children(process.pid)
+    assert workers, "the run had no worker processes"
     process.send_signal(signal.SIGKILL)
     process.wait(timeout=30)
+    deadline = time.monotonic() + 20
+    while any(Path(f"/proc/{pid}").exists() for pid in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not [pid for pid in workers if Path(f"/proc/{pid}").exists()], "orphaned workers"
     expected = 29 * 28
     partial = counts(live_server.url, PAIRWISE)[1]
     assert 0 < partial < expected, "the run was not killed halfway"
