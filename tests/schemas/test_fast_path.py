@@ -39,27 +39,30 @@ def reference(body: str) -> tuple[Any, ...] | None:
     return None if errors else tuple(canonical)
 
 
+#: Every place in a row the tests change: both the random and the exhaustive test use it.
+PATHS = [
+    ("unit", "source"),
+    ("unit", "target"),
+    ("unit", "extra"),
+    ("replicate",),
+    ("measures", "success_transfer"),
+    ("measures", "n_eval"),
+    ("measures", "transfer_gain"),
+    ("measures", "other"),
+    ("covariates", "distance"),
+    ("covariates", "class_match"),
+    ("covariates", "source_class"),
+    ("producer", "name"),
+    ("producer", "version"),
+    ("producer", "run_id"),
+    ("producer",),
+    ("covariates",),
+    ("weird",),
+]
+
+
 def _mutations() -> st.SearchStrategy[dict[str, Any]]:
-    paths = st.sampled_from(
-        [
-            ("unit", "source"),
-            ("unit", "target"),
-            ("unit", "extra"),
-            ("replicate",),
-            ("measures", "success_transfer"),
-            ("measures", "n_eval"),
-            ("measures", "transfer_gain"),
-            ("measures", "other"),
-            ("covariates", "distance"),
-            ("covariates", "class_match"),
-            ("covariates", "source_class"),
-            ("producer", "name"),
-            ("producer", "run_id"),
-            ("producer",),
-            ("covariates",),
-            ("weird",),
-        ]
-    )
+    paths = st.sampled_from(PATHS)
     return st.lists(st.tuples(paths, ODD, st.booleans()), max_size=3).map(_apply)
 
 
@@ -139,28 +142,10 @@ SINGLE_VALUES = [
     [1],
     {"a": 1},
 ]
-SINGLE_PATHS = [
-    ("unit", "source"),
-    ("unit", "extra"),
-    ("replicate",),
-    ("measures", "success_transfer"),
-    ("measures", "n_eval"),
-    ("measures", "transfer_gain"),
-    ("measures", "other"),
-    ("covariates", "distance"),
-    ("covariates", "class_match"),
-    ("covariates", "source_class"),
-    ("producer", "name"),
-    ("producer", "version"),
-    ("producer", "run_id"),
-    ("producer",),
-    ("covariates",),
-    ("weird",),
-]
 
 
 def test_every_single_change_is_decided_as_the_reference_decides() -> None:
-    for path in SINGLE_PATHS:
+    for path in PATHS:
         for value in SINGLE_VALUES:
             for delete in (False, True):
                 body = json.dumps({"rows": [_apply([(path, value, delete)])]})
