@@ -20,7 +20,7 @@ from typing import Any
 
 from schemas import ExperimentSpec, UnitRow, UnitTable, canonical_json
 
-from .db.store_util import sha256_text
+from .hashing import sha256_text
 
 
 def _collapse_measures(

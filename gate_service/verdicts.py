@@ -15,16 +15,17 @@ from typing import Any
 
 from pydantic import TypeAdapter
 
-from schemas import ClaimSpec, ExperimentSpec, Verdict, canonical_json
+from schemas import ClaimSpec, ExperimentSpec, Verdict
 
 from . import __version__
 from .db import claims as claim_store
 from .db import entities, experiments, results
 from .db.engine import Database, begin_write
 from .db.models import ClaimRow
-from .db.store_util import iso, sha256_text, utcnow
+from .db.store_util import iso, utcnow
 from .errors import Conflict, Invalid, NotFound
 from .families import adjust
+from .hashing import content_hash
 
 CLAIM: TypeAdapter[ClaimSpec] = TypeAdapter(ClaimSpec)
 
@@ -32,7 +33,7 @@ CLAIM: TypeAdapter[ClaimSpec] = TypeAdapter(ClaimSpec)
 def claim_hash(spec: Any) -> str:
     """The identity of a claim's content; ``preregister`` is an action, not content."""
     body = spec.model_dump(mode="json", exclude={"preregister"})
-    return sha256_text(canonical_json(body))
+    return content_hash(body)
 
 
 @dataclass(frozen=True)

@@ -7,9 +7,9 @@ from datetime import datetime
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
+from ..hashing import sha256_text
 from .engine import begin_write
 from .models import ClaimRow, EntityRow, ExperimentRow, ResultRecord, VerdictRow
-from .store_util import sha256_text
 
 
 def latest(session: Session, name: str) -> ClaimRow | None:

@@ -6,16 +6,17 @@ from sqlalchemy import func, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
-from schemas import ExperimentInfo, ExperimentSpec, canonical_json
+from schemas import ExperimentInfo, ExperimentSpec
 
 from ..errors import Conflict, NotFound
+from ..hashing import content_hash
 from .engine import begin_write
 from .models import ExperimentRow, ResultRecord
-from .store_util import iso, sha256_text, utcnow
+from .store_util import iso, utcnow
 
 
 def spec_hash(spec: ExperimentSpec) -> str:
-    return sha256_text(canonical_json(spec.model_dump(mode="json")))
+    return content_hash(spec.model_dump(mode="json"))
 
 
 def _row(session: Session, name: str) -> ExperimentRow | None:
