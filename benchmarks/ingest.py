@@ -25,7 +25,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from gate_service.db.engine import Database  # noqa: E402
 from gate_service.db.migrate import upgrade  # noqa: E402
-from schemas import ExperimentSpec, ResultBatch, validate_batch  # noqa: E402
+from gate_service.ingest import validate_batch  # noqa: E402
+from schemas import ExperimentSpec, ResultBatch  # noqa: E402
 from tests.conftest import start_server  # noqa: E402
 from tests.utils.factories import PAIRWISE, row  # noqa: E402
 

@@ -5,6 +5,7 @@ so a producer in any language can validate against the exported JSON Schemas.
 """
 
 from ._base import NAME_PATTERN, Name, WireModel
+from .canonical import canonical_json
 from .claims import (
     AssociationClaim,
     BeatsBaselineClaim,
@@ -19,33 +20,15 @@ from .claims import (
 )
 from .entities import Entity, EntityAttributes, EntityInfo
 from .experiments import ExperimentInfo, ExperimentSpec, MeasureSpec
-from .results import (
-    MAX_BATCH_ROWS,
-    BatchRejected,
-    CanonicalRow,
-    IngestResponse,
-    PreparedBatch,
-    ProducerInfo,
-    ResultBatch,
-    ResultRow,
-    RowError,
-    canonical_json,
-    prepare_batch,
-    replicate_text,
-    replicate_value,
-    validate_batch,
-    validate_row,
-)
+from .results import MAX_BATCH_ROWS, IngestResponse, ProducerInfo, ResultBatch, ResultRow
 from .units import UnitRow, UnitTable
 
 __all__ = [
     "MAX_BATCH_ROWS",
     "NAME_PATTERN",
     "AssociationClaim",
-    "BatchRejected",
     "BeatsBaselineClaim",
     "BootstrapSpec",
-    "CanonicalRow",
     "ClaimEnvelope",
     "ClaimSpec",
     "ContrastClaim",
@@ -59,20 +42,13 @@ __all__ = [
     "MeasureSpec",
     "Name",
     "OverdispersionClaim",
-    "PreparedBatch",
     "ProducerInfo",
     "ResultBatch",
     "ResultRow",
-    "RowError",
     "UnitRow",
     "UnitTable",
     "VarianceComponentsClaim",
     "Verdict",
     "WireModel",
     "canonical_json",
-    "prepare_batch",
-    "replicate_text",
-    "replicate_value",
-    "validate_batch",
-    "validate_row",
 ]

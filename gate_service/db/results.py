@@ -12,21 +12,17 @@ from sqlalchemy import select
 from sqlalchemy.exc import IntegrityError, OperationalError
 from sqlalchemy.orm import Session
 
-from schemas import (
-    MAX_BATCH_ROWS,
+from schemas import MAX_BATCH_ROWS, ExperimentSpec, IngestResponse, ResultBatch, UnitTable
+
+from ..errors import Conflict, Invalid, TooLarge
+from ..ingest import (
     BatchRejected,
     CanonicalRow,
-    ExperimentSpec,
-    IngestResponse,
     PreparedBatch,
-    ResultBatch,
-    UnitTable,
+    ProducerKey,
     prepare_batch,
     replicate_value,
 )
-from schemas.results import ProducerKey
-
-from ..errors import Conflict, Invalid, TooLarge
 from ..units import collapse
 from . import experiments
 from .engine import begin_write

@@ -9,9 +9,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydantic import ValidationError
 
-from schemas import BatchRejected, ExperimentSpec, ResultBatch, prepare_batch, validate_batch
+from gate_service.ingest import BatchRejected, prepare_batch, validate_batch
+from gate_service.ingest.batch import _fast
+from gate_service.ingest.fast_path import RowCanonicaliser
+from schemas import ExperimentSpec, ResultBatch
 from schemas.experiments import MeasureSpec
-from schemas.results import RowCanonicaliser, _fast
 from tests.utils.factories import PAIRWISE, row
 
 SPEC = ExperimentSpec.model_validate(

@@ -1,0 +1,107 @@
+"""A whole batch: the fast path where it can, the reference path for located errors."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from pydantic import ValidationError
+
+from schemas import MAX_BATCH_ROWS, ExperimentSpec, ResultBatch
+
+from .canonical import CanonicalRow, ProducerKey, RowError, validate_batch
+from .fast_path import RowCanonicaliser
+
+
+@dataclass(frozen=True)
+class PreparedBatch:
+    """A batch that passed every check: canonical rows and each row's producer."""
+
+    rows: list[CanonicalRow]
+    producers: list[ProducerKey]
+
+
+class BatchRejected(ValueError):
+    """A batch that fails the wire model or its experiment; ``errors`` are located details."""
+
+    def __init__(self, errors: list[dict[str, Any]], *, too_many_rows: bool = False) -> None:
+        super().__init__(f"{len(errors)} error(s) in the batch")
+        self.errors = errors
+        self.too_many_rows = too_many_rows
+
+
+def _covariate_agreement(rows: Sequence[CanonicalRow]) -> list[RowError]:
+    errors = []
+    first: dict[str, tuple[int, str]] = {}
+    for index, row in enumerate(rows):
+        seen = first.setdefault(row.unit_key, (index, row.covariates))
+        if seen[1] != row.covariates:
+            errors.append(
+                RowError(
+                    ("rows", index, "covariates"),
+                    f"covariates differ from row {seen[0]} of the same unit {row.unit}; "
+                    "covariates are unit-level facts and must agree across replicates",
+                    "covariate_mismatch",
+                )
+            )
+    return errors
+
+
+def _fast(spec: ExperimentSpec, data: object) -> PreparedBatch | None:
+    if type(data) is not dict or data.keys() != {"rows"}:
+        return None
+    rows = data["rows"]
+    if type(rows) is not list or not 0 < len(rows) <= MAX_BATCH_ROWS:
+        return None
+    fast = RowCanonicaliser(spec)
+    canonical, producers = [], []
+    for row in rows:
+        done = fast.one(row)
+        if done is None:
+            return None
+        canonical.append(done[0])
+        producers.append(done[1])
+    return PreparedBatch(canonical, producers)
+
+
+def _body_errors(errors: Sequence[RowError]) -> list[dict[str, Any]]:
+    return [{**e.as_detail(), "loc": ["body", *e.loc]} for e in errors]
+
+
+def prepare_batch(spec: ExperimentSpec, body: bytes | str | ResultBatch) -> PreparedBatch:
+    """Check a raw JSON batch (or a parsed one) against the wire model and its experiment.
+
+    Raises ``BatchRejected`` with every located error; nothing about the batch is partial.
+    """
+    prepared = None
+    if not isinstance(body, ResultBatch):
+        try:
+            prepared = _fast(spec, json.loads(body))
+        except ValueError:
+            prepared = None
+    if prepared is None:
+        if isinstance(body, ResultBatch):
+            batch = body
+        else:
+            try:
+                batch = ResultBatch.model_validate_json(body)
+            except ValidationError as exc:
+                details = exc.errors(include_url=False, include_context=False, include_input=False)
+                too_many = any(e["type"] == "too_long" and e["loc"] == ("rows",) for e in details)
+                raise BatchRejected(
+                    [{**e, "loc": ["body", *e["loc"]]} for e in details], too_many_rows=too_many
+                ) from exc
+        canonical, errors = validate_batch(spec, batch.rows)
+        if errors:
+            raise BatchRejected(_body_errors(errors))
+        producers: list[ProducerKey] = [
+            None if r.producer is None else (r.producer.name, r.producer.version, r.producer.run_id)
+            for r in batch.rows
+        ]
+        prepared = PreparedBatch(canonical, producers)
+    errors = _covariate_agreement(prepared.rows)
+    if errors:
+        raise BatchRejected(_body_errors(errors))
+    return prepared

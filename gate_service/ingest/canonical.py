@@ -1,0 +1,173 @@
+"""The canonical row form the store keeps and compares, and the reference path to it.
+
+``validate_row`` checks one parsed ``ResultRow`` against its experiment and reports every
+violation with its location; ``canonical_row`` turns a valid row into its stored text.
+The fast path (``fast_path.py``) must agree with these two exactly.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from schemas import ExperimentSpec, ResultRow, canonical_json
+
+#: A row's producer as (name, version, run_id), None when the row names none.
+ProducerKey = tuple[str, str, str] | None
+
+
+@dataclass(frozen=True)
+class RowError:
+    """One violation, located like a pydantic error: ``("rows", 3, "measures", "x")``."""
+
+    loc: tuple[str | int, ...]
+    msg: str
+    type: str
+
+    def as_detail(self) -> dict[str, Any]:
+        return {"loc": list(self.loc), "msg": self.msg, "type": self.type}
+
+
+@dataclass(frozen=True)
+class CanonicalRow:
+    """A validated row in the canonical text form the store keeps and compares."""
+
+    unit_key: str
+    replicate: str
+    measures: str
+    covariates: str
+    unit: dict[str, str]
+
+
+def replicate_text(replicate: int | str | None) -> str:
+    """Replicates are stored as tagged text so 0 and "0" stay distinct and None is ''."""
+    if replicate is None:
+        return ""
+    if isinstance(replicate, int):
+        return f"i:{replicate}"
+    return f"s:{replicate}"
+
+
+def replicate_value(text: str) -> int | str | None:
+    if text == "":
+        return None
+    tag, value = text[:2], text[2:]
+    return int(value) if tag == "i:" else value
+
+
+def _measure_error(kind: str, value: int | float) -> str | None:
+    if kind == "count":
+        if not isinstance(value, int) or value < 0:
+            return f"a count must be a non-negative integer, got {value!r}"
+        return None
+    if not math.isfinite(value):
+        return f"must be finite, got {value!r}"
+    if kind == "proportion" and not 0.0 <= value <= 1.0:
+        return f"a proportion must lie in [0, 1], got {value!r}"
+    return None
+
+
+def _covariate_error(kind: str, value: bool | int | float | str) -> str | None:
+    if kind == "bool":
+        return None if isinstance(value, bool) else f"must be a boolean, got {value!r}"
+    if kind == "category":
+        return None if isinstance(value, str) else f"must be a string category, got {value!r}"
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return f"must be a real number, got {value!r}"
+    return None if math.isfinite(value) else f"must be finite, got {value!r}"
+
+
+def _key_errors(
+    where: tuple[str | int, ...], got: Sequence[str], declared: Sequence[str], what: str
+) -> list[RowError]:
+    errors = []
+    for name in sorted(set(declared) - set(got)):
+        errors.append(RowError((*where, name), f"missing {what} {name!r}", "missing"))
+    for name in sorted(set(got) - set(declared)):
+        errors.append(
+            RowError((*where, name), f"{what} {name!r} is not declared by the experiment", "extra")
+        )
+    return errors
+
+
+def validate_row(spec: ExperimentSpec, row: ResultRow, index: int) -> list[RowError]:
+    """Check one row against its experiment: keys, replicate, measure and covariate types."""
+    base: tuple[str | int, ...] = ("rows", index)
+    errors = _key_errors((*base, "unit"), list(row.unit), spec.unit_keys, "unit key")
+    if spec.replicate_key is None and row.replicate is not None:
+        errors.append(
+            RowError((*base, "replicate"), "the experiment declares no replicate key", "extra")
+        )
+    if spec.replicate_key is not None and row.replicate is None:
+        errors.append(
+            RowError(
+                (*base, "replicate"),
+                f"the experiment declares replicate key {spec.replicate_key!r}",
+                "missing",
+            )
+        )
+    errors += _key_errors((*base, "measures"), list(row.measures), list(spec.measures), "measure")
+    for name, value in row.measures.items():
+        measure = spec.measures.get(name)
+        message = None if measure is None else _measure_error(measure.type, value)
+        if message:
+            errors.append(RowError((*base, "measures", name), message, "value_error"))
+    errors += _key_errors(
+        (*base, "covariates"), list(row.covariates), list(spec.covariates), "covariate"
+    )
+    for name, covariate in row.covariates.items():
+        kind = spec.covariates.get(name)
+        message = None if kind is None else _covariate_error(kind, covariate)
+        if message:
+            errors.append(RowError((*base, "covariates", name), message, "value_error"))
+    for measure_name, measure in spec.measures.items():
+        trials = row.measures.get(measure.trials) if measure.trials else None
+        if measure.trials and trials == 0:
+            errors.append(
+                RowError(
+                    (*base, "measures", measure.trials),
+                    f"trials of {measure_name!r} must be positive",
+                    "value_error",
+                )
+            )
+    return errors
+
+
+def canonical_row(spec: ExperimentSpec, row: ResultRow) -> CanonicalRow:
+    """The stored form of a valid row: reals as floats, counts as ints, keys sorted."""
+    measures = {
+        name: (int(value) if spec.measures[name].type == "count" else float(value))
+        for name, value in row.measures.items()
+    }
+    covariates = {
+        name: (float(value) if spec.covariates[name] == "real" else value)
+        for name, value in row.covariates.items()
+    }
+    unit = {key: row.unit[key] for key in spec.unit_keys}
+    return CanonicalRow(
+        unit_key=canonical_json([unit[key] for key in spec.unit_keys]),
+        replicate=replicate_text(row.replicate),
+        measures=canonical_json(measures),
+        covariates=canonical_json(covariates),
+        unit=unit,
+    )
+
+
+def validate_batch(
+    spec: ExperimentSpec, rows: Sequence[ResultRow]
+) -> tuple[list[CanonicalRow], list[RowError]]:
+    """Validate parsed rows one by one: the canonical rows of the valid ones, and all errors.
+
+    This is the reference path (``prepare_batch`` takes a faster one when it can); it
+    does not check covariate agreement across rows, which ``prepare_batch`` adds.
+    """
+    errors: list[RowError] = []
+    canonical: list[CanonicalRow] = []
+    for index, row in enumerate(rows):
+        row_errors = validate_row(spec, row, index)
+        errors += row_errors
+        if not row_errors:
+            canonical.append(canonical_row(spec, row))
+    return canonical, errors
