@@ -1,0 +1,410 @@
+"""DESIGN §3 checked: every module imports, the import graph has no cycle, and the
+arrows between the packages point only the way the design draws them.
+
+The graph is built statically with ``ast`` from every ``.py`` file of the packages, so
+an import inside a function counts as much as one at the top of a module; only imports
+under ``if TYPE_CHECKING:`` are left out of the cycle check (they never run). An edge
+goes to the module an import names (``from pkg import name`` is ``pkg.name`` when that
+is a module, else ``pkg``), never to the parents that Python initialises on the way.
+"""
+
+from __future__ import annotations
+
+import ast
+import importlib
+import pkgutil
+import sys
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("schemas", "gate_service", "producers")
+
+
+@dataclass(frozen=True)
+class Import:
+    """One import statement's effect: ``source`` imports ``target`` (resolved, absolute)."""
+
+    source: str
+    target: str
+    path: str
+    line: int
+    text: str
+    type_only: bool
+
+    def describe(self) -> str:
+        return f"{self.source} imports {self.target} ({self.path}:{self.line}: `{self.text}`)"
+
+
+def in_package(module: str, package: str) -> bool:
+    return module == package or module.startswith(package + ".")
+
+
+def module_files(root: Path, packages: Iterable[str]) -> dict[str, Path]:
+    """Dotted module name → its file, for every ``.py`` file under each package folder."""
+    modules: dict[str, Path] = {}
+    for package in packages:
+        for path in sorted((root / package).rglob("*.py")):
+            parts = path.relative_to(root).with_suffix("").parts
+            if parts[-1] == "__init__":
+                parts = parts[:-1]
+            modules[".".join(parts)] = path
+    return modules
+
+
+def _is_type_checking(test: ast.expr) -> bool:
+    if isinstance(test, ast.Name):
+        return test.id == "TYPE_CHECKING"
+    return isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"
+
+
+def _base_of(node: ast.ImportFrom, module: str, is_package: bool) -> str:
+    """The absolute module a ``from ... import`` reads from, relative levels resolved."""
+    if node.level == 0:
+        return node.module or ""
+    parts = module.split(".") if is_package else module.split(".")[:-1]
+    if node.level > 1:
+        parts = parts[: len(parts) - (node.level - 1)]
+    if node.module:
+        parts += node.module.split(".")
+    return ".".join(parts)
+
+
+class _ImportCollector(ast.NodeVisitor):
+    def __init__(self, module: str, path: str, is_package: bool, known: set[str]) -> None:
+        self.module, self.path, self.is_package, self.known = module, path, is_package, known
+        self.type_only = 0
+        self.found: list[Import] = []
+
+    def _add(self, node: ast.stmt, target: str) -> None:
+        text = ast.unparse(node)
+        self.found.append(
+            Import(self.module, target, self.path, node.lineno, text, self.type_only > 0)
+        )
+
+    def visit_If(self, node: ast.If) -> None:
+        if not _is_type_checking(node.test):
+            self.generic_visit(node)
+            return
+        self.type_only += 1
+        for statement in node.body:
+            self.visit(statement)
+        self.type_only -= 1
+        for statement in node.orelse:
+            self.visit(statement)
+
+    def visit_Import(self, node: ast.Import) -> None:
+        for alias in node.names:
+            self._add(node, alias.name)
+
+    def visit_ImportFrom(self, node: ast.ImportFrom) -> None:
+        base = _base_of(node, self.module, self.is_package)
+        for alias in node.names:
+            candidate = f"{base}.{alias.name}"
+            self._add(node, candidate if candidate in self.known else base)
+
+
+def collect_imports(root: Path, packages: Iterable[str]) -> list[Import]:
+    """Every import in every module of the packages, at any depth of the code."""
+    files = module_files(root, packages)
+    known = set(files)
+    found: list[Import] = []
+    for module, path in files.items():
+        tree = ast.parse(path.read_text(), filename=str(path))
+        relative = str(path.relative_to(root))
+        collector = _ImportCollector(module, relative, path.name == "__init__.py", known)
+        collector.visit(tree)
+        found += collector.found
+    return found
+
+
+def _project_module(target: str, known: set[str]) -> str | None:
+    """The longest known module that ``target`` names or lies in (``import a.b.C`` → a.b)."""
+    parts = target.split(".")
+    for end in range(len(parts), 0, -1):
+        name = ".".join(parts[:end])
+        if name in known:
+            return name
+    return None
+
+
+def import_graph(root: Path, packages: Iterable[str]) -> dict[str, dict[str, list[Import]]]:
+    """module → {imported project module → the imports that make the edge}; no self-edges."""
+    packages = tuple(packages)
+    known = set(module_files(root, packages))
+    graph: dict[str, dict[str, list[Import]]] = {module: {} for module in known}
+    for found in collect_imports(root, packages):
+        target = _project_module(found.target, known)
+        if found.type_only or target is None or target == found.source:
+            continue
+        edge = graph[found.source].setdefault(target, [])
+        if found not in edge:  # one entry per statement, not per imported name
+            edge.append(found)
+    return graph
+
+
+def find_cycles(graph: dict[str, dict[str, list[Import]]] | dict[str, set[str]]) -> list[list[str]]:
+    """One concrete cycle ``[a, b, ..., a]`` per strongly connected component of size > 1.
+
+    Tarjan's algorithm finds the components; inside each, a breadth-first search from its
+    smallest module finds the shortest way back to it.
+    """
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    components: list[list[str]] = []
+
+    def connect(node: str) -> None:
+        index[node] = low[node] = len(index)
+        stack.append(node)
+        on_stack.add(node)
+        for succ in sorted(graph.get(node, ())):
+            if succ not in index:
+                connect(succ)
+                low[node] = min(low[node], low[succ])
+            elif succ in on_stack:
+                low[node] = min(low[node], index[succ])
+        if low[node] == index[node]:
+            component = []
+            while True:
+                member = stack.pop()
+                on_stack.discard(member)
+                component.append(member)
+                if member == node:
+                    break
+            if len(component) > 1:
+                components.append(component)
+
+    for node in sorted(graph):
+        if node not in index:
+            connect(node)
+
+    cycles = []
+    for component in components:
+        members = set(component)
+        start = min(component)
+        came_from: dict[str, str] = {}
+        frontier = [start]
+        while start not in came_from:
+            following = []
+            for node in frontier:
+                for succ in sorted(graph.get(node, ())):
+                    if succ in members and succ not in came_from:
+                        came_from[succ] = node
+                        following.append(succ)
+            frontier = following
+        path = [start]
+        node = came_from[start]
+        while node != start:
+            path.append(node)
+            node = came_from[node]
+        path.append(start)
+        cycles.append(path[::-1])
+    return sorted(cycles)
+
+
+# --- the project itself -------------------------------------------------------------
+
+
+def test_every_module_imports() -> None:
+    walked: set[str] = set()
+    failures: dict[str, str] = {}
+
+    def on_error(name: str) -> None:
+        failures[name] = repr(sys.exc_info()[1])
+
+    for package in PACKAGES:
+        top = importlib.import_module(package)
+        walked.add(package)
+        for info in pkgutil.walk_packages(top.__path__, package + ".", onerror=on_error):
+            walked.add(info.name)
+    for name in sorted(walked):
+        if name.rsplit(".", 1)[-1] == "__main__":
+            continue  # a __main__ module is the program itself: importing it runs it
+        try:
+            importlib.import_module(name)
+        except Exception as exc:  # noqa: BLE001 - every failure is reported below
+            failures[name] = f"{type(exc).__name__}: {exc}"
+    assert not failures, "modules that do not import:\n" + "\n".join(
+        f"  {name}: {why}" for name, why in sorted(failures.items())
+    )
+    # the static graph below sees exactly the modules Python can import
+    assert walked == set(module_files(ROOT, PACKAGES))
+
+
+def test_the_import_graph_has_no_cycle() -> None:
+    graph = import_graph(ROOT, PACKAGES)
+    cycles = find_cycles(graph)
+    lines = []
+    for cycle in cycles:
+        lines.append("  " + " -> ".join(cycle))
+        for source, target in zip(cycle, cycle[1:], strict=False):
+            lines += [f"      {found.describe()}" for found in graph[source][target]]
+    assert not cycles, "import cycles:\n" + "\n".join(lines)
+
+
+def _outside_project(target: str) -> bool:
+    return not any(in_package(target, package) for package in PACKAGES)
+
+
+def _stats_may_import(target: str) -> bool:
+    top = target.split(".")[0]
+    if in_package(target, "gate_service.stats"):
+        return True
+    return _outside_project(target) and (
+        top in sys.stdlib_module_names or top in {"numpy", "scipy"}
+    )
+
+
+def _forbids(*packages: str) -> Callable[[str], bool]:
+    return lambda target: not any(in_package(target, package) for package in packages)
+
+
+#: (importing package, what it may import, the rule in words); DESIGN §3.
+BOUNDARIES: list[tuple[str, Callable[[str], bool], str]] = [
+    ("schemas", _forbids("gate_service", "producers"), "schemas imports nothing of ours"),
+    ("gate_service.stats", _stats_may_import, "stats imports numpy, scipy and stdlib only"),
+    ("producers", _forbids("gate_service"), "producers talk to the service over HTTP only"),
+    ("gate_service.claims", _forbids("gate_service.api", "gate_service.db"), "claims → stats"),
+    ("gate_service.db", _forbids("gate_service.api", "gate_service.claims"), "db is below api"),
+]
+
+
+def boundary_violations(
+    imports: Iterable[Import], package: str, allowed: Callable[[str], bool]
+) -> list[str]:
+    """The imports from inside ``package`` that it may not make, one line per statement.
+
+    Type-only imports count here: they tie the layers together just the same.
+    """
+    found = [i for i in imports if in_package(i.source, package) and not allowed(i.target)]
+    return list(dict.fromkeys(i.describe() for i in found))
+
+
+@pytest.mark.parametrize(("package", "allowed", "rule"), BOUNDARIES, ids=[b[0] for b in BOUNDARIES])
+def test_package_boundaries(package: str, allowed: Callable[[str], bool], rule: str) -> None:
+    violations = boundary_violations(collect_imports(ROOT, PACKAGES), package, allowed)
+    assert not violations, f"{rule}; violated by:\n" + "\n".join(f"  {v}" for v in violations)
+
+
+# --- the graph builder on a tiny tree ------------------------------------------------
+
+
+def _write(root: Path, files: dict[str, str]) -> None:
+    for name, text in files.items():
+        path = root / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+
+
+def test_graph_and_cycle_finder_on_a_synthetic_tree(tmp_path: Path) -> None:
+    _write(
+        tmp_path,
+        {
+            "pkg/__init__.py": "VALUE = 1\n",
+            "pkg/a.py": "from . import b\n",
+            "pkg/b.py": "def f():\n    from pkg.c import thing\n",
+            "pkg/c.py": "from .a import x\nimport os\n",
+            "pkg/d.py": (
+                "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from pkg import a\n"
+                "else:\n    from pkg import VALUE\n"
+            ),
+            "pkg/sub/__init__.py": "",
+            "pkg/sub/e.py": "from .. import d\nfrom ..sub import f\nimport pkg.sub.e\n",
+            "pkg/sub/f.py": "import pkg.a.thing\n",
+            "other/__init__.py": "from pkg.sub import e\n",
+        },
+    )
+    graph = import_graph(tmp_path, ("pkg", "other"))
+    edges = {module: set(targets) for module, targets in graph.items()}
+    assert edges == {
+        "pkg": set(),
+        "pkg.a": {"pkg.b"},
+        "pkg.b": {"pkg.c"},  # inside a function
+        "pkg.c": {"pkg.a"},
+        "pkg.d": {"pkg"},  # the TYPE_CHECKING branch is skipped, its else is not
+        "pkg.sub": set(),
+        "pkg.sub.e": {"pkg.d", "pkg.sub.f"},  # no edge to itself, none to its parents
+        "pkg.sub.f": {"pkg.a"},  # a name inside a module resolves to the module
+        "other": {"pkg.sub.e"},
+    }
+    assert find_cycles(graph) == [["pkg.a", "pkg.b", "pkg.c", "pkg.a"]]
+    c_imports = [f for f in collect_imports(tmp_path, ("pkg",)) if f.source == "pkg.c"]
+    assert [(f.target, f.line, f.text) for f in c_imports] == [
+        ("pkg.a", 1, "from .a import x"),
+        ("os", 2, "import os"),
+    ]
+    d_imports = [
+        (f.target, f.type_only) for f in collect_imports(tmp_path, ("pkg",)) if f.source == "pkg.d"
+    ]
+    assert d_imports == [("typing", False), ("pkg.a", True), ("pkg", False)]
+
+
+def test_cycle_finder_reports_each_component_once() -> None:
+    graph = {
+        "a": {"b"},
+        "b": {"a", "c"},
+        "c": {"d"},
+        "d": {"e"},
+        "e": {"c"},
+        "f": {"a"},
+    }
+    assert find_cycles(graph) == [["a", "b", "a"], ["c", "d", "e", "c"]]
+    assert find_cycles({"a": {"b"}, "b": {"c"}, "c": set()}) == []
+
+
+def test_each_boundary_catches_its_violation(tmp_path: Path) -> None:
+    _write(
+        tmp_path,
+        {
+            "schemas/__init__.py": (
+                "from typing import TYPE_CHECKING\nimport pydantic\n"
+                "if TYPE_CHECKING:\n    from gate_service.db import models\n"
+            ),
+            "gate_service/__init__.py": "",
+            "gate_service/stats/__init__.py": "from .a import f\n",
+            "gate_service/stats/a.py": (
+                "import math\nimport numpy as np\nfrom scipy import stats\n"
+                "import pandas\nfrom ..claims import base\n"
+            ),
+            "gate_service/claims/__init__.py": "",
+            "gate_service/claims/base.py": "from ..stats import f\nfrom ..db import models\n",
+            "gate_service/db/__init__.py": "",
+            "gate_service/db/models.py": "def f():\n    from gate_service.api import app\n",
+            "gate_service/api/__init__.py": "",
+            "gate_service/api/app.py": "from ..db import models\nfrom ..claims import base\n",
+            "producers/__init__.py": "import schemas\nimport gate_service.stats.a\n",
+        },
+    )
+    imports = collect_imports(tmp_path, PACKAGES)
+    found = {
+        package: boundary_violations(imports, package, allowed)
+        for package, allowed, _ in BOUNDARIES
+    }
+    assert found == {
+        "schemas": [
+            "schemas imports gate_service.db.models "
+            "(schemas/__init__.py:4: `from gate_service.db import models`)"
+        ],
+        "gate_service.stats": [
+            "gate_service.stats.a imports pandas (gate_service/stats/a.py:4: `import pandas`)",
+            "gate_service.stats.a imports gate_service.claims.base "
+            "(gate_service/stats/a.py:5: `from ..claims import base`)",
+        ],
+        "producers": [
+            "producers imports gate_service.stats.a "
+            "(producers/__init__.py:2: `import gate_service.stats.a`)"
+        ],
+        "gate_service.claims": [
+            "gate_service.claims.base imports gate_service.db.models "
+            "(gate_service/claims/base.py:2: `from ..db import models`)"
+        ],
+        "gate_service.db": [
+            "gate_service.db.models imports gate_service.api.app "
+            "(gate_service/db/models.py:2: `from gate_service.api import app`)"
+        ],
+    }
