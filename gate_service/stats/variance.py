@@ -21,6 +21,16 @@ cells, possibly several replicates per cell, possibly missing cells:
   noise). With replicates in at least one cell the interaction and
   residual are separate.
 - Shares are SS / SS_total and sum to 1; NaN when SS_total = 0.
+
+Numerics: every sum of squares is formed from centred values. y is first
+shifted by its mean (for data such as 1e12 + small values the shift is
+exact, so nothing of the small part is lost); group means of the shifted
+values get a second, correcting pass; between-group SS are computed
+directly as sum_g n_g (mean_g - mean)^2 and within-group SS from the
+deviations, never as a difference of raw sums of squares. One-way ANOVA
+matches the certified F of the NIST StRD datasets SmLs01-09, AtmWtAg and
+SiRstv (tests/stats/test_nist_anova.py). The summing of raw values per
+group before this gave F = 1785.6 on SmLs09 (certified 2001).
 """
 
 from __future__ import annotations
@@ -95,11 +105,44 @@ class VarianceDecomposition:
     replicated: bool
 
 
-def _within_ss(values: FloatArray, codes: IntArray, n_levels: int) -> float:
-    """Sum over groups of squared deviations from the group mean."""
+def _centred(values: FloatArray) -> FloatArray:
+    """values (n,) minus their mean, corrected by a second pass (mean 0 up to rounding)."""
+    shifted = values - values.mean()
+    return shifted - shifted.mean()
+
+
+@dataclass(frozen=True, eq=False)
+class _Groups:
+    """Group means of centred values, and the deviations from them.
+
+    Attributes:
+        counts: (k,) group sizes.
+        means: (k,) group means (two-pass: the mean of the deviations from a
+            first estimate is added back).
+        deviations: (n,) value minus its group's mean.
+    """
+
+    counts: IntArray
+    means: FloatArray
+    deviations: FloatArray
+
+    @property
+    def within(self) -> float:
+        """Sum over groups of squared deviations from the group mean."""
+        return float(self.deviations @ self.deviations)
+
+    def between(self, grand_mean: float) -> float:
+        """sum_g n_g (mean_g - grand_mean)^2 over the non-empty groups."""
+        offsets = self.means - grand_mean
+        return float(np.sum(self.counts * offsets * offsets))
+
+
+def _groups(centred: FloatArray, codes: IntArray, n_levels: int) -> _Groups:
     counts = np.bincount(codes, minlength=n_levels)
-    means = np.bincount(codes, weights=values, minlength=n_levels) / np.maximum(counts, 1)
-    return float(np.sum((values - means[codes]) ** 2))
+    size = np.maximum(counts, 1)
+    means = np.bincount(codes, weights=centred, minlength=n_levels) / size
+    means += np.bincount(codes, weights=centred - means[codes], minlength=n_levels) / size
+    return _Groups(counts, means, centred - means[codes])
 
 
 def one_way_anova(values: ArrayLike, groups: ArrayLike) -> AnovaResult:
@@ -124,9 +167,10 @@ def one_way_anova(values: ArrayLike, groups: ArrayLike) -> AnovaResult:
 
 def _anova(y: FloatArray, codes: IntArray, k: int) -> AnovaResult:
     n = y.shape[0]
-    ss_total = float(np.sum((y - y.mean()) ** 2))
-    ss_within = _within_ss(y, codes, k)
-    ss_between = max(0.0, ss_total - ss_within)
+    centred = _centred(y)
+    groups = _groups(centred, codes, k)
+    ss_within = groups.within
+    ss_between = groups.between(float(centred.mean()))
     df_between, df_within = k - 1, n - k
     if ss_within > 0:
         f = (ss_between / df_between) / (ss_within / df_within)
@@ -139,7 +183,11 @@ def _anova(y: FloatArray, codes: IntArray, k: int) -> AnovaResult:
 def _additive_rss(
     y: FloatArray, target: IntArray, source: IntArray, n_targets: int, n_sources: int
 ) -> tuple[float, int]:
-    """Residual SS and rank of the least-squares fit y ~ 1 + target + source."""
+    """Residual SS and rank of the least-squares fit y ~ 1 + target + source.
+
+    y should be centred (or residualised on target, which leaves the
+    residuals unchanged), so that the fit does not carry a large offset.
+    """
     n = y.shape[0]
     design = np.zeros((n, n_targets + n_sources - 1))
     design[:, 0] = 1.0
@@ -184,21 +232,27 @@ def two_way_variance_decomposition(
     balanced = complete and bool(np.all(cell_counts == cell_counts[0]))
     replicated = n_cells < n
 
-    ss_total = float(np.sum((y - y.mean()) ** 2))
-    ss_target = max(0.0, ss_total - _within_ss(y, t_codes, n_t))
+    centred = _centred(y)
+    grand_mean = float(centred.mean())
+    ss_total = float(centred @ centred)
+    targets = _groups(centred, t_codes, n_t)
+    ss_target = targets.between(grand_mean)
     if balanced:
-        ss_source = max(0.0, ss_total - _within_ss(y, s_codes, n_s))
+        # orthogonal design: the additive fit is grand + target + source effects
+        sources = _groups(centred, s_codes, n_s)
+        ss_source = sources.between(grand_mean)
         rank_additive = n_t + n_s - 1
-        rss_additive = max(0.0, ss_total - ss_target - ss_source)
+        residuals = targets.deviations - (sources.means[s_codes] - grand_mean)
+        rss_additive = float(residuals @ residuals)
     else:
-        rss_additive, rank_additive = _additive_rss(y, t_codes, s_codes, n_t, n_s)
-        ss_source = max(0.0, ss_total - ss_target - rss_additive)
+        rss_additive, rank_additive = _additive_rss(targets.deviations, t_codes, s_codes, n_t, n_s)
+        ss_source = max(0.0, targets.within - rss_additive)
     df_target, df_source = n_t - 1, rank_additive - n_t
 
     ss_interaction: float | None = None
     df_interaction: int | None = None
     if replicated:
-        ss_residual = _within_ss(y, cell_codes, n_t * n_s)
+        ss_residual = _groups(centred, cell_codes, n_t * n_s).within
         df_residual = n - n_cells
         ss_interaction = max(0.0, rss_additive - ss_residual)
         df_interaction = n_cells - rank_additive

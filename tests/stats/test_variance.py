@@ -118,6 +118,55 @@ def test_replicates_separate_interaction_from_residual(balanced: bool) -> None:
     assert total == pytest.approx(1.0, abs=1e-12)
 
 
+def _on_grid(frame: pd.DataFrame) -> pd.DataFrame:
+    # values on a 1/256 grid below 2^7 stay exact after adding 1e9 or 1e12
+    return frame.assign(y=np.round(frame.y * 256) / 256)
+
+
+def _f(ss: float, df: int, ss_residual: float, df_residual: int) -> float:
+    return (ss / df) / (ss_residual / df_residual)
+
+
+@pytest.mark.parametrize("offset", [1e9, -1e12])
+@pytest.mark.parametrize("design", ["one_per_cell", "missing_cells", "balanced", "unbalanced"])
+def test_a_huge_offset_gives_the_shares_and_f_of_the_unshifted_data(
+    design: str, offset: float
+) -> None:
+    rng = np.random.default_rng(5)
+    replicates = {
+        "one_per_cell": np.ones((6, 5)),
+        "missing_cells": np.where(rng.random((6, 5)) < 0.15, 0, 1),
+        "balanced": np.full((6, 5), 3),
+        "unbalanced": rng.integers(1, 5, (6, 5)),
+    }[design]
+    frame = _on_grid(_grid(6, 5, replicates, 6))
+    replicated = len(frame) > np.count_nonzero(replicates)
+    formula = "y ~ C(target) * C(source)" if replicated else "y ~ C(target) + C(source)"
+    table = _statsmodels(frame, formula)  # on the unshifted data
+    ours = two_way_variance_decomposition(frame.y + offset, frame.target, frame.source)
+    assert ours.replicated == replicated
+    total = float(table.sum_sq.sum())
+    expected = {"C(target)": ours.share_target, "C(source)": ours.share_source}
+    expected["Residual"] = ours.share_residual
+    if replicated:
+        assert ours.share_interaction is not None
+        expected["C(target):C(source)"] = ours.share_interaction
+    for term, share in expected.items():
+        assert share == pytest.approx(table.loc[term, "sum_sq"] / total, rel=1e-9), term
+    residual = (ours.ss_residual, ours.df_residual)
+    assert _f(ours.ss_target, ours.df_target, *residual) == pytest.approx(
+        table.loc["C(target)", "F"], rel=1e-9
+    )
+    assert _f(ours.ss_source, ours.df_source, *residual) == pytest.approx(
+        table.loc["C(source)", "F"], rel=1e-9
+    )
+    if replicated:
+        assert ours.ss_interaction is not None and ours.df_interaction is not None
+        assert _f(ours.ss_interaction, ours.df_interaction, *residual) == pytest.approx(
+            table.loc["C(target):C(source)", "F"], rel=1e-9
+        )
+
+
 def test_constant_values_give_nan_shares() -> None:
     result = two_way_variance_decomposition(np.ones(4), [0, 0, 1, 1], [0, 1, 0, 1])
     assert result.ss_total == 0.0 and np.isnan(result.share_target)
