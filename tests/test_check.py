@@ -14,7 +14,8 @@ import yaml
 
 from producers.client import GateClient
 from producers.runner import run_producer
-from tests.conftest import REPO, LiveServer
+from tests.utils.paths import REPO
+from tests.utils.server import LiveServer
 
 
 @pytest.fixture

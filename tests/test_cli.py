@@ -12,7 +12,8 @@ import httpx
 import pytest
 
 from gate_service.db.migrate import head_revision
-from tests.conftest import REPO, gate_env, start_server
+from tests.utils.paths import REPO
+from tests.utils.server import gate_env, start_server
 
 
 def gate(

@@ -16,7 +16,8 @@ from gate_service.db.migrate import upgrade
 from producers.client import GateClient
 from producers.runner import run_producer
 from producers.synthetic import EXPERIMENTS, PAIRWISE
-from tests.conftest import REPO, LiveServer, start_server
+from tests.utils.paths import REPO
+from tests.utils.server import LiveServer, start_server
 
 
 @pytest.fixture

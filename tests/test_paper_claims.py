@@ -15,7 +15,8 @@ import pytest
 
 from gate_service.demo import _load_data
 from producers.client import GateClient
-from tests.conftest import REPO, LiveServer
+from tests.utils.paths import REPO
+from tests.utils.server import LiveServer
 
 DATA = REPO / "data"
 

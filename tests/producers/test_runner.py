@@ -8,7 +8,7 @@ import os
 import signal
 import subprocess
 import sys
-import time
+from collections import Counter
 from pathlib import Path
 
 import httpx
@@ -17,7 +17,8 @@ import pytest
 from producers.client import GateClient, ServiceRefused
 from producers.runner import run_producer
 from producers.synthetic import DIVERSITY, PAIRWISE, SAMEBODY, SyntheticProducer
-from tests.conftest import REPO, LiveServer
+from tests.utils.paths import REPO
+from tests.utils.server import LiveServer, start_server, wait_until
 
 
 def counts(url: str, experiment: str) -> tuple[int, int]:
@@ -79,10 +80,16 @@ def _produce(url: str, *extra: str, timeout: int = 300) -> subprocess.CompletedP
     )
 
 
+def _alive(pids: list[int]) -> list[int]:
+    return [pid for pid in pids if Path(f"/proc/{pid}").exists()]
+
+
 @pytest.mark.slow
 def test_a_killed_run_resumes_with_no_duplicate_and_no_missing_unit(
     live_server: LiveServer,
 ) -> None:
+    items = SyntheticProducer().work("null")
+    planned = Counter(item.experiment for item in items)  # one row per item
     command = [
         sys.executable,
         "-m",
@@ -99,34 +106,43 @@ def test_a_killed_run_resumes_with_no_duplicate_and_no_missing_unit(
         "2",
         "--quiet",
     ]
-    process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 120
-    stored = 0
-    while time.monotonic() < deadline and stored < 50:
-        try:
-            stored = counts(live_server.url, PAIRWISE)[1]
-        except (httpx.HTTPError, KeyError):
-            stored = 0
-        time.sleep(0.02)
-    workers = _children(process.pid)
+    process = subprocess.Popen(
+        command, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
+    try:
+        wait_until(
+            lambda: counts(live_server.url, PAIRWISE)[1] >= 50,
+            120,
+            interval=0.02,
+            message="the run to store 50 pairwise rows",
+            ignore=(httpx.HTTPError, KeyError),
+        )
+        workers = _children(process.pid)
+    finally:
+        process.send_signal(signal.SIGKILL)
+        process.wait(timeout=30)
     assert workers, "the run had no worker processes"
-    process.send_signal(signal.SIGKILL)
-    process.wait(timeout=30)
-    deadline = time.monotonic() + 20
-    while any(Path(f"/proc/{pid}").exists() for pid in workers) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    assert not [pid for pid in workers if Path(f"/proc/{pid}").exists()], "orphaned workers"
-    expected = 29 * 28
-    partial = counts(live_server.url, PAIRWISE)[1]
-    assert 0 < partial < expected, "the run was not killed halfway"
+    wait_until(lambda: not _alive(workers), 20, interval=0.1, message="no orphaned pool workers")
 
-    resumed = _produce(live_server.url, "--plan", "null", "--workers", "2", "--quiet")
-    assert resumed.returncode == 0, resumed.stderr
-    assert "skipped (already stored)" in resumed.stdout and "0 duplicates" in resumed.stdout
-    assert counts(live_server.url, PAIRWISE) == (expected, expected)
-    keys = httpx.get(f"{live_server.url}/experiments/{PAIRWISE}/keys").json()["keys"]
+    # A graceful stop lets the server finish any batch it was receiving when the run died,
+    # so what the restarted server holds is final and the resumed run's counts are exact.
+    # (uvicorn re-raises the SIGTERM it handled once shut down; -SIGKILL would mean it hung).
+    live_server.stop()
+    assert live_server.process.returncode in (0, -signal.SIGTERM), live_server.log.read_text()
+    with start_server(live_server.database_url, live_server.log) as server:
+        before = {name: counts(server.url, name)[1] for name in planned}
+        assert before[PAIRWISE] >= 50
+        stored = sum(before.values())
+        rest = len(items) - stored
+        resumed = _produce(server.url, "--plan", "null", "--workers", "2", "--quiet")
+        assert resumed.returncode == 0, resumed.stderr
+        assert f"{rest} items run, {stored} skipped (already stored)" in resumed.stdout
+        assert f"{rest} rows posted ({rest} inserted, 0 duplicates)" in resumed.stdout
+        assert {name: counts(server.url, name)[1] for name in planned} == dict(planned)
+        assert counts(server.url, PAIRWISE)[0] == planned[PAIRWISE]
+        keys = httpx.get(f"{server.url}/experiments/{PAIRWISE}/keys").json()["keys"]
     pairs = {(k["unit"]["source"], k["unit"]["target"]) for k in keys}
-    assert len(keys) == len(pairs) == expected
+    assert len(keys) == len(pairs) == planned[PAIRWISE] == 29 * 28
 
 
 def test_unreachable_service_is_one_line_and_nonzero() -> None:

@@ -14,7 +14,7 @@ from gate_service.db.engine import Database
 from producers.client import GateClient
 from producers.runner import run_producer
 from producers.synthetic import DIVERSITY, DIVERSITY_UNCONTROLLED, PAIRWISE, SAMEBODY
-from tests.conftest import LiveServer, start_server
+from tests.utils.server import LiveServer, start_server
 
 PLANTED = {
     "pairwise": {"n_bodies": 10, "seeds": 2, "source_sd": 0.5, "distance_slope": -0.6},

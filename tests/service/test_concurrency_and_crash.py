@@ -13,9 +13,9 @@ from sqlalchemy import create_engine, func, select
 
 from gate_service.db.engine import Database
 from gate_service.db.models import IngestBatchRow, ResultRecord
-from tests.conftest import start_server
 from tests.utils.factories import PAIRWISE
 from tests.utils.load import batch_rows, post_many
+from tests.utils.server import start_server, wait_until
 
 EXP = PAIRWISE["name"]
 
@@ -82,12 +82,19 @@ def test_sigkill_mid_ingest_leaves_no_partial_batch_and_keeps_acknowledged_ones(
     threads = [threading.Thread(target=writer, args=(w,)) for w in range(3)]
     for thread in threads:
         thread.start()
-    while len(acknowledged) < 6:
-        time.sleep(0.01)
-    server.kill()  # SIGKILL while the other writers' batches are in flight
-    stop.set()
-    for thread in threads:
-        thread.join(timeout=60)
+    try:
+        wait_until(
+            lambda: len(acknowledged) >= 6,
+            300,
+            interval=0.01,
+            message="6 acknowledged batches of 2,000 rows",
+        )
+    finally:
+        server.kill()  # SIGKILL while the other writers' batches are in flight
+        stop.set()
+        for thread in threads:
+            thread.join(timeout=60)
+    assert not any(thread.is_alive() for thread in threads), "a writer hung after the kill"
 
     restarted = start_server(url, log)
     try:

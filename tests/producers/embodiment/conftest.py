@@ -1,36 +1,35 @@
 """Menagerie models for the embodiment tests.
 
 CI sets ``MENAGERIE_ROOT``; here it defaults to ``../shared/menagerie`` beside
-the repository when that folder exists. The model tests skip only when the
-variable is unset and the models cannot be loaded (no local copy, no
-download); with the variable set, a load failure is a test failure.
+the repository when that folder exists (the session fixture ``menagerie_root``
+exports it while these tests run). The model tests skip only when there is no
+local copy and the models cannot be downloaded; with a copy, a load failure is
+a test failure.
 """
 
 from __future__ import annotations
 
 import importlib.util
-import os
 from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[3]
-LOCAL_MENAGERIE = REPO.parent / "shared" / "menagerie"
+from tests.utils.paths import menagerie_root as find_menagerie_root
 
-if not os.environ.get("MENAGERIE_ROOT") and LOCAL_MENAGERIE.is_dir():
-    os.environ["MENAGERIE_ROOT"] = str(LOCAL_MENAGERIE)
-
-ROOT_SET = bool(os.environ.get("MENAGERIE_ROOT"))
-
-if not ROOT_SET and importlib.util.find_spec("mujoco") is None:
+if find_menagerie_root() is None and importlib.util.find_spec("mujoco") is None:
     # Without MuJoCo these modules cannot even be imported.
     collect_ignore_glob = ["test_*.py"]
 
 
+@pytest.fixture(autouse=True)
+def _models_from_menagerie_root(menagerie_root: Path | None) -> None:
+    """Every test here loads models the way the package does: through MENAGERIE_ROOT."""
+
+
 @pytest.fixture(scope="session")
-def menagerie() -> None:
-    """Skip when models cannot be had and ``MENAGERIE_ROOT`` is unset."""
-    if ROOT_SET:
+def menagerie(menagerie_root: Path | None) -> None:
+    """Skip when models cannot be had: no local copy and no download."""
+    if menagerie_root is not None:
         return
     from producers.embodiment.robots import load_model
 

@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest
 
-LOCAL_MENAGERIE = Path(__file__).resolve().parents[4] / "shared" / "menagerie"
-if not os.environ.get("MENAGERIE_ROOT") and LOCAL_MENAGERIE.is_dir():
-    os.environ["MENAGERIE_ROOT"] = str(LOCAL_MENAGERIE)
+
+@pytest.fixture(autouse=True)
+def _models_from_menagerie_root(menagerie_root: Path | None) -> None:
+    """The ``gate produce`` children inherit MENAGERIE_ROOT from this process."""
 
 
 @pytest.fixture

@@ -7,7 +7,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import httpx
@@ -16,7 +15,8 @@ import pytest
 from producers.embodiment import EmbodimentProducer
 from producers.embodiment.producer import EXPERT, LOO, PAIRWISE
 from producers.embodiment.robots import ROBOT_NAMES
-from tests.conftest import REPO, LiveServer
+from tests.utils.paths import REPO
+from tests.utils.server import LiveServer, wait_until
 
 
 def produce(url: str, plan: str, *extra: str) -> subprocess.CompletedProcess[str]:
@@ -97,15 +97,15 @@ def test_a_killed_embodiment_run_resumes(live_server: LiveServer, tmp_path: Path
         "1",
     ]
     process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 300
-    stored = 0
-    while time.monotonic() < deadline and stored < 4:
-        try:
-            stored = int(units(live_server.url, EXPERT)["n_rows"])  # type: ignore[arg-type]
-        except (httpx.HTTPError, KeyError):
-            stored = 0
-        time.sleep(0.05)
-    process.send_signal(signal.SIGKILL)
+    try:
+        wait_until(
+            lambda: int(units(live_server.url, EXPERT)["n_rows"]) >= 4,  # type: ignore[call-overload]
+            300,
+            message="the run to store 4 expert rows",
+            ignore=(httpx.HTTPError, KeyError),
+        )
+    finally:
+        process.send_signal(signal.SIGKILL)
     process.wait(timeout=30)
     partial = int(units(live_server.url, EXPERT)["n_rows"])  # type: ignore[arg-type]
     assert 0 < partial < 29
