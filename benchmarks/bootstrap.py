@@ -23,6 +23,7 @@ from scipy import stats
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from gate_service.stats import (  # noqa: E402
+    BootstrapOptions,
     ResamplingScheme,
     bootstrap_correlation_difference,
     iter_weight_chunks,
@@ -82,8 +83,7 @@ def main() -> None:
                 b,
                 y,
                 scheme,
-                n_boot=N_BOOT,
-                rng=np.random.default_rng(SEED),
+                options=BootstrapOptions(rng=np.random.default_rng(SEED), n_boot=N_BOOT),
             )
             return result.ci
 

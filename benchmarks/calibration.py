@@ -34,6 +34,7 @@ from scipy.stats import binomtest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from gate_service.stats import (  # noqa: E402
+    BootstrapOptions,
     bootstrap_correlation,
     bootstrap_mean,
     make_scheme,
@@ -89,7 +90,7 @@ def main() -> None:
                 make_scheme("iid", n=x.size) if kind == "iid"
                 else make_scheme("crossed", [source, target])
             )
-            result = bootstrap_correlation(x, y, scheme, n_boot=b, rng=rng)
+            result = bootstrap_correlation(x, y, scheme, options=BootstrapOptions(rng=rng, n_boot=b))
             return excludes(result.ci, 0.0)
         return trial
 
@@ -97,14 +98,17 @@ def main() -> None:
         def trial(rng: np.random.Generator) -> bool:
             x_rows, y_rows, x_units, y_units = seeds_null(rng)
             x, y = (x_units, y_units) if collapsed else (x_rows, y_rows)
-            result = bootstrap_correlation(x, y, make_scheme("iid", n=x.size), n_boot=b, rng=rng)
+            result = bootstrap_correlation(
+                x, y, make_scheme("iid", n=x.size), options=BootstrapOptions(rng=rng, n_boot=b)
+            )
             return excludes(result.ci, 0.0)
         return trial
 
     def contrast_miss(method: str) -> Callable[[np.random.Generator], bool]:
         def trial(rng: np.random.Generator) -> bool:
             d = rng.normal(0.05, 0.03, 10)
-            result = bootstrap_mean(d, make_scheme("iid", n=10), n_boot=b, rng=rng, method=method)
+            options = BootstrapOptions(rng=rng, n_boot=b, method=method)
+            result = bootstrap_mean(d, make_scheme("iid", n=10), options=options)
             return excludes(result.ci, 0.05)
         return trial
 
@@ -115,7 +119,10 @@ def main() -> None:
         def trial(rng: np.random.Generator) -> bool:
             z = rng.multivariate_normal([0, 0], [[1, rho], [rho, 1]], size=50)
             result = bootstrap_correlation(
-                z[:, 0], z[:, 1], make_scheme("iid", n=50), n_boot=b, rng=rng, method=method
+                z[:, 0],
+                z[:, 1],
+                make_scheme("iid", n=50),
+                options=BootstrapOptions(rng=rng, n_boot=b, method=method),
             )
             return excludes(result.ci, spearman_true)
         return trial

@@ -10,12 +10,13 @@ verdict byte for byte.
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, Literal
 
 from pydantic import TypeAdapter
 
 from schemas import ClaimSpec, ExperimentSpec, Verdict
+from schemas.verdicts import FamilyAdjustment
 
 from . import __version__
 from .db import claims as claim_store
@@ -80,7 +81,7 @@ def _verdict(spec: Any, claim: ClaimRow, data: Any, data_hash: str) -> Verdict:
         claim=spec.name,
         claim_version=claim.version,
         kind=spec.kind,
-        **asdict(evaluation),
+        **dict(evaluation),
         expect=spec.expect,
         spec_hash=claim.spec_hash,
         data_hash=data_hash,
@@ -209,10 +210,10 @@ def _latest_all(database: Database) -> list[_Latest]:
     return out
 
 
-def _family(latest: list[_Latest], spec: Any, verdict: Verdict) -> dict[str, Any] | None:
+def _family(latest: list[_Latest], spec: Any, verdict: Verdict) -> FamilyAdjustment | None:
     if spec.family is None:
         return None
-    method = spec.family_correction or "holm"
+    method: Literal["holm", "bh"] = spec.family_correction or "holm"
     members = [m for m in latest if m.verdict is not None and m.spec.family == spec.family]
     if not any(m.claim.name == spec.name for m in members):
         members.append(_Latest(ClaimRow(name=spec.name), spec, verdict, False))
@@ -231,14 +232,14 @@ def _family(latest: list[_Latest], spec: Any, verdict: Verdict) -> dict[str, Any
     outcome = verdict.verdict
     if outcome == "pass" and (p_adjusted is None or p_adjusted >= spec.alpha):
         outcome = "fail"
-    return {
-        "name": spec.family,
-        "correction": method,
-        "members": [m.claim.name for m in members],
-        "p_raw": mine,
-        "p_adjusted": p_adjusted,
-        "verdict": outcome,
-    }
+    return FamilyAdjustment(
+        name=spec.family,
+        correction=method,
+        members=tuple(m.claim.name for m in members),
+        p_raw=mine,
+        p_adjusted=p_adjusted,
+        verdict=outcome,
+    )
 
 
 def with_overlays(database: Database, verdict: Verdict) -> Verdict:

@@ -11,17 +11,19 @@ from .claims import (
     BeatsBaselineClaim,
     BootstrapSpec,
     ClaimEnvelope,
+    ClaimInfo,
     ClaimSpec,
     ContrastClaim,
     FlatnessClaim,
     OverdispersionClaim,
+    Registration,
     VarianceComponentsClaim,
-    Verdict,
 )
 from .entities import Entity, EntityAttributes, EntityInfo
 from .experiments import ExperimentInfo, ExperimentSpec, MeasureSpec
 from .results import MAX_BATCH_ROWS, IngestResponse, ProducerInfo, ResultBatch, ResultRow
 from .units import UnitRow, UnitTable
+from .verdicts import Dashboard, DashboardSummary, Evaluation, Verdict
 
 __all__ = [
     "MAX_BATCH_ROWS",
@@ -30,11 +32,15 @@ __all__ = [
     "BeatsBaselineClaim",
     "BootstrapSpec",
     "ClaimEnvelope",
+    "ClaimInfo",
     "ClaimSpec",
     "ContrastClaim",
+    "Dashboard",
+    "DashboardSummary",
     "Entity",
     "EntityAttributes",
     "EntityInfo",
+    "Evaluation",
     "ExperimentInfo",
     "ExperimentSpec",
     "FlatnessClaim",
@@ -43,6 +49,7 @@ __all__ = [
     "Name",
     "OverdispersionClaim",
     "ProducerInfo",
+    "Registration",
     "ResultBatch",
     "ResultRow",
     "UnitRow",

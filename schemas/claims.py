@@ -1,4 +1,7 @@
-"""Claim specifications (a discriminated union on ``kind``) and verdicts (DESIGN §4, §6, §10)."""
+"""Claim specifications (a discriminated union on ``kind``) and the registry's answers.
+
+See DESIGN §4 and §6; verdicts are in `schemas.verdicts`.
+"""
 
 from __future__ import annotations
 
@@ -163,57 +166,26 @@ class ClaimEnvelope(WireModel):
     claim: ClaimSpec
 
 
-class BaselineResult(WireModel):
-    name: str
-    value: float | None
-    note: str | None = None
+class Registration(WireModel):
+    """``POST /claims`` with ``preregister: true`` (201): the claim is stored, not evaluated."""
+
+    claim: str = Field(description="the claim's name")
+    claim_version: int = Field(description="the version stored (or found unchanged)")
+    preregistered: bool = Field(description="registered before any of its data existed")
+    status: Literal["registered", "unchanged"] = Field(
+        default="registered",
+        description="registered: a new version; unchanged: the same spec was already stored",
+    )
 
 
-class MetricValue(WireModel):
-    name: str
-    value: float | None
+class ClaimInfo(WireModel):
+    """A registered claim: its latest version and spec."""
 
-
-class BootstrapReport(WireModel):
-    scheme: Scheme
-    keys: tuple[str, ...]
-    n_boot: int
-    seed: int
-    interval: Literal["percentile", "bca"]
-
-
-class PowerReport(WireModel):
-    mde: float | None
-    power: float = 0.8
-    note: str
-
-
-class Verdict(WireModel):
-    claim: str
-    claim_version: int
-    kind: str
-    verdict: Literal["pass", "fail", "inconclusive", "descriptive"]
-    reason: str
-    metric: MetricValue | None
-    baselines: tuple[BaselineResult, ...] = ()
-    strongest_baseline: str | None = None
-    estimate: float | None = None
-    ci: tuple[float, float] | None = None
-    ci_level: float = 0.95
-    p_boot: float | None = None
-    n_units: int
-    n_rows: int
-    n_clusters: int | None = None
-    unit: tuple[str, ...]
-    unit_exception: str | None = None
-    bootstrap: BootstrapReport | None = None
-    tests: dict[str, Any] = Field(default_factory=dict)
-    power: PowerReport | None = None
-    family: dict[str, Any] | None = None
-    expect: Expect | None = None
-    spec_hash: str
-    data_hash: str
-    gate_version: str
-    evaluated_at: str
-    preregistered: bool = False
-    stale: bool = False
+    name: str = Field(description="the claim's name")
+    version: int = Field(description="the latest version, from 1")
+    kind: str = Field(description="the claim's kind")
+    experiment: str = Field(description="the experiment it is about")
+    spec: ClaimSpec = Field(description="the spec of that version, as stored")
+    spec_hash: str = Field(description="sha256 of the spec (without preregister)")
+    preregistered: bool = Field(description="registered before any of its data existed")
+    created_at: str = Field(description="when this version was stored (ISO 8601, UTC)")

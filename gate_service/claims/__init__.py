@@ -10,32 +10,24 @@ Public API (what the service calls):
   where the data contradict the spec (unequal budgets of a volume-controlled
   contrast, unknown entities, a label that varies within the claim's unit).
 
-One module per kind: beats_baseline, association, contrast, flatness,
-overdispersion, variance_components; shared: frame (units as arrays),
-resampling (schemes and minimum counts), predictors, guards, validate.
+One module per kind (beats_baseline, association, contrast, flatness,
+overdispersion, variance_components), each with its `validate` and
+`evaluate`, listed once in `registry.KINDS`. Shared: checks (the
+registration checks of the common fields), frame (units as arrays),
+resampling (schemes, minimum counts, bootstrap options), predictors and
+baselines (of beats_baseline), guards.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import replace
-from typing import Any
-
 from schemas import ExperimentSpec
 from schemas.claims import ClaimBase
 
-from . import (
-    association,
-    beats_baseline,
-    contrast,
-    flatness,
-    overdispersion,
-    variance_components,
-)
 from .base import ClaimData, ClaimRefused, Evaluation, Inconclusive, RawRow, Report
+from .checks import common
 from .guards import morphology_varies
 from .names import effective_unit, uses_replicates
-from .validate import validate_against_experiment
+from .registry import kind_of
 
 __all__ = [
     "ClaimData",
@@ -47,26 +39,23 @@ __all__ = [
     "validate_against_experiment",
 ]
 
-_KINDS: dict[str, Callable[[Any, ClaimData, Report], Evaluation]] = {
-    "beats_baseline": beats_baseline.evaluate,
-    "association": association.evaluate,
-    "contrast": contrast.evaluate,
-    "flatness": flatness.evaluate,
-    "overdispersion": overdispersion.evaluate,
-    "variance_components": variance_components.evaluate,
-}
+
+def validate_against_experiment(spec: ClaimBase, experiment: ExperimentSpec) -> None:
+    """Refuse a claim whose names or design do not fit its experiment (raises ClaimRefused)."""
+    unit = common(spec, experiment)
+    kind_of(spec).validate(spec, experiment, unit)
 
 
 def needs_rows(spec: ClaimBase, experiment: ExperimentSpec | None = None) -> bool:
     """Whether evaluation needs the raw replicate rows (`ClaimData.rows`).
 
-    True for variance_components (ANOVA over replicates), for `morphology_varies`
-    (a real measure with one unit per target is tested over replicates), and for
-    a unit that includes the replicate key. Without `experiment` the last is
-    not decidable, so any explicit `unit` counts (rows are then fetched for
-    nothing at worst).
+    True for a kind that reads them (`NEEDS_ROWS`: variance_components, for its
+    ANOVA over replicates), for `morphology_varies` (a real measure with one unit
+    per target is tested over replicates), and for a unit that includes the
+    replicate key. Without `experiment` the last is not decidable, so any
+    explicit `unit` counts (rows are then fetched for nothing at worst).
     """
-    if getattr(spec, "kind", None) == "variance_components" or "morphology_varies" in spec.requires:
+    if kind_of(spec).NEEDS_ROWS or "morphology_varies" in spec.requires:
         return True
     if experiment is None:
         return spec.unit is not None
@@ -76,7 +65,6 @@ def needs_rows(spec: ClaimBase, experiment: ExperimentSpec | None = None) -> boo
 def evaluate_claim(spec: ClaimBase, data: ClaimData) -> Evaluation:
     """Evaluate a validated claim on its data (see the module docstring)."""
     validate_against_experiment(spec, data.experiment)
-    kind: str = getattr(spec, "kind")  # noqa: B009 - every member of the union has one
     report = Report(
         unit=effective_unit(spec, data.experiment),
         unit_exception=spec.unit_exception,
@@ -87,7 +75,7 @@ def evaluate_claim(spec: ClaimBase, data: ClaimData) -> Evaluation:
         entry, guard_reason = morphology_varies(spec, data)
         report.tests["homogeneity"] = entry
     try:
-        evaluation = _KINDS[kind](spec, data, report)
+        evaluation = kind_of(spec).evaluate(spec, data, report)
     except Inconclusive as error:
         evaluation = report.build("inconclusive", error.reason)
     if guard_reason is not None and evaluation.verdict != "descriptive":
@@ -96,5 +84,7 @@ def evaluate_claim(spec: ClaimBase, data: ClaimData) -> Evaluation:
         reason = guard_reason
         if evaluation.verdict == "inconclusive":
             reason = f"{guard_reason}; and {evaluation.reason}"
-        evaluation = replace(evaluation, verdict="inconclusive", reason=reason, tests=tests)
+        evaluation = evaluation.model_copy(
+            update={"verdict": "inconclusive", "reason": reason, "tests": tests}
+        )
     return evaluation

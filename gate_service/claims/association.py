@@ -7,10 +7,12 @@ lies wholly on the stated side of 0 (`nonzero`: excludes 0).
 from __future__ import annotations
 
 from gate_service.stats import bootstrap_correlation
+from schemas import ExperimentSpec
 from schemas.claims import AssociationClaim
 
 from .base import (
     ClaimData,
+    ClaimRefused,
     Evaluation,
     Inconclusive,
     Report,
@@ -19,17 +21,31 @@ from .base import (
     metric_value,
     signed,
 )
+from .checks import measure, numeric_covariate
 from .frame import build_frame
 from .resampling import (
     MIN_CORRELATION_UNITS,
     bootstrap_entry,
     checked,
     correlation_power,
+    options,
     resampling,
-    rng,
 )
 
+#: the unit table is enough (see `registry.ClaimKind`)
+NEEDS_ROWS = False
 _SIDE = {"positive": "above 0", "negative": "below 0", "nonzero": "excludes 0"}
+
+
+def validate(spec: AssociationClaim, experiment: ExperimentSpec, unit: tuple[str, ...]) -> None:
+    """Registration-time checks of the fields of an association claim."""
+    measure("outcome", spec.outcome, experiment)
+    if spec.x.covariate is not None:
+        numeric_covariate("x.covariate", spec.x.covariate, experiment)
+    if spec.x.measure is not None:
+        measure("x.measure", spec.x.measure, experiment)
+        if spec.x.measure == spec.outcome:
+            raise ClaimRefused("x.measure: x and outcome are the same measure")
 
 
 def evaluate(spec: AssociationClaim, data: ClaimData, report: Report) -> Evaluation:
@@ -46,16 +62,7 @@ def evaluate(spec: AssociationClaim, data: ClaimData, report: Report) -> Evaluat
         if float(values.min()) == float(values.max()):
             raise Inconclusive(f"{name} is constant over the {frame.n} units: no correlation")
     result = checked(
-        bootstrap_correlation(
-            x,
-            y,
-            scheme.scheme,
-            kind=spec.metric,
-            n_boot=spec.n_boot,
-            rng=rng(spec),
-            method=spec.bootstrap.interval,
-            level=1.0 - spec.alpha,
-        ),
+        bootstrap_correlation(x, y, scheme.scheme, kind=spec.metric, options=options(spec)),
         f"the {spec.metric} correlation",
     )
     report.metric = metric_value(spec.metric, result.estimate)

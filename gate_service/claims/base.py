@@ -1,10 +1,11 @@
 """The evaluator's data types, its result, and the helpers every claim kind shares.
 
-`Evaluation` holds every Verdict field that the evaluation itself decides;
-the service adds the claim's identity, hashes and timestamps. `Report` is
-the mutable accumulator a kind fills in as it goes, so that an
-`Inconclusive` raised anywhere still yields an Evaluation with the counts
-and tests gathered up to that point.
+`Evaluation` (the wire model in `schemas.verdicts`) lists every Verdict
+field that the evaluation itself decides; the service adds the claim's
+identity, hashes and timestamps. `Report` is that same model, mutable: the
+accumulator a kind fills in as it goes, so that an `Inconclusive` raised
+anywhere still yields an Evaluation with the counts and tests gathered up to
+that point. Neither lists the fields again.
 """
 
 from __future__ import annotations
@@ -12,14 +13,13 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict
 
 from schemas import ExperimentSpec, UnitTable
-from schemas.claims import BaselineResult, BootstrapReport, MetricValue, PowerReport
-
-VerdictName = Literal["pass", "fail", "inconclusive", "descriptive"]
+from schemas.verdicts import Evaluation, MetricValue, VerdictName
 
 
 class ClaimRefused(ValueError):
@@ -62,46 +62,6 @@ class ClaimData:
     table: UnitTable
     rows: Sequence[RawRow] | None = None
     entities: Mapping[str, Mapping[str, Mapping[str, Any]]] = field(default_factory=dict)
-
-
-@dataclass(frozen=True)
-class Evaluation:
-    """Every Verdict field the evaluation decides (the service adds the rest).
-
-    All numbers are Python floats/ints and finite; undefined values are None.
-    """
-
-    verdict: VerdictName
-    reason: str
-    metric: MetricValue | None = None
-    baselines: tuple[BaselineResult, ...] = ()
-    strongest_baseline: str | None = None
-    estimate: float | None = None
-    ci: tuple[float, float] | None = None
-    ci_level: float = 0.95
-    p_boot: float | None = None
-    n_units: int = 0
-    n_rows: int = 0
-    n_clusters: int | None = None
-    unit: tuple[str, ...] = ()
-    unit_exception: str | None = None
-    bootstrap: BootstrapReport | None = None
-    tests: dict[str, Any] = field(default_factory=dict)
-    power: PowerReport | None = None
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict (nested wire models dumped); serialises with allow_nan=False."""
-        out: dict[str, Any] = {}
-        for name in self.__dataclass_fields__:
-            value = getattr(self, name)
-            if isinstance(value, tuple) and name == "baselines":
-                value = [b.model_dump(mode="json") for b in value]
-            elif hasattr(value, "model_dump"):
-                value = value.model_dump(mode="json")
-            elif isinstance(value, tuple):
-                value = list(value)
-            out[name] = value
-        return out
 
 
 # ---------------------------------------------------------------- numbers
@@ -162,50 +122,35 @@ def level_text(alpha: float) -> str:
 # ---------------------------------------------------------------- accumulator
 
 
-@dataclass
-class Report:
-    """What a kind has established so far; `build` turns it into an Evaluation."""
+class Report(Evaluation):
+    """An `Evaluation` under construction: what a kind has established so far.
 
-    unit: tuple[str, ...]
-    unit_exception: str | None
-    ci_level: float
-    n_units: int = 0
-    n_rows: int = 0
-    n_clusters: int | None = None
-    metric: MetricValue | None = None
-    baselines: list[BaselineResult] = field(default_factory=list)
-    strongest_baseline: str | None = None
-    estimate: float | None = None
-    ci: tuple[float, float] | None = None
-    p_boot: float | None = None
-    bootstrap: BootstrapReport | None = None
-    tests: dict[str, Any] = field(default_factory=dict)
-    power: PowerReport | None = None
+    Mutable and unvalidated while a kind fills it in (numpy scalars and NaN
+    are fine here); `build` decides the verdict and returns the validated,
+    frozen Evaluation with every number a finite Python float/int or None.
+    The verdict and reason are only decided by `build`.
+    """
+
+    model_config = ConfigDict(frozen=False, validate_assignment=False)
+
+    verdict: VerdictName = "inconclusive"
+    reason: str = ""
 
     def build(self, verdict: VerdictName, reason: str) -> Evaluation:
-        ci = None
-        if self.ci is not None:
-            low, high = finite(self.ci[0]), finite(self.ci[1])
-            ci = None if low is None or high is None else (low, high)
-        return Evaluation(
-            verdict=verdict,
-            reason=reason,
-            metric=self.metric,
-            baselines=tuple(self.baselines),
-            strongest_baseline=self.strongest_baseline,
-            estimate=finite(self.estimate),
-            ci=ci,
-            ci_level=float(self.ci_level),
-            p_boot=finite(self.p_boot),
-            n_units=int(self.n_units),
-            n_rows=int(self.n_rows),
-            n_clusters=None if self.n_clusters is None else int(self.n_clusters),
-            unit=tuple(self.unit),
-            unit_exception=self.unit_exception,
-            bootstrap=self.bootstrap,
-            tests=clean(self.tests),
-            power=self.power,
-        )
+        values = {name: clean_field(getattr(self, name)) for name in Evaluation.model_fields}
+        if values["ci"] is not None and None in values["ci"]:
+            values["ci"] = None  # an interval with an undefined end is no interval
+        values.update(verdict=verdict, reason=reason)
+        return Evaluation(**values)
+
+
+def clean_field(value: Any) -> Any:
+    """`clean` for a report field: nested wire models are kept as they are."""
+    if isinstance(value, BaseModel):
+        return value
+    if isinstance(value, list | tuple):
+        return [clean_field(v) for v in value]
+    return clean(value)
 
 
 def metric_value(name: str, value: Any) -> MetricValue:

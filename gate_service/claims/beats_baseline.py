@@ -5,44 +5,32 @@ claim's cross-validation) and held fixed; the bootstrap resamples only the
 evaluation: corr(claim, y) - corr(strongest baseline, y) on the same draws.
 Passes iff that interval lies above `margin`.
 
-Choices:
-- Every standard baseline (target_prior, scratch_only, class_bit) is computed
-  wherever the data allow and reported; those named in `spec.baselines`
-  compete for the strongest (the best point metric); the others are
-  reported with a note. A baseline the data do not allow has value None and
-  a note saying why.
-- Baselines are fitted "the same way" as the claim: the claim's model and cv
-  for a model predictor; for a covariate predictor (no model of its own),
-  ridge under leave-one-unit-out.
-- target_prior is the same model on the target's features only; it is
-  skipped (noted) when the claim's features already are the target's.
-- scratch_only uses the measure `requires_measure` (default
-  ``success_scratch``) as its single feature.
-- class_bit is the indicator "target class == arm" (entity attribute
-  ``class`` of the target, else covariate ``target_class``; when no target is
-  an arm, the largest class plays "arm"), fitted like the others; with the
-  tie rule of `predictors` its predictions take two values, so its metric
-  is that of the (oriented) bit itself.
-- within_class: the claim's (fixed) predictions correlated with the outcome
-  inside the largest class of targets, with its bootstrap interval under
-  the claim's scheme. Always reported (tests["within_class"] and a baseline
-  entry); it is a pass condition only when "within_class" is listed in
-  `spec.baselines`: then an interval not wholly above 0 makes the claim fail.
-  Not computable (one class, too few units) does not block the claim.
-- `zero_correlation` (value 0) always competes too: a claim must at least beat
-  no predictive power. It is the strongest when every computed baseline
-  scores at most 0 or none applies.
+`evaluate` runs three parts, each its own function:
+1. `claim_predictions`: the claim's held-out predictions and their metric;
+2. `baselines.standard_baselines` / `zero_baseline` / `within_class`: the
+   predictions and values it is compared with (see `baselines` for the
+   choices);
+3. `decide`: the decision over the competing baselines, its interval and
+   the verdict's reason.
+The claim's power is `claim_power` (the design's minimum detectable
+correlation).
+
+The strongest competing baseline is the one with the best point metric
+(`zero_correlation` when every computed baseline scores at most 0 or none
+applies; a real baseline wins a tie with zero). If "within_class" is listed
+in `spec.baselines`, an interval of the within-class correlation not wholly
+above 0 makes the claim fail.
 """
 
 from __future__ import annotations
 
-from collections import Counter
+from collections.abc import Sequence
 from typing import Any
 
-import numpy as np
-
 from gate_service.stats import bootstrap_correlation, bootstrap_correlation_difference
-from schemas.claims import BaselineResult, BeatsBaselineClaim, CovariatePredictor, LeaveOneGroupOut
+from schemas import ExperimentSpec
+from schemas.claims import BeatsBaselineClaim, CovariatePredictor, LeaveOneGroupOut, ModelPredictor
+from schemas.verdicts import PowerReport
 
 from .base import (
     ClaimData,
@@ -56,257 +44,153 @@ from .base import (
     plain,
     signed,
 )
-from .frame import FloatArray, Frame, build_frame
-from .names import scratch_measure, source_key, target_key
-from .predictors import (
-    covariate_predictions,
-    cross_validated,
-    entity_matrix,
-    folds,
-    model_predictions,
+from .baselines import (
+    Fit,
+    Predictions,
+    standard_baselines,
+    within_class,
+    within_class_result,
+    zero_baseline,
 )
+from .checks import in_unit, label, measure, numeric_covariate
+from .frame import FloatArray, Frame, build_frame
+from .names import source_key, target_key
+from .predictors import covariate_predictions, model_predictions
 from .resampling import (
     MIN_CORRELATION_UNITS,
+    Resampling,
     bootstrap_entry,
     checked,
     correlation_power,
+    options,
     point_correlation,
     resampling,
-    rng,
 )
 
-STANDARD = ("target_prior", "scratch_only", "class_bit")
-#: The trivial baseline of no predictive power (the paper's "zero correlation").
-ZERO = "zero_correlation"
-ARM = "arm"
+#: the unit table is enough (see `registry.ClaimKind`)
+NEEDS_ROWS = False
 
 
-def target_classes(frame: Frame, data: ClaimData) -> list[str] | None:
-    """Each unit's target class: entity attribute ``class``, else covariate ``target_class``."""
-    target = target_key(data.experiment)
-    if target is not None and target in data.experiment.entities and target in frame.unit:
-        kind = data.experiment.entities[target]
-        known = data.entities.get(kind, {})
-        names = frame.values(target)
-        classes = [known.get(name, {}).get("class") for name in names]
-        if all(isinstance(c, str) for c in classes):
-            return [str(c) for c in classes]
-    if "target_class" in data.experiment.covariates:
-        try:
-            return [str(v) for v in frame.values("target_class")]
-        except ClaimRefused:
-            return None
-    return None
+def validate(spec: BeatsBaselineClaim, experiment: ExperimentSpec, unit: tuple[str, ...]) -> None:
+    """Registration-time checks of the outcome and the predictor's features and cv."""
+    measure("outcome", spec.outcome, experiment)
+    predictor = spec.predictor
+    if isinstance(predictor, CovariatePredictor):
+        numeric_covariate("predictor.covariate", predictor.covariate, experiment)
+        return
+    assert isinstance(predictor, ModelPredictor)
+    features = predictor.features
+    needs: list[tuple[str, str | None]] = []
+    if features in ("pair_difference", "target"):
+        needs.append(("target", target_key(experiment)))
+    if features in ("pair_difference", "source"):
+        needs.append(("source", source_key(experiment)))
+    for role, key in needs:
+        if key is None or key not in experiment.entities:
+            raise ClaimRefused(
+                f"predictor.features: {features!r} needs an entity-mapped {role} unit key; "
+                f"{experiment.name!r} maps {sorted(experiment.entities)}"
+            )
+        in_unit("predictor.features", [key], unit, experiment)
+    if isinstance(features, tuple):
+        if not features:
+            raise ClaimRefused("predictor.features: the list of features is empty")
+        for name in features:
+            if "." in name:
+                key = name.split(".", 1)[0]
+                if key not in experiment.entities:
+                    raise ClaimRefused(
+                        f"predictor.features: {name!r}: {key!r} is not an entity-mapped unit key "
+                        f"(entity keys: {sorted(experiment.entities)})"
+                    )
+                in_unit("predictor.features", [key], unit, experiment)
+            elif name not in experiment.covariates:
+                raise ClaimRefused(
+                    f"predictor.features: {name!r} is neither a covariate nor 'key.feature' "
+                    f"(covariates: {sorted(experiment.covariates)})"
+                )
+    if isinstance(predictor.cv, LeaveOneGroupOut):
+        group = predictor.cv.leave_one_group_out
+        label("predictor.cv.leave_one_group_out", group, spec, experiment)
+        in_unit("predictor.cv.leave_one_group_out", [group], unit, experiment)
 
 
-def _largest(classes: list[str]) -> str:
-    counts = Counter(classes)
-    return min(counts, key=lambda c: (-counts[c], c))
-
-
-class _Fitter:
-    """Fits a baseline's features the way the claim is fitted."""
-
-    def __init__(self, spec: BeatsBaselineClaim, frame: Frame, y: FloatArray) -> None:
-        predictor = spec.predictor
-        self.model: str = "ridge"
-        self.cv: str | LeaveOneGroupOut = "leave_one_unit_out"
-        if not isinstance(predictor, CovariatePredictor):
-            self.model, self.cv = predictor.model, predictor.cv
-        self.frame, self.y, self.seed = frame, y, spec.seed
-
-    def __call__(self, matrix: FloatArray) -> FloatArray:
-        return cross_validated(self.model, matrix, self.y, folds(self.cv, self.frame), self.seed)
-
-
-def _baseline_predictions(
-    name: str, spec: BeatsBaselineClaim, frame: Frame, data: ClaimData, fit: _Fitter
-) -> FloatArray:
-    """One baseline's out-of-fold predictions; ClaimRefused/Inconclusive say why not."""
-    experiment = data.experiment
-    if name == "target_prior":
-        target = target_key(experiment)
-        if target is None or target not in experiment.entities:
-            raise Inconclusive("no entity-mapped target key to read target features from")
-        if (
-            not isinstance(spec.predictor, CovariatePredictor)
-            and spec.predictor.features == "target"
-        ):
-            raise Inconclusive("identical to the claim's predictor (features: target)")
-        matrix, _ = entity_matrix(frame, data, target)
-        return fit(matrix)
-    if name == "scratch_only":
-        measure = scratch_measure(spec)
-        if measure not in experiment.measures:
-            raise Inconclusive(f"the experiment has no measure {measure!r}")
-        if measure == spec.outcome:
-            raise Inconclusive(f"{measure!r} is the outcome itself")
-        return fit(frame.numeric(measure)[:, np.newaxis])
-    classes = target_classes(frame, data)
-    if classes is None:
-        raise Inconclusive("no target class (entity attribute 'class' or covariate 'target_class')")
-    positive = ARM if ARM in classes else _largest(classes)
-    bit = np.array([c == positive for c in classes], dtype=np.float64)
-    if bit.min() == bit.max():
-        raise Inconclusive(f"every target is {'an' if positive == ARM else 'of class'} {positive}")
-    return fit(bit[:, np.newaxis])
-
-
-def _within_class(
-    spec: BeatsBaselineClaim, frame: Frame, data: ClaimData, claim: FloatArray, y: FloatArray
-) -> dict[str, Any]:
-    classes = target_classes(frame, data)
-    entry: dict[str, Any] = {
-        "class": None,
-        "n_units": 0,
-        "metric": None,
-        "ci": None,
-        "p_boot": None,
-        "note": None,
-    }
-    if classes is None:
-        entry["note"] = "no target class to split by"
-        return entry
-    if len(set(classes)) < 2:
-        entry["note"] = "a single class of targets: the class split removes nothing"
-    largest = _largest(classes)
-    mask = np.array([c == largest for c in classes])
-    entry["class"], entry["n_units"] = largest, int(mask.sum())
-    entry["metric"] = point_correlation(claim[mask], y[mask], spec.metric)
-    if entry["metric"] is None:
-        entry["note"] = f"the correlation is undefined within {largest}"
-        return entry
-    try:
-        sub = resampling(
-            spec,
-            frame.subset(mask),
-            minimum=MIN_CORRELATION_UNITS,
-            what=f"a within-{largest} correlation",
-        )
-        result = checked(
-            bootstrap_correlation(
-                claim[mask],
-                y[mask],
-                sub.scheme,
-                kind=spec.metric,
-                n_boot=spec.n_boot,
-                rng=rng(spec),
-                method=spec.bootstrap.interval,
-                level=1.0 - spec.alpha,
-            ),
-            f"the within-{largest} correlation",
-        )
-    except Inconclusive as error:
-        entry["note"] = f"no interval: {error.reason}"
-        return entry
-    entry["ci"], entry["p_boot"] = list(result.ci), result.p_boot
-    return entry
-
-
-def evaluate(spec: BeatsBaselineClaim, data: ClaimData, report: Report) -> Evaluation:
-    frame = build_frame(spec, data)
-    report.n_units, report.n_rows = frame.n, frame.total_rows
-    y = frame.numeric(spec.outcome)
-    scheme = resampling(spec, frame, minimum=MIN_CORRELATION_UNITS, what="a correlation")
-    report.n_clusters, report.bootstrap = scheme.n_clusters, scheme.report
-    report.power = correlation_power(frame.n, spec.alpha)
-    if float(y.min()) == float(y.max()):
-        raise Inconclusive(f"{spec.outcome} is constant over the {frame.n} units: no correlation")
-    experiment = data.experiment
+def claim_fit(spec: BeatsBaselineClaim) -> Fit | None:
+    """How the claim's predictions are fitted; None for a covariate, which is read as it is."""
     if isinstance(spec.predictor, CovariatePredictor):
-        claim = covariate_predictions(spec.predictor, frame)
+        return None
+    return Fit(spec.predictor.model, spec.predictor.cv)
+
+
+def claim_predictions(
+    spec: BeatsBaselineClaim, frame: Frame, data: ClaimData, y: FloatArray
+) -> Predictions:
+    """Part 1: the claim's held-out predictions (n,) of y (n,) and their point metric."""
+    if isinstance(spec.predictor, CovariatePredictor):
+        values = covariate_predictions(spec.predictor, frame)
     else:
-        claim = model_predictions(
+        values = model_predictions(
             spec.predictor,
             frame,
             data,
             y,
             spec.seed,
-            source=source_key(experiment),
-            target=target_key(experiment),
+            source=source_key(data.experiment),
+            target=target_key(data.experiment),
         )
-    claim_metric = point_correlation(claim, y, spec.metric)
-    report.metric = metric_value(spec.metric, claim_metric)
-    if claim_metric is None:
-        raise Inconclusive("the claim's predictions are constant: its correlation is undefined")
+    metric = point_correlation(values, y, spec.metric)
+    return Predictions(spec.metric, values, metric, claim_fit(spec))
 
-    fit = _Fitter(spec, frame, y)
-    predictions: dict[str, FloatArray] = {}
-    for name in STANDARD:
-        note: str | None = None
-        value: float | None = None
-        try:
-            predictions[name] = _baseline_predictions(name, spec, frame, data, fit)
-            value = point_correlation(predictions[name], y, spec.metric)
-            if value is None:
-                note = "predictions are constant: metric undefined"
-        except (Inconclusive, ClaimRefused) as error:
-            note = error.reason if isinstance(error, Inconclusive) else str(error)
-        if name not in spec.baselines:
-            note = "; ".join(filter(None, [note, "reported only: not among the claim's baselines"]))
-        report.baselines.append(BaselineResult(name=name, value=value, note=note))
 
-    within = _within_class(spec, frame, data, claim, y)
-    report.tests["within_class"] = within
-    within_ci = within["ci"]
-    ci_note = (
-        f"{level_text(spec.alpha)} CI {interval(tuple(within_ci))}" if within_ci else within["note"]
-    )
-    report.baselines.append(
-        BaselineResult(
-            name="within_class",
-            value=within["metric"],
-            note=f"the claim's {spec.metric} within {within['class']} (n = {within['n_units']}): "
-            f"{ci_note}; a check, not a competing predictor",
-        )
-    )
+def claim_power(spec: BeatsBaselineClaim, frame: Frame, scheme: Resampling) -> PowerReport:
+    """The minimum detectable correlation at the claim's n (the iid Pearson formula)."""
+    return correlation_power(frame.n, spec.alpha)
 
-    report.baselines.append(
-        BaselineResult(
-            name=ZERO,
-            value=0.0,
-            note="no predictive power: always applicable, so a claim must at least beat 0",
-        )
-    )
-    competing = [
-        b
-        for b in report.baselines
-        if (b.name == ZERO or (b.name in STANDARD and b.name in spec.baselines))
-        and b.value is not None
-    ]
+
+def decide(
+    spec: BeatsBaselineClaim,
+    claim: Predictions,
+    baselines: Sequence[Predictions],
+    within: dict[str, Any],
+    y: FloatArray,
+    scheme: Resampling,
+    report: Report,
+) -> Evaluation:
+    """Part 3: the claim against the strongest of the competing `baselines`.
+
+    Bootstraps corr(claim) - corr(strongest) (corr(claim) itself against the
+    zero baseline) with p_boot at the margin; passes iff its interval lies
+    above `margin` and, where within_class is required, the within-class
+    interval lies above 0.
+    """
+    assert claim.values is not None and claim.metric is not None
+    competing = [b for b in baselines if b.competes and b.metric is not None]
     # max keeps the first of equal values: a real baseline wins a tie with zero
-    strongest = max(competing, key=lambda b: b.value or 0.0)
+    strongest = max(competing, key=lambda b: b.metric or 0.0)
     report.strongest_baseline = strongest.name
-    common = dict(
-        kind=spec.metric,
-        n_boot=spec.n_boot,
-        rng=rng(spec),
-        method=spec.bootstrap.interval,
-        level=1.0 - spec.alpha,
-        null=spec.margin,
-    )
-    if strongest.name != ZERO:
+    bootstrap = options(spec, null=spec.margin)
+    if strongest.values is not None:
         result = bootstrap_correlation_difference(
-            claim,
-            predictions[strongest.name],
-            y,
-            scheme.scheme,
-            **common,  # type: ignore[arg-type]
+            claim.values, strongest.values, y, scheme.scheme, kind=spec.metric, options=bootstrap
         )
         what = f"the {spec.metric} difference"
     else:
-        result = bootstrap_correlation(claim, y, scheme.scheme, **common)  # type: ignore[arg-type]
+        result = bootstrap_correlation(
+            claim.values, y, scheme.scheme, kind=spec.metric, options=bootstrap
+        )
         what = f"the claim's {spec.metric}"
     checked(result, what)
     report.tests["bootstrap"] = bootstrap_entry(result)
     report.estimate, report.ci, report.p_boot = result.estimate, result.ci, result.p_boot
 
     head = (
-        f"{spec.metric} {plain(claim_metric)} vs {strongest.name} {plain(strongest.value or 0.0)}: "
-        f"difference {signed(result.estimate)}, {level_text(spec.alpha)} CI {interval(result.ci)}"
+        f"{spec.metric} {plain(claim.metric)} vs {strongest.name} {plain(strongest.metric or 0.0)}"
+        f": difference {signed(result.estimate)}, {level_text(spec.alpha)} CI "
+        f"{interval(result.ci)}"
     )
     if result.ci[0] <= spec.margin:
         return report.build("fail", f"{head} does not lie above the margin {signed(spec.margin)}")
+    within_ci = within["ci"]
     if "within_class" in spec.baselines and within_ci is not None and within_ci[0] <= 0.0:
         return report.build(
             "fail",
@@ -315,3 +199,30 @@ def evaluate(spec: BeatsBaselineClaim, data: ClaimData, report: Report) -> Evalu
             "signal does not survive inside one class",
         )
     return report.build("pass", f"{head} lies above the margin {signed(spec.margin)}")
+
+
+def evaluate(spec: BeatsBaselineClaim, data: ClaimData, report: Report) -> Evaluation:
+    frame = build_frame(spec, data)
+    report.n_units, report.n_rows = frame.n, frame.total_rows
+    y = frame.numeric(spec.outcome)
+    scheme = resampling(spec, frame, minimum=MIN_CORRELATION_UNITS, what="a correlation")
+    report.n_clusters, report.bootstrap = scheme.n_clusters, scheme.report
+    report.power = claim_power(spec, frame, scheme)
+    if float(y.min()) == float(y.max()):
+        raise Inconclusive(f"{spec.outcome} is constant over the {frame.n} units: no correlation")
+
+    claim = claim_predictions(spec, frame, data, y)
+    report.metric = metric_value(spec.metric, claim.metric)
+    if claim.metric is None or claim.values is None:
+        raise Inconclusive("the claim's predictions are constant: its correlation is undefined")
+
+    standard = standard_baselines(spec, frame, data, y)
+    within = within_class(spec, frame, data, claim.values, y)
+    report.tests["within_class"] = within
+    zero = zero_baseline()
+    report.baselines = (
+        *(b.result() for b in standard),
+        within_class_result(spec, within),
+        zero.result(),
+    )
+    return decide(spec, claim, [*standard, zero], within, y, scheme, report)

@@ -31,7 +31,9 @@ from gate_service.stats import (
     paired_t_test,
     sign_flip_test,
 )
-from schemas.claims import ContrastClaim, PowerReport
+from schemas import ExperimentSpec
+from schemas.claims import ContrastClaim
+from schemas.verdicts import PowerReport
 
 from .base import (
     ClaimData,
@@ -47,12 +49,69 @@ from .base import (
     pvalue,
     signed,
 )
+from .checks import in_unit, label, measure
 from .frame import FloatArray, Frame, build_frame, normalise
-from .resampling import MIN_PAIRS, bootstrap_entry, checked, resampling, rng
+from .names import is_diversity_contrast
+from .resampling import MIN_PAIRS, bootstrap_entry, checked, options, resampling
 
+#: the unit table is enough (see `registry.ClaimKind`)
+NEEDS_ROWS = False
 MAX_EXACT_N = 20
 SIGN_FLIP_RESAMPLES = 10_000
 _BUDGET_TOLERANCE = 1e-9
+
+
+def validate(spec: ContrastClaim, experiment: ExperimentSpec, unit: tuple[str, ...]) -> None:
+    """Registration-time checks of a contrast's fields, its pairing and its volume control."""
+    if spec.outcome is not None:
+        measure("outcome", spec.outcome, experiment)
+    if spec.measures is not None:
+        a, b = spec.measures
+        measure("measures", a, experiment)
+        measure("measures", b, experiment)
+        if a == b:
+            raise ClaimRefused(f"measures: the two measures must differ, got [{a!r}, {b!r}]")
+    else:
+        factor = spec.factor
+        assert factor is not None and spec.levels is not None
+        label("factor", factor, spec, experiment)
+        in_unit("factor", [factor], unit, experiment)
+        if normalise(spec.levels[0]) == normalise(spec.levels[1]):
+            raise ClaimRefused(f"levels: the two levels must differ, got {list(spec.levels)}")
+        for name in spec.paired_by:
+            if name == factor:
+                raise ClaimRefused(f"paired_by: {name!r} is the factor itself")
+            label("paired_by", name, spec, experiment)
+        in_unit("paired_by", spec.paired_by, unit, experiment)
+        if not spec.paired_by and factor not in unit:
+            raise ClaimRefused(
+                f"paired_by: a contrast over covariate {factor!r} needs paired_by keys"
+            )
+        pairing = spec.paired_by or tuple(k for k in unit if k != factor)
+        if not pairing:
+            raise ClaimRefused(
+                f"paired_by: the unit {list(unit)} has no key besides the factor to pair by"
+            )
+        for name in spec.bootstrap.keys:
+            if name in experiment.unit_keys and name not in pairing:
+                raise ClaimRefused(
+                    f"bootstrap.keys: {name!r} is not one of the pairing keys {list(pairing)}; "
+                    "the contrast resamples pairs"
+                )
+    if is_diversity_contrast(spec):
+        if spec.volume_control is None:
+            raise ClaimRefused(
+                f"volume_control: a contrast over the diversity factor {spec.factor!r} is "
+                "volume-confounded unless it declares volume_control: {budget: <measure or "
+                "covariate>} and the compared arms have equal budget"
+            )
+    if spec.volume_control is not None:
+        budget = spec.volume_control.budget
+        if budget not in experiment.measures and budget not in experiment.covariates:
+            raise ClaimRefused(
+                f"volume_control.budget: {budget!r} is not a measure or covariate of "
+                f"{experiment.name!r}"
+            )
 
 
 def _same(values: list[float]) -> bool:
@@ -183,14 +242,7 @@ def evaluate(spec: ContrastClaim, data: ClaimData, report: Report) -> Evaluation
         "min_attainable_p": flip.min_attainable_p,
     }
     result = checked(
-        bootstrap_mean(
-            d,
-            scheme.scheme,
-            n_boot=spec.n_boot,
-            rng=rng(spec),
-            method=spec.bootstrap.interval,
-            level=1.0 - spec.alpha,
-        ),
+        bootstrap_mean(d, scheme.scheme, options=options(spec)),
         "the mean difference",
     )
     report.tests["bootstrap"] = bootstrap_entry(result)

@@ -19,10 +19,12 @@ import numpy as np
 from scipy import stats
 
 from gate_service.stats import bootstrap_mean
+from schemas import ExperimentSpec
 from schemas.claims import FlatnessClaim
 
 from .base import (
     ClaimData,
+    ClaimRefused,
     Evaluation,
     Inconclusive,
     Report,
@@ -32,10 +34,31 @@ from .base import (
     plain,
     signed,
 )
+from .checks import in_unit, label, measure
 from .frame import Frame, build_frame
-from .resampling import MIN_CURVES, bootstrap_entry, checked, resampling, rng
+from .resampling import MIN_CURVES, bootstrap_entry, checked, options, resampling
 
+#: the unit table is enough (see `registry.ClaimKind`)
+NEEDS_ROWS = False
 MIN_POINTS = 3
+
+
+def validate(spec: FlatnessClaim, experiment: ExperimentSpec, unit: tuple[str, ...]) -> None:
+    """Registration-time checks: an outcome, a numeric x, curves within the unit, iid."""
+    measure("outcome", spec.outcome, experiment)
+    label("x", spec.x, spec, experiment)
+    label("curve_by", spec.curve_by, spec, experiment)
+    in_unit("curve_by", [spec.curve_by], unit, experiment)
+    in_unit("x", [spec.x], unit, experiment)
+    if spec.x == spec.curve_by:
+        raise ClaimRefused("curve_by: must differ from x")
+    if experiment.covariates.get(spec.x) == "category":
+        raise ClaimRefused(f"x: covariate {spec.x!r} is a category, not an ordered number")
+    if spec.bootstrap.scheme != "iid":
+        raise ClaimRefused(
+            "bootstrap.scheme: a flatness claim resamples whole curves iid; "
+            f"scheme {spec.bootstrap.scheme!r} is not supported"
+        )
 
 
 def _curves(spec: FlatnessClaim, frame: Frame) -> tuple[list[dict[str, Any]], list[int]]:
@@ -103,14 +126,7 @@ def evaluate(spec: FlatnessClaim, data: ClaimData, report: Report) -> Evaluation
     mean = float(rho.mean())
     report.metric = metric_value("mean_within_curve_spearman", mean)
     result = checked(
-        bootstrap_mean(
-            rho,
-            scheme.scheme,
-            n_boot=spec.n_boot,
-            rng=rng(spec),
-            method=spec.bootstrap.interval,
-            level=1.0 - spec.alpha,
-        ),
+        bootstrap_mean(rho, scheme.scheme, options=options(spec)),
         "the mean within-curve Spearman",
     )
     report.tests["bootstrap"] = bootstrap_entry(result)

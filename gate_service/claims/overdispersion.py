@@ -11,10 +11,12 @@ from __future__ import annotations
 import numpy as np
 
 from gate_service.stats import overdispersion_test
+from schemas import ExperimentSpec
 from schemas.claims import OverdispersionClaim
 
 from .base import (
     ClaimData,
+    ClaimRefused,
     Evaluation,
     Inconclusive,
     Report,
@@ -23,7 +25,24 @@ from .base import (
     p_text,
     plain,
 )
+from .checks import in_unit, label, measure
 from .frame import build_frame
+
+#: the unit table is enough (see `registry.ClaimKind`)
+NEEDS_ROWS = False
+
+
+def validate(spec: OverdispersionClaim, experiment: ExperimentSpec, unit: tuple[str, ...]) -> None:
+    """Registration-time checks: a proportion with trials, grouped by a key of the unit."""
+    measure("outcome", spec.outcome, experiment)
+    outcome = experiment.measures[spec.outcome]
+    if outcome.type != "proportion" or outcome.trials is None:
+        raise ClaimRefused(
+            f"outcome: overdispersion needs a proportion with trials; {spec.outcome!r} is a "
+            f"{outcome.type}" + ("" if outcome.type != "proportion" else " without trials")
+        )
+    label("group_by", spec.group_by, spec, experiment)
+    in_unit("group_by", [spec.group_by], unit, experiment)
 
 
 def evaluate(spec: OverdispersionClaim, data: ClaimData, report: Report) -> Evaluation:

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gate_service.stats import (
+    BootstrapOptions,
     BootstrapResult,
     ResamplingScheme,
     make_scheme,
@@ -29,7 +30,8 @@ from gate_service.stats import (
     weighted_pearson,
     weighted_spearman,
 )
-from schemas.claims import BootstrapReport, ClaimBase, PowerReport
+from schemas.claims import ClaimBase
+from schemas.verdicts import BootstrapReport, PowerReport
 
 from .base import Inconclusive, finite
 from .frame import FloatArray, Frame, IntArray
@@ -137,7 +139,23 @@ def bootstrap_entry(result: BootstrapResult) -> dict[str, float | int | None]:
 
 
 def rng(spec: ClaimBase) -> np.random.Generator:
+    """A fresh generator seeded by the claim's seed: every bootstrap starts from the same draws."""
     return np.random.default_rng(spec.seed)
+
+
+def options(spec: ClaimBase, *, null: float = 0.0) -> BootstrapOptions:
+    """The claim's bootstrap: its n_boot, a fresh `rng(spec)`, its interval, level 1 - alpha.
+
+    Args:
+        null: the value `p_boot` tests (a beats_baseline claim's margin).
+    """
+    return BootstrapOptions(
+        rng=rng(spec),
+        n_boot=spec.n_boot,
+        method=spec.bootstrap.interval,
+        level=1.0 - spec.alpha,
+        null=null,
+    )
 
 
 def point_correlation(x: FloatArray, y: FloatArray, kind: str) -> float | None:

@@ -14,10 +14,28 @@ from typing import Any
 import numpy as np
 
 from gate_service.stats import one_way_anova, two_way_variance_decomposition
+from schemas import ExperimentSpec
 from schemas.claims import VarianceComponentsClaim
 
-from .base import ClaimData, Evaluation, Report, finite, metric_value, p_text
+from .base import ClaimData, ClaimRefused, Evaluation, Report, finite, metric_value, p_text
+from .checks import in_unit, label, measure
 from .frame import build_frame, row_frame
+
+#: the one-way ANOVA over replicates reads the raw rows (see `registry.ClaimKind`)
+NEEDS_ROWS = True
+
+
+def validate(
+    spec: VarianceComponentsClaim, experiment: ExperimentSpec, unit: tuple[str, ...]
+) -> None:
+    """Registration-time checks: an outcome and two distinct factors of the unit."""
+    measure("outcome", spec.outcome, experiment)
+    a, b = spec.factors
+    if a == b:
+        raise ClaimRefused(f"factors: the two factors must differ, got [{a!r}, {b!r}]")
+    for name in spec.factors:
+        label("factors", name, spec, experiment)
+    in_unit("factors", spec.factors, unit, experiment)
 
 
 def _percent(share: float | None) -> str:

@@ -9,6 +9,7 @@ it. Nothing here imports anything beyond numpy and scipy.
 """
 
 from .bootstrap import (
+    BootstrapOptions,
     BootstrapResult,
     WeightStatistic,
     bootstrap_correlation,
@@ -55,6 +56,7 @@ from .weights import (
 
 __all__ = [
     "AnovaResult",
+    "BootstrapOptions",
     "BootstrapResult",
     "CorrelationKind",
     "CorrelationStatistic",

@@ -18,12 +18,16 @@ Degenerate draws (NaN) stay in `distribution` at their position and are
 counted in `n_degenerate`; the interval, standard error and p-value use the
 finite draws only. A caller should treat a large `n_degenerate` as a sign
 the statistic is ill-defined for this design.
+
+Every public entry point takes the same `BootstrapOptions` (keyword
+``options``): the generator, B, the interval method and level, the null
+value and the chunk size, validated once when the options are made.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -53,6 +57,57 @@ from .weights import (
 )
 
 WeightStatistic = Callable[[np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True, eq=False)
+class BootstrapOptions:
+    """How to bootstrap: the draws, the interval and the null (validated when made).
+
+    Attributes:
+        rng: the only randomness. The draws consume it, so one options object
+            serves one bootstrap: the same seed gives the same draws only for
+            a fresh generator (make new options, or ``replace(options,
+            rng=...)``, per call).
+        n_boot: B, number of draws (>= 2).
+        method: "percentile" | "bca".
+        level: confidence level in (0, 1).
+        null: null value for `BootstrapResult.p_boot`.
+        chunk_size: draws per chunk (memory is O(chunk_size x n)); None for
+            the default of `chunk_rows`. It never changes the draws; the
+            statistic values agree across chunk sizes exactly for the rank
+            statistics (integer arithmetic) and to rounding (~1e-16
+            relative, BLAS summation order) for means and Pearson.
+
+    Raises:
+        ValueError: naming the parameter, e.g. ``n_boot must be at least 2``.
+    """
+
+    rng: np.random.Generator = field(repr=False)
+    n_boot: int = 10_000
+    method: IntervalMethod = "percentile"
+    level: float = 0.95
+    null: float = 0.0
+    chunk_size: int | None = None
+
+    def __post_init__(self) -> None:
+        check_generator(self.rng)
+        checked = {
+            "n_boot": check_int(self.n_boot, "n_boot", minimum=2),
+            "method": check_choice(self.method, "method", INTERVAL_METHODS),
+            "level": check_probability(self.level, "level"),
+            "null": check_real(self.null, "null"),
+            "chunk_size": None
+            if self.chunk_size is None
+            else check_int(self.chunk_size, "chunk_size", minimum=1),
+        }
+        for name, value in checked.items():
+            object.__setattr__(self, name, value)
+
+
+def _check_options(options: object) -> BootstrapOptions:
+    if not isinstance(options, BootstrapOptions):
+        raise ValueError(f"options must be a BootstrapOptions, got {type(options).__name__}")
+    return options
 
 
 @dataclass(frozen=True, eq=False)
@@ -134,15 +189,7 @@ def _evaluate(statistic: WeightStatistic, weights: np.ndarray) -> FloatArray:
 
 
 def bootstrap_statistic(
-    statistic: WeightStatistic,
-    scheme: ResamplingScheme,
-    *,
-    n_boot: int = 10_000,
-    rng: np.random.Generator,
-    method: str = "percentile",
-    level: float = 0.95,
-    null: float = 0.0,
-    chunk_size: int | None = None,
+    statistic: WeightStatistic, scheme: ResamplingScheme, *, options: BootstrapOptions
 ) -> BootstrapResult:
     """Bootstrap any weight statistic under a scheme.
 
@@ -150,17 +197,9 @@ def bootstrap_statistic(
         statistic: callable, weights (b, n) -> values (b,); NaN marks a
             degenerate draw. Must be deterministic.
         scheme: from `make_scheme`, over the same n units as the statistic.
-        n_boot: B, number of draws (>= 2).
-        rng: the only randomness; the same seed gives the same draws (and,
-            for a fixed chunk_size, the same result byte for byte).
-        method: "percentile" | "bca".
-        level: confidence level in (0, 1).
-        null: null value for `p_boot`.
-        chunk_size: draws per chunk (memory is O(chunk_size x n)); None for
-            the default of `chunk_rows`. It never changes the draws; the
-            statistic values agree across chunk sizes exactly for the rank
-            statistics (integer arithmetic) and to rounding (~1e-16
-            relative, BLAS summation order) for means and Pearson.
+        options: `BootstrapOptions`; a fresh generator with the same seed
+            gives the same draws (and, for a fixed chunk_size, the same
+            result byte for byte).
 
     Returns:
         `BootstrapResult`.
@@ -168,12 +207,9 @@ def bootstrap_statistic(
     if not callable(statistic):
         raise ValueError("statistic must be callable: weights (b, n) -> values (b,)")
     _check_scheme(scheme)
-    n_boot = check_int(n_boot, "n_boot", minimum=2)
-    check_generator(rng)
-    checked_method = check_choice(method, "method", INTERVAL_METHODS)
-    level = check_probability(level, "level")
-    null = check_real(null, "null")
-    rows = chunk_rows(chunk_size, scheme.n_units)
+    options = _check_options(options)
+    n_boot, rng, level, null = options.n_boot, options.rng, options.level, options.null
+    rows = chunk_rows(options.chunk_size, scheme.n_units)
     n_units = getattr(statistic, "n_units", scheme.n_units)
     if n_units != scheme.n_units:
         raise ValueError(f"statistic is over {n_units} units but scheme is over {scheme.n_units}")
@@ -188,7 +224,7 @@ def bootstrap_statistic(
 
     jackknife: FloatArray | None = None
     interval: Interval
-    if checked_method == "bca":
+    if options.method == "bca":
         jackknife = np.concatenate(
             [_evaluate(statistic, left_out) for left_out in _iter_jackknife(scheme, rows)]
         )
@@ -223,56 +259,21 @@ def _check_length(n: int, scheme: ResamplingScheme, name: str) -> None:
 
 
 def bootstrap_mean(
-    values: ArrayLike,
-    scheme: ResamplingScheme,
-    *,
-    n_boot: int = 10_000,
-    rng: np.random.Generator,
-    method: str = "percentile",
-    level: float = 0.95,
-    null: float = 0.0,
-    chunk_size: int | None = None,
+    values: ArrayLike, scheme: ResamplingScheme, *, options: BootstrapOptions
 ) -> BootstrapResult:
-    """Bootstrap the mean of per-unit `values` (n,)."""
+    """Bootstrap the mean of per-unit `values` (n,) under `scheme` (over the same n units)."""
     statistic = mean_statistic(values)
     _check_length(statistic.n_units, scheme, "values")
-    return bootstrap_statistic(
-        statistic,
-        scheme,
-        n_boot=n_boot,
-        rng=rng,
-        method=method,
-        level=level,
-        null=null,
-        chunk_size=chunk_size,
-    )
+    return bootstrap_statistic(statistic, scheme, options=options)
 
 
 def bootstrap_paired_difference(
-    a: ArrayLike,
-    b: ArrayLike,
-    scheme: ResamplingScheme,
-    *,
-    n_boot: int = 10_000,
-    rng: np.random.Generator,
-    method: str = "percentile",
-    level: float = 0.95,
-    null: float = 0.0,
-    chunk_size: int | None = None,
+    a: ArrayLike, b: ArrayLike, scheme: ResamplingScheme, *, options: BootstrapOptions
 ) -> BootstrapResult:
     """Bootstrap the mean paired difference mean(a - b); a, b of shape (n,), paired by unit."""
     statistic = paired_difference_statistic(a, b)
     _check_length(statistic.n_units, scheme, "a")
-    return bootstrap_statistic(
-        statistic,
-        scheme,
-        n_boot=n_boot,
-        rng=rng,
-        method=method,
-        level=level,
-        null=null,
-        chunk_size=chunk_size,
-    )
+    return bootstrap_statistic(statistic, scheme, options=options)
 
 
 def bootstrap_correlation(
@@ -281,26 +282,12 @@ def bootstrap_correlation(
     scheme: ResamplingScheme,
     *,
     kind: str = "spearman",
-    n_boot: int = 10_000,
-    rng: np.random.Generator,
-    method: str = "percentile",
-    level: float = 0.95,
-    null: float = 0.0,
-    chunk_size: int | None = None,
+    options: BootstrapOptions,
 ) -> BootstrapResult:
     """Bootstrap corr(x, y), x and y of shape (n,); kind "spearman" | "pearson"."""
     statistic = correlation_statistic(x, y, kind=kind)
     _check_length(statistic.n_units, scheme, "x")
-    return bootstrap_statistic(
-        statistic,
-        scheme,
-        n_boot=n_boot,
-        rng=rng,
-        method=method,
-        level=level,
-        null=null,
-        chunk_size=chunk_size,
-    )
+    return bootstrap_statistic(statistic, scheme, options=options)
 
 
 def bootstrap_correlation_difference(
@@ -310,12 +297,7 @@ def bootstrap_correlation_difference(
     scheme: ResamplingScheme,
     *,
     kind: str = "spearman",
-    n_boot: int = 10_000,
-    rng: np.random.Generator,
-    method: str = "percentile",
-    level: float = 0.95,
-    null: float = 0.0,
-    chunk_size: int | None = None,
+    options: BootstrapOptions,
 ) -> BootstrapResult:
     """Bootstrap corr(a, y) - corr(b, y) on the same draws; a, b, y of shape (n,).
 
@@ -324,13 +306,4 @@ def bootstrap_correlation_difference(
     """
     statistic = correlation_difference_statistic(a, b, y, kind=kind)
     _check_length(statistic.n_units, scheme, "y")
-    return bootstrap_statistic(
-        statistic,
-        scheme,
-        n_boot=n_boot,
-        rng=rng,
-        method=method,
-        level=level,
-        null=null,
-        chunk_size=chunk_size,
-    )
+    return bootstrap_statistic(statistic, scheme, options=options)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
 from typing import Any
 
@@ -111,10 +110,7 @@ CASES: list[tuple[dict[str, Any], ClaimData]] = [
 
 
 def _json(evaluation: Evaluation) -> str:
-    def dump(value: Any) -> Any:
-        return value.model_dump(mode="json")  # the nested wire models
-
-    return json.dumps(dataclasses.asdict(evaluation), default=dump, allow_nan=False, sort_keys=True)
+    return json.dumps(evaluation.model_dump(mode="json"), allow_nan=False, sort_keys=True)
 
 
 @pytest.mark.parametrize(("fields", "data"), CASES, ids=[c[0]["kind"] for c in CASES])
@@ -124,9 +120,7 @@ def test_deterministic_and_strict_json(fields: dict[str, Any], data: ClaimData) 
     assert first == second
     text = _json(first)
     assert text == _json(second)
-    assert json.loads(text) == json.loads(
-        json.dumps(first.to_dict(), allow_nan=False, sort_keys=True)
-    )
+    assert json.loads(text) == json.loads(first.model_dump_json())
     for value in (first.estimate, first.p_boot, *(first.ci or ())):
         assert value is None or type(value) is float
     assert type(first.n_units) is int and type(first.n_rows) is int
@@ -138,6 +132,7 @@ def test_deterministic_and_strict_json(fields: dict[str, Any], data: ClaimData) 
         data_hash=data.table.data_hash,
         gate_version="0",
         evaluated_at="2026-01-01T00:00:00Z",
-        **first.to_dict(),
+        **dict(first),
     )
     assert verdict.verdict == first.verdict
+    assert Evaluation.model_validate(verdict.model_dump(include=set(Evaluation.model_fields))) == first

@@ -7,6 +7,7 @@ import pytest
 from scipy import stats
 
 from gate_service.stats import (
+    BootstrapOptions,
     bootstrap_correlation,
     bootstrap_correlation_difference,
     bootstrap_mean,
@@ -30,9 +31,8 @@ def _spearman_rows(x: np.ndarray, y: np.ndarray, axis: int = -1) -> np.ndarray:
 def test_mean_equals_scipy_bootstrap_with_the_same_seed(method: str) -> None:
     # same seed -> same resample indices, so the whole distribution and interval agree
     x = np.random.default_rng(0).exponential(size=25)
-    ours = bootstrap_mean(
-        x, make_scheme("iid", n=25), n_boot=2000, rng=np.random.default_rng(1), method=method
-    )
+    options = BootstrapOptions(rng=np.random.default_rng(1), n_boot=2000, method=method)
+    ours = bootstrap_mean(x, make_scheme("iid", n=25), options=options)
     theirs = stats.bootstrap(
         (x,),
         np.mean,
@@ -52,9 +52,8 @@ def test_spearman_equals_scipy_paired_bootstrap_with_the_same_seed(method: str) 
     rng = np.random.default_rng(2)
     x = rng.integers(0, 8, 40).astype(float)
     y = np.round(x + rng.normal(0, 3, 40))
-    ours = bootstrap_correlation(
-        x, y, make_scheme("iid", n=40), n_boot=1000, rng=np.random.default_rng(3), method=method
-    )
+    options = BootstrapOptions(rng=np.random.default_rng(3), n_boot=1000, method=method)
+    ours = bootstrap_correlation(x, y, make_scheme("iid", n=40), options=options)
     theirs = stats.bootstrap(
         (x, y),
         _spearman_rows,
@@ -72,9 +71,8 @@ def test_spearman_equals_scipy_paired_bootstrap_with_the_same_seed(method: str) 
 
 def test_bca_agrees_with_scipy_within_monte_carlo_error() -> None:
     x = np.random.default_rng(4).exponential(size=40)
-    ours = bootstrap_mean(
-        x, make_scheme("iid", n=40), n_boot=20_000, rng=np.random.default_rng(5), method="bca"
-    )
+    options = BootstrapOptions(rng=np.random.default_rng(5), n_boot=20_000, method="bca")
+    ours = bootstrap_mean(x, make_scheme("iid", n=40), options=options)
     theirs = stats.bootstrap(
         (x,), np.mean, n_resamples=20_000, rng=np.random.default_rng(6), method="BCa"
     ).confidence_interval
@@ -95,11 +93,12 @@ def test_correlation_difference_uses_the_same_draws_for_both_correlations() -> N
     a = y + rng.normal(0, 1, n)
     b = rng.normal(0, 1, n)
     scheme = make_scheme("iid", n=n)
-    difference = bootstrap_correlation_difference(
-        a, b, y, scheme, n_boot=500, rng=np.random.default_rng(8)
-    )
-    first = bootstrap_correlation(a, y, scheme, n_boot=500, rng=np.random.default_rng(8))
-    second = bootstrap_correlation(b, y, scheme, n_boot=500, rng=np.random.default_rng(8))
+    def options() -> BootstrapOptions:
+        return BootstrapOptions(rng=np.random.default_rng(8), n_boot=500)
+
+    difference = bootstrap_correlation_difference(a, b, y, scheme, options=options())
+    first = bootstrap_correlation(a, y, scheme, options=options())
+    second = bootstrap_correlation(b, y, scheme, options=options())
     np.testing.assert_allclose(
         difference.distribution, first.distribution - second.distribution, rtol=0, atol=1e-14
     )
@@ -124,9 +123,8 @@ def test_p_value_formula_hand_computed() -> None:
 
 def test_p_boot_in_a_result_follows_the_formula() -> None:
     x = np.random.default_rng(9).normal(0.3, 1.0, 30)
-    result = bootstrap_mean(
-        x, make_scheme("iid", n=30), n_boot=999, rng=np.random.default_rng(10), null=0.1
-    )
+    options = BootstrapOptions(rng=np.random.default_rng(10), n_boot=999, null=0.1)
+    result = bootstrap_mean(x, make_scheme("iid", n=30), options=options)
     dist = result.distribution
     expected = min(1.0, 2 * min(1 + np.sum(dist <= 0.1), 1 + np.sum(dist >= 0.1)) / 1000)
     assert result.p_boot == pytest.approx(expected)
@@ -142,25 +140,24 @@ def test_chunk_size_and_seed_determinism(kind: str) -> None:
     scheme = make_scheme(kind, keys, n=30)
     x = rng.integers(0, 4, 30).astype(float)
     y = x + rng.normal(0, 1, 30)
-    runs = [
-        bootstrap_correlation(
-            x, y, scheme, n_boot=300, rng=np.random.default_rng(12), chunk_size=size, method="bca"
+    def options(size: int | None = None, method: str = "bca") -> BootstrapOptions:
+        return BootstrapOptions(
+            rng=np.random.default_rng(12),
+            n_boot=300,
+            chunk_size=size,
+            method=method,  # type: ignore[arg-type]
         )
-        for size in (None, 1, 37, 300)
-    ]
+
+    runs = [bootstrap_correlation(x, y, scheme, options=options(size)) for size in (None, 1, 37, 300)]
     for run in runs[1:]:
         # integer rank arithmetic: exactly equal whatever the chunking
         np.testing.assert_array_equal(run.distribution, runs[0].distribution)
         assert run.ci == runs[0].ci
-    again = bootstrap_correlation(
-        x, y, scheme, n_boot=300, rng=np.random.default_rng(12), method="bca"
-    )
+    again = bootstrap_correlation(x, y, scheme, options=options())
     np.testing.assert_array_equal(again.distribution, runs[0].distribution)
     assert again.jackknife is not None and again.jackknife.shape == (scheme.n_jackknife,)
     means = [
-        bootstrap_mean(
-            y, scheme, n_boot=300, rng=np.random.default_rng(12), chunk_size=size
-        ).distribution
+        bootstrap_mean(y, scheme, options=options(size, "percentile")).distribution
         for size in (None, 7)
     ]
     np.testing.assert_allclose(means[0], means[1], rtol=1e-14, atol=0)
@@ -172,7 +169,8 @@ def test_estimate_is_the_statistic_at_unit_weights_for_every_scheme() -> None:
     key = np.repeat(np.arange(4), 3)
     other = np.tile(np.arange(3), 4)
     for scheme in (make_scheme("cluster", [key]), make_scheme("crossed", [key, other])):
-        result = bootstrap_paired_difference(a, b, scheme, n_boot=50, rng=np.random.default_rng(0))
+        options = BootstrapOptions(rng=np.random.default_rng(0), n_boot=50)
+        result = bootstrap_paired_difference(a, b, scheme, options=options)
         assert result.estimate == pytest.approx(np.mean(a - b))
         assert result.scheme == scheme.kind
         assert result.n_boot == 50
@@ -187,15 +185,17 @@ def test_degenerate_draws_are_counted_and_skipped() -> None:
     result = bootstrap_mean(
         np.array([1.0, 2.0, 4.0]),
         make_scheme("crossed", [key, key]),
-        n_boot=400,
-        rng=np.random.default_rng(1),
+        options=BootstrapOptions(rng=np.random.default_rng(1), n_boot=400),
     )
     assert result.n_degenerate > 0
     assert result.n_degenerate == int(np.sum(np.isnan(result.distribution)))
     assert np.isfinite(result.ci[0]) and np.isfinite(result.standard_error)
     # a constant outcome: every draw is degenerate
     constant = bootstrap_correlation(
-        np.arange(5.0), np.ones(5), make_scheme("iid", n=5), n_boot=20, rng=np.random.default_rng(2)
+        np.arange(5.0),
+        np.ones(5),
+        make_scheme("iid", n=5),
+        options=BootstrapOptions(rng=np.random.default_rng(2), n_boot=20),
     )
     assert constant.n_degenerate == 20
     assert np.isnan(constant.estimate) and np.isnan(constant.ci[0]) and np.isnan(constant.p_boot)
@@ -208,7 +208,9 @@ def test_a_generic_statistic() -> None:
         return np.where(np.asarray(weights) > 0, values, -np.inf).max(axis=1)
 
     result = bootstrap_statistic(
-        weighted_max, make_scheme("iid", n=4), n_boot=200, rng=np.random.default_rng(3)
+        weighted_max,
+        make_scheme("iid", n=4),
+        options=BootstrapOptions(rng=np.random.default_rng(3), n_boot=200),
     )
     assert result.estimate == 5.0
     assert set(np.unique(result.distribution)) <= {0.0, 1.0, 2.0, 5.0}
@@ -217,66 +219,63 @@ def test_a_generic_statistic() -> None:
 def test_engine_errors() -> None:
     scheme = make_scheme("iid", n=4)
     rng = np.random.default_rng(0)
+    options = BootstrapOptions(rng=rng)
     statistic = mean_statistic([1.0, 2.0, 3.0, 4.0])
     cases = [
-        (lambda: bootstrap_statistic(3, scheme, rng=rng), "statistic must be callable"),  # type: ignore[arg-type]
         (
-            lambda: bootstrap_statistic(statistic, "iid", rng=rng),  # type: ignore[arg-type]
-            "scheme must be a ResamplingScheme",
-        ),  # type: ignore[arg-type]
-        (
-            lambda: bootstrap_statistic(statistic, scheme, n_boot=1, rng=rng),
-            "n_boot must be at least 2",
+            lambda: bootstrap_statistic(3, scheme, options=options),  # type: ignore[arg-type]
+            "statistic must be callable",
         ),
         (
-            lambda: bootstrap_statistic(statistic, scheme, rng=None),  # type: ignore[arg-type]
-            "rng must be a numpy.random.Generator",
-        ),  # type: ignore[arg-type]
+            lambda: bootstrap_statistic(statistic, "iid", options=options),  # type: ignore[arg-type]
+            "scheme must be a ResamplingScheme",
+        ),
         (
-            lambda: bootstrap_statistic(statistic, scheme, rng=rng, method="basic"),
+            lambda: bootstrap_statistic(statistic, scheme, options={"n_boot": 10}),  # type: ignore[arg-type]
+            "options must be a BootstrapOptions, got dict",
+        ),
+        (lambda: BootstrapOptions(rng=rng, n_boot=1), "n_boot must be at least 2"),
+        (lambda: BootstrapOptions(rng=rng, n_boot=2.5), "n_boot must be an integer"),  # type: ignore[arg-type]
+        (
+            lambda: BootstrapOptions(rng=None),  # type: ignore[arg-type]
+            "rng must be a numpy.random.Generator",
+        ),
+        (
+            lambda: BootstrapOptions(rng=rng, method="basic"),  # type: ignore[arg-type]
             "method must be one of",
         ),
+        (lambda: BootstrapOptions(rng=rng, level=95), "level must be strictly between 0 and 1"),
+        (lambda: BootstrapOptions(rng=rng, null=np.nan), "null must be a finite real number"),
+        (lambda: BootstrapOptions(rng=rng, chunk_size=0), "chunk_size must be at least 1"),
         (
-            lambda: bootstrap_statistic(statistic, scheme, rng=rng, level=95),
-            "level must be strictly between 0 and 1",
-        ),
-        (
-            lambda: bootstrap_statistic(statistic, scheme, rng=rng, null=np.nan),
-            "null must be a finite real number",
-        ),
-        (
-            lambda: bootstrap_statistic(statistic, scheme, rng=rng, chunk_size=0),
-            "chunk_size must be at least 1",
-        ),
-        (
-            lambda: bootstrap_statistic(statistic, make_scheme("iid", n=5), rng=rng),
+            lambda: bootstrap_statistic(statistic, make_scheme("iid", n=5), options=options),
             "statistic is over 4 units but scheme is over 5",
         ),
         (
-            lambda: bootstrap_statistic(lambda w: np.zeros(3), scheme, rng=rng),
+            lambda: bootstrap_statistic(lambda w: np.zeros(3), scheme, options=options),
             r"statistic must map weights of shape \(b, n\) to values of shape \(b,\)",
         ),
         (
-            lambda: bootstrap_mean([1.0, 2.0, 3.0], scheme, rng=rng),
+            lambda: bootstrap_mean([1.0, 2.0, 3.0], scheme, options=options),
             r"values must have one value per unit of the scheme \(4\), got 3",
         ),
         (
-            lambda: bootstrap_paired_difference([1.0, 2.0], [1.0, 2.0], scheme, rng=rng),
+            lambda: bootstrap_paired_difference([1.0, 2.0], [1.0, 2.0], scheme, options=options),
             "a must have one value per unit",
         ),
         (
-            lambda: bootstrap_correlation([1.0, 2.0], [1.0, 2.0], scheme, rng=rng),
+            lambda: bootstrap_correlation([1.0, 2.0], [1.0, 2.0], scheme, options=options),
             "x must have one value per unit",
         ),
         (
             lambda: bootstrap_correlation_difference(
-                [1.0, 2.0], [1.0, 2.0], [1.0, 2.0], scheme, rng=rng
+                [1.0, 2.0], [1.0, 2.0], [1.0, 2.0], scheme, options=options
             ),
             "y must have one value per unit",
         ),
         (
             lambda: bootstrap_correlation(
-                [1.0, 2.0, 3.0, 4.0], [1.0, 2.0, 3.0, 4.0], scheme, rng=rng, kind="tau"
+                [1.0, 2.0, 3.0, 4.0], [1.0, 2.0, 3.0, 4.0], scheme, kind="tau", options=options
             ),
             "kind must be one of",
         ),
@@ -284,3 +283,29 @@ def test_engine_errors() -> None:
     for call, message in cases:
         with pytest.raises(ValueError, match=message):
             call()
+
+
+def test_options_are_normalised_once_and_frozen() -> None:
+    options = BootstrapOptions(
+        rng=np.random.default_rng(0), n_boot=np.int64(300), level=np.float64(0.9), null=1
+    )
+    assert type(options.n_boot) is int and options.n_boot == 300
+    assert type(options.level) is float and type(options.null) is float
+    assert (options.method, options.chunk_size) == ("percentile", None)
+    with pytest.raises(AttributeError):
+        options.n_boot = 5  # type: ignore[misc]
+
+
+def test_options_null_sets_the_p_value_and_the_generator_is_consumed() -> None:
+    x = np.random.default_rng(13).normal(0.2, 1.0, 20)
+    scheme = make_scheme("iid", n=20)
+    options = BootstrapOptions(rng=np.random.default_rng(14), n_boot=400, null=0.2)
+    first = bootstrap_mean(x, scheme, options=options)
+    assert first.null == 0.2 and first.n_boot == 400
+    # the generator moved on: the same options object draws other weights next time
+    second = bootstrap_mean(x, scheme, options=options)
+    assert not np.array_equal(first.distribution, second.distribution)
+    fresh = bootstrap_mean(
+        x, scheme, options=BootstrapOptions(rng=np.random.default_rng(14), n_boot=400, null=0.2)
+    )
+    np.testing.assert_array_equal(fresh.distribution, first.distribution)

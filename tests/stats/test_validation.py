@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gate_service.stats import bootstrap_mean, make_scheme, one_way_anova, weighted_mean
+from gate_service.stats import BootstrapOptions, make_scheme, one_way_anova, weighted_mean
 
 
 @pytest.mark.parametrize(
@@ -24,24 +24,15 @@ from gate_service.stats import bootstrap_mean, make_scheme, one_way_anova, weigh
             "groups must hold integer or string labels, got dtype float64",
         ),
         (
-            lambda: bootstrap_mean(
-                [1.0, 2.0],
-                make_scheme("iid", n=2),
-                rng=np.random.default_rng(0),
-                null="zero",  # type: ignore[arg-type]
-            ),
+            lambda: BootstrapOptions(rng=np.random.default_rng(0), null="zero"),  # type: ignore[arg-type]
             "null must be a finite real number, got 'zero'",
         ),
         (
-            lambda: bootstrap_mean(
-                [1.0, 2.0], make_scheme("iid", n=2), rng=np.random.default_rng(0), level=True
-            ),
+            lambda: BootstrapOptions(rng=np.random.default_rng(0), level=True),
             "level must be a number strictly between 0 and 1, got True",
         ),
         (
-            lambda: bootstrap_mean(
-                [1.0, 2.0], make_scheme("iid", n=2), rng=np.random.default_rng(0), n_boot=True
-            ),
+            lambda: BootstrapOptions(rng=np.random.default_rng(0), n_boot=True),
             "n_boot must be an integer, got True",
         ),
         (lambda: make_scheme("iid", n=np.int64(1)), "n must be at least 2, got 1"),  # type: ignore[arg-type]

@@ -1,0 +1,253 @@
+"""The predictions a `beats_baseline` claim is compared with: the standard trivial
+baselines, the zero baseline, and the within-class check.
+
+Each predictor, the claim's included, is a `Predictions`: its held-out
+predictions of the outcome (fitted once, then held fixed while the evaluation
+is bootstrapped), their point metric, and the `Fit` (model and
+cross-validation) that made them.
+
+Choices:
+- Every standard baseline (target_prior, scratch_only, class_bit) is computed
+  wherever the data allow and reported; those named in `spec.baselines`
+  compete (`Predictions.competes`); the others are reported with a note. A
+  baseline the data do not allow has metric None and a note saying why.
+- Baselines are fitted "the same way" as the claim (`baseline_fit`): the
+  claim's model and cv for a model predictor; for a covariate predictor (no
+  model of its own), ridge under leave-one-unit-out.
+- target_prior is the same model on the target's features only; it is
+  skipped (noted) when the claim's features already are the target's.
+- scratch_only uses the measure `requires_measure` (default
+  ``success_scratch``) as its single feature.
+- class_bit is the indicator "target class == arm" (entity attribute
+  ``class`` of the target, else covariate ``target_class``; when no target is
+  an arm, the largest class plays "arm"), fitted like the others; with the
+  tie rule of `predictors` its predictions take two values, so its metric
+  is that of the (oriented) bit itself.
+- `zero_correlation` (metric 0, no predictions) always competes: a claim must
+  at least beat no predictive power.
+- within_class: the claim's (fixed) predictions correlated with the outcome
+  inside the largest class of targets, with its bootstrap interval under
+  the claim's scheme. A check, not a competing predictor: always reported
+  (tests["within_class"] and a baseline entry); it decides only when
+  "within_class" is listed in `spec.baselines`. Not computable (one class,
+  too few units) does not block the claim.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from gate_service.stats import bootstrap_correlation
+from schemas.claims import BeatsBaselineClaim, CovariatePredictor, LeaveOneGroupOut
+from schemas.verdicts import BaselineResult
+
+from .base import ClaimData, ClaimRefused, Inconclusive, interval, level_text
+from .frame import FloatArray, Frame
+from .names import scratch_measure, target_key
+from .predictors import cross_validated, entity_matrix, folds
+from .resampling import MIN_CORRELATION_UNITS, checked, options, point_correlation, resampling
+
+STANDARD = ("target_prior", "scratch_only", "class_bit")
+#: The trivial baseline of no predictive power (the paper's "zero correlation").
+ZERO = "zero_correlation"
+WITHIN_CLASS = "within_class"
+ARM = "arm"
+
+
+@dataclass(frozen=True)
+class Fit:
+    """How predictions are fitted: `model` under the cross-validation `cv`.
+
+    Every unit's prediction comes from a fit on the other folds only.
+    """
+
+    model: str
+    cv: Literal["leave_one_unit_out"] | LeaveOneGroupOut
+
+    def predict(self, matrix: FloatArray, y: FloatArray, frame: Frame, seed: int) -> FloatArray:
+        """(n,) out-of-fold predictions of y (n,) from the features `matrix` (n, p)."""
+        return cross_validated(self.model, matrix, y, folds(self.cv, frame), seed)
+
+
+@dataclass(frozen=True, eq=False)
+class Predictions:
+    """One predictor of the outcome, held fixed while the evaluation is bootstrapped.
+
+    Attributes:
+        name: the claim's metric name for the claim, else the baseline's name.
+        values: (n,) held-out predictions; None where there are none (the zero
+            baseline, or a baseline the data do not allow).
+        metric: the point metric of `values` against the outcome; None where
+            undefined or not applicable (0.0 for the zero baseline).
+        fit: how `values` were fitted; None for a covariate read as it is, the
+            zero baseline, or a baseline that was not fitted.
+        note: why it does not apply, or how it enters the decision.
+        competes: whether the decision compares the claim with it.
+    """
+
+    name: str
+    values: FloatArray | None
+    metric: float | None
+    fit: Fit | None = None
+    note: str | None = None
+    competes: bool = False
+
+    def result(self) -> BaselineResult:
+        return BaselineResult(name=self.name, value=self.metric, note=self.note)
+
+
+def baseline_fit(spec: BeatsBaselineClaim) -> Fit:
+    """The claim's own model and cv; ridge under leave-one-unit-out for a covariate predictor."""
+    predictor = spec.predictor
+    if isinstance(predictor, CovariatePredictor):
+        return Fit("ridge", "leave_one_unit_out")
+    return Fit(predictor.model, predictor.cv)
+
+
+def target_classes(frame: Frame, data: ClaimData) -> list[str] | None:
+    """Each unit's target class: entity attribute ``class``, else covariate ``target_class``."""
+    target = target_key(data.experiment)
+    if target is not None and target in data.experiment.entities and target in frame.unit:
+        kind = data.experiment.entities[target]
+        known = data.entities.get(kind, {})
+        names = frame.values(target)
+        classes = [known.get(name, {}).get("class") for name in names]
+        if all(isinstance(c, str) for c in classes):
+            return [str(c) for c in classes]
+    if "target_class" in data.experiment.covariates:
+        try:
+            return [str(v) for v in frame.values("target_class")]
+        except ClaimRefused:
+            return None
+    return None
+
+
+def _largest(classes: list[str]) -> str:
+    counts = Counter(classes)
+    return min(counts, key=lambda c: (-counts[c], c))
+
+
+def _features(name: str, spec: BeatsBaselineClaim, frame: Frame, data: ClaimData) -> FloatArray:
+    """A standard baseline's (n, p) features; ClaimRefused/Inconclusive say why there are none."""
+    experiment = data.experiment
+    if name == "target_prior":
+        target = target_key(experiment)
+        if target is None or target not in experiment.entities:
+            raise Inconclusive("no entity-mapped target key to read target features from")
+        if (
+            not isinstance(spec.predictor, CovariatePredictor)
+            and spec.predictor.features == "target"
+        ):
+            raise Inconclusive("identical to the claim's predictor (features: target)")
+        matrix, _ = entity_matrix(frame, data, target)
+        return matrix
+    if name == "scratch_only":
+        measure = scratch_measure(spec)
+        if measure not in experiment.measures:
+            raise Inconclusive(f"the experiment has no measure {measure!r}")
+        if measure == spec.outcome:
+            raise Inconclusive(f"{measure!r} is the outcome itself")
+        return frame.numeric(measure)[:, np.newaxis]
+    classes = target_classes(frame, data)
+    if classes is None:
+        raise Inconclusive("no target class (entity attribute 'class' or covariate 'target_class')")
+    positive = ARM if ARM in classes else _largest(classes)
+    bit = np.array([c == positive for c in classes], dtype=np.float64)
+    if bit.min() == bit.max():
+        raise Inconclusive(f"every target is {'an' if positive == ARM else 'of class'} {positive}")
+    return bit[:, np.newaxis]
+
+
+def standard_baselines(
+    spec: BeatsBaselineClaim, frame: Frame, data: ClaimData, y: FloatArray
+) -> list[Predictions]:
+    """The three standard baselines, in `STANDARD` order, each fitted by `baseline_fit`."""
+    fit = baseline_fit(spec)
+    out = []
+    for name in STANDARD:
+        values: FloatArray | None = None
+        metric: float | None = None
+        note: str | None = None
+        try:
+            values = fit.predict(_features(name, spec, frame, data), y, frame, spec.seed)
+            metric = point_correlation(values, y, spec.metric)
+            if metric is None:
+                note = "predictions are constant: metric undefined"
+        except (Inconclusive, ClaimRefused) as error:
+            note = error.reason if isinstance(error, Inconclusive) else str(error)
+        competes = name in spec.baselines
+        if not competes:
+            note = "; ".join(filter(None, [note, "reported only: not among the claim's baselines"]))
+        out.append(Predictions(name, values, metric, fit, note, competes))
+    return out
+
+
+def zero_baseline() -> Predictions:
+    return Predictions(
+        ZERO,
+        None,
+        0.0,
+        note="no predictive power: always applicable, so a claim must at least beat 0",
+        competes=True,
+    )
+
+
+def within_class(
+    spec: BeatsBaselineClaim, frame: Frame, data: ClaimData, claim: FloatArray, y: FloatArray
+) -> dict[str, Any]:
+    """The claim's predictions (n,) against y (n,) inside the largest class of targets."""
+    classes = target_classes(frame, data)
+    entry: dict[str, Any] = {
+        "class": None,
+        "n_units": 0,
+        "metric": None,
+        "ci": None,
+        "p_boot": None,
+        "note": None,
+    }
+    if classes is None:
+        entry["note"] = "no target class to split by"
+        return entry
+    if len(set(classes)) < 2:
+        entry["note"] = "a single class of targets: the class split removes nothing"
+    largest = _largest(classes)
+    mask = np.array([c == largest for c in classes])
+    entry["class"], entry["n_units"] = largest, int(mask.sum())
+    entry["metric"] = point_correlation(claim[mask], y[mask], spec.metric)
+    if entry["metric"] is None:
+        entry["note"] = f"the correlation is undefined within {largest}"
+        return entry
+    try:
+        sub = resampling(
+            spec,
+            frame.subset(mask),
+            minimum=MIN_CORRELATION_UNITS,
+            what=f"a within-{largest} correlation",
+        )
+        result = checked(
+            bootstrap_correlation(
+                claim[mask], y[mask], sub.scheme, kind=spec.metric, options=options(spec)
+            ),
+            f"the within-{largest} correlation",
+        )
+    except Inconclusive as error:
+        entry["note"] = f"no interval: {error.reason}"
+        return entry
+    entry["ci"], entry["p_boot"] = list(result.ci), result.p_boot
+    return entry
+
+
+def within_class_result(spec: BeatsBaselineClaim, within: dict[str, Any]) -> BaselineResult:
+    """The within-class check as a baseline entry (it never competes)."""
+    ci = within["ci"]
+    ci_note = f"{level_text(spec.alpha)} CI {interval(tuple(ci))}" if ci else within["note"]
+    return BaselineResult(
+        name=WITHIN_CLASS,
+        value=within["metric"],
+        note=f"the claim's {spec.metric} within {within['class']} (n = {within['n_units']}): "
+        f"{ci_note}; a check, not a competing predictor",
+    )

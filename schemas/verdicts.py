@@ -1,0 +1,222 @@
+"""Verdicts (DESIGN §4, §10): what the gate decided about a claim, and the dashboard.
+
+The fields a claim's evaluation decides are listed once, in `Evaluation`; a
+`Verdict` is an Evaluation between the claim's identity (`VerdictIdentity`,
+first in the JSON) and its provenance (`VerdictProvenance`, last). A new
+evaluated field is one edit here: the evaluator's report, the verdict and the
+routes' response models all take it from `Evaluation`.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import ConfigDict, Field
+
+from ._base import WireModel
+from .claims import Expect, Scheme
+
+VerdictName = Literal["pass", "fail", "inconclusive", "descriptive"]
+IntervalName = Literal["percentile", "bca"]
+
+
+class BaselineResult(WireModel):
+    """One baseline (or check) the claim was compared with."""
+
+    name: str = Field(description="the baseline, e.g. target_prior, class_bit, zero_correlation")
+    value: float | None = Field(
+        description="the baseline's metric on the same units; null where it does not apply"
+    )
+    note: str | None = Field(
+        default=None, description="why it does not apply, or how it enters the decision"
+    )
+
+
+class MetricValue(WireModel):
+    """The claim's own metric at the full data."""
+
+    name: str = Field(description="what is measured, e.g. spearman, mean_difference")
+    value: float | None = Field(description="its value; null where undefined")
+
+
+class BootstrapReport(WireModel):
+    """The resampling the interval was computed with."""
+
+    scheme: Scheme = Field(description="iid | cluster | crossed | stratified")
+    keys: tuple[str, ...] = Field(description="the keys the scheme resamples by")
+    n_boot: int = Field(description="number of bootstrap draws")
+    seed: int = Field(description="seed of the draws")
+    interval: IntervalName = Field(description="percentile or bca")
+
+
+class PowerReport(WireModel):
+    """The minimum detectable effect of the claim's design at its n."""
+
+    mde: float | None = Field(
+        description="minimum detectable effect (a correlation, or a mean difference in outcome "
+        "units); null where n is too small"
+    )
+    power: float = Field(default=0.8, description="the power the mde is computed at")
+    note: str = Field(description="what the mde is and the assumptions behind it")
+
+
+class FamilyAdjustment(WireModel):
+    """A family-wise adjusted decision, for a claim that names a `family`."""
+
+    name: str = Field(description="the family")
+    correction: Literal["holm", "bh"] = Field(description="holm (FWER) or bh (FDR)")
+    members: tuple[str, ...] = Field(description="the family's claims, by name")
+    p_raw: float | None = Field(description="this claim's primary p-value")
+    p_adjusted: float | None = Field(description="its adjusted p-value within the family")
+    verdict: VerdictName = Field(
+        description="the verdict after adjustment: a pass whose adjusted p >= alpha fails"
+    )
+
+
+class Evaluation(WireModel):
+    """Every field that a claim's evaluation decides, and nothing else (one list).
+
+    All numbers are finite; undefined values are null.
+    """
+
+    verdict: VerdictName = Field(description="pass | fail | inconclusive | descriptive")
+    reason: str = Field(description="one sentence: why this verdict")
+    metric: MetricValue | None = Field(default=None, description="the claim's metric")
+    baselines: tuple[BaselineResult, ...] = Field(
+        default=(), description="every baseline computed, with its value"
+    )
+    strongest_baseline: str | None = Field(
+        default=None, description="the baseline with the best metric among those that compete"
+    )
+    estimate: float | None = Field(
+        default=None, description="the decided quantity, e.g. claim minus strongest baseline"
+    )
+    ci: tuple[float, float] | None = Field(
+        default=None, description="two-sided bootstrap interval of the estimate"
+    )
+    ci_level: float = Field(default=0.95, description="the interval's level, 1 - alpha")
+    p_boot: float | None = Field(
+        default=None, description="two-sided bootstrap p-value of the estimate's null"
+    )
+    n_units: int = Field(default=0, description="independent units the verdict rests on")
+    n_rows: int = Field(default=0, description="stored rows (replicates) behind those units")
+    n_clusters: int | None = Field(
+        default=None, description="levels of the cluster key(s) or strata; null for iid"
+    )
+    unit: tuple[str, ...] = Field(default=(), description="the keys of one independent unit")
+    unit_exception: str | None = Field(
+        default=None, description="the stated reason for a unit other than the experiment's"
+    )
+    bootstrap: BootstrapReport | None = Field(
+        default=None, description="the resampling scheme of the interval"
+    )
+    tests: dict[str, Any] = Field(
+        default_factory=dict,
+        description="the tests run, by name (t, sign_flip, overdispersion, anova, homogeneity, "
+        "within_class, bootstrap, ...), with their statistics and p-values",
+    )
+    power: PowerReport | None = Field(
+        default=None, description="minimum detectable effect at this n"
+    )
+
+
+class VerdictIdentity(WireModel):
+    """Which claim a verdict is about (the first fields of a Verdict)."""
+
+    claim: str = Field(description="the claim's name")
+    claim_version: int = Field(description="the version of the claim's spec, from 1")
+    kind: str = Field(description="the claim's kind, e.g. beats_baseline")
+
+
+class VerdictProvenance(WireModel):
+    """What a verdict was computed from and when (the last fields of a Verdict)."""
+
+    family: FamilyAdjustment | None = Field(
+        default=None, description="the family-adjusted decision, for a claim in a family"
+    )
+    expect: Expect | None = Field(
+        default=None, description="the verdict the claim file expects (gate check)"
+    )
+    spec_hash: str = Field(description="sha256 of the claim's spec")
+    data_hash: str = Field(description="sha256 of the collapsed unit table it used")
+    gate_version: str = Field(description="the gate's version that computed it")
+    evaluated_at: str = Field(description="when it was computed (ISO 8601, UTC)")
+    preregistered: bool = Field(
+        default=False, description="the claim was registered before any of its data existed"
+    )
+    stale: bool = Field(
+        default=False, description="rows or entities it used have changed since"
+    )
+
+
+class Verdict(VerdictProvenance, Evaluation, VerdictIdentity):
+    """A claim's verdict: identity, then the `Evaluation`, then provenance."""
+
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "claim": "same-body-beats-cross-body",
+                    "claim_version": 1,
+                    "kind": "contrast",
+                    "verdict": "pass",
+                    "reason": "mean paired difference +0.067, 95% CI [+0.041, +0.093] "
+                    "excludes 0",
+                    "metric": {"name": "mean_difference", "value": 0.067},
+                    "baselines": [],
+                    "strongest_baseline": None,
+                    "estimate": 0.067,
+                    "ci": [0.041, 0.093],
+                    "ci_level": 0.95,
+                    "p_boot": 0.0002,
+                    "n_units": 10,
+                    "n_rows": 10,
+                    "n_clusters": None,
+                    "unit": ["seed"],
+                    "unit_exception": None,
+                    "bootstrap": {
+                        "scheme": "iid",
+                        "keys": [],
+                        "n_boot": 10000,
+                        "seed": 0,
+                        "interval": "percentile",
+                    },
+                    "tests": {"t": {"statistic": 5.12, "df": 9, "p": 0.00063}},
+                    "power": {"mde": 0.031, "power": 0.8, "note": "minimum detectable effect"},
+                    "family": None,
+                    "expect": None,
+                    "spec_hash": "sha256:...",
+                    "data_hash": "sha256:...",
+                    "gate_version": "0.1.0",
+                    "evaluated_at": "2026-12-13T00:00:00Z",
+                    "preregistered": False,
+                    "stale": False,
+                }
+            ]
+        }
+    )
+
+
+class DashboardSummary(WireModel):
+    """Counts over the latest verdict of every claim."""
+
+    model_config = ConfigDict(serialize_by_alias=True, validate_by_name=True)
+
+    passed: int = Field(alias="pass", description="verdicts that pass")
+    fail: int = Field(description="verdicts that fail")
+    inconclusive: int = Field(description="inconclusive verdicts")
+    descriptive: int = Field(description="descriptive verdicts (variance components)")
+    stale: int = Field(description="verdicts whose rows or entities have changed since")
+    unevaluated: tuple[str, ...] = Field(
+        description="claims with no verdict yet (preregistered, awaiting data)"
+    )
+
+
+class Dashboard(WireModel):
+    """``GET /verdicts``: the latest verdict of every claim, and a summary."""
+
+    verdicts: tuple[Verdict, ...] = Field(
+        description="the latest verdict of every evaluated claim, by claim name, with its "
+        "staleness and family adjustment as of now"
+    )
+    summary: DashboardSummary = Field(description="counts by verdict")
