@@ -57,29 +57,58 @@ def check_binding(database: Database, host: str) -> bool:
 
 
 def free_port(host: str = "127.0.0.1") -> int:
+    """A port that was free a moment ago (racy: prefer ``listening_socket(host, 0)``)."""
     with socket.socket() as sock:
         sock.bind((host, 0))
         port: int = sock.getsockname()[1]
         return port
 
 
+def listening_socket(host: str, port: int) -> socket.socket:
+    """A TCP socket bound to ``host:port`` and listening; port 0 picks a free one.
+
+    Binding here, not in uvicorn, lets the caller learn the real port before serving.
+    Raises ``OSError`` (e.g. the address is in use) with the socket closed.
+    """
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    sock = socket.socket(family, socket.SOCK_STREAM)
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind((host, port))
+        sock.listen(2048)  # uvicorn's default backlog
+    except BaseException:
+        sock.close()
+        raise
+    return sock
+
+
+def socket_url(sock: socket.socket) -> str:
+    """``http://HOST:PORT`` of a bound socket (IPv6 hosts in brackets)."""
+    host, port = sock.getsockname()[:2]
+    return f"http://[{host}]:{port}" if sock.family == socket.AF_INET6 else f"http://{host}:{port}"
+
+
 class BackgroundServer:
     """A real uvicorn server on a loopback port, in a thread of this process."""
 
     def __init__(self, settings: Settings, database: Database, host: str = "127.0.0.1") -> None:
-        self.port = free_port(host)
-        self.url = f"http://{host}:{self.port}"
+        self._socket = listening_socket(host, 0)
+        self.port: int = self._socket.getsockname()[1]
+        self.url = socket_url(self._socket)
         config = uvicorn.Config(
             create_app(settings, database), host=host, port=self.port, log_level="warning"
         )
         self._server = uvicorn.Server(config)
-        self._thread = threading.Thread(target=self._server.run, daemon=True)
+        self._thread = threading.Thread(
+            target=self._server.run, kwargs={"sockets": [self._socket]}, daemon=True
+        )
 
     def __enter__(self) -> BackgroundServer:
         self._thread.start()
         deadline = time.monotonic() + 30
         while not self._server.started:
             if not self._thread.is_alive() or time.monotonic() > deadline:
+                self._stop()
                 raise StartupRefused(f"the service did not start on {self.url}")
             time.sleep(0.02)
         return self
@@ -87,5 +116,10 @@ class BackgroundServer:
     def __exit__(
         self, _t: type[BaseException] | None, _e: BaseException | None, _tb: TracebackType | None
     ) -> None:
+        self._stop()
+
+    def _stop(self) -> None:
         self._server.should_exit = True
-        self._thread.join(timeout=10)
+        if self._thread.is_alive():
+            self._thread.join(timeout=10)
+        self._socket.close()  # uvicorn closes it on shutdown; not if it never started
