@@ -19,6 +19,10 @@ class Settings(BaseSettings):
     max_body_bytes: int = Field(default=32 * 1024 * 1024, gt=0)
     #: How long SQLite waits for a lock before failing, in milliseconds.
     sqlite_busy_timeout_ms: int = Field(default=60_000, gt=0)
+    #: The service that client commands (``gate produce | import | check``) talk to.
+    url: str | None = None
+    #: The bearer token client commands send (``GATE_TOKEN``); none runs unauthenticated.
+    token: str | None = None
 
     @property
     def is_embedded_default(self) -> bool:

@@ -1,4 +1,4 @@
-"""The committed full results under data/ against claims/paper.yaml, through a real server.
+"""The committed full results under data/ against the paper's claims, through a real server.
 
 A regression in the gate (a verdict that changes) or in the data (a file that no
 longer loads or gives other verdicts) makes ``gate check`` exit non-zero here.
@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from gate_service.demo import _load_data
+from gate_service.cli.demo import CLAIMS_FILE, load_data
 from producers.client import GateClient
 from tests.utils.paths import REPO
 from tests.utils.server import LiveServer
@@ -29,14 +29,14 @@ def db_url(sqlite_url: str) -> str:
 def test_committed_data_give_the_expected_verdicts(live_server: LiveServer, tmp_path: Path) -> None:
     assert (DATA / "embodiment.pairwise.v1.csv").is_file(), "data/ must hold the full results"
     with GateClient(live_server.url) as client:
-        _load_data(client, DATA)
+        load_data(client, DATA)
         pairwise = client.units("embodiment.pairwise.v1")
         loo = client.units("embodiment.loo.v1")
     assert pairwise["n_units"] == 812
     assert loo["n_units"] == 29 and loo["n_rows"] == 87
     report = tmp_path / "report.xml"
     done = subprocess.run(
-        [sys.executable, "-m", "gate_service.cli", "check", str(REPO / "claims" / "paper.yaml"),
+        [sys.executable, "-m", "gate_service.cli", "check", str(CLAIMS_FILE),
          "--url", live_server.url, "--junit", str(report)],
         capture_output=True, text=True, cwd=REPO, env=dict(os.environ), timeout=900,
     )

@@ -18,10 +18,10 @@ from xml.etree import ElementTree as ET
 import yaml
 from pydantic import TypeAdapter, ValidationError
 
-from producers.client import ServiceError, ServiceRefused
 from schemas import ClaimSpec
 
-from .cli_client import ClientCommandError, add_connection_args, connect
+from .connection import add_connection_args, connect
+from .errors import CommandError
 
 CLAIMS: TypeAdapter[ClaimSpec] = TypeAdapter(ClaimSpec)
 EXIT_OK, EXIT_MISMATCH, EXIT_INVALID = 0, 1, 2
@@ -32,20 +32,20 @@ def load_claims(path: Path) -> list[dict[str, Any]]:
     try:
         data = yaml.safe_load(path.read_text())
     except (OSError, yaml.YAMLError) as exc:
-        raise ClientCommandError(f"{path}: cannot read the claim file: {exc}") from exc
+        raise CommandError(f"{path}: cannot read the claim file: {exc}") from exc
     defaults: dict[str, Any] = {}
     if isinstance(data, dict):
         defaults = data.get("defaults") or {}
         unknown = sorted(set(data) - {"claims", "defaults"})
         if unknown:
-            raise ClientCommandError(f"{path}: unknown top-level fields {unknown}")
+            raise CommandError(f"{path}: unknown top-level fields {unknown}")
         data = data.get("claims")
     if not isinstance(data, list) or not data or not isinstance(defaults, dict):
-        raise ClientCommandError(f"{path}: expected a non-empty list under 'claims'")
+        raise CommandError(f"{path}: expected a non-empty list under 'claims'")
     claims = []
     for index, entry in enumerate(data):
         if not isinstance(entry, dict):
-            raise ClientCommandError(f"{path}: claims[{index}] is not a mapping")
+            raise CommandError(f"{path}: claims[{index}] is not a mapping")
         merged = {**defaults, **entry}
         try:
             CLAIMS.validate_python(merged)
@@ -53,11 +53,11 @@ def load_claims(path: Path) -> list[dict[str, Any]]:
             first = exc.errors()[0]
             where = ".".join(str(p) for p in first["loc"])
             name = entry.get("name", f"claims[{index}]")
-            raise ClientCommandError(f"{path}: claim {name}: {where}: {first['msg']}") from exc
+            raise CommandError(f"{path}: claim {name}: {where}: {first['msg']}") from exc
         claims.append(merged)
     names = [c["name"] for c in claims]
     if len(set(names)) != len(names):
-        raise ClientCommandError(
+        raise CommandError(
             f"{path}: claim names repeat: {sorted(n for n in set(names) if names.count(n) > 1)}"
         )
     return claims
@@ -116,23 +116,17 @@ def check(args: argparse.Namespace) -> int:
     started = time.monotonic()
     claims = load_claims(Path(args.file))
     results: list[tuple[dict[str, Any], bool]] = []
+    # a refused claim or a lost service (ServiceRefused / ServiceError) is exit 2, via main
     with connect(args, retries=args.retries) as client:
-        try:
-            client.health()
-            for claim in claims:
-                verdict = client.post("/claims", f"claim {claim['name']}", claim)
-                if "verdict" not in verdict:  # preregistered only: nothing to judge yet
-                    print(
-                        f"reg  {claim['name']:<36} registered (version {verdict['claim_version']})"
-                    )
-                    continue
-                ok = judged(verdict) == (claim.get("expect") or "pass")
-                results.append((verdict, ok))
-                print(line(verdict, ok))
-        except ServiceRefused as exc:
-            raise ClientCommandError(str(exc)) from exc
-        except ServiceError as exc:
-            raise ClientCommandError(str(exc)) from exc
+        client.health()
+        for claim in claims:
+            verdict = client.post("/claims", f"claim {claim['name']}", claim)
+            if "verdict" not in verdict:  # preregistered only: nothing to judge yet
+                print(f"reg  {claim['name']:<36} registered (version {verdict['claim_version']})")
+                continue
+            ok = judged(verdict) == (claim.get("expect") or "pass")
+            results.append((verdict, ok))
+            print(line(verdict, ok))
     if args.junit:
         junit(Path(args.junit), results, time.monotonic() - started)
     mismatches = sum(not ok for _, ok in results)
@@ -140,7 +134,7 @@ def check(args: argparse.Namespace) -> int:
     return EXIT_MISMATCH if mismatches else EXIT_OK
 
 
-def register_command(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     c = sub.add_parser("check", help="post a claim file and gate on the verdicts (CI)")
     c.add_argument("file", help="a YAML or JSON claim file")
     c.add_argument("--junit", default=None, help="also write a JUnit XML report here")

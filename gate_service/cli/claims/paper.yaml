@@ -1,5 +1,6 @@
 # The paper's headline claims (sections 4.1-4.3) on the embodiment producer's data.
-#   gate check claims/paper.yaml --url $GATE_URL
+#   gate check gate_service/cli/claims/paper.yaml --url $GATE_URL
+#   (gate demo posts it by default; it ships in the package so a wheel install has it)
 # Each `expect` is what the committed full data in data/ give (see data/README.md);
 # CI loads those data and runs this file, so a regression in the gate or the data shows.
 defaults:

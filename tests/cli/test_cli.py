@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import os
+import re
+import socket
 import subprocess
 import sys
 from pathlib import Path
@@ -103,3 +105,29 @@ def test_demo_runs_the_smoke_plan_and_prints_verdicts() -> None:
                  "sources-differ-beyond-noise", "transfer-gain-variance"):
         assert name in done.stdout
     assert "gate demo: {" in done.stdout
+
+
+def test_serve_on_a_port_in_use_is_one_line(sqlite_url: str) -> None:
+    env = gate_env(sqlite_url)
+    assert gate("db", "upgrade", env=env).returncode == 0
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        done = gate("serve", "--port", str(port), env=env)
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    errors = [line for line in done.stderr.splitlines() if line.startswith("gate: error:")]
+    assert errors == [f"gate: error: cannot listen on 127.0.0.1:{port}: Address already in use"]
+    assert "gate: listening on" not in done.stderr
+
+
+def test_serve_reports_the_port_it_bound_once_before_serving(
+    sqlite_url: str, tmp_path: Path
+) -> None:
+    gate("db", "upgrade", env=gate_env(sqlite_url))
+    with start_server(sqlite_url, tmp_path / "log") as server:
+        assert httpx.get(f"{server.url}/healthz").status_code == 200
+    log = (tmp_path / "log").read_text()
+    listening = [line for line in log.splitlines() if line.startswith("gate: listening on")]
+    assert listening == [f"gate: listening on {server.url}"]
+    assert re.fullmatch(r"http://127\.0\.0\.1:\d+", server.url) and not server.url.endswith(":0")

@@ -3,11 +3,13 @@
 Starts the service on a temporary SQLite file and, over the real HTTP API, either
 runs the embodiment producer's ``smoke`` plan (real MuJoCo simulation, behaviour
 cloning, transfer) or, with ``--data DIR``, loads the committed full results; then
-posts the paper's headline claims (``claims/paper.yaml``) and prints the verdicts.
+posts the paper's headline claims (``claims/paper.yaml`` beside this module, shipped
+in the wheel; ``--claims FILE`` for others) and prints the verdicts.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import tempfile
@@ -18,19 +20,17 @@ from typing import Any
 from producers.client import GateClient
 from schemas import Entity
 
+from ..settings import Settings
 from .check import judged, line, load_claims
-from .settings import Settings
+from .import_csv import read_csv_rows
 
-REPO = Path(__file__).resolve().parents[1]
-CLAIMS_FILE = REPO / "claims" / "paper.yaml"
+CLAIMS_FILE = Path(__file__).resolve().parent / "claims" / "paper.yaml"
 EXPERIMENTS = ("embodiment.expert.v1", "embodiment.pairwise.v1", "embodiment.loo.v1")
 
 
-def _load_data(client: GateClient, data: Path) -> None:
+def load_data(client: GateClient, data: Path) -> None:
     """Register the experiments and entities, then import every committed CSV."""
     from producers.embodiment.producer import EXPERIMENTS as SPECS
-
-    from .cli_client import read_csv_rows
 
     for spec in SPECS:
         client.register_experiment(spec)
@@ -68,7 +68,7 @@ def _claims(
 
 
 def run_demo(data: str | None = None, claims_file: Path = CLAIMS_FILE) -> int:
-    from .server import BackgroundServer, prepare_database
+    from ..server import BackgroundServer, prepare_database
 
     started = time.monotonic()
     claims = load_claims(claims_file)
@@ -83,7 +83,7 @@ def run_demo(data: str | None = None, claims_file: Path = CLAIMS_FILE) -> int:
             if data is None:
                 _produce(client)
             else:
-                _load_data(client, Path(data))
+                load_data(client, Path(data))
             for experiment in EXPERIMENTS:
                 try:
                     table = client.units(experiment)
@@ -99,3 +99,20 @@ def run_demo(data: str | None = None, claims_file: Path = CLAIMS_FILE) -> int:
         summary[verdict["verdict"]] = summary.get(verdict["verdict"], 0) + 1
     print(f"gate demo: {summary} in {time.monotonic() - started:.0f} s")
     return 0
+
+
+def demo(args: argparse.Namespace) -> int:
+    claims = Path(args.claims) if args.claims else CLAIMS_FILE
+    return run_demo(data=args.data, claims_file=claims)
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("demo", help="the main job on the embedded default (SQLite, local)")
+    p.add_argument("--data", default=None, help="a folder of committed result CSVs")
+    p.add_argument(
+        "--claims",
+        default=None,
+        metavar="FILE",
+        help="a claim file (default: the paper's claims, shipped with the package)",
+    )
+    p.set_defaults(handler=demo)

@@ -96,6 +96,25 @@ def test_invalid_file_connection_or_claim_exit_2(server: LiveServer, tmp_path: P
     assert check(server.url, tmp_path / "missing.yaml").returncode == 2
 
 
+def test_an_unwritable_junit_path_is_one_error_line(server: LiveServer, tmp_path: Path) -> None:
+    path = write(tmp_path / "claims.yaml", [{**CLAIM, "expect": "pass"}])
+    done = check(server.url, path, "--junit", "/proc/nope/x.xml")
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert done.stdout.startswith("ok")  # the claims were judged; only the report failed
+    assert done.stderr.splitlines() == ["gate: error: /proc/nope/x.xml: No such file or directory"]
+
+
+def test_the_url_comes_from_gate_url(server: LiveServer, tmp_path: Path) -> None:
+    path = write(tmp_path / "claims.yaml", [CLAIM])
+    done = subprocess.run(
+        [sys.executable, "-m", "gate_service.cli", "check", str(path)],
+        capture_output=True, text=True, cwd=REPO, env={**os.environ, "GATE_URL": server.url},
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "1 of 1 verdicts as expected" in done.stderr
+
+
 @pytest.mark.slow
 def test_the_example_workflow_claim_file_holds_on_the_planted_plan(live_server: LiveServer) -> None:
     """What .github/workflows/gate.yml runs: the planted plan, then claims/synthetic.yaml."""
