@@ -21,10 +21,10 @@ import httpx
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from gate_service.claim_service import CLAIM  # noqa: E402
 from gate_service.claims import ClaimData, RawRow, evaluate_claim, needs_rows  # noqa: E402
 from gate_service.db.engine import Database  # noqa: E402
 from gate_service.db.migrate import upgrade  # noqa: E402
-from gate_service.verdicts import CLAIM  # noqa: E402
 from producers.client import GateClient  # noqa: E402
 from producers.runner import run_producer  # noqa: E402
 from schemas import ExperimentSpec, UnitTable  # noqa: E402

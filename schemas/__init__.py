@@ -21,6 +21,7 @@ from .claims import (
 )
 from .entities import Entity, EntityAttributes, EntityInfo
 from .experiments import ExperimentInfo, ExperimentSpec, MeasureSpec
+from .responses import Health, ResultsPage, StoredKeys
 from .results import MAX_BATCH_ROWS, IngestResponse, ProducerInfo, ResultBatch, ResultRow
 from .units import UnitRow, UnitTable
 from .verdicts import Dashboard, DashboardSummary, Evaluation, Verdict
@@ -44,6 +45,7 @@ __all__ = [
     "ExperimentInfo",
     "ExperimentSpec",
     "FlatnessClaim",
+    "Health",
     "IngestResponse",
     "MeasureSpec",
     "Name",
@@ -52,6 +54,8 @@ __all__ = [
     "Registration",
     "ResultBatch",
     "ResultRow",
+    "ResultsPage",
+    "StoredKeys",
     "UnitRow",
     "UnitTable",
     "VarianceComponentsClaim",

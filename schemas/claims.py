@@ -20,9 +20,19 @@ ModelName = Literal["ridge", "knn", "random_forest", "gradient_boosting"]
 
 
 class BootstrapSpec(WireModel):
-    scheme: Scheme = "iid"
-    keys: tuple[Name, ...] = ()
-    interval: Literal["percentile", "bca"] = "percentile"
+    """How the bootstrap resamples the independent units (DESIGN §5)."""
+
+    scheme: Scheme = Field(
+        default="iid",
+        description="iid | cluster (by one key) | crossed (two keys, e.g. source and target) | "
+        "stratified (within the levels of one key)",
+    )
+    keys: tuple[Name, ...] = Field(
+        default=(), description="the scheme's keys: 0 for iid, 1 for cluster/stratified, 2 crossed"
+    )
+    interval: Literal["percentile", "bca"] = Field(
+        default="percentile", description="percentile or bca interval"
+    )
 
     @model_validator(mode="after")
     def _keys_match_scheme(self) -> BootstrapSpec:
@@ -36,25 +46,38 @@ class BootstrapSpec(WireModel):
 
 
 class LeaveOneGroupOut(WireModel):
-    leave_one_group_out: Name
+    """Cross-validation that holds out every unit of one level of a key together."""
+
+    leave_one_group_out: Name = Field(description="the key whose levels are the folds")
 
 
 class CovariatePredictor(WireModel):
-    covariate: Name
-    sign: Literal[-1, 1] = 1
+    """A covariate read as the prediction (no fitting)."""
+
+    covariate: Name = Field(description="a real or bool covariate")
+    sign: Literal[-1, 1] = Field(default=1, description="-1 when smaller values predict more")
 
 
 class ModelPredictor(WireModel):
-    model: ModelName
-    features: FeatureSet | tuple[Name, ...] = "pair_difference"
-    cv: Literal["leave_one_unit_out"] | LeaveOneGroupOut = "leave_one_unit_out"
+    """A scikit-learn model fitted on features, with its cross-validation."""
+
+    model: ModelName = Field(description="ridge | knn | random_forest | gradient_boosting")
+    features: FeatureSet | tuple[Name, ...] = Field(
+        default="pair_difference",
+        description="pair_difference | target | source (entity features), or a list of "
+        "covariates and 'key.feature' names",
+    )
+    cv: Literal["leave_one_unit_out"] | LeaveOneGroupOut = Field(
+        default="leave_one_unit_out",
+        description="leave_one_unit_out, or {leave_one_group_out: <key>}",
+    )
 
 
 class XSpec(WireModel):
     """The x of an association: a covariate or a measure of the same unit."""
 
-    covariate: Name | None = None
-    measure: Name | None = None
+    covariate: Name | None = Field(default=None, description="a real or bool covariate")
+    measure: Name | None = Field(default=None, description="another measure of the unit")
 
     @model_validator(mode="after")
     def _exactly_one(self) -> XSpec:
@@ -64,55 +87,104 @@ class XSpec(WireModel):
 
 
 class VolumeControl(WireModel):
-    budget: Name
+    """The budget a diversity contrast must hold equal between its arms."""
+
+    budget: Name = Field(description="the measure or covariate holding each arm's budget")
 
 
 class ClaimBase(WireModel):
-    name: Name
-    experiment: Name
-    hypothesis: str = Field(default="", max_length=10_000)
-    alpha: float = Field(default=0.05, gt=0.0, lt=0.5)
-    n_boot: int = Field(default=10_000, ge=100, le=1_000_000)
-    seed: int = Field(default=0, ge=0)
-    bootstrap: BootstrapSpec = BootstrapSpec()
-    where: dict[Name, Any] = Field(default_factory=dict)
-    unit: tuple[Name, ...] | None = None
-    unit_exception: str | None = Field(default=None, max_length=1_000)
-    requires: tuple[Literal["morphology_varies"], ...] = ()
-    requires_measure: Name | None = None
-    expect: Expect | None = None
-    preregister: bool = False
-    family: Name | None = None
-    family_correction: Literal["holm", "bh"] | None = None
+    """The fields every claim kind shares (DESIGN §4)."""
+
+    name: Name = Field(description="the claim's name; re-posting a changed spec makes a version")
+    experiment: Name = Field(description="the experiment whose units it is evaluated on")
+    hypothesis: str = Field(default="", max_length=10_000, description="the claim in words")
+    alpha: float = Field(
+        default=0.05, gt=0.0, lt=0.5, description="significance level; intervals are 1 - alpha"
+    )
+    n_boot: int = Field(default=10_000, ge=100, le=1_000_000, description="bootstrap draws")
+    seed: int = Field(default=0, ge=0, description="seed of every random draw of the evaluation")
+    bootstrap: BootstrapSpec = Field(
+        default=BootstrapSpec(), description="the resampling scheme over independent units"
+    )
+    where: dict[Name, Any] = Field(
+        default_factory=dict, description="keep only units whose key or covariate has this value"
+    )
+    unit: tuple[Name, ...] | None = Field(
+        default=None, description="the keys of one independent unit; default the experiment's"
+    )
+    unit_exception: str | None = Field(
+        default=None, max_length=1_000, description="why a unit other than the default is used"
+    )
+    requires: tuple[Literal["morphology_varies"], ...] = Field(
+        default=(), description="guards: morphology_varies (the target's measure must differ)"
+    )
+    requires_measure: Name | None = Field(
+        default=None, description="the measure of the morphology_varies guard and scratch_only"
+    )
+    expect: Expect | None = Field(
+        default=None, description="the verdict gate check expects (default: pass)"
+    )
+    preregister: bool = Field(
+        default=False, description="register only, before any of the experiment's rows exist"
+    )
+    family: Name | None = Field(
+        default=None, description="a family of claims whose p-values are adjusted together"
+    )
+    family_correction: Literal["holm", "bh"] | None = Field(
+        default=None, description="holm (default) or bh"
+    )
 
 
 class BeatsBaselineClaim(ClaimBase):
-    kind: Literal["beats_baseline"]
-    outcome: Name
-    predictor: CovariatePredictor | ModelPredictor
-    baselines: tuple[Baseline, ...] = ("target_prior", "scratch_only", "class_bit")
-    metric: Metric = "spearman"
-    margin: float = 0.0
+    """Does a predictor of an outcome beat every applicable trivial baseline?"""
+
+    kind: Literal["beats_baseline"] = Field(description="beats_baseline")
+    outcome: Name = Field(description="the measure predicted")
+    predictor: CovariatePredictor | ModelPredictor = Field(description="the claim's predictor")
+    baselines: tuple[Baseline, ...] = Field(
+        default=("target_prior", "scratch_only", "class_bit"),
+        description="the baselines that compete (all are computed and reported)",
+    )
+    metric: Metric = Field(default="spearman", description="spearman or pearson")
+    margin: float = Field(default=0.0, description="the difference the interval must exceed")
 
 
 class AssociationClaim(ClaimBase):
-    kind: Literal["association"]
-    outcome: Name
-    x: XSpec
-    metric: Metric = "spearman"
-    direction: Literal["positive", "negative", "nonzero"] = "nonzero"
+    """Is there an association between x and the outcome (a pairwise law)?"""
+
+    kind: Literal["association"] = Field(description="association")
+    outcome: Name = Field(description="the measure")
+    x: XSpec = Field(description="what the outcome is correlated with")
+    metric: Metric = Field(default="spearman", description="spearman or pearson")
+    direction: Literal["positive", "negative", "nonzero"] = Field(
+        default="nonzero", description="the side of 0 the interval must lie on"
+    )
 
 
 class ContrastClaim(ClaimBase):
-    kind: Literal["contrast"]
-    outcome: Name | None = None
-    factor: Name | None = None
-    levels: tuple[Any, Any] | None = None
-    paired_by: tuple[Name, ...] = ()
-    measures: tuple[Name, Name] | None = None
-    direction: Literal["greater", "less", "nonzero"] = "nonzero"
-    volume_control: VolumeControl | None = None
-    diversity: bool | None = None
+    """Does condition A beat condition B, paired by unit?"""
+
+    kind: Literal["contrast"] = Field(description="contrast")
+    outcome: Name | None = Field(default=None, description="the measure (a contrast by levels)")
+    factor: Name | None = Field(default=None, description="the key or covariate of the levels")
+    levels: tuple[Any, Any] | None = Field(
+        default=None, description="[A, B]: the difference is A - B (compared as text)"
+    )
+    paired_by: tuple[Name, ...] = Field(
+        default=(), description="the keys pairing A with B (default: the unit's other keys)"
+    )
+    measures: tuple[Name, Name] | None = Field(
+        default=None, description="[a, b]: the difference a - b within each unit"
+    )
+    direction: Literal["greater", "less", "nonzero"] = Field(
+        default="nonzero", description="the side of 0 the interval must lie on"
+    )
+    volume_control: VolumeControl | None = Field(
+        default=None, description="required over a diversity factor: the budget held equal"
+    )
+    diversity: bool | None = Field(
+        default=None, description="whether the factor is a diversity factor (default: by name)"
+    )
 
     @model_validator(mode="after")
     def _one_form(self) -> ContrastClaim:
@@ -129,24 +201,34 @@ class ContrastClaim(ClaimBase):
 
 
 class FlatnessClaim(ClaimBase):
-    kind: Literal["flatness"]
-    outcome: Name
-    x: Name
-    curve_by: Name
-    flat_range: float = Field(default=0.06, gt=0.0)
-    allowance: float = Field(default=1 / 3, ge=0.0, le=1.0)
+    """Is a curve over an ordered factor a law rather than a ceiling?"""
+
+    kind: Literal["flatness"] = Field(description="flatness")
+    outcome: Name = Field(description="the measure")
+    x: Name = Field(description="the ordered factor (a number)")
+    curve_by: Name = Field(description="the key whose levels are the curves")
+    flat_range: float = Field(
+        default=0.06, gt=0.0, description="a curve whose range is below this is flat"
+    )
+    allowance: float = Field(
+        default=1 / 3, ge=0.0, le=1.0, description="the largest fraction of flat curves allowed"
+    )
 
 
 class OverdispersionClaim(ClaimBase):
-    kind: Literal["overdispersion"]
-    outcome: Name
-    group_by: Name
+    """Do units within a group differ beyond binomial evaluation noise?"""
+
+    kind: Literal["overdispersion"] = Field(description="overdispersion")
+    outcome: Name = Field(description="a proportion with trials")
+    group_by: Name = Field(description="the key whose levels are the groups")
 
 
 class VarianceComponentsClaim(ClaimBase):
-    kind: Literal["variance_components"]
-    outcome: Name
-    factors: tuple[Name, Name]
+    """Descriptive: the shares of the outcome's variance (never passes or fails)."""
+
+    kind: Literal["variance_components"] = Field(description="variance_components")
+    outcome: Name = Field(description="the measure")
+    factors: tuple[Name, Name] = Field(description="the two factors, the first entered first")
 
 
 ClaimSpec = Annotated[

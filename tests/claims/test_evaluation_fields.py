@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from gate_service.claim_service import make_verdict
 from gate_service.claims.base import Report
 from schemas import Evaluation, Verdict
 from schemas.verdicts import (
@@ -17,6 +18,7 @@ from schemas.verdicts import (
     VerdictIdentity,
     VerdictProvenance,
 )
+from tests.claims.datasets import claim
 
 
 def test_verdict_is_identity_then_evaluation_then_provenance() -> None:
@@ -78,23 +80,25 @@ def test_an_interval_with_an_undefined_end_is_none() -> None:
     assert report.build("inconclusive", "r").ci is None
 
 
-def test_a_verdict_takes_every_evaluated_field_without_naming_them() -> None:
+def test_the_service_verdict_takes_every_evaluated_field() -> None:
     evaluation = Evaluation(
         verdict="fail",
         reason="r",
         metric=MetricValue(name="m", value=1.0),
+        baselines=(BaselineResult(name="b", value=None, note="n"),),
         n_units=3,
         unit=("u",),
         tests={"x": {"p": 0.5}},
     )
-    verdict = Verdict(
-        claim="c",
-        claim_version=1,
-        kind="association",
-        spec_hash="h",
-        data_hash="d",
-        gate_version="0",
-        evaluated_at="t",
-        **dict(evaluation),
+    spec = claim(kind="contrast", experiment="e", measures=["a", "b"], expect="fail")
+    verdict = make_verdict(
+        spec, evaluation, version=2, spec_hash="h", data_hash="d", preregistered=True
     )
     assert verdict.model_dump(include=set(Evaluation.model_fields)) == evaluation.model_dump()
+    assert (verdict.claim, verdict.claim_version, verdict.kind, verdict.expect) == (
+        "c",
+        2,
+        "contrast",
+        "fail",
+    )
+    assert (verdict.spec_hash, verdict.data_hash, verdict.preregistered) == ("h", "d", True)

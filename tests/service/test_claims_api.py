@@ -11,6 +11,7 @@ import httpx
 import pytest
 
 from gate_service.db.engine import Database
+from gate_service.db.store_util import utcnow
 from producers.client import GateClient
 from producers.runner import run_producer
 from producers.synthetic import DIVERSITY, DIVERSITY_UNCONTROLLED, PAIRWISE, SAMEBODY
@@ -211,3 +212,36 @@ def test_claims_need_the_admin_role(database: Database, tmp_path: Path) -> None:
             assert client.get("/verdicts").status_code == 200
     finally:
         server.stop()
+
+
+def test_the_claim_store_returns_domain_objects(database: Database) -> None:
+    import ast
+    import dataclasses
+
+    from gate_service import claim_service
+    from gate_service.db import claims as claim_store
+    from gate_service.db import experiments, models
+    from producers.synthetic import EXPERIMENTS
+    from schemas import ContrastClaim
+
+    spec = ContrastClaim.model_validate({**CLAIMS["contrast_measures"], "experiment": SAMEBODY})
+    with database.session() as session:
+        experiments.register(session, next(e for e in EXPERIMENTS if e.name == SAMEBODY))
+        session.commit()
+        stored = claim_store.store(session, spec, spec_hash="h", preregistered=True, now=utcnow())
+        verdict = claim_store.add_verdict(session, stored.id, "{}", "d", "s", utcnow())
+        session.commit()
+        found = claim_store.latest(session, spec.name)
+        listed = claim_store.latest_versions(session)
+        latest = claim_store.latest_verdict(session, stored.id)
+    for value in (stored, verdict, found, *listed, latest):
+        assert dataclasses.is_dataclass(value) and not isinstance(value, models.Base)
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            value.id = 0  # type: ignore[misc,union-attr]
+    assert found == stored and listed == [stored] and latest == verdict
+    assert stored.spec == spec and stored.version == 1
+    # the service reaches the database only through the store's functions
+    source = Path(claim_service.__file__).read_text()
+    modules = {n.module for n in ast.walk(ast.parse(source)) if isinstance(n, ast.ImportFrom)}
+    assert not {m for m in modules if m and m.endswith("models")}
+    assert "ClaimRow" not in source and "VerdictRow" not in source

@@ -1,52 +1,62 @@
+"""``/claims`` and ``/verdicts``: thin routes over the claim service."""
+
 from __future__ import annotations
 
-from dataclasses import asdict
-from typing import Any
-
 from fastapi import APIRouter, Response
-from fastapi.responses import JSONResponse
 from starlette.concurrency import run_in_threadpool
 
-from schemas import ClaimSpec, Verdict
+from schemas import ClaimInfo, ClaimSpec, Dashboard, Registration, Verdict
 
-from ... import verdicts
+from ... import claim_service
 from ..deps import AdminRole, DatabaseDep, ReadRole
 
 router = APIRouter(tags=["claims"])
 
 
-def _exact(verdict: Verdict) -> Response:
+def _exact(body: Verdict | Registration, status_code: int = 200) -> Response:
     # One serialiser for every route, so the same verdict is the same bytes everywhere.
-    return Response(verdict.model_dump_json(), media_type="application/json")
+    return Response(body.model_dump_json(), status_code=status_code, media_type="application/json")
 
 
-@router.post("/claims", dependencies=[AdminRole], response_model=Verdict)
-async def post_claim(spec: ClaimSpec, database: DatabaseDep) -> Response | JSONResponse:
+@router.post(
+    "/claims",
+    dependencies=[AdminRole],
+    response_model=Verdict,
+    responses={
+        201: {
+            "model": Registration,
+            "description": "preregister: true: the claim is stored, not evaluated",
+        }
+    },
+)
+async def post_claim(spec: ClaimSpec, database: DatabaseDep) -> Response:
     """Register a claim (a new version if the spec changed) and evaluate it, returning the
     Verdict; with ``preregister: true`` only register it (201, before any data exist)."""
-    outcome = await run_in_threadpool(verdicts.submit, database, spec)
-    if isinstance(outcome, verdicts.Registration):
-        return JSONResponse(asdict(outcome), status_code=201)
+    outcome = await run_in_threadpool(claim_service.submit, database, spec)
+    if isinstance(outcome, Registration):
+        return _exact(outcome, status_code=201)
     return _exact(outcome)
 
 
 @router.get("/claims", dependencies=[ReadRole])
-def list_claims(database: DatabaseDep) -> list[dict[str, Any]]:
-    return verdicts.list_claims(database)
+def list_claims(database: DatabaseDep) -> list[ClaimInfo]:
+    """The latest version of every registered claim, by name."""
+    return claim_service.list_claims(database)
 
 
 @router.get("/claims/{name}", dependencies=[ReadRole])
-def get_claim(name: str, database: DatabaseDep) -> dict[str, Any]:
-    return verdicts.get_claim(database, name)
+def get_claim(name: str, database: DatabaseDep) -> ClaimInfo:
+    """The latest version of one claim, with its spec."""
+    return claim_service.get_claim(database, name)
 
 
 @router.post("/claims/{name}/evaluate", dependencies=[AdminRole], response_model=Verdict)
 async def evaluate(name: str, database: DatabaseDep) -> Response:
     """Re-evaluate the latest version on the current data (same data: the stored verdict)."""
-    return _exact(await run_in_threadpool(verdicts.evaluate, database, name))
+    return _exact(await run_in_threadpool(claim_service.evaluate, database, name))
 
 
 @router.get("/verdicts", dependencies=[ReadRole])
-def dashboard(database: DatabaseDep) -> dict[str, Any]:
+def dashboard(database: DatabaseDep) -> Dashboard:
     """The dashboard JSON: the latest verdict of every claim and a summary."""
-    return verdicts.dashboard(database)
+    return claim_service.dashboard(database)

@@ -10,6 +10,7 @@ from fastapi.responses import StreamingResponse
 from starlette.concurrency import run_in_threadpool
 
 from schemas import MAX_BATCH_ROWS, IngestResponse, ResultBatch, UnitTable
+from schemas.responses import ResultsPage, StoredKey, StoredKeys, StoredResult
 
 from ...db import experiments, results
 from ..deps import ProducerRole, ReadRole, SessionDep
@@ -63,14 +64,24 @@ def _csv_lines(session: SessionDep, name: str) -> Iterator[str]:
     yield buffer.getvalue()
 
 
-@router.get("/results", dependencies=[ReadRole], response_model=None)
+@router.get(
+    "/results",
+    dependencies=[ReadRole],
+    response_model=ResultsPage,
+    responses={
+        200: {
+            "content": {"text/csv": {"schema": {"type": "string"}}},
+            "description": "a page of rows as JSON, or with ?format=csv every row as CSV",
+        }
+    },
+)
 def get_results(
     name: str,
     session: SessionDep,
     format: Literal["json", "csv"] = "json",
     after: Annotated[int, Query(ge=0, description="cursor: the next_after of the last page")] = 0,
     limit: Annotated[int, Query(ge=1, le=MAX_BATCH_ROWS)] = 1000,
-) -> dict[str, Any] | StreamingResponse:
+) -> ResultsPage | StreamingResponse:
     """Stored rows, paginated by cursor; ``?format=csv`` streams every row as CSV."""
     if format == "csv":
         experiments.require(session, name)  # 404 before the stream starts
@@ -80,20 +91,22 @@ def get_results(
             headers={"content-disposition": f'attachment; filename="{name}.csv"'},
         )
     page = list(results.iter_rows(session, name, after_id=after, limit=limit))
-    return {
-        "experiment": name,
-        "rows": [
-            {
-                "unit": r.unit,
-                "replicate": r.replicate,
-                "measures": r.measures,
-                "covariates": r.covariates,
-                "producer": r.producer,
-            }
+    return ResultsPage(
+        experiment=name,
+        rows=tuple(
+            StoredResult.model_validate(
+                {
+                    "unit": r.unit,
+                    "replicate": r.replicate,
+                    "measures": r.measures,
+                    "covariates": r.covariates,
+                    "producer": r.producer,
+                }
+            )
             for r in page
-        ],
-        "next_after": page[-1].id if len(page) == limit else None,
-    }
+        ),
+        next_after=page[-1].id if len(page) == limit else None,
+    )
 
 
 @router.get("/units", dependencies=[ReadRole])
@@ -103,13 +116,13 @@ def get_units(name: str, session: SessionDep) -> UnitTable:
 
 
 @router.get("/keys", dependencies=[ReadRole])
-def get_keys(name: str, session: SessionDep) -> dict[str, Any]:
+def get_keys(name: str, session: SessionDep) -> StoredKeys:
     """Every stored (unit, replicate): what a resuming producer skips."""
     _, spec = experiments.require(session, name)
-    return {
-        "experiment": name,
-        "keys": [
-            {"unit": dict(zip(spec.unit_keys, unit, strict=True)), "replicate": rep}
+    return StoredKeys(
+        experiment=name,
+        keys=tuple(
+            StoredKey(unit=dict(zip(spec.unit_keys, unit, strict=True)), replicate=rep)
             for unit, rep in results.stored_keys(session, name)
-        ],
-    }
+        ),
+    )
