@@ -98,11 +98,14 @@ def live_server(database: Database, tmp_path: Path) -> Iterator[LiveServer]:
         yield server
 
 
-@pytest.fixture(params=["in_process", "uvicorn"])
+@pytest.fixture(params=["in_process", pytest.param("uvicorn", marks=pytest.mark.slow)])
 def api(
     request: pytest.FixtureRequest, database: Database, tmp_path: Path
 ) -> Iterator[httpx.Client]:
-    """The API over both transports: in-process (TestClient) and a real uvicorn server."""
+    """The API over both transports: in-process (TestClient) and a real uvicorn server.
+
+    The uvicorn half starts a ``gate serve`` process per test (2-4 s each on 2 cores), so
+    it is marked slow: the everyday loop runs the routes in-process, CI runs both."""
     if request.param == "in_process":
         yield request.getfixturevalue("client")
         return

@@ -96,6 +96,7 @@ def test_a_token_lets_the_service_leave_loopback(sqlite_url: str, tmp_path: Path
 
 
 @pytest.mark.slow
+@pytest.mark.usefixtures("menagerie_root")  # the demo child loads robot models
 def test_demo_runs_the_smoke_plan_and_prints_verdicts() -> None:
     done = gate("demo", timeout=900)
     assert done.returncode == 0, done.stderr

@@ -60,6 +60,7 @@ def build_wheel(tmp: Path) -> Path:
 
 
 @pytest.mark.slow
+@pytest.mark.usefixtures("menagerie_root")  # the demo child loads robot models
 def test_demo_runs_from_a_wheel_install_outside_the_checkout(tmp_path: Path) -> None:
     wheel = build_wheel(tmp_path)
     target = tmp_path / "site"

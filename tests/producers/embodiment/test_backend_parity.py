@@ -27,7 +27,7 @@ from producers.embodiment.task import ReachTask, action_to_ctrl, make_task, samp
 if not os.environ.get("MENAGERIE_ROOT"):
     pytest.importorskip("jax")  # with the variable set (CI) a missing JAX fails instead
 
-pytestmark = [pytest.mark.mujoco, pytest.mark.usefixtures("menagerie")]
+pytestmark = [pytest.mark.mujoco, pytest.mark.slow, pytest.mark.usefixtures("menagerie")]
 
 TOLERANCE = 1e-4
 STEPS = 10
