@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field, model_validator
+from pydantic import ConfigDict, Field, model_validator
 
 from ._base import Name, WireModel
 
@@ -15,20 +15,68 @@ CovariateType = Literal["real", "bool", "category"]
 class MeasureSpec(WireModel):
     """One measured outcome. A proportion may name the count measure holding its trials."""
 
-    type: MeasureType
-    trials: Name | None = None
+    type: MeasureType = Field(
+        description="proportion (in [0, 1]), count (a non-negative integer) or real (finite)"
+    )
+    trials: Name | None = Field(
+        default=None,
+        description="for a proportion: the count measure holding its number of trials, so "
+        "replicates pool as successes / trials",
+    )
 
 
 class ExperimentSpec(WireModel):
     """An experiment: what identifies one independent unit, and what is measured on it."""
 
-    name: Name
-    description: str = Field(default="", max_length=10_000)
-    unit_keys: tuple[Name, ...] = Field(min_length=1, max_length=8)
-    replicate_key: Name | None = None
-    measures: dict[Name, MeasureSpec] = Field(min_length=1)
-    covariates: dict[Name, CovariateType] = Field(default_factory=dict)
-    entities: dict[Name, Name] = Field(default_factory=dict)
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "name": "embodiment.pairwise.v1",
+                    "description": "frozen-core BC transfer over ordered cross-morphology pairs",
+                    "unit_keys": ["source", "target"],
+                    "replicate_key": "seed",
+                    "measures": {
+                        "success_transfer": {"type": "proportion", "trials": "n_eval"},
+                        "success_scratch": {"type": "proportion", "trials": "n_eval"},
+                        "transfer_gain": {"type": "real"},
+                        "n_eval": {"type": "count"},
+                    },
+                    "covariates": {"distance": "real", "class_match": "bool"},
+                    "entities": {"source": "morphology", "target": "morphology"},
+                }
+            ]
+        }
+    )
+
+    name: Name = Field(
+        description="the experiment's name; a changed spec needs a new one (e.g. a .v2 suffix)"
+    )
+    description: str = Field(default="", max_length=10_000, description="what it measures")
+    unit_keys: tuple[Name, ...] = Field(
+        min_length=1,
+        max_length=8,
+        description="the ordered key names that identify one independent unit, e.g. "
+        "[source, target]",
+    )
+    replicate_key: Name | None = Field(
+        default=None,
+        description="the name of the pseudo-replicate key (e.g. seed); rows of one unit that "
+        "differ only in it are averaged (pooled) into that unit",
+    )
+    measures: dict[Name, MeasureSpec] = Field(
+        min_length=1, description="measure name -> its type (and trials, for a proportion)"
+    )
+    covariates: dict[Name, CovariateType] = Field(
+        default_factory=dict,
+        description="covariate name -> real | bool | category: unit-level facts, identical "
+        "across the replicates of a unit",
+    )
+    entities: dict[Name, Name] = Field(
+        default_factory=dict,
+        description="unit key -> entity kind (e.g. source -> morphology), so claims can read "
+        "the named entities' attributes",
+    )
 
     @model_validator(mode="after")
     def _consistent(self) -> ExperimentSpec:
@@ -71,8 +119,8 @@ class ExperimentSpec(WireModel):
 class ExperimentInfo(WireModel):
     """An experiment as the service returns it."""
 
-    spec: ExperimentSpec
-    spec_hash: str
-    created_at: str
-    n_rows: int
-    n_units: int
+    spec: ExperimentSpec = Field(description="the spec as registered")
+    spec_hash: str = Field(description="sha256 of the spec's canonical JSON (object keys sorted)")
+    created_at: str = Field(description="when it was registered (ISO 8601, UTC)")
+    n_rows: int = Field(description="stored rows (one per unit and replicate)")
+    n_units: int = Field(description="distinct independent units among them")

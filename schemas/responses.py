@@ -82,3 +82,36 @@ class Health(WireModel):
     schema_revision: str | None = Field(description="the migration the database is at")
     schema_current: bool = Field(description="the database is at the migrations' head")
     gate_version: str = Field(description="the gate's version")
+
+
+class LocatedError(WireModel):
+    """One failing input, located by its path (FastAPI/pydantic's validation-error item)."""
+
+    # pydantic adds keys of its own (url, ctx, input); they are passed through as they are
+    model_config = ConfigDict(extra="allow")
+
+    loc: tuple[str | int, ...] = Field(
+        description='where the input failed, e.g. ["body", "rows", 0, "measures", "n_eval"] '
+        'or ["query", "limit"]'
+    )
+    msg: str = Field(description="what is wrong, in words")
+    type: str = Field(description="the error's kind, e.g. missing, extra_forbidden, value_error")
+
+
+class KeyConflict(WireModel):
+    """A 409 of ingestion: the keys whose stored rows hold other values."""
+
+    message: str = Field(description="what conflicted; nothing of the batch was stored")
+    keys: tuple[dict[str, Any], ...] = Field(
+        description="each conflicting key as {unit: {key: value}, replicate: ...}"
+    )
+
+
+class ErrorDetail(WireModel):
+    """Every error answer: ``{"detail": ...}``, a message, the located input errors, or the
+    conflicting keys of a batch."""
+
+    detail: str | tuple[LocatedError, ...] | KeyConflict = Field(
+        description="a one-line message; for invalid input, a list of located errors; for "
+        "a batch whose keys are stored with other values, those keys"
+    )
