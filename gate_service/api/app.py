@@ -1,16 +1,36 @@
-"""The FastAPI application: routers, the domain-error handler, the body limit."""
+"""The FastAPI application: routers, the domain-error handler, the body limit, the
+unknown-query check, and the offline /docs and /redoc."""
 
 from __future__ import annotations
 
-from fastapi import FastAPI, Request
+from fastapi import Depends, FastAPI, Request
 from fastapi.responses import JSONResponse
 
 from .. import __version__
 from ..db.engine import Database
 from ..errors import GateError
 from ..settings import Settings, get_settings
+from .docs import install_docs, install_openapi
 from .limits import BodyLimitMiddleware
+from .query import reject_unknown_query
 from .routes import claims, entities, experiments, health, results
+
+
+_DESCRIPTION = """Certifies or refutes claims about cross-embodiment robot learning.
+
+The flow: register an experiment (`POST /experiments`), upsert the entities its unit keys
+name (`PUT /entities/{kind}/{name}`), post result rows in batches
+(`POST /experiments/{name}/results`), then post a claim (`POST /claims`): the answer is
+its Verdict. Each request body below carries a worked example.
+
+**Auth.** While no token exists the service runs open (on loopback only). Once one exists,
+every route that names a role needs `Authorization: Bearer <token>` with that role or a
+higher one (read < producer < admin); `gate token create --role ROLE` prints one.
+`/healthz`, `/docs`, `/redoc` and `/openapi.json` never need a token.
+
+**Errors** are JSON `{"detail": ...}`: a message, or for invalid input a list of errors
+located by path. An unknown query parameter is a 422 too. Nothing is partially written.
+"""
 
 
 async def _gate_error(_request: Request, exc: Exception) -> JSONResponse:
@@ -26,8 +46,14 @@ def create_app(settings: Settings | None = None, database: Database | None = Non
     app = FastAPI(
         title="the gate",
         version=__version__,
-        description="Certifies or refutes claims about cross-embodiment robot learning.",
+        description=_DESCRIPTION,
+        # served by install_docs from packaged assets, not from a CDN
+        docs_url=None,
+        redoc_url=None,
+        dependencies=[Depends(reject_unknown_query)],
     )
+    install_docs(app)
+    install_openapi(app)
     app.state.database = database
     app.state.settings = settings
     app.add_exception_handler(GateError, _gate_error)

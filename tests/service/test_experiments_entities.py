@@ -86,7 +86,9 @@ def test_healthz(api: httpx.Client) -> None:
 
 def test_openapi_docs(api: httpx.Client) -> None:
     assert api.get("/docs").status_code == 200
-    paths = api.get("/openapi.json").json()["paths"]
+    document = api.get("/openapi.json").json()
+    paths = document["paths"]
     assert "/experiments/{name}/results" in paths and "/experiments/{name}/units" in paths
     body = paths["/experiments/{name}/results"]["post"]["requestBody"]
-    assert "rows" in body["content"]["application/json"]["schema"]["properties"]
+    ref = body["content"]["application/json"]["schema"]["$ref"].rsplit("/", 1)[-1]
+    assert "rows" in document["components"]["schemas"][ref]["properties"]

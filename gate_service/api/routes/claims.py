@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter, Response
+from typing import Annotated
+
+from fastapi import APIRouter, Body, Response
 from starlette.concurrency import run_in_threadpool
 
 from schemas import ClaimInfo, ClaimSpec, Dashboard, Registration, Verdict
 
 from ... import claim_service
 from ..deps import AdminRole, DatabaseDep, ReadRole
+from ..errors_doc import errors
+from ..examples import CLAIM_EXAMPLES
 
-router = APIRouter(tags=["claims"])
+router = APIRouter(tags=["claims"], responses=errors(401, 403, 404, 409, 413, 422))
 
 
 def _exact(body: Verdict | Registration, status_code: int = 200) -> Response:
@@ -29,7 +33,9 @@ def _exact(body: Verdict | Registration, status_code: int = 200) -> Response:
         }
     },
 )
-async def post_claim(spec: ClaimSpec, database: DatabaseDep) -> Response:
+async def post_claim(
+    spec: Annotated[ClaimSpec, Body(openapi_examples=CLAIM_EXAMPLES)], database: DatabaseDep
+) -> Response:
     """Register a claim (a new version if the spec changed) and evaluate it, returning the
     Verdict; with ``preregister: true`` only register it (201, before any data exist)."""
     outcome = await run_in_threadpool(claim_service.submit, database, spec)

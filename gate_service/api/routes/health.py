@@ -8,8 +8,9 @@ from schemas.responses import Health
 from ... import __version__
 from ...db.migrate import current_revision, head_revision
 from ..deps import SessionDep
+from ..errors_doc import errors
 
-router = APIRouter(tags=["health"])
+router = APIRouter(tags=["health"], responses=errors(422))
 
 
 @router.get("/healthz")

@@ -14,21 +14,32 @@ from schemas.responses import ResultsPage, StoredKey, StoredKeys, StoredResult
 
 from ...db import experiments, results
 from ..deps import ProducerRole, ReadRole, SessionDep
+from ..docs import raw_json_body
+from ..errors_doc import errors
 
-router = APIRouter(prefix="/experiments/{name}", tags=["results"])
-
-_BATCH_SCHEMA = ResultBatch.model_json_schema()
+router = APIRouter(
+    prefix="/experiments/{name}",
+    tags=["results"],
+    responses=errors(
+        401, 403, 404, 422, notes={404: "The experiment named in the path is not registered"}
+    ),
+)
 
 
 @router.post(
     "/results",
     dependencies=[ProducerRole],
-    openapi_extra={
-        "requestBody": {
-            "required": True,
-            "content": {"application/json": {"schema": _BATCH_SCHEMA}},
-        }
-    },
+    # the store parses the raw bytes itself; the body is still documented as a ResultBatch
+    openapi_extra=raw_json_body(ResultBatch),
+    responses=errors(
+        409,
+        413,
+        notes={
+            409: "A row's key is stored (or repeated in the batch) with other values, or its "
+            "covariates differ from the unit's stored ones; detail names the keys and "
+            "nothing of the batch was stored"
+        },
+    ),
 )
 async def post_results(name: str, request: Request, session: SessionDep) -> IngestResponse:
     """Ingest a batch (≤ 10,000 rows) in one transaction: all rows land or none.

@@ -1,0 +1,58 @@
+"""Unknown query parameters are errors: ``?limt=10`` is a 422 naming ``limt``, not a
+silently ignored typo that returns the default page.
+
+``reject_unknown_query`` is an app-wide dependency: for the route that matched, it
+compares the request's query parameters with those the route (and its dependencies)
+declare, so a route opts in by declaring its parameters, as FastAPI routes do anyway.
+"""
+
+from __future__ import annotations
+
+from fastapi import Request
+from fastapi.dependencies.models import Dependant
+from fastapi.exceptions import RequestValidationError
+from fastapi.routing import APIRoute
+from pydantic import BaseModel
+
+
+def declared_query(dependant: Dependant) -> frozenset[str]:
+    """The query parameter names (aliases) a route's dependency tree declares; a query
+    parameter model (``Annotated[Model, Query()]``) declares its fields."""
+    names: set[str] = set()
+    pending = [dependant]
+    while pending:
+        current = pending.pop()
+        pending.extend(current.dependencies)
+        for field in current.query_params:
+            model = field.field_info.annotation
+            if isinstance(model, type) and issubclass(model, BaseModel):
+                names.update(f.alias or n for n, f in model.model_fields.items())
+            else:
+                names.add(field.alias)
+    return frozenset(names)
+
+
+def reject_unknown_query(request: Request) -> None:
+    """422 when the request carries a query parameter its route does not declare."""
+    route = request.scope.get("route")
+    if not isinstance(route, APIRoute) or not request.query_params:
+        return
+    known = declared_query(route.dependant)
+    takes = ", ".join(sorted(known)) or "none"
+    unknown = dict.fromkeys(k for k in request.query_params if k not in known)
+    if unknown:
+        raise RequestValidationError(
+            [
+                {
+                    "type": "extra_forbidden",
+                    "loc": ("query", name),
+                    "msg": f"unknown query parameter {name!r}; this route takes: {takes}",
+                    "input": _value(request.query_params.getlist(name)),
+                }
+                for name in unknown
+            ]
+        )
+
+
+def _value(values: list[str]) -> str | list[str]:
+    return values[0] if len(values) == 1 else values
