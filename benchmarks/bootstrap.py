@@ -12,17 +12,13 @@ Run: python3 benchmarks/bootstrap.py
 
 from __future__ import annotations
 
-import sys
 import time
 from collections.abc import Callable
-from pathlib import Path
 
 import numpy as np
 from scipy import stats
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from gate_service.stats import (  # noqa: E402
+from gate_service.stats import (
     BootstrapOptions,
     ResamplingScheme,
     bootstrap_correlation_difference,

@@ -23,17 +23,13 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 import time
 from collections.abc import Callable
-from pathlib import Path
 
 import numpy as np
 from scipy.stats import binomtest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from gate_service.stats import (  # noqa: E402
+from gate_service.stats import (
     BootstrapOptions,
     bootstrap_correlation,
     bootstrap_mean,

@@ -2,7 +2,8 @@
 
     python benchmarks/claims_api.py [--n-boot 10000]
 
-Starts ``gate serve`` on a fresh SQLite file, runs the synthetic producer's
+Starts the service (the product's ``BackgroundServer``, a real uvicorn server in a
+thread) on a fresh SQLite file, runs the synthetic producer's
 ``planted`` plan (812 source x target pairs of 29 bodies, the diversity grids and
 the same-body seeds), then posts one claim of each kind and prints the wall time
 of each POST /claims (registration + evaluation + storage), beside the time of the
@@ -12,24 +13,60 @@ same evaluation called in-process (so the HTTP and storage overhead is visible).
 from __future__ import annotations
 
 import argparse
-import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import httpx
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from gate_service.claim_service import CLAIM
+from gate_service.claims import ClaimData, RawRow, evaluate_claim, needs_rows
+from gate_service.db.engine import Database
+from gate_service.db.migrate import upgrade
+from gate_service.server import BackgroundServer
+from gate_service.settings import Settings
+from producers.client import GateClient
+from producers.runner import run_producer
+from producers.synthetic import DIVERSITY, DIVERSITY_UNCONTROLLED, PAIRWISE, SAMEBODY
+from schemas import ExperimentSpec, UnitTable
 
-from gate_service.claim_service import CLAIM  # noqa: E402
-from gate_service.claims import ClaimData, RawRow, evaluate_claim, needs_rows  # noqa: E402
-from gate_service.db.engine import Database  # noqa: E402
-from gate_service.db.migrate import upgrade  # noqa: E402
-from producers.client import GateClient  # noqa: E402
-from producers.runner import run_producer  # noqa: E402
-from schemas import ExperimentSpec, UnitTable  # noqa: E402
-from tests.conftest import start_server  # noqa: E402
-from tests.service.test_claims_api import CLAIMS  # noqa: E402
+# One claim of each kind on the synthetic producer's experiments.
+CLAIMS: dict[str, dict[str, Any]] = {
+    "beats_baseline": {
+        "name": "distance-beats-target-prior", "kind": "beats_baseline", "experiment": PAIRWISE,
+        "outcome": "transfer_gain", "predictor": {"covariate": "distance", "sign": -1},
+        "baselines": ["target_prior", "scratch_only", "class_bit"], "metric": "spearman",
+        "bootstrap": {"scheme": "cluster", "keys": ["target"]}, "n_boot": 1000,
+    },
+    "association": {
+        "name": "pairwise-law-distance", "kind": "association", "experiment": PAIRWISE,
+        "outcome": "transfer_gain", "x": {"covariate": "distance"}, "metric": "spearman",
+        "direction": "negative", "bootstrap": {"scheme": "crossed", "keys": ["source", "target"]},
+        "n_boot": 1000,
+    },
+    "contrast": {
+        "name": "diversity-helps-at-fixed-budget", "kind": "contrast", "experiment": DIVERSITY,
+        "outcome": "success_fewshot", "factor": "k", "levels": [6, 1], "paired_by": ["heldout"],
+        "direction": "greater", "volume_control": {"budget": "total_episodes"}, "n_boot": 1000,
+    },
+    "contrast_measures": {
+        "name": "same-body-beats-cross-body", "kind": "contrast", "experiment": SAMEBODY,
+        "measures": ["gain_same", "gain_cross"], "direction": "greater", "n_boot": 1000,
+    },
+    "flatness": {
+        "name": "diversity-scaling-law", "kind": "flatness", "experiment": DIVERSITY_UNCONTROLLED,
+        "outcome": "success_fewshot", "x": "k", "curve_by": "heldout", "n_boot": 1000,
+    },
+    "overdispersion": {
+        "name": "sources-differ-beyond-noise", "kind": "overdispersion", "experiment": PAIRWISE,
+        "outcome": "success_transfer", "group_by": "target",
+    },
+    "variance_components": {
+        "name": "transfer-gain-variance", "kind": "variance_components", "experiment": PAIRWISE,
+        "outcome": "transfer_gain", "factors": ["target", "source"],
+    },
+}
 
 
 def in_process(url: str, claim: dict[str, object]) -> float:
@@ -55,9 +92,7 @@ def main() -> None:
         url = f"sqlite:///{Path(tmp) / 'gate.db'}"
         database = Database(url)
         upgrade(database.engine)
-        database.dispose()
-        server = start_server(url, Path(tmp) / "server.log")
-        try:
+        with BackgroundServer(Settings(database_url=url), database) as server:
             with GateClient(server.url) as client:
                 summary = run_producer("synthetic", "planted", client, workers=2, progress=False)
             print(summary.line())
@@ -74,8 +109,7 @@ def main() -> None:
                 local = in_process(server.url, body)
                 print(f"{kind:<22} {verdict['n_units']:>6} {verdict['verdict']:<13} "
                       f"{elapsed:>10.2f} s {local:>9.2f} s")
-        finally:
-            server.stop()
+        database.dispose()
 
 
 if __name__ == "__main__":

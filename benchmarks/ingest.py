@@ -4,9 +4,11 @@
 
 Both sides write into a fresh SQLite file migrated to the gate's schema, with the gate's
 pragmas (WAL, synchronous=FULL, foreign keys), one transaction per batch. The gate side
-goes through a real ``gate serve`` process: JSON over loopback HTTP, strict validation
-against the experiment, duplicate/conflict checks, provenance records. The raw side
-inserts already-serialised rows with ``executemany``. Printed: rows/s for each, and the ratio.
+goes through a real uvicorn server (the product's ``BackgroundServer``, in a thread of
+this process; the request bodies are serialised before the clock starts): JSON over
+loopback HTTP, strict validation against the experiment, duplicate/conflict checks,
+provenance records. The raw side inserts already-serialised rows with ``executemany``.
+Printed: rows/s for each, and the ratio.
 """
 
 from __future__ import annotations
@@ -14,21 +16,50 @@ from __future__ import annotations
 import argparse
 import json
 import sqlite3
-import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import httpx
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from gate_service.db.engine import Database
+from gate_service.db.migrate import upgrade
+from gate_service.ingest import validate_batch
+from gate_service.server import BackgroundServer
+from gate_service.settings import Settings
+from schemas import ExperimentSpec, ResultBatch
 
-from gate_service.db.engine import Database  # noqa: E402
-from gate_service.db.migrate import upgrade  # noqa: E402
-from gate_service.ingest import validate_batch  # noqa: E402
-from schemas import ExperimentSpec, ResultBatch  # noqa: E402
-from tests.conftest import start_server  # noqa: E402
-from tests.utils.factories import PAIRWISE, row  # noqa: E402
+PAIRWISE: dict[str, Any] = {
+    "name": "embodiment.pairwise.v1",
+    "description": "frozen-core BC transfer over ordered cross-morphology pairs",
+    "unit_keys": ["source", "target"],
+    "replicate_key": "seed",
+    "measures": {
+        "success_transfer": {"type": "proportion", "trials": "n_eval"},
+        "success_scratch": {"type": "proportion", "trials": "n_eval"},
+        "transfer_gain": {"type": "real"},
+        "n_eval": {"type": "count"},
+    },
+    "covariates": {"distance": "real", "class_match": "bool"},
+    "entities": {"source": "morphology", "target": "morphology"},
+}
+
+
+def row(source: str, target: str, seed: int, *, distance: float) -> dict[str, Any]:
+    """One row of ``PAIRWISE`` (the shape of DESIGN §10's example batch)."""
+    return {
+        "unit": {"source": source, "target": target},
+        "replicate": seed,
+        "measures": {
+            "success_transfer": 0.42,
+            "success_scratch": 0.38,
+            "transfer_gain": 0.42 - 0.38,
+            "n_eval": 50,
+        },
+        "covariates": {"distance": distance, "class_match": True},
+        "producer": {"name": "embodiment", "version": "0.1.0", "run_id": "r1"},
+    }
 
 
 def make_batches(n_rows: int, batch: int) -> list[list[dict[str, object]]]:
@@ -40,10 +71,11 @@ def through_api(directory: Path, batches: list[list[dict[str, object]]]) -> floa
     url = f"sqlite:///{directory / 'api.db'}"
     database = Database(url)
     upgrade(database.engine)
-    database.dispose()
-    server = start_server(url, directory / "server.log")
     try:
-        with httpx.Client(base_url=server.url, timeout=120) as client:
+        with (
+            BackgroundServer(Settings(database_url=url), database) as server,
+            httpx.Client(base_url=server.url, timeout=120) as client,
+        ):
             client.post("/experiments", json=PAIRWISE).raise_for_status()
             bodies = [json.dumps({"rows": b}).encode() for b in batches]
             started = time.perf_counter()
@@ -56,7 +88,7 @@ def through_api(directory: Path, batches: list[list[dict[str, object]]]) -> floa
                 answer.raise_for_status()
             return time.perf_counter() - started
     finally:
-        server.stop()
+        database.dispose()
 
 
 def raw_sqlite(directory: Path, batches: list[list[dict[str, object]]]) -> float:

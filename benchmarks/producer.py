@@ -16,18 +16,14 @@ Run: MENAGERIE_ROOT=../shared/menagerie python3 benchmarks/producer.py
 
 from __future__ import annotations
 
-import sys
 import time
-from pathlib import Path
 
 import mujoco
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from producers.embodiment import backend_mujoco  # noqa: E402
-from producers.embodiment.expert import plan  # noqa: E402
-from producers.embodiment.task import make_task, sample_goals  # noqa: E402
+from producers.embodiment import backend_mujoco
+from producers.embodiment.expert import plan
+from producers.embodiment.task import make_task, sample_goals
 
 BODIES = ("ur5e", "go2", "unitree_h1")  # an arm, a quadruped, a humanoid
 N_EPISODES, MJX_BATCH, REPEATS, SEED = 50, 4096, 3, 0
