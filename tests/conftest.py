@@ -67,6 +67,23 @@ def sqlite_url(tmp_path: Path) -> str:
     return f"sqlite:///{tmp_path / 'gate.db'}"
 
 
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """A PostgreSQL copy of a test behind a real server process is ``slow``.
+
+    Each costs a ``gate serve`` start (2-4 s on 2 cores) on top of a fresh database; the
+    SQLite copy of the same test and the in-process PostgreSQL tests stay in the everyday
+    loop (``-m "not slow"``), and CI runs everything.
+    """
+    for item in items:
+        callspec = getattr(item, "callspec", None)
+        if (
+            callspec is not None
+            and callspec.params.get("db_url") == "postgres"
+            and "live_server" in getattr(item, "fixturenames", ())
+        ):
+            item.add_marker(pytest.mark.slow)
+
+
 @pytest.fixture(params=["sqlite", "postgres"])
 def db_url(request: pytest.FixtureRequest) -> str:
     """Every test that takes this runs on a SQLite file and on PostgreSQL."""

@@ -73,6 +73,7 @@ def post(server: LiveServer, claim: dict[str, Any]) -> httpx.Response:
     return httpx.post(f"{server.url}/claims", json=claim, timeout=300)
 
 
+@pytest.mark.slow  # a server and a producer run per kind: ~50 s for the 14
 @pytest.mark.parametrize("kind", sorted(CLAIMS))
 def test_every_kind_returns_a_verdict(populated: LiveServer, kind: str) -> None:
     answer = post(populated, CLAIMS[kind])
