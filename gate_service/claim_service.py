@@ -104,6 +104,8 @@ def make_verdict(
         claim=spec.name,
         claim_version=version,
         kind=spec.kind,
+        experiment=spec.experiment,
+        hypothesis=spec.hypothesis,
         **dict(evaluation),
         expect=spec.expect,
         spec_hash=spec_hash,

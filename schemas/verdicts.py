@@ -126,6 +126,16 @@ class VerdictIdentity(WireModel):
     claim: str = Field(description="the claim's name")
     claim_version: int = Field(description="the version of the claim's spec, from 1")
     kind: str = Field(description="the claim's kind, e.g. beats_baseline")
+    experiment: str | None = Field(
+        default=None,
+        description="the experiment the claim is evaluated on; null only in a verdict stored "
+        "before this field existed and served as stored",
+    )
+    hypothesis: str | None = Field(
+        default=None,
+        description="the claim in words, as its spec states it (empty when the spec has none); "
+        "null only in a verdict stored before this field existed and served as stored",
+    )
 
 
 class VerdictProvenance(WireModel):
@@ -159,6 +169,8 @@ class Verdict(VerdictProvenance, Evaluation, VerdictIdentity):
                     "claim": "same-body-beats-cross-body",
                     "claim_version": 1,
                     "kind": "contrast",
+                    "experiment": "embodiment.samebody.v1",
+                    "hypothesis": "same-body transfer beats cross-body transfer",
                     "verdict": "pass",
                     "reason": "mean paired difference +0.067, 95% CI [+0.041, +0.093] "
                     "excludes 0",

@@ -6,7 +6,7 @@ from __future__ import annotations
 from fastapi import Depends, FastAPI, Request
 from fastapi.responses import JSONResponse
 
-from .. import __version__
+from .. import __version__, web
 from ..db.engine import Database
 from ..errors import GateError
 from ..settings import Settings, get_settings
@@ -58,6 +58,8 @@ def create_app(settings: Settings | None = None, database: Database | None = Non
     app.state.settings = settings
     app.add_exception_handler(GateError, _gate_error)
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
+    # the pages first: at /claims/{name} and /experiments/{name} they take requests for HTML
+    app.include_router(web.router)
     for module in (health, experiments, entities, results, claims):
         app.include_router(module.router)
     return app

@@ -1,4 +1,10 @@
-"""Dependencies shared by the routers: a session per request and role checks."""
+"""Dependencies shared by the routers: a session per request and role checks.
+
+Auth reads the bearer token of the ``Authorization`` header. A browser on the dashboard
+sends the token as the ``gate_token`` cookie instead (set by ``POST /login``: HttpOnly,
+SameSite=Strict), and that cookie counts for GET and HEAD requests only: a request that
+changes something always needs the header, so a page can never be made to post.
+"""
 
 from __future__ import annotations
 
@@ -29,37 +35,58 @@ SessionDep = Annotated[Session, Depends(get_session)]
 DatabaseDep = Annotated[Database, Depends(get_database)]
 
 
-def require(role: tokens.Role) -> Any:
-    """A dependency that admits a request when its bearer token has at least ``role``.
+#: The cookie that carries a dashboard visitor's token (never the URL).
+TOKEN_COOKIE = "gate_token"
+#: The methods for which the cookie counts: those that change nothing.
+COOKIE_METHODS = frozenset({"GET", "HEAD"})
+
+
+def request_token(request: Request, authorization: str | None) -> str | None:
+    """The token a request presents: the bearer header, else (GET/HEAD only) the cookie."""
+    if authorization is not None:
+        if not authorization.lower().startswith("bearer "):
+            return None
+        return authorization[7:].strip()
+    if request.method in COOKIE_METHODS:
+        return request.cookies.get(TOKEN_COOKIE) or None
+    return None
+
+
+def authorise(session: Session, token: str | None, role: tokens.Role) -> None:
+    """Admit a request presenting ``token`` to a route needing ``role``, or raise 401/403.
 
     While no token exists the service is in open mode, and the CLI has bound it to
     loopback only; once any token exists, every route that declares a role needs one.
     """
+    if not tokens.any_configured(session):
+        return
+    if token is None:
+        raise HTTPException(
+            401,
+            f"this route needs a bearer token with role {role!r} or higher",
+            headers={"WWW-Authenticate": "Bearer"},
+        )
+    found = tokens.role_of(session, token)
+    if found is None:
+        raise HTTPException(
+            401, "unknown or revoked token", headers={"WWW-Authenticate": "Bearer"}
+        )
+    if tokens.ROLE_RANK[found] < tokens.ROLE_RANK[role]:
+        raise HTTPException(403, f"this route needs role {role!r}; the token has {found!r}")
+
+
+def require(role: tokens.Role) -> Any:
+    """A dependency that admits a request when its token has at least ``role``
+    (see `authorise`; the token is read by `request_token`)."""
 
     def check(
+        request: Request,
         database: Annotated[Database, Depends(get_database)],
         authorization: Annotated[str | None, Header()] = None,
     ) -> None:
         # A session of its own, so the route's session starts with no read transaction open.
         with database.session() as session:
-            _check(session, authorization)
-
-    def _check(session: Session, authorization: str | None) -> None:
-        if not tokens.any_configured(session):
-            return
-        if authorization is None or not authorization.lower().startswith("bearer "):
-            raise HTTPException(
-                401,
-                f"this route needs a bearer token with role {role!r} or higher",
-                headers={"WWW-Authenticate": "Bearer"},
-            )
-        found = tokens.role_of(session, authorization[7:].strip())
-        if found is None:
-            raise HTTPException(
-                401, "unknown or revoked token", headers={"WWW-Authenticate": "Bearer"}
-            )
-        if tokens.ROLE_RANK[found] < tokens.ROLE_RANK[role]:
-            raise HTTPException(403, f"this route needs role {role!r}; the token has {found!r}")
+            authorise(session, request_token(request, authorization), role)
 
     return Depends(check)
 

@@ -16,7 +16,9 @@ binding one for the interval's width); None for iid.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass
 
 import numpy as np
@@ -116,8 +118,32 @@ def resampling(
     return Resampling(make_scheme(kind, codes), n_clusters, report)
 
 
+#: Where `checked` notes each bootstrap while `recording_bootstraps` is active.
+_RECORDED: ContextVar[list[tuple[str, BootstrapResult]] | None] = ContextVar(
+    "recorded_bootstraps", default=None
+)
+
+
+@contextmanager
+def recording_bootstraps() -> Iterator[list[tuple[str, BootstrapResult]]]:
+    """Collect ``(what, result)`` of every bootstrap `checked` sees in this context.
+
+    A verdict does not store its draws; the dashboard re-runs the (deterministic)
+    evaluation inside this context to draw the bootstrap distribution.
+    """
+    recorded: list[tuple[str, BootstrapResult]] = []
+    token = _RECORDED.set(recorded)
+    try:
+        yield recorded
+    finally:
+        _RECORDED.reset(token)
+
+
 def checked(result: BootstrapResult, what: str) -> BootstrapResult:
     """Refuse an interval built on mostly undefined draws, or an undefined BCa interval."""
+    recorded = _RECORDED.get()
+    if recorded is not None:
+        recorded.append((what, result))
     if result.n_degenerate > MAX_DEGENERATE_FRACTION * result.n_boot:
         raise Inconclusive(
             f"{what} is undefined in {result.n_degenerate} of {result.n_boot} bootstrap draws "

@@ -4,7 +4,9 @@ Starts the service on a temporary SQLite file and, over the real HTTP API, eithe
 runs the embodiment producer's ``smoke`` plan (real MuJoCo simulation, behaviour
 cloning, transfer) or, with ``--data DIR``, loads the committed full results; then
 posts the paper's headline claims (``claims/paper.yaml`` beside this module, shipped
-in the wheel; ``--claims FILE`` for others) and prints the verdicts.
+in the wheel; ``--claims FILE`` for others) and prints the verdicts and the
+dashboard's URL. With ``--serve`` the service then keeps running on the same SQLite
+file, on ``--port`` (8000; an ephemeral port when that is busy), until Ctrl-C.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -67,7 +70,50 @@ def _claims(
     return verdicts
 
 
-def run_demo(data: str | None = None, claims_file: Path = CLAIMS_FILE) -> int:
+def _serve(settings: Settings, port: int) -> None:
+    """``gate serve`` on the demo's database until Ctrl-C (loopback: open mode)."""
+    import uvicorn
+
+    from ..api.app import create_app
+    from ..server import listening_socket, prepare_database, socket_url
+
+    try:
+        sock = listening_socket("127.0.0.1", port)
+    except OSError as exc:
+        print(
+            f"gate demo: port {port} is busy ({exc.strerror or exc}); serving on a free port "
+            "instead",
+            flush=True,
+        )
+        sock = listening_socket("127.0.0.1", 0)
+    database = prepare_database(settings, migrate=True)
+    url = socket_url(sock)
+    print(f"gate demo: dashboard at {url}/ (serving until Ctrl-C)", flush=True)
+    # the line `gate serve` prints, for whoever waits on it
+    print(f"gate: listening on {url}", file=sys.stderr, flush=True)
+    config = uvicorn.Config(
+        create_app(settings, database),
+        host="127.0.0.1",
+        port=sock.getsockname()[1],
+        log_level="warning",
+    )
+    try:
+        uvicorn.Server(config).run(sockets=[sock])
+    except KeyboardInterrupt:
+        pass  # uvicorn shut down gracefully, then re-raised the Ctrl-C: the way to stop
+    finally:
+        sock.close()
+        database.dispose()
+    print("gate demo: stopped", flush=True)
+
+
+def run_demo(
+    data: str | None = None,
+    claims_file: Path = CLAIMS_FILE,
+    *,
+    serve: bool = False,
+    port: int = 8000,
+) -> int:
     from ..server import BackgroundServer, prepare_database
 
     started = time.monotonic()
@@ -80,6 +126,7 @@ def run_demo(data: str | None = None, claims_file: Path = CLAIMS_FILE) -> int:
         database = prepare_database(settings, migrate=True)
         with BackgroundServer(settings, database) as server, GateClient(server.url) as client:
             print(f"gate demo: service on {server.url} (SQLite {tmp}/gate.db)")
+            print(f"gate demo: dashboard at {server.url}/ while the demo runs", flush=True)
             if data is None:
                 _produce(client)
             else:
@@ -94,16 +141,20 @@ def run_demo(data: str | None = None, claims_file: Path = CLAIMS_FILE) -> int:
             # the expectations are those of the full data; the smoke plan only shows the path
             verdicts = _claims(client, claims, check_expect=data is not None)
         database.dispose()
-    summary: dict[str, int] = {}
-    for verdict in verdicts:
-        summary[verdict["verdict"]] = summary.get(verdict["verdict"], 0) + 1
-    print(f"gate demo: {summary} in {time.monotonic() - started:.0f} s")
+        summary: dict[str, int] = {}
+        for verdict in verdicts:
+            summary[verdict["verdict"]] = summary.get(verdict["verdict"], 0) + 1
+        print(f"gate demo: {summary} in {time.monotonic() - started:.0f} s", flush=True)
+        if serve:
+            _serve(settings, port)
+        else:
+            print("gate demo: the service stops now; `gate demo --serve` keeps the dashboard open")
     return 0
 
 
 def demo(args: argparse.Namespace) -> int:
     claims = Path(args.claims) if args.claims else CLAIMS_FILE
-    return run_demo(data=args.data, claims_file=claims)
+    return run_demo(data=args.data, claims_file=claims, serve=args.serve, port=args.port)
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -114,5 +165,16 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         default=None,
         metavar="FILE",
         help="a claim file (default: the paper's claims, shipped with the package)",
+    )
+    p.add_argument(
+        "--serve",
+        action="store_true",
+        help="then keep the service and its dashboard running until Ctrl-C",
+    )
+    p.add_argument(
+        "--port",
+        type=int,
+        default=8000,
+        help="the port of --serve (default 8000; a free one when it is busy; 0 picks one)",
     )
     p.set_defaults(handler=demo)

@@ -187,3 +187,18 @@ def add_verdict(
     session.add(row)
     session.flush()
     return _verdict(row)
+
+
+def verdict_history(session: Session, name: str) -> list[tuple[StoredClaim, StoredVerdict]]:
+    """Every stored evaluation of every version of the claim `name`, newest first.
+
+    Each verdict comes with the claim version it evaluated; empty when the claim has
+    no verdict (or does not exist: the caller tells the two apart).
+    """
+    rows = session.execute(
+        select(ClaimRow, VerdictRow)
+        .join(VerdictRow, VerdictRow.claim_id == ClaimRow.id)
+        .where(ClaimRow.name == name)
+        .order_by(VerdictRow.id.desc())
+    ).all()
+    return [(_claim(claim), _verdict(verdict)) for claim, verdict in rows]

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Body, Response
+from fastapi import APIRouter, Body, Query, Response
 from starlette.concurrency import run_in_threadpool
 
 from schemas import ClaimInfo, ClaimSpec, Dashboard, Registration, Verdict
+from schemas.verdicts import VerdictName
 
-from ... import claim_service
+from ... import claim_history, claim_service
 from ..deps import AdminRole, DatabaseDep, ReadRole
 from ..errors_doc import errors
 from ..examples import CLAIM_EXAMPLES
@@ -62,7 +63,24 @@ async def evaluate(name: str, database: DatabaseDep) -> Response:
     return _exact(await run_in_threadpool(claim_service.evaluate, database, name))
 
 
+@router.get("/claims/{name}/verdicts", dependencies=[ReadRole])
+def verdict_history(name: str, database: DatabaseDep) -> list[Verdict]:
+    """Every stored evaluation of every version of the claim, newest first, each with its
+    claim version, data hash and whether it is stale now."""
+    return claim_history.history(database, name)
+
+
 @router.get("/verdicts", dependencies=[ReadRole])
-def dashboard(database: DatabaseDep) -> Dashboard:
-    """The dashboard JSON: the latest verdict of every claim and a summary."""
-    return claim_service.dashboard(database)
+def dashboard(
+    database: DatabaseDep,
+    experiment: Annotated[
+        str | None, Query(description="only the claims on this experiment")
+    ] = None,
+    verdict: Annotated[VerdictName | None, Query(description="only this verdict")] = None,
+    stale: Annotated[
+        bool | None, Query(description="only stale (true) or only current (false) verdicts")
+    ] = None,
+) -> Dashboard:
+    """The dashboard JSON: the latest verdict of every claim that matches the filters, and
+    a summary that counts those (an unknown query parameter is 422)."""
+    return claim_history.dashboard(database, experiment=experiment, verdict=verdict, stale=stale)

@@ -1,0 +1,80 @@
+"""A verdict's bootstrap distribution, recomputed: the stored verdict keeps no draws.
+
+The evaluation is deterministic (same spec and data, same draws), so the draws
+behind a verdict are recovered by evaluating its spec again on the current data
+while `recording_bootstraps` notes every bootstrap the evaluator runs; the first
+whose estimate is the verdict's (and whose interval is, where the verdict reports
+the bootstrap's own percentile or BCa interval) is its distribution. That is only
+possible while the data are those the verdict used: a stale verdict, or one whose
+data hash differs from the current table's, gets a reason instead of draws.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from schemas import ClaimSpec, Verdict
+
+from .. import claim_service
+from ..claims import ClaimRefused, evaluate_claim
+from ..claims.resampling import recording_bootstraps
+from ..db.engine import Database
+from ..errors import GateError
+
+
+@dataclass(frozen=True, eq=False)
+class Draws:
+    """The bootstrap behind a verdict.
+
+    Attributes:
+        what: the evaluator's name of the statistic, e.g. "the mean difference".
+        distribution: (B,) the statistic per draw, NaN for degenerate draws.
+    """
+
+    what: str
+    distribution: np.ndarray
+
+
+def _close(a: float | None, b: float | None) -> bool:
+    if a is None or b is None:
+        return a is b
+    return math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12)
+
+
+def recompute(database: Database, spec: ClaimSpec, verdict: Verdict) -> Draws | str:
+    """The draws of `verdict` (of the claim version `spec`), or why there are none."""
+    if verdict.ci is None:
+        return "this verdict has no bootstrap interval"
+    if verdict.stale:
+        return (
+            "the data changed since this verdict: re-evaluate the claim to see the "
+            "distribution of the current data"
+        )
+    try:
+        # the same read the service evaluates on (units, rows where needed, entities)
+        snapshot = claim_service._snapshot(database, spec)
+    except GateError as exc:
+        return f"the claim's data cannot be read: {exc.detail}"
+    if snapshot.data_hash != verdict.data_hash:
+        return "the unit table differs from the one this verdict used"
+    with recording_bootstraps() as recorded:
+        try:
+            evaluate_claim(spec, snapshot.data)
+        except ClaimRefused as exc:
+            return f"the claim cannot be evaluated on the current data: {exc}"
+    # the verdict's bootstrap: the one of its estimate (and, for a percentile or BCa
+    # interval, of its interval); a cluster t or t interval is not a percentile of the
+    # draws, and a crossed check bootstraps the same estimate after the claim's own scheme
+    same = [(w, r) for w, r in recorded if _close(r.estimate, verdict.estimate)]
+    exact = [
+        (w, r) for w, r in same if _close(r.ci[0], verdict.ci[0]) and _close(r.ci[1], verdict.ci[1])
+    ]
+    for what, result in exact or same:
+        return Draws(what, np.asarray(result.distribution))
+    return (
+        "evaluating the claim again did not reproduce this verdict's interval "
+        f"(computed by gate {verdict.gate_version})"
+    )

@@ -1,0 +1,304 @@
+"""Server-side SVG plots of the dashboard (matplotlib, Agg, deterministic).
+
+Deterministic means the same input gives the same bytes: ``svg.hashsalt`` is fixed
+(matplotlib otherwise salts its element ids at random) and the metadata carry no
+date. Figures are built with the object API (`matplotlib.figure.Figure`, no
+pyplot state) under one lock, because `rc_context` changes process-wide settings.
+
+Elements the tests and the page look for carry ids: every plotted interval of the
+forest plot is ``<g id="interval-<claim>">``; the histogram's interval is
+``<g id="bootstrap-interval">`` and its bars ``<g id="bootstrap-histogram">``.
+
+Colours are Okabe–Ito (colour-blind safe), and each verdict also has its own marker
+shape, so colour is never the only cue.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import threading
+from collections import OrderedDict
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any, Generic, TypeVar
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+#: Okabe & Ito (2008), "Color Universal Design": the verdict colours.
+VERDICT_COLOURS = {
+    "pass": "#009E73",  # bluish green
+    "fail": "#D55E00",  # vermillion
+    "inconclusive": "#E69F00",  # orange
+    "descriptive": "#0072B2",  # blue
+}
+VERDICT_MARKERS = {"pass": "o", "fail": "s", "inconclusive": "D", "descriptive": "^"}
+PASS_SHADE = "#009E73"
+INK = "#222222"
+MUTED = "#6b6b6b"
+
+_STYLE: Any = {
+    "svg.hashsalt": "gate-dashboard",
+    "svg.fonttype": "none",  # real <text>: selectable, small, rendered by the page's font
+    "font.family": "sans-serif",
+    "font.sans-serif": ["DejaVu Sans", "Liberation Sans", "Arial", "sans-serif"],
+    "font.size": 10,
+    "axes.edgecolor": "#888888",
+    "axes.linewidth": 0.8,
+    "axes.labelcolor": INK,
+    "xtick.color": INK,
+    "ytick.color": INK,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+}
+_LOCK = threading.Lock()
+
+Region = tuple[float, float]
+T = TypeVar("T")
+
+
+@dataclass(frozen=True)
+class ForestRow:
+    """One claim of the forest plot.
+
+    Attributes:
+        name: the claim (also the id of its interval: ``interval-<name>``).
+        estimate: the decided quantity; ci: its interval (both required to plot).
+        verdict: pass | fail | inconclusive | descriptive.
+        pass_region: the x ranges the whole interval must lie in for a pass
+            (``-inf``/``inf`` for open ends); empty where the kind has none.
+        stale: drawn hollow, and named so in the label.
+    """
+
+    name: str
+    estimate: float
+    ci: tuple[float, float]
+    verdict: str
+    pass_region: tuple[Region, ...] = ()
+    stale: bool = False
+
+
+def _number(value: float) -> str:
+    return f"{value:+.3f}".replace("-", "\u2212")
+
+
+def _svg(figure: Figure) -> str:
+    buffer = io.StringIO()
+    figure.savefig(buffer, format="svg", metadata={"Date": None}, bbox_inches="tight")
+    text = buffer.getvalue()
+    # inline in HTML: drop the XML declaration and DOCTYPE before <svg
+    return text[text.index("<svg") :]
+
+
+def _render(draw: Callable[[], Figure]) -> str:
+    with _LOCK, matplotlib.rc_context(_STYLE):
+        return _svg(draw())
+
+
+def _limits(values: Sequence[float], *, include: Sequence[float] = (0.0,)) -> tuple[float, float]:
+    low = min([*values, *include])
+    high = max([*values, *include])
+    span = high - low or 1.0
+    return low - 0.08 * span, high + 0.08 * span
+
+
+def _shade(axes: object, regions: Sequence[Region], y0: float, y1: float, xlim: Region) -> None:
+    for low, high in regions:
+        left, right = max(low, xlim[0]), min(high, xlim[1])
+        if right > left:
+            axes.fill_between(  # type: ignore[attr-defined]
+                [left, right], y0, y1, color=PASS_SHADE, alpha=0.10, linewidth=0, zorder=0
+            )
+
+
+def forest_svg(rows: Sequence[ForestRow], *, width: float = 8.0) -> str:
+    """A forest plot: one row per claim, its estimate and interval, top to bottom.
+
+    Each row's pass region is shaded in its band; the zero line is dashed.
+    """
+    if not rows:
+        raise ValueError("rows must hold at least one claim with an interval")
+
+    def draw() -> Figure:
+        n = len(rows)
+        figure = Figure(figsize=(width, 0.9 + 0.42 * n))
+        axes = figure.add_subplot()
+        values = [v for row in rows for v in (*row.ci, row.estimate)]
+        xlim = _limits(values)
+        for index, row in enumerate(rows):
+            y = n - 1 - index
+            _shade(axes, row.pass_region, y - 0.45, y + 0.45, xlim)
+            colour = VERDICT_COLOURS.get(row.verdict, INK)
+            (line,) = axes.plot(
+                row.ci, [y, y], color=colour, linewidth=2.4, solid_capstyle="butt", zorder=3
+            )
+            line.set_gid(f"interval-{row.name}")
+            caps = axes.plot(
+                row.ci,
+                [y, y],
+                linestyle="none",
+                marker="|",
+                markersize=9,
+                markeredgewidth=1.6,
+                color=colour,
+                zorder=3,
+            )
+            caps[0].set_gid(f"caps-{row.name}")
+            points = axes.plot(
+                [row.estimate],
+                [y],
+                linestyle="none",
+                marker=VERDICT_MARKERS.get(row.verdict, "o"),
+                markersize=7,
+                markerfacecolor="white" if row.stale else colour,
+                markeredgecolor=colour,
+                markeredgewidth=1.4,
+                zorder=4,
+            )
+            points[0].set_gid(f"estimate-{row.name}")
+            axes.annotate(
+                f"{_number(row.estimate)}  [{_number(row.ci[0])}, {_number(row.ci[1])}]",
+                xy=(1.02, y),
+                xycoords=("axes fraction", "data"),
+                va="center",
+                ha="left",
+                fontsize=9,
+                color=INK,
+            )
+        axes.axvline(0.0, color=INK, linewidth=0.9, linestyle=(0, (4, 3)), zorder=1)
+        axes.set_xlim(*xlim)
+        axes.set_ylim(-0.6, n - 0.4)
+        axes.set_yticks(
+            range(n), [f"{r.name}{' (stale)' if r.stale else ''}" for r in reversed(rows)]
+        )
+        axes.tick_params(axis="y", length=0, labelsize=10)
+        axes.spines["left"].set_visible(False)
+        axes.grid(axis="x", color="#e4e4e4", linewidth=0.6, zorder=0)
+        axes.set_axisbelow(True)
+        axes.set_xlabel("estimate and its two-sided bootstrap interval")
+        handles = [
+            axes.plot(
+                [],
+                [],
+                linestyle="-",
+                marker=VERDICT_MARKERS[v],
+                color=VERDICT_COLOURS[v],
+                label=v,
+            )[0]
+            for v in ("pass", "fail", "inconclusive")
+            if any(r.verdict == v for r in rows)
+        ]
+        if handles:
+            axes.legend(
+                handles=handles,
+                loc="lower center",
+                bbox_to_anchor=(0.5, 1.0),
+                ncol=len(handles),
+                frameon=False,
+                fontsize=9,
+            )
+        return figure
+
+    return _render(draw)
+
+
+def histogram_svg(
+    distribution: np.ndarray,
+    *,
+    estimate: float,
+    ci: tuple[float, float],
+    verdict: str,
+    pass_region: Sequence[Region] = (),
+    label: str = "bootstrap draws",
+    width: float = 9.0,
+) -> str:
+    """The bootstrap distribution (B,) as a histogram, the interval as a band and ticks,
+    the estimate as a solid line and 0 dashed; NaN draws are left out."""
+    draws = np.asarray(distribution, dtype=np.float64)
+    draws = draws[np.isfinite(draws)]
+    if draws.shape[0] == 0:
+        raise ValueError("distribution must hold at least one finite draw")
+
+    def draw() -> Figure:
+        figure = Figure(figsize=(width, 2.9))
+        axes = figure.add_subplot()
+        colour = VERDICT_COLOURS.get(verdict, INK)
+        xlim = _limits([float(draws.min()), float(draws.max()), *ci, estimate])
+        bins = int(min(60, max(10, math.sqrt(draws.shape[0]))))
+        counts, edges = np.histogram(draws, bins=bins, range=xlim)
+        top = float(counts.max()) * 1.18 or 1.0
+        _shade(axes, pass_region, 0.0, top, xlim)
+        bars = axes.bar(
+            edges[:-1],
+            counts,
+            width=np.diff(edges),
+            align="edge",
+            color="#9a9a9a",
+            edgecolor="white",
+            linewidth=0.4,
+            zorder=2,
+        )
+        for bar in bars:
+            bar.set_gid("bootstrap-histogram")
+        band = axes.axvspan(*ci, color=colour, alpha=0.16, linewidth=0, zorder=0)
+        band.set_gid("bootstrap-interval")
+        for end in ci:
+            axes.axvline(end, color=colour, linewidth=1.6, zorder=3)
+        axes.axvline(estimate, color=INK, linewidth=1.6, zorder=4)
+        axes.axvline(0.0, color=INK, linewidth=0.9, linestyle=(0, (4, 3)), zorder=3)
+        axes.set_xlim(*xlim)
+        axes.set_ylim(0.0, top)
+        axes.set_ylabel("draws")
+        axes.set_xlabel(label)
+        axes.spines["left"].set_visible(False)
+        axes.tick_params(axis="y", length=0, labelleft=False)
+        return figure
+
+    return _render(draw)
+
+
+def note_svg(text: str, *, width: float = 7.0) -> str:
+    """A plot-sized SVG that says why there is no plot."""
+
+    def draw() -> Figure:
+        figure = Figure(figsize=(width, 0.8))
+        figure.text(0.5, 0.5, text, ha="center", va="center", color=MUTED, wrap=True)
+        return figure
+
+    return _render(draw)
+
+
+class LruCache(Generic[T]):
+    """An in-process LRU by key (the plots: keyed by verdict hash, see `web.views`)."""
+
+    def __init__(self, size: int = 256) -> None:
+        self._size = size
+        self._items: OrderedDict[str, T] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def get(self, key: str, make: Callable[[], T]) -> T:
+        """The value of `key`, made by `make()` on a miss (outside the lock: one slow
+        plot does not block the others; two misses of one key both make it)."""
+        with self._lock:
+            if key in self._items:
+                self._items.move_to_end(key)
+                return self._items[key]
+        value = make()
+        with self._lock:
+            self._items[key] = value
+            self._items.move_to_end(key)
+            while len(self._items) > self._size:
+                self._items.popitem(last=False)
+        return value
+
+    def clear(self) -> None:
+        with self._lock:
+            self._items.clear()
+
+    def __len__(self) -> int:
+        return len(self._items)

@@ -1,0 +1,152 @@
+"""``GET /claims/{name}/verdicts`` (history) and the filters of ``GET /verdicts``, on
+SQLite and PostgreSQL; staleness as the pages show it."""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import httpx
+from fastapi.testclient import TestClient
+from sqlalchemy import select
+
+from gate_service.db import claims as claim_store
+from gate_service.db.claims import StoredClaim, StoredVerdict
+from gate_service.db.engine import Database
+from gate_service.db.models import VerdictRow
+from producers.synthetic import DIVERSITY, PAIRWISE, SAMEBODY
+from tests.web.data import CLAIMS, claim, load_synthetic
+
+HTML = {"accept": "text/html"}
+FAST = ("pairwise-law-distance", "closer-transfers-worse", "same-body-beats-cross-body")
+
+
+def _post(client: httpx.Client, spec: dict[str, Any]) -> dict[str, Any]:
+    answer = client.post("/claims", json=spec)
+    assert answer.status_code == 200, answer.text
+    body: dict[str, Any] = answer.json()
+    return body
+
+
+def _one_more_samebody_seed(client: httpx.Client) -> None:
+    row = client.get(f"/experiments/{SAMEBODY}/results", params={"limit": 1}).json()["rows"][0]
+    row["unit"] = {"seed": "99"}
+    answer = client.post(f"/experiments/{SAMEBODY}/results", json={"rows": [row]})
+    assert answer.json()["inserted"] == 1
+
+
+def test_verdicts_carry_experiment_and_hypothesis_and_filter_by_them(
+    client: TestClient,
+) -> None:
+    load_synthetic(client)
+    posted = {name: _post(client, claim(name)) for name in FAST}
+    for name, verdict in posted.items():
+        assert verdict["experiment"] == CLAIMS[name]["experiment"]
+        assert verdict["hypothesis"] == CLAIMS[name].get("hypothesis", "")
+    everything = client.get("/verdicts").json()
+    assert [v["claim"] for v in everything["verdicts"]] == sorted(FAST)
+
+    def names(**query: str) -> list[str]:
+        answer = client.get("/verdicts", params=query)
+        assert answer.status_code == 200, answer.text
+        body = answer.json()
+        counted = sum(body["summary"][k] for k in ("pass", "fail", "inconclusive", "descriptive"))
+        assert counted == len(body["verdicts"])  # the summary counts what is returned
+        return [v["claim"] for v in body["verdicts"]]
+
+    assert names(experiment=PAIRWISE) == ["closer-transfers-worse", "pairwise-law-distance"]
+    assert names(experiment=DIVERSITY) == []
+    assert names(verdict="fail") == ["closer-transfers-worse"]
+    assert names(verdict="pass", experiment=PAIRWISE) == ["pairwise-law-distance"]
+    assert names(stale="true") == []
+    assert names(stale="false") == sorted(FAST)
+
+    unknown = client.get("/verdicts", params={"verdict": "pass", "colour": "red"})
+    assert unknown.status_code == 422
+    (error,) = unknown.json()["detail"]
+    assert error["loc"] == ["query", "colour"] and "colour" in error["msg"]
+    bad = client.get("/verdicts", params={"verdict": "maybe"})
+    assert bad.status_code == 422 and bad.json()["detail"][0]["loc"] == ["query", "verdict"]
+    assert client.get("/claims/pairwise-law-distance/verdicts?x=1").status_code == 422
+
+
+def test_history_is_every_evaluation_newest_first_with_version_data_and_staleness(
+    client: TestClient,
+) -> None:
+    load_synthetic(client)
+    name = "same-body-beats-cross-body"
+    first = _post(client, claim(name))
+    _one_more_samebody_seed(client)
+    (stale,) = client.get("/verdicts", params={"stale": "true"}).json()["verdicts"]
+    assert stale["claim"] == name
+
+    # the pages say so: the dashboard's stale filter, the claim page's note
+    assert f'data-claim="{name}"' in client.get("/?stale=true", headers=HTML).text
+    page = client.get(f"/claims/{name}", headers=HTML).text
+    assert "the data changed since this verdict" in page and "bootstrap.svg" not in page
+    note = client.get(f"/claims/{name}/bootstrap.svg")
+    assert note.headers["content-type"] == "image/svg+xml" and "data changed" in note.text
+
+    second = client.post(f"/claims/{name}/evaluate").json()
+    assert second["data_hash"] != first["data_hash"]
+    third = _post(client, claim(name, n_boot=500))  # a changed spec: version 2
+    assert third["claim_version"] == 2
+
+    answer = client.get(f"/claims/{name}/verdicts")
+    assert answer.status_code == 200
+    entries = answer.json()
+    assert [v["claim_version"] for v in entries] == [2, 1, 1]
+    assert [v["data_hash"] for v in entries] == [
+        third["data_hash"],
+        second["data_hash"],
+        first["data_hash"],
+    ]
+    assert [v["stale"] for v in entries] == [False, False, True]
+    assert [v["evaluated_at"] for v in entries] == sorted(
+        (v["evaluated_at"] for v in entries), reverse=True
+    )
+    assert all(v["experiment"] == SAMEBODY for v in entries)
+    assert client.get("/verdicts", params={"stale": "true"}).json()["verdicts"] == []
+
+    html = client.get(f"/claims/{name}", headers=HTML).text
+    history = html[html.index('id="history"') :]
+    assert history.count("<tr><td>") == 3 and history.count('class="flag stale"') == 1
+
+    missing = client.get("/claims/nothing-here/verdicts")
+    assert missing.status_code == 404 and "nothing-here" in missing.json()["detail"]
+
+
+def test_a_verdict_stored_before_the_identity_fields_gets_them_from_its_claim(
+    client: TestClient, database: Database
+) -> None:
+    load_synthetic(client)
+    name = "pairwise-law-distance"
+    _post(client, claim(name))
+    with database.session() as session:
+        row = session.scalars(select(VerdictRow)).one()
+        body = json.loads(row.body)
+        del body["experiment"], body["hypothesis"]
+        row.body = json.dumps(body)
+        session.commit()
+    (served,) = client.get("/verdicts").json()["verdicts"]
+    (kept,) = client.get(f"/claims/{name}/verdicts").json()
+    for verdict in (served, kept):
+        assert verdict["experiment"] == PAIRWISE
+        assert verdict["hypothesis"] == CLAIMS[name]["hypothesis"]
+    assert client.get("/verdicts", params={"experiment": PAIRWISE}).json()["verdicts"]
+
+
+def test_the_store_hands_back_domain_objects_newest_first(
+    client: TestClient, database: Database
+) -> None:
+    load_synthetic(client)
+    name = "same-body-beats-cross-body"
+    _post(client, claim(name))
+    _post(client, claim(name, n_boot=500))
+    with database.session() as session:
+        entries = claim_store.verdict_history(session, name)
+        assert claim_store.verdict_history(session, "unknown") == []
+    assert [(type(c), type(v)) for c, v in entries] == [(StoredClaim, StoredVerdict)] * 2
+    assert [c.version for c, _ in entries] == [2, 1]
+    assert entries[0][1].id > entries[1][1].id
+    assert all(json.loads(v.body)["claim_version"] == c.version for c, v in entries)
