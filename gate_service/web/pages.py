@@ -142,7 +142,7 @@ def _claim_context(database: Database, name: str) -> dict[str, object]:
     }
     if latest is not None:
         context.update(
-            tests=views.test_lines(latest.tests),
+            tests=views.test_entries(latest.tests),
             baselines=views.baseline_table(latest),
             histogram_note=views.histogram_note(latest),
             histogram_caption=views.histogram_caption(latest),

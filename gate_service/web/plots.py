@@ -180,7 +180,7 @@ def forest_svg(rows: Sequence[ForestRow], *, width: float = 8.0) -> str:
         axes.spines["left"].set_visible(False)
         axes.grid(axis="x", color="#e4e4e4", linewidth=0.6, zorder=0)
         axes.set_axisbelow(True)
-        axes.set_xlabel("estimate and its two-sided bootstrap interval")
+        axes.set_xlabel("estimate and its two-sided interval")
         handles = [
             axes.plot(
                 [],
@@ -250,6 +250,19 @@ def histogram_svg(
         for end in ci:
             axes.axvline(end, color=colour, linewidth=1.6, zorder=3)
         axes.axvline(estimate, color=INK, linewidth=1.6, zorder=4)
+        for end, align in ((ci[0], "left"), (ci[1], "right")):
+            # inside the band, clear of the zero line and the pass region's edge
+            axes.annotate(
+                _number(end),
+                xy=(end, 1.0),
+                xycoords=("data", "axes fraction"),
+                xytext=(3 if align == "left" else -3, -3),
+                textcoords="offset points",
+                ha=align,
+                va="top",
+                fontsize=9,
+                color=colour,
+            )
         axes.axvline(0.0, color=INK, linewidth=0.9, linestyle=(0, (4, 3)), zorder=3)
         axes.set_xlim(*xlim)
         axes.set_ylim(0.0, top)

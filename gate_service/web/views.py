@@ -235,32 +235,39 @@ def forest(rows: Sequence[Row]) -> str | None:
 
 
 @dataclass(frozen=True)
-class TestLine:
-    test: str
+class Statistic:
     key: str
     value: str
     block: str | None = None  # a long value, shown collapsed
 
 
-def test_lines(tests: Mapping[str, Any]) -> list[TestLine]:
-    """Every test of a verdict as (test, statistic, value) lines."""
-    out: list[TestLine] = []
+@dataclass(frozen=True)
+class TestEntry:
+    test: str
+    statistics: list[Statistic]
+
+
+def test_entries(tests: Mapping[str, Any]) -> list[TestEntry]:
+    """Every test of a verdict with its statistics, in the verdict's order."""
+    out: list[TestEntry] = []
     for name, entry in tests.items():
-        if not isinstance(entry, Mapping):
-            out.append(_line(name, "", entry))
-            continue
-        if not entry:
-            out.append(TestLine(name, "", "\u2014"))
-        for key, value in entry.items():
-            out.append(_line(name, str(key), value))
+        if isinstance(entry, Mapping):
+            out.append(TestEntry(name, [_statistic(str(k), v) for k, v in entry.items()]))
+        else:
+            out.append(TestEntry(name, [_statistic("", entry)]))
     return out
 
 
-def _line(test: str, key: str, value: Any) -> TestLine:
+def _statistic(key: str, value: Any) -> Statistic:
     if is_compact(value):
-        return TestLine(test, key, value_text(key, value))
+        return Statistic(key, value_text(key, value))
     count = len(value) if isinstance(value, Mapping | list | tuple) else 1
-    return TestLine(test, key, f"{count} entries", json.dumps(value, indent=1))
+    return Statistic(key, f"{count} entries", json.dumps(value, indent=1))
+
+
+def level_text(level: float) -> str:
+    """``95%`` for 0.95."""
+    return f"{100.0 * level:g}%"
 
 
 #: Column titles of the baseline table; a field added to BaselineResult shows by its name.

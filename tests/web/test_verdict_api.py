@@ -150,3 +150,33 @@ def test_the_store_hands_back_domain_objects_newest_first(
     assert [c.version for c, _ in entries] == [2, 1]
     assert entries[0][1].id > entries[1][1].id
     assert all(json.loads(v.body)["claim_version"] == c.version for c, v in entries)
+
+
+def test_a_preregistered_claim_is_listed_unevaluated(client: TestClient) -> None:
+    spec = {
+        "name": "synthetic.later.v1",
+        "unit_keys": ["seed"],
+        "measures": {"gain_same": {"type": "real"}, "gain_cross": {"type": "real"}},
+    }
+    assert client.post("/experiments", json=spec).status_code == 201
+    waiting = {
+        **claim("same-body-beats-cross-body"),
+        "name": "later-same-body",
+        "experiment": "synthetic.later.v1",
+        "preregister": True,
+    }
+    assert client.post("/claims", json=waiting).status_code == 201
+    assert client.get("/claims/later-same-body/verdicts").json() == []
+    summary = client.get("/verdicts").json()["summary"]
+    assert summary["unevaluated"] == ["later-same-body"]
+    only = client.get("/verdicts", params={"experiment": "synthetic.later.v1"}).json()
+    assert only["summary"]["unevaluated"] == ["later-same-body"]
+    assert client.get("/verdicts", params={"verdict": "pass"}).json()["summary"]["unevaluated"] == []
+    dashboard = client.get("/", headers=HTML).text
+    assert 'data-count="unevaluated">\n    <div class="n">1</div>' in dashboard
+    assert 'href="/claims/later-same-body"' in dashboard
+    page = client.get("/claims/later-same-body", headers=HTML)
+    assert page.status_code == 200 and "badge unevaluated" in page.text
+    assert "Not evaluated yet." in page.text and "preregister: true" in page.text
+    experiment = client.get("/experiments/synthetic.later.v1", headers=HTML).text
+    assert "No rows yet." in experiment and 'href="/claims/later-same-body"' in experiment
