@@ -4,6 +4,12 @@
 the order given; results are capped at 1 and monotone in the way each procedure
 defines (step-down for Holm, step-up for BH). `family_adjustment` applies them to
 the latest verdicts of a family's claims (the claim service's overlay).
+
+Each member enters with the p its own verdict rests on (`decision_p`, set by the
+evaluator: for a contrast the larger of the bootstrap and the sign-flip p, since
+both must hold). A member without one (descriptive, inconclusive, or undefined)
+still counts in m, at p = 1, so that the correction does not shrink as members
+drop out; the family entry names those members (`without_p`).
 """
 
 from __future__ import annotations
@@ -13,7 +19,9 @@ from dataclasses import dataclass
 from typing import Literal
 
 from schemas import ClaimSpec, Verdict
-from schemas.verdicts import FamilyAdjustment
+from schemas.verdicts import DecisionP, FamilyAdjustment
+
+from .claims.deciding import decision_p
 
 
 def holm(p_values: Sequence[float]) -> list[float]:
@@ -61,15 +69,19 @@ class FamilyMember:
     verdict: Verdict | None
 
 
-def primary_p(verdict: Verdict) -> float | None:
-    """The p-value a family adjusts: the bootstrap p, else the overdispersion or ANOVA p."""
-    if verdict.p_boot is not None:
-        return verdict.p_boot
-    for test in ("overdispersion", "anova"):
-        entry = verdict.tests.get(test)
-        if isinstance(entry, dict) and isinstance(entry.get("p"), int | float):
-            return float(entry["p"])
-    return None
+def deciding_p(spec: ClaimSpec, verdict: Verdict) -> DecisionP | None:
+    """The p a family adjusts for this member: its verdict's `decision_p`.
+
+    A verdict stored before the field existed lacks it; it is computed from that
+    verdict's own tests by the evaluator's function, never taken from p_boot alone.
+    """
+    if "decision_p" in verdict.model_fields_set:
+        return verdict.decision_p
+    return decision_p(spec, verdict)
+
+
+def _p_or_one(deciding: DecisionP | None) -> float:
+    return 1.0 if deciding is None else deciding.p
 
 
 def family_adjustment(
@@ -78,33 +90,35 @@ def family_adjustment(
     """`verdict` of the claim `spec` adjusted within its family (None outside any family).
 
     The family is every claim in `claims` with a verdict and the same `family`, plus
-    this one; a pass whose adjusted p is not below alpha becomes a fail.
+    this one. Each enters with its deciding p; one without (descriptive, inconclusive,
+    undefined) enters at p = 1. A pass whose adjusted p is not below alpha becomes a fail.
     """
     if spec.family is None:
         return None
     method: Literal["holm", "bh"] = spec.family_correction or "holm"
     members = [m for m in claims if m.verdict is not None and m.spec.family == spec.family]
-    if not any(m.name == spec.name for m in members):
-        members.append(FamilyMember(spec.name, spec, verdict))
+    members = [m for m in members if m.name != spec.name]
+    members.append(FamilyMember(spec.name, spec, verdict))
     members.sort(key=lambda m: m.name)
-    with_p = [m for m in members if m.verdict is not None and primary_p(m.verdict) is not None]
-    raw = [primary_p(m.verdict) for m in with_p if m.verdict is not None]
-    adjusted = dict(
-        zip(
-            [m.name for m in with_p],
-            adjust([p for p in raw if p is not None], method),
-            strict=True,
-        )
-    )
-    p_adjusted = adjusted.get(spec.name)
+    deciding: dict[str, DecisionP | None] = {}
+    for member in members:
+        assert member.verdict is not None
+        deciding[member.name] = deciding_p(member.spec, member.verdict)
+    raw = [_p_or_one(deciding[m.name]) for m in members]
+    adjusted = dict(zip([m.name for m in members], adjust(raw, method), strict=True))
+    own = deciding[spec.name]
+    p_adjusted = adjusted[spec.name]
     outcome = verdict.verdict
-    if outcome == "pass" and (p_adjusted is None or p_adjusted >= spec.alpha):
+    if outcome == "pass" and (own is None or p_adjusted >= spec.alpha):
         outcome = "fail"
     return FamilyAdjustment(
         name=spec.family,
         correction=method,
         members=tuple(m.name for m in members),
-        p_raw=primary_p(verdict),
+        p_raw=None if own is None else own.p,
+        test=None if own is None else own.test,
         p_adjusted=p_adjusted,
+        m=len(members),
+        without_p=tuple(m.name for m in members if deciding[m.name] is None),
         verdict=outcome,
     )

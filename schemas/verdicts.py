@@ -53,11 +53,31 @@ class PowerReport(WireModel):
     """The minimum detectable effect of the claim's design at its n."""
 
     mde: float | None = Field(
-        description="minimum detectable effect (a correlation, or a mean difference in outcome "
-        "units); null where n is too small"
+        description="minimum detectable effect at the power below, for the claim's own design "
+        "(a correlation or correlation difference, a mean difference in outcome units, or a "
+        "variance ratio); null where no effect of any size can be detected or it is undefined"
     )
     power: float = Field(default=0.8, description="the power the mde is computed at")
     note: str = Field(description="what the mde is and the assumptions behind it")
+    standard_error: float | None = Field(
+        default=None,
+        description="the bootstrap standard error of the deciding statistic, under the claim's "
+        "own scheme, that the mde is scaled from; null where the mde is not",
+    )
+
+
+class DecisionP(WireModel):
+    """The p-value a claim's verdict rests on: what a family adjusts (one per evaluation)."""
+
+    p: float = Field(
+        description="the p-value of the test that decides the verdict; for a claim that needs "
+        "several tests to hold, the largest of their p-values"
+    )
+    test: str = Field(
+        description="where p comes from: bootstrap (the interval's p_boot), sign_flip, "
+        "within_class, overdispersion; direction or allowance (p = 1) where the claim fails a "
+        "condition that is not a test"
+    )
 
 
 class FamilyAdjustment(WireModel):
@@ -66,8 +86,21 @@ class FamilyAdjustment(WireModel):
     name: str = Field(description="the family")
     correction: Literal["holm", "bh"] = Field(description="holm (FWER) or bh (FDR)")
     members: tuple[str, ...] = Field(description="the family's claims, by name")
-    p_raw: float | None = Field(description="this claim's primary p-value")
+    p_raw: float | None = Field(
+        description="this claim's deciding p-value (its decision_p); null where it has none"
+    )
+    test: str | None = Field(default=None, description="the test p_raw comes from")
     p_adjusted: float | None = Field(description="its adjusted p-value within the family")
+    m: int = Field(
+        default=0,
+        description="how many p-values were adjusted together: every member, one without a "
+        "deciding p counted at p = 1",
+    )
+    without_p: tuple[str, ...] = Field(
+        default=(),
+        description="members without a deciding p (descriptive, inconclusive, undefined), "
+        "counted in m at p = 1 so that the correction does not shrink",
+    )
     verdict: VerdictName = Field(
         description="the verdict after adjustment: a pass whose adjusted p >= alpha fails"
     )
@@ -97,6 +130,11 @@ class Evaluation(WireModel):
     ci_level: float = Field(default=0.95, description="the interval's level, 1 - alpha")
     p_boot: float | None = Field(
         default=None, description="two-sided bootstrap p-value of the estimate's null"
+    )
+    decision_p: DecisionP | None = Field(
+        default=None,
+        description="the p-value of the test(s) the verdict rests on, which a family adjusts; "
+        "null where the verdict rests on none (descriptive, inconclusive)",
     )
     n_units: int = Field(default=0, description="independent units the verdict rests on")
     n_rows: int = Field(default=0, description="stored rows (replicates) behind those units")

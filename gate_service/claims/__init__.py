@@ -16,6 +16,12 @@ overdispersion, variance_components), each with its `validate` and
 registration checks of the common fields), frame (units as arrays),
 resampling (schemes, minimum counts, bootstrap options), predictors and
 baselines (of beats_baseline), guards.
+
+After the kind (and the guards) have run, `finish` adds what follows from the
+finished evaluation, for every kind in one place: `power.design_power` (the
+minimum detectable effect of the claim's own design, from the standard error
+of the interval that decided) and `deciding.decision_p` (the p its verdict
+rests on, which a family adjusts).
 """
 
 from __future__ import annotations
@@ -25,8 +31,10 @@ from schemas.claims import ClaimBase
 
 from .base import ClaimData, ClaimRefused, Evaluation, Inconclusive, RawRow, Report
 from .checks import common
+from .deciding import decision_p
 from .guards import morphology_varies
 from .names import effective_unit, uses_replicates
+from .power import design_power
 from .registry import kind_of
 
 __all__ = [
@@ -87,4 +95,16 @@ def evaluate_claim(spec: ClaimBase, data: ClaimData) -> Evaluation:
         evaluation = evaluation.model_copy(
             update={"verdict": "inconclusive", "reason": reason, "tests": tests}
         )
-    return evaluation
+    return finish(spec, evaluation)
+
+
+def finish(spec: ClaimBase, evaluation: Evaluation) -> Evaluation:
+    """What follows from the finished evaluation, for every kind in one place: the power
+    of the claim's own design (`power.design_power`) and the p its verdict rests on
+    (`deciding.decision_p`, what a family adjusts)."""
+    return evaluation.model_copy(
+        update={
+            "power": design_power(spec, evaluation),
+            "decision_p": decision_p(spec, evaluation),
+        }
+    )

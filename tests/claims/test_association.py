@@ -45,8 +45,11 @@ def test_planted_negative_law_passes() -> None:
     assert evaluation.metric is not None and evaluation.metric.name == "spearman"
     assert evaluation.reason.startswith("spearman(distance, transfer_gain) -0.9")
     assert evaluation.reason.endswith("lies below 0")
-    assert evaluation.power is not None
-    assert evaluation.power.mde == pytest.approx(np.tanh(2.8015852 / np.sqrt(53)), abs=1e-6)
+    # power for the crossed design: on Fisher's z scale, from the bootstrap standard error
+    assert evaluation.power is not None and evaluation.power.mde is not None
+    se, r = evaluation.tests["bootstrap"]["standard_error"], evaluation.estimate
+    assert evaluation.power.mde == pytest.approx(np.tanh(2.8015852 * se / (1 - r * r)), abs=1e-6)
+    assert evaluation.power.mde > np.tanh(2.8015852 / np.sqrt(53))  # the iid Pearson formula
 
 
 @pytest.mark.parametrize("dataset_seed", [0, 1, 2])

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 from scipy import stats
@@ -51,9 +49,9 @@ def test_five_known_differences() -> None:
     assert evaluation.ci is not None and evaluation.ci[0] > 0
     assert evaluation.verdict == "fail"
     assert "sign-flip p = 0.062 >= 0.05" in evaluation.reason
-    sd = float(np.std(d, ddof=1))
-    mde = (stats.t.ppf(0.975, 4) + stats.t.ppf(0.8, 4)) * sd / math.sqrt(5)
-    assert evaluation.power is not None and evaluation.power.mde == pytest.approx(mde)
+    # and so no effect of any size is detectable at n = 5
+    assert evaluation.power is not None and evaluation.power.mde is None
+    assert "smallest attainable sign-flip p is 0.062" in evaluation.power.note
     assert (evaluation.n_units, evaluation.n_rows, evaluation.n_clusters) == (5, 5, None)
 
 

@@ -13,6 +13,7 @@ from schemas import Evaluation, Verdict
 from schemas.verdicts import (
     BaselineResult,
     BootstrapReport,
+    DecisionP,
     MetricValue,
     PowerReport,
     VerdictIdentity,
@@ -42,6 +43,7 @@ def test_the_report_is_an_evaluation_and_builds_every_field() -> None:
     report.estimate = np.float64(0.25)
     report.ci = (np.float64(0.125), 0.375)
     report.p_boot = np.float64(0.0625)
+    report.decision_p = DecisionP(p=0.0625, test="bootstrap")
     report.n_units, report.n_rows, report.n_clusters = np.int64(8), 16, np.int64(4)
     report.bootstrap = BootstrapReport(scheme="iid", keys=(), n_boot=100, seed=0, interval="bca")
     report.tests["t"] = {"p": np.float64(0.5), "values": np.array([1.0, math.nan])}
@@ -62,6 +64,7 @@ def test_the_report_is_an_evaluation_and_builds_every_field() -> None:
         "ci": [0.125, 0.375],
         "ci_level": 0.9,
         "p_boot": 0.0625,
+        "decision_p": {"p": 0.0625, "test": "bootstrap"},
         "n_units": 8,
         "n_rows": 16,
         "n_clusters": 4,
@@ -69,7 +72,7 @@ def test_the_report_is_an_evaluation_and_builds_every_field() -> None:
         "unit_exception": "why",
         "bootstrap": {"scheme": "iid", "keys": [], "n_boot": 100, "seed": 0, "interval": "bca"},
         "tests": {"t": {"p": 0.5, "values": [1.0, None]}},
-        "power": {"mde": 0.5, "power": 0.8, "note": "n"},
+        "power": {"mde": 0.5, "power": 0.8, "note": "n", "standard_error": None},
     }
     assert type(built.estimate) is float and type(built.n_units) is int
 

@@ -1,20 +1,28 @@
-"""Holm and Benjamini–Hochberg against statsmodels and by hand; a family's verdicts."""
+"""Holm and Benjamini–Hochberg against statsmodels and by hand; a family's verdicts, each
+member entering with the p its own verdict rests on (`decision_p`)."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
+from fastapi.testclient import TestClient
 from statsmodels.stats.multitest import multipletests
 
+from gate_service.claim_service import make_verdict
+from gate_service.claims import evaluate_claim
 from gate_service.families import (
     FamilyMember,
     adjust,
     benjamini_hochberg,
+    deciding_p,
     family_adjustment,
     holm,
-    primary_p,
 )
-from schemas import ClaimEnvelope, ClaimSpec, Verdict
+from schemas import ClaimEnvelope, ClaimSpec, ExperimentSpec, Verdict
+from schemas.verdicts import DecisionP
+from tests.claims.datasets import from_rows
 
 
 def test_hand_computed() -> None:
@@ -46,7 +54,12 @@ def _spec(name: str, **fields: object) -> ClaimSpec:
 
 
 def _verdict(
-    name: str, outcome: str, p: float | None, tests: dict[str, object] | None = None
+    name: str,
+    outcome: str,
+    p: float | None,
+    tests: dict[str, object] | None = None,
+    *,
+    test: str = "bootstrap",
 ) -> Verdict:
     return Verdict(
         claim=name,
@@ -55,19 +68,13 @@ def _verdict(
         verdict=outcome,  # type: ignore[arg-type]
         reason="r",
         p_boot=p,
+        decision_p=None if p is None else DecisionP(p=p, test=test),
         tests=tests or {},
         spec_hash="h",
         data_hash="d",
         gate_version="0",
         evaluated_at="t",
     )
-
-
-def test_primary_p() -> None:
-    assert primary_p(_verdict("a", "pass", 0.01)) == 0.01
-    assert primary_p(_verdict("a", "pass", None, {"overdispersion": {"p": 0.2}})) == 0.2
-    assert primary_p(_verdict("a", "pass", None, {"anova": {"p": 1}})) == 1.0
-    assert primary_p(_verdict("a", "descriptive", None, {"anova": {"p": None}})) is None
 
 
 def test_family_adjustment_by_hand() -> None:
@@ -82,8 +89,8 @@ def test_family_adjustment_by_hand() -> None:
     # Holm over (0.02, 0.04): 0.04 and 0.04; both pass at alpha 0.05
     first = family_adjustment(claims, a, _verdict("a", "pass", 0.02))
     assert first is not None
-    assert (first.members, first.p_raw, first.verdict) == (("a", "b"), 0.02, "pass")
-    assert first.p_adjusted == pytest.approx(0.04)
+    assert (first.members, first.p_raw, first.verdict, first.m) == (("a", "b"), 0.02, "pass", 2)
+    assert first.p_adjusted == pytest.approx(0.04) and first.without_p == ()
     assert family_adjustment(claims, c, _verdict("c", "pass", 0.001)) is None
     # a new member evaluated now joins the family: Holm over (0.02, 0.04, 0.03) = 0.06 for a
     e = _spec("e", **family)
@@ -93,3 +100,169 @@ def test_family_adjustment_by_hand() -> None:
     as_bh = _spec("a", family="paper", family_correction="bh")
     bh = family_adjustment(claims, as_bh, _verdict("a", "pass", 0.02))
     assert bh is not None and bh.correction == "bh" and bh.p_adjusted == pytest.approx(0.04)
+
+
+def test_a_member_without_a_deciding_p_counts_at_p_1() -> None:
+    family = {"family": "f"}
+    a, b = _spec("a", **family), _spec("b", **family)
+    claims = [
+        FamilyMember("a", a, _verdict("a", "pass", 0.02)),
+        FamilyMember("b", b, _verdict("b", "inconclusive", None)),
+    ]
+    adjusted = family_adjustment(claims, a, _verdict("a", "pass", 0.02))
+    # Holm over (0.02, 1): 2 x 0.02, not 0.02 as a family of one
+    assert adjusted is not None and adjusted.p_adjusted == pytest.approx(0.04)
+    assert (adjusted.m, adjusted.without_p, adjusted.verdict) == (2, ("b",), "pass")
+    other = family_adjustment(claims, b, _verdict("b", "inconclusive", None))
+    assert other is not None and (other.p_raw, other.test, other.p_adjusted) == (None, None, 1.0)
+
+
+def test_a_verdict_stored_without_decision_p_gets_it_from_its_own_tests() -> None:
+    spec = _spec("a", direction="greater")
+    stored = _verdict("a", "pass", 0.0002, {"sign_flip": {"p": 0.03125}})
+    legacy = Verdict.model_validate_json(stored.model_dump_json(exclude={"decision_p"}))
+    assert "decision_p" not in legacy.model_fields_set
+    legacy = legacy.model_copy(update={"estimate": 0.3})
+    assert deciding_p(spec, legacy) == DecisionP(p=0.03125, test="sign_flip")
+    assert deciding_p(spec, stored) == DecisionP(p=0.0002, test="bootstrap")  # the field wins
+
+
+# ---------------------------------------------------------------- through the evaluator
+
+SEEDS = ExperimentSpec.model_validate(
+    {
+        "name": "families.v1",
+        "description": "paired measures per seed",
+        "unit_keys": ["seed", "arm"],
+        "measures": {"a": {"type": "real"}, "b": {"type": "real"}},
+    }
+)
+
+
+def _contrast(name: str, differences: list[float], **fields: Any) -> tuple[ClaimSpec, Verdict]:
+    spec = ClaimEnvelope.model_validate(
+        {
+            "claim": {
+                "name": name,
+                "kind": "contrast",
+                "experiment": SEEDS.name,
+                "measures": ["a", "b"],
+                "direction": "greater",
+                "where": {"arm": name},
+                **fields,
+            }
+        }
+    ).claim
+    rows = [
+        ({"seed": str(i), "arm": name}, None, {"a": 1.0 + d, "b": 1.0}, {})
+        for i, d in enumerate(differences)
+    ]
+    evaluation = evaluate_claim(spec, from_rows(SEEDS, rows))
+    verdict = make_verdict(
+        spec, evaluation, version=1, spec_hash="h", data_hash="d", preregistered=False
+    )
+    return spec, verdict
+
+
+def test_three_n6_contrasts_are_adjusted_on_their_sign_flip_p() -> None:
+    """Bootstrap p 0.0002 each (Holm 0.0006: all three would pass); the exact sign-flip p
+    that also decides each verdict is 2/2^6 = 0.03125, and Holm over three is 0.09375."""
+    differences = ([0.1, 0.2, 0.3, 0.4, 0.5, 0.25], [0.3] * 5 + [0.1], [0.2, 0.4] * 3)
+    members, old_rule = [], []
+    for name, d in zip("xyz", differences, strict=True):
+        spec, verdict = _contrast(name, d, family="three", n_boot=10_000)
+        assert verdict.verdict == "pass", verdict.reason
+        bootstrap = verdict.tests["bootstrap"]
+        p_bootstrap = bootstrap.get("p_bootstrap", verdict.p_boot)  # the bootstrap's own p
+        assert p_bootstrap == pytest.approx(2 / 10_001)  # every draw above 0
+        assert verdict.decision_p == DecisionP(p=2 / 64, test="sign_flip")
+        members.append(FamilyMember(name, spec, verdict))
+        old_rule.append(p_bootstrap)
+    assert holm(old_rule) == pytest.approx([3 * 2 / 10_001] * 3)  # the old rule: all pass
+    for member in members:
+        assert member.verdict is not None
+        adjusted = family_adjustment(members, member.spec, member.verdict)
+        assert adjusted is not None
+        assert (adjusted.p_raw, adjusted.test, adjusted.m) == (0.03125, "sign_flip", 3)
+        assert adjusted.p_adjusted == pytest.approx(0.09375, abs=1e-15)
+        assert adjusted.verdict == "fail"
+
+
+def test_a_descriptive_member_counts_in_m() -> None:
+    spec, verdict = _contrast("x", [0.1 * (i + 1) for i in range(10)], family="mixed")
+    assert verdict.decision_p == DecisionP(p=2 / 1024, test="sign_flip")
+    variance = ClaimEnvelope.model_validate(
+        {
+            "claim": {
+                "name": "y",
+                "kind": "variance_components",
+                "experiment": SEEDS.name,
+                "outcome": "a",
+                "factors": ["seed", "arm"],
+                "family": "mixed",
+            }
+        }
+    ).claim
+    rows = [
+        ({"seed": str(i), "arm": arm}, None, {"a": float(i + 3 * j), "b": 0.0}, {})
+        for i in range(4)
+        for j, arm in enumerate(("p", "q", "r"))
+    ]
+    described = make_verdict(
+        variance,
+        evaluate_claim(variance, from_rows(SEEDS, rows)),
+        version=1,
+        spec_hash="h",
+        data_hash="d",
+        preregistered=False,
+    )
+    assert described.verdict == "descriptive" and described.decision_p is None
+    members = [FamilyMember("x", spec, verdict), FamilyMember("y", variance, described)]
+    adjusted = family_adjustment(members, spec, verdict)
+    assert adjusted is not None
+    # m = 2 (the descriptive member at p = 1): Holm 2 x 2/1024, not 2/1024
+    assert (adjusted.m, adjusted.without_p, adjusted.verdict) == (2, ("y",), "pass")
+    assert adjusted.p_adjusted == pytest.approx(4 / 1024, abs=1e-15)
+    other = family_adjustment(members, variance, described)
+    assert other is not None and other.verdict == "descriptive" and other.p_adjusted == 1.0
+
+
+# ---------------------------------------------------------------- through the service
+
+
+def test_the_service_adjusts_a_family_on_the_deciding_p(client: TestClient) -> None:
+    experiment = SEEDS.model_dump(mode="json")
+    assert client.post("/experiments", json=experiment).status_code in (200, 201)
+    producer = {"name": "t", "version": "0", "run_id": "r"}
+    rows = [
+        {
+            "unit": {"seed": str(i), "arm": arm},
+            "measures": {"a": 1.2 + 0.01 * i, "b": 1.0},
+            "covariates": {},
+            "producer": producer,
+        }
+        for arm in "xyz"
+        for i in range(6)
+    ]
+    answer = client.post(f"/experiments/{SEEDS.name}/results", json={"rows": rows})
+    assert answer.status_code == 200, answer.text
+    for name in "xyz":
+        claim = {
+            "name": name,
+            "kind": "contrast",
+            "experiment": SEEDS.name,
+            "measures": ["a", "b"],
+            "direction": "greater",
+            "where": {"arm": name},
+            "family": "three",
+            "n_boot": 1000,
+        }
+        answer = client.post("/claims", json=claim)
+        assert answer.status_code == 200, answer.text
+    board = client.get("/verdicts").json()["verdicts"]
+    assert [v["verdict"] for v in board] == ["pass"] * 3
+    for verdict in board:
+        assert verdict["decision_p"] == {"p": 0.03125, "test": "sign_flip"}
+        family = verdict["family"]
+        assert family["p_adjusted"] == pytest.approx(0.09375) and family["verdict"] == "fail"
+        assert family["m"] == 3 and family["members"] == ["x", "y", "z"]
