@@ -72,6 +72,12 @@ def judged(verdict: dict[str, Any]) -> str:
     return str(family["verdict"]) if family else str(verdict["verdict"])
 
 
+def _mde(verdict: dict[str, Any]) -> str:
+    """The minimum detectable effect of the claim's design (``power.mde``), or —."""
+    mde = (verdict.get("power") or {}).get("mde")
+    return "—" if mde is None else f"{mde:.3f}"
+
+
 def line(verdict: dict[str, Any], ok: bool | None) -> str:
     """One claim's line; ``ok`` None when no expectation is being checked."""
     ci = verdict.get("ci")
@@ -79,7 +85,7 @@ def line(verdict: dict[str, Any], ok: bool | None) -> str:
     expect = verdict.get("expect") or "pass"
     return (
         f"{'    ' if ok is None else 'ok  ' if ok else 'FAIL'} {verdict['claim']:<36} {judged(verdict):<12} "
-        f"est {_fmt(verdict.get('estimate')):>7} CI {interval:<18} "
+        f"est {_fmt(verdict.get('estimate')):>7} CI {interval:<18} mde {_mde(verdict):>5} "
         f"vs {verdict.get('strongest_baseline') or '—':<13}"
         + ("" if ok is None else f" expect {expect}")
     )

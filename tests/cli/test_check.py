@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -12,6 +13,7 @@ from xml.etree import ElementTree as ET
 import pytest
 import yaml
 
+from gate_service.cli.check import line
 from producers.client import GateClient
 from producers.runner import run_producer
 from tests.utils.paths import REPO
@@ -61,9 +63,23 @@ def test_expected_verdicts_exit_0_and_write_junit(server: LiveServer, tmp_path: 
     lines = done.stdout.strip().splitlines()
     assert len(lines) == 2 and lines[0].startswith("ok") and "same-body" in lines[0]
     assert "CI [" in lines[0] and "2 of 2 verdicts as expected" in done.stderr
+    assert re.search(r"CI \[[^]]+\] +mde +\d\.\d{3} vs ", lines[0]), lines[0]
     suite = ET.parse(report).getroot()
     assert suite.get("tests") == "2" and suite.get("failures") == "0"
     assert [c.get("name") for c in suite.iter("testcase")] == ["same-body", "no-variance-claim"]
+
+
+def test_the_line_shows_the_mde() -> None:
+    verdict = {
+        "claim": "c", "verdict": "pass", "estimate": 0.067, "ci": [0.041, 0.093],
+        "strongest_baseline": None, "power": {"mde": 0.031}, "expect": "pass",
+    }
+    assert line(verdict, True) == (
+        f"ok   {'c':<36} {'pass':<12} est  +0.067 CI {'[+0.041, +0.093]':<18} mde 0.031 "
+        f"vs {'—':<13} expect pass"
+    )
+    undetectable = {**verdict, "power": {"mde": None}, "ci": None}
+    assert " CI —                  mde     — vs " in line(undetectable, None)
 
 
 def test_a_verdict_other_than_expected_exits_1(server: LiveServer, tmp_path: Path) -> None:
