@@ -61,8 +61,9 @@ class PowerReport(WireModel):
     note: str = Field(description="what the mde is and the assumptions behind it")
     standard_error: float | None = Field(
         default=None,
-        description="the bootstrap standard error of the deciding statistic, under the claim's "
-        "own scheme, that the mde is scaled from; null where the mde is not",
+        description="the standard error of the deciding statistic that the mde is scaled "
+        "from: that of the interval that decided (t, cluster t or bootstrap), under the claim's "
+        "own scheme; null where the mde is not",
     )
 
 
