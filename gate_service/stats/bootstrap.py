@@ -35,6 +35,7 @@ from numpy.typing import ArrayLike
 from .intervals import INTERVAL_METHODS, Interval, IntervalMethod, _bca, _percentile
 from .validation import (
     FloatArray,
+    as_float_vector,
     check_choice,
     check_generator,
     check_int,
@@ -43,10 +44,13 @@ from .validation import (
     read_only,
 )
 from .weighted import (
+    CORRELATION_KINDS,
+    _correlations,
     correlation_difference_statistic,
     correlation_statistic,
     mean_statistic,
     paired_difference_statistic,
+    unit_major,
 )
 from .weights import (
     ResamplingScheme,
@@ -208,7 +212,7 @@ def bootstrap_statistic(
         raise ValueError("statistic must be callable: weights (b, n) -> values (b,)")
     _check_scheme(scheme)
     options = _check_options(options)
-    n_boot, rng, level, null = options.n_boot, options.rng, options.level, options.null
+    n_boot, rng = options.n_boot, options.rng
     rows = chunk_rows(options.chunk_size, scheme.n_units)
     n_units = getattr(statistic, "n_units", scheme.n_units)
     if n_units != scheme.n_units:
@@ -220,14 +224,28 @@ def bootstrap_statistic(
     for chunk in _iter_chunks(scheme, n_boot, rng, rows):
         distribution[start : start + chunk.shape[0]] = _evaluate(statistic, chunk)
         start += chunk.shape[0]
-    finite = distribution[np.isfinite(distribution)]
 
     jackknife: FloatArray | None = None
-    interval: Interval
     if options.method == "bca":
         jackknife = np.concatenate(
             [_evaluate(statistic, left_out) for left_out in _iter_jackknife(scheme, rows)]
         )
+    return _summarise(estimate, distribution, jackknife, options, scheme.kind)
+
+
+def _summarise(
+    estimate: float,
+    distribution: FloatArray,
+    jackknife: FloatArray | None,
+    options: BootstrapOptions,
+    scheme_kind: str,
+) -> BootstrapResult:
+    """The result of one statistic: its (B,) draws and, for BCa, its (J,) jackknife values."""
+    n_boot, level, null = options.n_boot, options.level, options.null
+    finite = distribution[np.isfinite(distribution)]
+    interval: Interval
+    if options.method == "bca":
+        assert jackknife is not None
         interval = _bca(finite, estimate, jackknife[np.isfinite(jackknife)], level)
     else:
         interval = _percentile(finite, level)
@@ -243,7 +261,7 @@ def bootstrap_statistic(
         null=null,
         n_boot=n_boot,
         n_degenerate=int(n_boot - finite.shape[0]),
-        scheme=scheme.kind,
+        scheme=scheme_kind,
         bias_correction=interval.bias_correction,
         acceleration=interval.acceleration,
         jackknife=None if jackknife is None else read_only(jackknife),
@@ -307,3 +325,125 @@ def bootstrap_correlation_difference(
     statistic = correlation_difference_statistic(a, b, y, kind=kind)
     _check_length(statistic.n_units, scheme, "y")
     return bootstrap_statistic(statistic, scheme, options=options)
+
+
+@dataclass(frozen=True, eq=False)
+class CorrelationGapsResult:
+    """The gaps corr(claim, y) - corr(baseline_j, y) and their minimum, on one set of draws.
+
+    Attributes:
+        gaps: one `BootstrapResult` per baseline: the k rows of `baselines` in
+            order, then the zero baseline (gap = corr(claim, y)) when
+            ``zero=True``; each has its own interval and p_boot for the
+            options' null.
+        minimum: the minimum over those gaps within each draw (NaN where any
+            gap is NaN): the intersection-union statistic. Its interval lying
+            above a margin implies every gap's percentile interval does.
+        distributions: (m, B) the gap per baseline and draw (m = k + zero),
+            the rows of `gaps`' distributions.
+    """
+
+    gaps: tuple[BootstrapResult, ...]
+    minimum: BootstrapResult
+    distributions: FloatArray
+
+
+def _check_baselines(baselines: ArrayLike, n: int) -> tuple[FloatArray, ...]:
+    try:
+        matrix = np.asarray(baselines, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise ValueError("baselines must be an array of real numbers") from error
+    if matrix.ndim != 2 or matrix.shape[1] != n:
+        raise ValueError(f"baselines must have shape (k, {n}), got {matrix.shape}")
+    return tuple(as_float_vector(row, f"baselines[{j}]", n=n) for j, row in enumerate(matrix))
+
+
+def bootstrap_correlation_gaps(
+    claim: ArrayLike,
+    baselines: ArrayLike,
+    y: ArrayLike,
+    scheme: ResamplingScheme,
+    *,
+    kind: str = "spearman",
+    zero: bool = False,
+    options: BootstrapOptions,
+) -> CorrelationGapsResult:
+    """Bootstrap corr(claim, y) - corr(b_j, y) for every baseline b_j, and their minimum.
+
+    `beats_baseline`'s intersection-union test: the claim beats every
+    baseline when the interval of the per-draw minimum gap lies above the
+    margin. All gaps come from one set of draws (one weight matrix), so the
+    minimum is taken within each draw. For k = 1 and ``zero=False`` the one
+    gap equals `bootstrap_correlation_difference` on the same options.
+
+    Args:
+        claim: (n,) the claim's predictions.
+        baselines: (k, n) one row of predictions per baseline (k may be 0
+            when ``zero=True``).
+        y: (n,) the outcome.
+        scheme: over the same n units.
+        kind: "spearman" | "pearson".
+        zero: also compare with the zero baseline (correlation 0, no
+            predictions): its gap is corr(claim, y), listed last.
+        options: `BootstrapOptions`; its null is the p_boot null of every
+            gap and of the minimum.
+
+    Returns:
+        `CorrelationGapsResult` with m = k + zero gaps.
+    """
+    outcome = as_float_vector(y, "y", min_size=2)
+    n = outcome.shape[0]
+    predictions = as_float_vector(claim, "claim", n=n)
+    rows = _check_baselines(baselines, n)
+    if not rows and not zero:
+        raise ValueError("baselines must have at least one row unless zero=True")
+    _check_length(n, scheme, "y")
+    options = _check_options(options)
+    checked_kind = check_choice(kind, "kind", CORRELATION_KINDS)
+    # one statistic over every predictor: the outcome is ranked once per chunk, not k + 1 times
+    statistic = _correlations((predictions, *rows), outcome, checked_kind)
+    m = len(rows) + int(zero)
+
+    def gaps(weights: np.ndarray) -> FloatArray:
+        """(b, n) weights -> (m, b) gaps."""
+        matrix = unit_major(weights, n)
+        if checked_kind == "spearman":
+            correlations = statistic._spearman(matrix)
+        else:
+            correlations = statistic._pearson(matrix)
+        claim_values = correlations[0]
+        out = [claim_values - other for other in correlations[1:]]
+        if zero:
+            out.append(claim_values)
+        return np.stack(out)
+
+    chunk = chunk_rows(options.chunk_size, n)
+    estimates = gaps(np.ones((1, n)))[:, 0]
+    distributions = np.empty((m, options.n_boot), dtype=np.float64)
+    start = 0
+    for weights in _iter_chunks(scheme, options.n_boot, options.rng, chunk):
+        distributions[:, start : start + weights.shape[0]] = gaps(weights)
+        start += weights.shape[0]
+    jackknife: FloatArray | None = None
+    if options.method == "bca":
+        jackknife = np.concatenate(
+            [gaps(left_out) for left_out in _iter_jackknife(scheme, chunk)], axis=1
+        )
+    per_gap = tuple(
+        _summarise(
+            float(estimates[j]),
+            distributions[j],
+            None if jackknife is None else jackknife[j],
+            options,
+            scheme.kind,
+        )
+        for j in range(m)
+    )
+    minimum = _summarise(
+        float(estimates.min()),
+        distributions.min(axis=0),
+        None if jackknife is None else jackknife.min(axis=0),
+        options,
+        scheme.kind,
+    )
+    return CorrelationGapsResult(per_gap, minimum, read_only(distributions))

@@ -14,9 +14,13 @@ from gate_service.stats import (
     bootstrap_p_value,
     bootstrap_paired_difference,
     bootstrap_statistic,
+    draw_weights,
     make_scheme,
     mean_statistic,
+    weighted_pearson,
+    weighted_spearman,
 )
+from gate_service.stats.bootstrap import bootstrap_correlation_gaps
 
 
 def _spearman_rows(x: np.ndarray, y: np.ndarray, axis: int = -1) -> np.ndarray:
@@ -93,6 +97,7 @@ def test_correlation_difference_uses_the_same_draws_for_both_correlations() -> N
     a = y + rng.normal(0, 1, n)
     b = rng.normal(0, 1, n)
     scheme = make_scheme("iid", n=n)
+
     def options() -> BootstrapOptions:
         return BootstrapOptions(rng=np.random.default_rng(8), n_boot=500)
 
@@ -140,6 +145,7 @@ def test_chunk_size_and_seed_determinism(kind: str) -> None:
     scheme = make_scheme(kind, keys, n=30)
     x = rng.integers(0, 4, 30).astype(float)
     y = x + rng.normal(0, 1, 30)
+
     def options(size: int | None = None, method: str = "bca") -> BootstrapOptions:
         return BootstrapOptions(
             rng=np.random.default_rng(12),
@@ -148,7 +154,9 @@ def test_chunk_size_and_seed_determinism(kind: str) -> None:
             method=method,  # type: ignore[arg-type]
         )
 
-    runs = [bootstrap_correlation(x, y, scheme, options=options(size)) for size in (None, 1, 37, 300)]
+    runs = [
+        bootstrap_correlation(x, y, scheme, options=options(size)) for size in (None, 1, 37, 300)
+    ]
     for run in runs[1:]:
         # integer rank arithmetic: exactly equal whatever the chunking
         np.testing.assert_array_equal(run.distribution, runs[0].distribution)
@@ -309,3 +317,127 @@ def test_options_null_sets_the_p_value_and_the_generator_is_consumed() -> None:
         x, scheme, options=BootstrapOptions(rng=np.random.default_rng(14), n_boot=400, null=0.2)
     )
     np.testing.assert_array_equal(fresh.distribution, first.distribution)
+
+
+def _gap_data(n: int = 50, k: int = 3) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(21)
+    y = rng.normal(size=n)
+    claim = y + rng.normal(size=n)
+    baselines = y + rng.normal(size=(k, n)) * np.array([[0.8], [1.2], [3.0]])[:k]
+    return claim, baselines, y
+
+
+@pytest.mark.parametrize("kind", ["spearman", "pearson"])
+@pytest.mark.parametrize("scheme_kind", ["iid", "cluster"])
+def test_correlation_gaps_equal_a_direct_computation_per_draw(kind: str, scheme_kind: str) -> None:
+    claim, baselines, y = _gap_data()
+    n = y.shape[0]
+    scheme = (
+        make_scheme("iid", n=n)
+        if scheme_kind == "iid"
+        else make_scheme("cluster", [np.arange(n) % 10])
+    )
+    options = BootstrapOptions(rng=np.random.default_rng(4), n_boot=400, null=0.05)
+    result = bootstrap_correlation_gaps(
+        claim, baselines, y, scheme, kind=kind, zero=True, options=options
+    )
+    weights = draw_weights(scheme, n_boot=400, rng=np.random.default_rng(4))
+    correlate = weighted_spearman if kind == "spearman" else weighted_pearson
+    ours = correlate(claim, y, weights).values
+    direct = np.stack([ours - correlate(b, y, weights).values for b in baselines] + [ours])
+    np.testing.assert_allclose(result.distributions, direct, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(result.minimum.distribution, direct.min(axis=0), rtol=0, atol=1e-12)
+    assert len(result.gaps) == 4
+    for gap, row in zip(result.gaps, direct, strict=True):
+        low, high = np.quantile(row, [0.025, 0.975])
+        assert gap.ci == pytest.approx((low, high), abs=1e-12)
+        assert gap.p_boot == pytest.approx(bootstrap_p_value(row, 0.05), abs=1e-15)
+    point = [
+        stats.spearmanr(claim, y).statistic if kind == "spearman" else stats.pearsonr(claim, y)[0]
+    ]
+    others = [
+        stats.spearmanr(b, y).statistic if kind == "spearman" else stats.pearsonr(b, y)[0]
+        for b in baselines
+    ]
+    assert result.gaps[-1].estimate == pytest.approx(point[0], abs=1e-12)  # the zero baseline
+    assert result.minimum.estimate == pytest.approx(point[0] - max(others), abs=1e-12)
+    # the minimum's interval is at least as low as every gap's: the IUT is the stricter test
+    assert all(result.minimum.ci[0] <= gap.ci[0] + 1e-12 for gap in result.gaps)
+
+
+@pytest.mark.parametrize("method", ["percentile", "bca"])
+def test_one_gap_is_the_correlation_difference(method: str) -> None:
+    claim, baselines, y = _gap_data(k=1)
+    scheme = make_scheme("iid", n=y.shape[0])
+
+    def options() -> BootstrapOptions:
+        return BootstrapOptions(rng=np.random.default_rng(9), n_boot=300, method=method, null=0.1)
+
+    gaps = bootstrap_correlation_gaps(claim, baselines, y, scheme, options=options())
+    difference = bootstrap_correlation_difference(claim, baselines[0], y, scheme, options=options())
+    for result in (gaps.gaps[0], gaps.minimum):
+        assert np.array_equal(result.distribution, difference.distribution)
+        assert result.ci == difference.ci and result.p_boot == difference.p_boot
+        assert result.estimate == difference.estimate
+    if method == "bca":
+        assert gaps.minimum.jackknife is not None and difference.jackknife is not None
+        assert np.array_equal(gaps.minimum.jackknife, difference.jackknife)
+
+
+def test_only_the_zero_baseline_is_the_claims_correlation() -> None:
+    claim, _, y = _gap_data()
+    scheme = make_scheme("iid", n=y.shape[0])
+    gaps = bootstrap_correlation_gaps(
+        claim,
+        np.empty((0, y.shape[0])),
+        y,
+        scheme,
+        zero=True,
+        options=BootstrapOptions(rng=np.random.default_rng(2), n_boot=200),
+    )
+    alone = bootstrap_correlation(
+        claim, y, scheme, options=BootstrapOptions(rng=np.random.default_rng(2), n_boot=200)
+    )
+    assert np.array_equal(gaps.minimum.distribution, alone.distribution)
+    assert gaps.minimum.ci == alone.ci
+
+
+def test_correlation_gaps_errors() -> None:
+    scheme = make_scheme("iid", n=4)
+    options = BootstrapOptions(rng=np.random.default_rng(0), n_boot=10)
+    y = [1.0, 2.0, 3.0, 4.0]
+    cases = [
+        (
+            lambda: bootstrap_correlation_gaps(y, [y[:3]], y, scheme, options=options),
+            r"baselines must have shape \(k, 4\), got \(1, 3\)",
+        ),
+        (
+            lambda: bootstrap_correlation_gaps(
+                y, [[1.0, np.nan, 2.0, 3.0]], y, scheme, options=options
+            ),
+            r"baselines\[0\] must contain only finite values",
+        ),
+        (
+            lambda: bootstrap_correlation_gaps(y, np.empty((0, 4)), y, scheme, options=options),
+            "at least one row unless zero=True",
+        ),
+        (
+            lambda: bootstrap_correlation_gaps(y[:3], [y], y, scheme, options=options),
+            "claim must have length 4",
+        ),
+        (
+            lambda: bootstrap_correlation_gaps(y, [y], y, make_scheme("iid", n=5), options=options),
+            r"y must have one value per unit of the scheme \(5\)",
+        ),
+        (
+            lambda: bootstrap_correlation_gaps(y, [y], y, scheme, kind="tau", options=options),
+            "kind must be one of",
+        ),
+        (
+            lambda: bootstrap_correlation_gaps(y, [y], y, scheme, options=None),
+            "options must be a BootstrapOptions",
+        ),  # type: ignore[arg-type]
+    ]
+    for call, message in cases:
+        with pytest.raises(ValueError, match=message):
+            call()
