@@ -31,7 +31,7 @@ from gate_service.families import FamilyMember, family_adjustment, holm
 from schemas import ClaimSpec, ExperimentSpec, Verdict
 
 from . import Scenario
-from .data import claim_data, claim_spec
+from .data import Row, claim_data, claim_spec
 
 ALPHA = 0.05
 N_BOOT = 1000
@@ -72,7 +72,7 @@ def null_family(rng: np.random.Generator, n: int) -> list[FamilyMember]:
     members = []
     for k, spec in enumerate(SPECS):
         d = rng.normal(0.0, 1.0, n)
-        rows = [
+        rows: list[Row] = [
             ({"arm": str(k), "seed": str(i)}, None, {"a": float(di), "b": 0.0}, {})
             for i, di in enumerate(d)
         ]

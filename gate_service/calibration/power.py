@@ -40,7 +40,7 @@ from gate_service.claims import ClaimData, evaluate_claim
 from schemas import ClaimSpec, ExperimentSpec
 
 from . import Scenario
-from .data import claim_data, claim_spec
+from .data import Row, claim_data, claim_spec
 
 N_BOOT = 1000
 POWER = 0.8
@@ -158,7 +158,7 @@ def _paired(rng: np.random.Generator, delta: float) -> Arrays:
 
 
 def _paired_data(arrays: Arrays) -> ClaimData:
-    rows = [
+    rows: list[Row] = [
         ({"seed": str(i)}, None, {"a": float(d), "b": 0.0}, {}) for i, d in enumerate(arrays[0])
     ]
     return claim_data(PAIRED, rows)
