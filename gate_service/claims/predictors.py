@@ -12,18 +12,20 @@ Choices:
   leave-one-unit-out uses the exact closed form
   yhat_(-i) = (yhat_i - h_ii y_i) / (1 - h_ii) with an unpenalised intercept,
   equal to refitting sklearn's Ridge n times.
-- Ties: units with identical feature vectors get the mean of their
-  out-of-fold predictions. A model cannot tell such units apart, but under
-  leave-one-unit-out each is predicted by a model that lacks only itself, so
-  a group-level feature (the target's features, the class bit, the target's
-  scratch success, shared by all pairs of a target) would get predictions
-  that vary within the group only by about -(y_i - mean_g) / (n_g - 1): an
-  artefact anti-correlated with y that cripples exactly the trivial
-  baselines the gate must respect. Averaging within ties removes it at the
-  price of a leak of order 1 / n_g of a unit's own outcome into its
-  prediction, which errs on the side of stronger baselines. Units with
-  distinct features (pair differences) and folds that keep ties together
-  (leave-one-group-out on the group's key) are unaffected.
+- A held-out unit's own outcome never enters its own prediction: each
+  prediction is the fitted model of the other folds, used as it is. (An
+  earlier version averaged the out-of-fold predictions over units with
+  identical features; that puts every tied unit's outcome back into its
+  neighbours' predictions and, through them, its own: on pure-noise pair
+  data the target prior then reached Spearman +0.35.) The price of honesty:
+  under leave-one-unit-out a group-level feature (the target's features, the
+  class bit, the target's scratch success, shared by all pairs of a target)
+  predicts each unit from the other members of its group, so its
+  predictions vary within the group by about -(y_i - mean_g) / (n_g - 1), a
+  small artefact anti-correlated with y (a Spearman of about -0.1 on 6 x 7
+  noise pairs). It weakens such a baseline a little; leave-one-group-out on
+  the group's key (`BeatsBaselineClaim.baseline_cv`) has no such artefact
+  but asks a different question (see docs/claims.md).
 - Each model is fitted once per fold; the resulting out-of-fold predictions
   are then held fixed while the evaluation is bootstrapped.
 """
@@ -191,20 +193,85 @@ def ridge_loo(matrix: FloatArray, y: FloatArray, alpha: float = RIDGE_ALPHA) -> 
     return np.asarray((fitted - leverage * y) / (1.0 - leverage), dtype=np.float64)
 
 
-def average_ties(predictions: FloatArray, matrix: FloatArray) -> FloatArray:
-    """Replace each prediction by the mean over the units with the same feature row."""
-    _, groups = np.unique(matrix, axis=0, return_inverse=True)
-    groups = groups.reshape(-1)
-    sums = np.bincount(groups, weights=predictions)
-    counts = np.bincount(groups)
-    return np.asarray(sums[groups] / counts[groups], dtype=np.float64)
-
-
 def cross_validated(
     model: str, matrix: FloatArray, y: FloatArray, fold_ids: IntArray, seed: int
 ) -> FloatArray:
-    """Out-of-fold predictions (n,) of `model` on standardised features, ties averaged."""
-    return average_ties(_out_of_fold(model, matrix, y, fold_ids, seed), matrix)
+    """Out-of-fold predictions (n,) of `model` on the standardised features `matrix` (n, p).
+
+    Unit i's prediction comes from the model fitted on the units outside its
+    fold (`fold_ids`, (n,)) only, so y_i never enters it: the model's own
+    prediction, or, where the model can express nothing but an orientation
+    (`orientation_only`), the feature times that orientation (`oriented`).
+    """
+    if orientation_only(model, matrix):
+        return oriented(model, matrix, y, fold_ids, seed)
+    return _out_of_fold(model, matrix, y, fold_ids, seed)
+
+
+def orientation_only(model: str, matrix: FloatArray) -> bool:
+    """Whether `model` on `matrix` (n, p) can only order the units one way or the other.
+
+    True for a single feature with at most two distinct values (any model of
+    it predicts one value per side) and for ridge on a single feature (an
+    affine map of it).
+    """
+    if matrix.shape[1] != 1:
+        return False
+    return model == "ridge" or np.unique(matrix[:, 0]).shape[0] <= 2
+
+
+def oriented(
+    model: str, matrix: FloatArray, y: FloatArray, fold_ids: IntArray, seed: int
+) -> FloatArray:
+    """The standardised feature (n,) times the sign `model` gives it outside each unit's fold.
+
+    For a model that can only orient its one feature (`orientation_only`),
+    its out-of-fold predictions are the feature under fold-specific affine
+    maps; those maps differ between folds only through the held-out units'
+    outcomes, and across units sharing a feature value they order the units
+    by minus their outcomes (about -(y_i - mean) / (n_g - 1) each): an
+    artefact, not information. The orientation learned without unit i,
+    applied to the feature itself, keeps all the model can express and
+    drops the artefact; y_i still never enters unit i's prediction. The sign
+    is sign(f(max) - f(min)) of the fitted model f (for ridge, the sign of
+    the training fold's covariance, which the penalty does not change); 0
+    where the model is flat.
+    """
+    z = standardise(matrix)
+    column = z[:, 0]
+    n_folds = int(fold_ids.max()) + 1
+    sizes = np.bincount(fold_ids, minlength=n_folds)
+    _check_training(int(column.shape[0] - sizes.max()))
+    if model == "ridge":
+        slopes = _training_covariances(column, y, fold_ids, n_folds)
+    else:
+        ends = np.array([[column.min()], [column.max()]])
+        slopes = np.empty(n_folds, dtype=np.float64)
+        for fold in range(n_folds):
+            train = fold_ids != fold
+            fitted = _model(model, seed, int(np.count_nonzero(train))).fit(z[train], y[train])
+            low, high = fitted.predict(ends)
+            slopes[fold] = high - low
+    return np.asarray(np.sign(slopes)[fold_ids] * column, dtype=np.float64)
+
+
+def _training_covariances(
+    x: FloatArray, y: FloatArray, fold_ids: IntArray, n_folds: int
+) -> FloatArray:
+    """(folds,) sum over each fold's training units of (x - mean)(y - mean), by downdating."""
+    n = x.shape[0]
+    count = n - np.bincount(fold_ids, minlength=n_folds)
+    sum_x = x.sum() - np.bincount(fold_ids, weights=x, minlength=n_folds)
+    sum_y = y.sum() - np.bincount(fold_ids, weights=y, minlength=n_folds)
+    sum_xy = np.dot(x, y) - np.bincount(fold_ids, weights=x * y, minlength=n_folds)
+    return np.asarray(sum_xy - sum_x * sum_y / count, dtype=np.float64)
+
+
+def _check_training(n_train: int) -> None:
+    if n_train < 2:
+        raise Inconclusive(
+            f"a cross-validation fold leaves {n_train} training unit(s); it needs at least 2"
+        )
 
 
 def _out_of_fold(
@@ -222,10 +289,7 @@ def _out_of_fold(
         test = fold_ids == fold
         train = ~test
         n_train = int(np.count_nonzero(train))
-        if n_train < 2:
-            raise Inconclusive(
-                f"a cross-validation fold leaves {n_train} training unit(s); it needs at least 2"
-            )
+        _check_training(n_train)
         fitted = _model(model, seed, n_train).fit(x[train], y[train])
         out[test] = fitted.predict(x[test])
     return out
