@@ -20,7 +20,16 @@ from .bootstrap import (
     bootstrap_statistic,
 )
 from .homogeneity import HomogeneityResult, homogeneity_test, proportion_homogeneity_test
-from .intervals import Interval, IntervalMethod, acceleration, bca_interval, percentile_interval
+from .intervals import (
+    Interval,
+    IntervalMethod,
+    TInterval,
+    acceleration,
+    bca_interval,
+    mean_t_interval,
+    percentile_interval,
+    t_interval,
+)
 from .overdispersion import GroupDispersion, OverdispersionResult, overdispersion_test
 from .power import PowerResult, minimum_detectable_correlation, minimum_detectable_mean_difference
 from .ranks import TieStructure, WeightedMidranks, tie_structure, weighted_midranks
@@ -71,6 +80,7 @@ __all__ = [
     "ResamplingScheme",
     "SchemeKind",
     "SignFlipResult",
+    "TInterval",
     "TieStructure",
     "VarianceDecomposition",
     "WeightStatistic",
@@ -93,6 +103,7 @@ __all__ = [
     "iter_weight_chunks",
     "make_scheme",
     "mean_statistic",
+    "mean_t_interval",
     "minimum_detectable_correlation",
     "minimum_detectable_mean_difference",
     "one_way_anova",
@@ -102,6 +113,7 @@ __all__ = [
     "percentile_interval",
     "proportion_homogeneity_test",
     "sign_flip_test",
+    "t_interval",
     "tie_structure",
     "two_way_variance_decomposition",
     "weighted_mean",

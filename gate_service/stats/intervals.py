@@ -1,4 +1,4 @@
-"""Percentile and BCa confidence intervals from a bootstrap distribution.
+"""Confidence intervals: percentile and BCa from a bootstrap distribution, and t.
 
 Quantiles are numpy's default ("linear", Hyndman-Fan type 7), the same as
 `scipy.stats.bootstrap`, so a shared bootstrap distribution gives the same
@@ -16,6 +16,15 @@ Choices where the formula breaks down: when the jackknife values do not
 vary (sum d^2 = 0) the acceleration is taken as 0 (the bias-corrected
 percentile interval); when the estimate lies outside the distribution
 (z0 infinite) BCa is undefined and the interval is (NaN, NaN), as in scipy.
+
+t interval (Student): estimate +- t_(df, (1 + level)/2) * standard_error.
+`t_interval` takes the estimate, its standard error and df (e.g. a cluster
+bootstrap's standard error with G - 1 df); `mean_t_interval` is the
+one-sample interval of a mean, mean +- t_(n-1) * sd / sqrt(n) with sd at
+ddof = 1, equal to ``scipy.stats.t.interval(level, n - 1, mean, sem)``.
+Bootstrap percentile intervals of a mean under-cover at small n (they use a
+normal-like quantile and a standard error biased by sqrt((n - 1)/n)); the t
+interval does not, for data near normal.
 """
 
 from __future__ import annotations
@@ -25,9 +34,9 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.special import ndtr, ndtri
+from scipy.special import ndtr, ndtri, stdtrit
 
-from .validation import FloatArray, check_probability
+from .validation import FloatArray, as_float_vector, check_probability, check_real
 
 IntervalMethod = Literal["percentile", "bca"]
 INTERVAL_METHODS: tuple[str, ...] = ("percentile", "bca")
@@ -53,6 +62,31 @@ class Interval:
     n_used: int
     bias_correction: float | None = None
     acceleration: float | None = None
+
+
+@dataclass(frozen=True)
+class TInterval:
+    """A two-sided Student t interval, estimate +- t_(df, (1 + level)/2) * standard_error.
+
+    Attributes:
+        low, high: the bounds.
+        level: the confidence level, e.g. 0.95.
+        estimate: the centre.
+        standard_error: the scale.
+        df: degrees of freedom.
+        n_used: the values behind the estimate (`mean_t_interval`); 0 when only a
+            standard error was given (`t_interval`).
+        method: always "t".
+    """
+
+    low: float
+    high: float
+    level: float
+    estimate: float
+    standard_error: float
+    df: float
+    n_used: int
+    method: Literal["t"] = "t"
 
 
 def _finite(values: ArrayLike, name: str) -> FloatArray:
@@ -145,3 +179,47 @@ def _bca(finite: FloatArray, estimate: float, jackknife: FloatArray, level: floa
         bounds.append(float(ndtr(z0 + shifted / (1.0 - accel * shifted))))
     low, high = np.quantile(finite, bounds)
     return Interval(float(low), float(high), level, "bca", n_used, z0, accel)
+
+
+def t_interval(
+    estimate: float, standard_error: float, df: float, *, level: float = 0.95
+) -> TInterval:
+    """Student t interval: estimate +- t_(df, (1 + level)/2) * standard_error.
+
+    Args:
+        estimate: the point estimate (finite).
+        standard_error: its standard error (finite, >= 0).
+        df: degrees of freedom (finite, > 0), e.g. n - 1 or G - 1 clusters.
+        level: confidence level in (0, 1).
+
+    Returns:
+        `TInterval` with n_used 0.
+    """
+    theta = check_real(estimate, "estimate")
+    se = check_real(standard_error, "standard_error")
+    if se < 0.0:
+        raise ValueError(f"standard_error must be at least 0, got {standard_error}")
+    freedom = check_real(df, "df")
+    if freedom <= 0.0:
+        raise ValueError(f"df must be positive, got {df}")
+    level = check_probability(level, "level")
+    return _t(theta, se, freedom, level, 0)
+
+
+def _t(estimate: float, standard_error: float, df: float, level: float, n_used: int) -> TInterval:
+    half = float(stdtrit(df, (1.0 + level) / 2.0)) * standard_error
+    return TInterval(estimate - half, estimate + half, level, estimate, standard_error, df, n_used)
+
+
+def mean_t_interval(values: ArrayLike, *, level: float = 0.95) -> TInterval:
+    """One-sample t interval of the mean of `values` (n,), n >= 2: mean +- t_(n-1) sd/sqrt(n).
+
+    Returns:
+        `TInterval` with df = n - 1, standard_error = sd / sqrt(n) (ddof = 1)
+        and n_used = n; equal to ``scipy.stats.t.interval``.
+    """
+    array = as_float_vector(values, "values", min_size=2)
+    level = check_probability(level, "level")
+    n = int(array.shape[0])
+    standard_error = float(array.std(ddof=1)) / float(np.sqrt(n))
+    return _t(float(array.mean()), standard_error, float(n - 1), level, n)

@@ -1,12 +1,20 @@
-"""Percentile and BCa intervals: hand-computed cases and the textbook formula."""
+"""Percentile, BCa and t intervals: hand-computed cases, the textbook formula, scipy."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy import stats
 from scipy.stats import norm
+from statsmodels.stats.weightstats import DescrStatsW
 
-from gate_service.stats import acceleration, bca_interval, percentile_interval
+from gate_service.stats import (
+    acceleration,
+    bca_interval,
+    mean_t_interval,
+    percentile_interval,
+    t_interval,
+)
 
 
 def test_percentile_interval_hand_computed() -> None:
@@ -107,8 +115,53 @@ def test_bca_is_undefined_when_the_estimate_is_outside_the_distribution() -> Non
             "level must be strictly between 0 and 1",
         ),
         (lambda: acceleration([[1.0]]), "jackknife_values must be one-dimensional"),
+        (lambda: t_interval(0.0, -1.0, 3), "standard_error must be at least 0"),
+        (lambda: t_interval(0.0, 1.0, 0), "df must be positive"),
+        (lambda: t_interval(float("nan"), 1.0, 3), "estimate must be a finite real number"),
+        (lambda: t_interval(0.0, 1.0, 3, level=1.0), "level must be strictly between 0 and 1"),
+        (lambda: mean_t_interval([1.0]), "values must have at least 2 values"),
+        (lambda: mean_t_interval([1.0, float("inf")]), "values must contain only finite values"),
     ],
 )
 def test_interval_errors(call: object, message: str) -> None:
     with pytest.raises(ValueError, match=message):
         call()  # type: ignore[operator]
+
+
+def test_t_interval_hand_computed() -> None:
+    # t_(4, 0.975) = 2.7764451051977987
+    interval = t_interval(1.0, 0.5, 4)
+    assert interval.low == pytest.approx(1.0 - 0.5 * 2.7764451051977987, rel=1e-14)
+    assert interval.high == pytest.approx(1.0 + 0.5 * 2.7764451051977987, rel=1e-14)
+    assert (interval.method, interval.df, interval.standard_error) == ("t", 4.0, 0.5)
+    assert (interval.estimate, interval.level, interval.n_used) == (1.0, 0.95, 0)
+    point = t_interval(2.0, 0.0, 7, level=0.9)
+    assert (point.low, point.high) == (2.0, 2.0)
+
+
+@pytest.mark.parametrize("level", [0.8, 0.95, 0.99])
+@pytest.mark.parametrize("df", [1, 2.5, 6, 28, 1000])
+def test_t_interval_matches_scipy(df: float, level: float) -> None:
+    interval = t_interval(-0.3, 0.07, df, level=level)
+    low, high = stats.t.interval(level, df, loc=-0.3, scale=0.07)
+    assert interval.low == pytest.approx(low, rel=1e-12)
+    assert interval.high == pytest.approx(high, rel=1e-12)
+
+
+@pytest.mark.parametrize("n", [2, 5, 10, 49])
+def test_mean_t_interval_matches_scipy_and_statsmodels(n: int) -> None:
+    values = np.random.default_rng(n).gamma(2.0, size=n)
+    interval = mean_t_interval(values, level=0.95)
+    low, high = stats.t.interval(0.95, n - 1, loc=values.mean(), scale=stats.sem(values))
+    assert (interval.low, interval.high) == pytest.approx((low, high), rel=1e-12)
+    assert interval.low == pytest.approx(DescrStatsW(values).tconfint_mean(0.05)[0], rel=1e-12)
+    assert interval.high == pytest.approx(DescrStatsW(values).tconfint_mean(0.05)[1], rel=1e-12)
+    assert (interval.df, interval.n_used) == (n - 1, n)
+    assert interval.standard_error == pytest.approx(stats.sem(values), rel=1e-12)
+
+
+def test_mean_t_interval_hand_computed() -> None:
+    # 1, 2, 3, 4, 5: mean 3, sd sqrt(2.5), se sqrt(0.5)
+    interval = mean_t_interval([1.0, 2.0, 3.0, 4.0, 5.0])
+    half = 2.7764451051977987 * np.sqrt(0.5)
+    assert (interval.low, interval.high) == pytest.approx((3.0 - half, 3.0 + half), rel=1e-14)
