@@ -17,7 +17,7 @@ from ._base import WireModel
 from .claims import Expect, Scheme
 
 VerdictName = Literal["pass", "fail", "inconclusive", "descriptive"]
-IntervalName = Literal["percentile", "bca"]
+IntervalName = Literal["percentile", "bca", "t", "cluster_t", "cluster_t_and_crossed"]
 
 
 class BaselineResult(WireModel):
@@ -46,7 +46,13 @@ class BootstrapReport(WireModel):
     keys: tuple[str, ...] = Field(description="the keys the scheme resamples by")
     n_boot: int = Field(description="number of bootstrap draws")
     seed: int = Field(description="seed of the draws")
-    interval: IntervalName = Field(description="percentile or bca")
+    interval: IntervalName = Field(
+        description="the interval reported: percentile or bca (the spec's), t (an iid mean "
+        "below the small-n threshold: t with n - 1 df), cluster_t (a cluster scheme: "
+        "estimate +- t with G - 1 df times the cluster bootstrap's standard error), or "
+        "cluster_t_and_crossed (a one-way cluster scheme on a crossed design: the wider of "
+        "cluster_t and the crossed bootstrap's interval)"
+    )
 
 
 class PowerReport(WireModel):
@@ -130,7 +136,11 @@ class Evaluation(WireModel):
     )
     ci_level: float = Field(default=0.95, description="the interval's level, 1 - alpha")
     p_boot: float | None = Field(
-        default=None, description="two-sided bootstrap p-value of the estimate's null"
+        default=None,
+        description="two-sided p-value of the estimate's null, by the method of the reported "
+        "interval (bootstrap.interval): the bootstrap's for percentile and bca, Student t's "
+        "for t and cluster_t, the larger of cluster_t's and the crossed bootstrap's for "
+        "cluster_t_and_crossed",
     )
     decision_p: DecisionP | None = Field(
         default=None,
@@ -156,6 +166,11 @@ class Evaluation(WireModel):
     )
     power: PowerReport | None = Field(
         default=None, description="minimum detectable effect at this n"
+    )
+    warnings: tuple[str, ...] = Field(
+        default=(),
+        description="problems of the claim's design the gate worked around, e.g. a one-way "
+        "cluster bootstrap on a crossed design (and what to declare instead)",
     )
 
 

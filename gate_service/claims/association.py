@@ -1,7 +1,9 @@
 """`association`: is there any association between x and the outcome (a "pairwise law")?
 
-Passes iff the two-sided (1 - alpha) bootstrap interval of the correlation
-lies wholly on the stated side of 0 (`nonzero`: excludes 0).
+Passes iff the two-sided (1 - alpha) interval of the correlation lies
+wholly on the stated side of 0 (`nonzero`: excludes 0): the bootstrap's, or
+for a cluster scheme the cluster t interval (and on a crossed design the
+wider of it and the crossed bootstrap's; `resampling.reported_interval`).
 """
 
 from __future__ import annotations
@@ -25,10 +27,8 @@ from .checks import measure, numeric_covariate
 from .frame import build_frame
 from .resampling import (
     MIN_CORRELATION_UNITS,
-    bootstrap_entry,
-    checked,
+    bootstrap_interval,
     correlation_power,
-    options,
     resampling,
 )
 
@@ -56,19 +56,24 @@ def evaluate(spec: AssociationClaim, data: ClaimData, report: Report) -> Evaluat
     y = frame.numeric(spec.outcome)
     x = frame.numeric(x_name)
     scheme = resampling(spec, frame, minimum=MIN_CORRELATION_UNITS, what="a correlation")
-    report.n_clusters, report.bootstrap = scheme.n_clusters, scheme.report
+    scheme.record(report)
     report.power = correlation_power(frame.n, spec.alpha)
     for name, values in ((spec.outcome, y), (x_name, x)):
         if float(values.min()) == float(values.max()):
             raise Inconclusive(f"{name} is constant over the {frame.n} units: no correlation")
-    result = checked(
-        bootstrap_correlation(x, y, scheme.scheme, kind=spec.metric, options=options(spec)),
-        f"the {spec.metric} correlation",
+    result, reported = bootstrap_interval(
+        spec,
+        scheme,
+        lambda resampled, bootstrap: bootstrap_correlation(
+            x, y, resampled, kind=spec.metric, options=bootstrap
+        ),
+        what=f"the {spec.metric} correlation",
+        support=(-1.0, 1.0),
     )
     report.metric = metric_value(spec.metric, result.estimate)
-    report.estimate, report.ci, report.p_boot = result.estimate, result.ci, result.p_boot
-    report.tests["bootstrap"] = bootstrap_entry(result)
-    low, high = result.ci
+    report.estimate = result.estimate
+    reported.record(report)
+    low, high = reported.ci
     holds = {
         "positive": low > 0.0,
         "negative": high < 0.0,
@@ -77,7 +82,7 @@ def evaluate(spec: AssociationClaim, data: ClaimData, report: Report) -> Evaluat
     side = _SIDE[spec.direction]
     head = (
         f"{spec.metric}({x_name}, {spec.outcome}) {signed(result.estimate)}, "
-        f"{level_text(spec.alpha)} CI {interval(result.ci)}"
+        f"{level_text(spec.alpha)} CI {interval(reported.ci)}"
     )
     if holds:
         return report.build(

@@ -8,10 +8,20 @@ Two forms:
   are dropped (counted in tests["pairs"]).
 - by measures: `measures: [a, b]`, d = a - b within each unit.
 
-Passes iff the bootstrap interval of mean d lies on the stated side of 0
-(`nonzero`: excludes 0) and, where n <= 20 (exact enumeration), the exact
-two-sided sign-flip p < alpha. Above n = 20 the sign-flip test is Monte
-Carlo and only reported.
+Passes iff the reported interval of mean d (`resampling.reported_interval`:
+the t interval for fewer than 60 iid pairs, the cluster t for a cluster
+scheme, else the bootstrap's) lies on the stated side of 0 (`nonzero`:
+excludes 0) and the two-sided sign-flip p < alpha, at every n: exact
+enumeration up to n = 20, Monte Carlo (10,000 sign patterns) above. Above
+n = 20 the bootstrap interval alone passed 0.073 (n = 21) and 0.079
+(n = 25) of null contrasts, nominal 0.05; with the t interval and the
+sign-flip condition 0.046 and 0.049 (`gate_service.calibration.contrasts`).
+The reason names the sign-flip test (exact or Monte Carlo) that decided.
+
+Zero variance: differences whose sd is at most 1e-9 * max(|mean|, tiny)
+(relative to their size, so that one ulp of rounding, e.g. ten differences
+of 0.05 against ten of 0.05000000000000002, cannot decide) make the claim
+inconclusive: neither the t-test nor an interval is defined.
 
 Volume guard: a contrast over a diversity factor needs `volume_control`
 (checked at registration); the compared arms must then have equal budget
@@ -52,13 +62,15 @@ from .base import (
 from .checks import in_unit, label, measure
 from .frame import FloatArray, Frame, build_frame, normalise
 from .names import is_diversity_contrast
-from .resampling import MIN_PAIRS, bootstrap_entry, checked, options, resampling
+from .resampling import MIN_PAIRS, bootstrap_interval, resampling
 
 #: the unit table is enough (see `registry.ClaimKind`)
 NEEDS_ROWS = False
 MAX_EXACT_N = 20
 SIGN_FLIP_RESAMPLES = 10_000
 _BUDGET_TOLERANCE = 1e-9
+#: sd <= this * max(|mean|, tiny) counts as zero variance
+ZERO_VARIANCE_TOLERANCE = 1e-9
 
 
 def validate(spec: ContrastClaim, experiment: ExperimentSpec, unit: tuple[str, ...]) -> None:
@@ -210,7 +222,7 @@ def evaluate(spec: ContrastClaim, data: ClaimData, report: Report) -> Evaluation
     report.tests.update(tests)
     report.n_units, report.n_rows = pairs.n, pairs.total_rows
     scheme = resampling(spec, pairs, minimum=MIN_PAIRS, what="a paired contrast")
-    report.n_clusters, report.bootstrap = scheme.n_clusters, scheme.report
+    scheme.record(report)
     n = pairs.n
     mean = float(np.mean(d))
     sd = float(np.std(d, ddof=1))
@@ -223,7 +235,9 @@ def evaluate(spec: ContrastClaim, data: ClaimData, report: Report) -> Evaluation
     )
     if not np.any(d != 0.0):
         raise Inconclusive(f"all {n} paired differences are 0: nothing to contrast")
-    if not sd > 0.0 or not math.isfinite(sd):
+    if not math.isfinite(sd) or sd <= ZERO_VARIANCE_TOLERANCE * max(
+        abs(mean), np.finfo(np.float64).tiny
+    ):
         raise Inconclusive(
             f"the {n} paired differences have zero variance (all {signed(mean)}): "
             "the t-test and the interval are undefined"
@@ -241,14 +255,16 @@ def evaluate(spec: ContrastClaim, data: ClaimData, report: Report) -> Evaluation
         "exact": flip.exact,
         "min_attainable_p": flip.min_attainable_p,
     }
-    result = checked(
-        bootstrap_mean(d, scheme.scheme, options=options(spec)),
-        "the mean difference",
+    _, reported = bootstrap_interval(
+        spec,
+        scheme,
+        lambda resampled, bootstrap: bootstrap_mean(d, resampled, options=bootstrap),
+        what="the mean difference",
+        mean_of=d,
     )
-    report.tests["bootstrap"] = bootstrap_entry(result)
-    report.ci, report.p_boot = result.ci, result.p_boot
-    low, high = result.ci
-    head = f"{label} {signed(mean)}, {level_text(spec.alpha)} CI {interval(result.ci)}"
+    reported.record(report)
+    low, high = reported.ci
+    head = f"{label} {signed(mean)}, {level_text(spec.alpha)} CI {interval(reported.ci)}"
     side_ok = {"greater": low > 0.0, "less": high < 0.0, "nonzero": low > 0.0 or high < 0.0}[
         spec.direction
     ]
@@ -258,11 +274,17 @@ def evaluate(spec: ContrastClaim, data: ClaimData, report: Report) -> Evaluation
             stated = "above" if spec.direction == "greater" else "below"
             return report.build("fail", f"{head} lies {wrong} 0, not {stated} as claimed")
         return report.build("fail", f"{head} includes 0")
-    if flip.exact and flip.p >= spec.alpha:
+    test = "exact sign-flip" if flip.exact else "Monte Carlo sign-flip"
+    if flip.p >= spec.alpha:
+        attainable = (
+            f"the smallest attainable at n = {n} is {pvalue(flip.min_attainable_p)}"
+            if flip.exact
+            else f"{flip.n_patterns:,} sign patterns"
+        )
         return report.build(
             "fail",
-            f"{head} excludes 0, but the exact sign-flip {p_text(flip.p)} >= {spec.alpha:g} "
-            f"(the smallest attainable at n = {n} is {pvalue(flip.min_attainable_p)})",
+            f"{head} excludes 0, but the {test} {p_text(flip.p)} >= {spec.alpha:g} ({attainable})",
         )
-    tail = f" and the exact sign-flip {p_text(flip.p)} < {spec.alpha:g}" if flip.exact else ""
-    return report.build("pass", f"{head} excludes 0{tail}")
+    return report.build(
+        "pass", f"{head} excludes 0 and the {test} {p_text(flip.p)} < {spec.alpha:g}"
+    )

@@ -4,8 +4,11 @@ Curves are the units' groups by `curve_by`, ordered by the numeric `x`
 (several units at one x within a curve are averaged). A curve is flat if
 its range of y is below `flat_range`. Within each curve, Spearman(x, y); a
 constant curve counts as 0 (said so in its entry). Passes iff at most
-`allowance` of the curves are flat and the bootstrap interval (over curves,
-iid) of the mean within-curve Spearman lies above 0.
+`allowance` of the curves are flat and the interval (over curves, iid) of
+the mean within-curve Spearman lies above 0: the t interval over the
+curves' Spearmans below 60 curves (clipped to [-1, 1]; bootstrap
+percentile intervals of a mean under-cover there, see
+`resampling.reported_interval`), the bootstrap's above.
 
 Minimums: `MIN_CURVES` (5) curves, each with at least `MIN_POINTS` (3)
 distinct x values.
@@ -36,7 +39,7 @@ from .base import (
 )
 from .checks import in_unit, label, measure
 from .frame import Frame, build_frame
-from .resampling import MIN_CURVES, bootstrap_entry, checked, options, resampling
+from .resampling import MIN_CURVES, bootstrap_interval, resampling
 
 #: the unit table is enough (see `registry.ClaimKind`)
 NEEDS_ROWS = False
@@ -122,25 +125,29 @@ def evaluate(spec: FlatnessClaim, data: ClaimData, report: Report) -> Evaluation
         experiment=frame.experiment,
     )
     scheme = resampling(spec, curve_frame, minimum=MIN_CURVES, what="a flatness claim", iid=True)
-    report.bootstrap = scheme.report
+    scheme.record(report)
     mean = float(rho.mean())
     report.metric = metric_value("mean_within_curve_spearman", mean)
-    result = checked(
-        bootstrap_mean(rho, scheme.scheme, options=options(spec)),
-        "the mean within-curve Spearman",
+    _, reported = bootstrap_interval(
+        spec,
+        scheme,
+        lambda resampled, bootstrap: bootstrap_mean(rho, resampled, options=bootstrap),
+        what="the mean within-curve Spearman",
+        mean_of=rho,
+        support=(-1.0, 1.0),
     )
-    report.tests["bootstrap"] = bootstrap_entry(result)
-    report.estimate, report.ci, report.p_boot = mean, result.ci, result.p_boot
+    reported.record(report)
+    report.estimate = mean
     flat_text = (
         f"{n_flat} of {len(curves)} curves flat (range < {spec.flat_range:g}; "
         f"allowance {plain(spec.allowance)})"
     )
     rho_text = (
         f"mean within-curve Spearman {signed(mean)}, {level_text(spec.alpha)} CI "
-        f"{interval(result.ci)}"
+        f"{interval(reported.ci)}"
     )
     too_flat = fraction > spec.allowance + 1e-12
-    rises = result.ci[0] > 0.0
+    rises = reported.ci[0] > 0.0
     if too_flat:
         return report.build("fail", f"{flat_text} exceeds the allowance; {rho_text}")
     if not rises:

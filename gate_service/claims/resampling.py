@@ -12,30 +12,61 @@ how many are needed):
 `n_clusters` reports the levels of the cluster key (cluster), the strata
 (stratified), and for crossed the smaller of the two keys' level counts (the
 binding one for the interval's width); None for iid.
+
+The reported interval (`reported_interval`, or `bootstrap_interval`, which
+runs the bootstrap and calls it; every kind uses one of them), chosen by the
+calibration in `gate_service.calibration.clusters` and `.contrasts` (rates
+of 1000 datasets unless said, nominal 0.05 two-sided, 0.025 one-sided):
+- iid, the statistic a plain mean of per-unit values (`mean_of`), n below
+  `T_INTERVAL_BELOW` (60): the t interval, mean +- t_(n-1) sd/sqrt(n)
+  (``interval: t``). The percentile interval of a mean misses 0.19 at
+  n = 5, 0.09 at n = 10 and 0.062 at n = 30 and 50 (0.067 at 50 on 4000
+  datasets) where t misses 0.04-0.06; from n = 70 they agree (0.052 and 0.050).
+- cluster (G levels): estimate +- t_(G-1) SE_boot sqrt(G/(G-1)), for any
+  statistic (``interval: cluster_t``); sqrt(G/(G-1)) undoes the bootstrap's
+  (G-1)/G variance. A null contrast of 7 clusters passes 0.145 of datasets
+  under the percentile cluster interval, 0.054 under the cluster t (0.042
+  at G = 5, the minimum).
+- a one-way cluster scheme on a crossed design (another unit key with at
+  least `MIN_CLUSTERS` levels that each recur in two or more clusters, such
+  as source when pairs are clustered by target): no one-way interval holds
+  the level (one-sided false passes 0.117 percentile and 0.107 cluster t on
+  29 x 28 null pairs, 300 datasets), so the reported interval is the wider
+  of the cluster t and the crossed bootstrap's (``interval:
+  cluster_t_and_crossed``: 0.047 [0.026, 0.077]; 0.025 on 1000), and
+  `Resampling.warnings` says so and names the crossed scheme to declare.
+- otherwise the bootstrap's own interval (the spec's percentile or bca).
+The verdict's p_boot is the two-sided p of the same method.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
+import math
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from contextvars import ContextVar
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+from scipy import stats
 
 from gate_service.stats import (
     BootstrapOptions,
     BootstrapResult,
     ResamplingScheme,
+    TInterval,
     make_scheme,
+    mean_t_interval,
     minimum_detectable_correlation,
+    t_interval,
     weighted_pearson,
     weighted_spearman,
 )
 from schemas.claims import ClaimBase
-from schemas.verdicts import BootstrapReport, PowerReport
+from schemas.verdicts import BootstrapReport, IntervalName, PowerReport
 
-from .base import Inconclusive, finite
+from .base import Inconclusive, Report, finite
 from .frame import FloatArray, Frame, IntArray
 
 MIN_CORRELATION_UNITS = 5
@@ -45,13 +76,37 @@ MIN_CLUSTERS = 5
 MIN_STRATUM = 2
 #: More degenerate (undefined) draws than this fraction make the interval meaningless.
 MAX_DEGENERATE_FRACTION = 0.5
+#: Below this many units an iid mean reports the t interval (module docstring).
+T_INTERVAL_BELOW = 60
 
 
 @dataclass(frozen=True, eq=False)
 class Resampling:
+    """The claim's scheme over its units.
+
+    Attributes:
+        scheme: the resampling scheme of `spec.bootstrap`.
+        n_clusters: see the module docstring.
+        report: the verdict's bootstrap report (its `interval` is the spec's
+            until `reported_interval` says which interval was reported).
+        crossed: for a one-way cluster scheme on a crossed design, the crossed
+            scheme over (cluster key, crossing key), whose interval the
+            reported one must contain; None otherwise.
+        crossed_keys: the keys of `crossed`.
+        warnings: for the verdict's `warnings`.
+    """
+
     scheme: ResamplingScheme
     n_clusters: int | None
     report: BootstrapReport
+    crossed: ResamplingScheme | None = None
+    crossed_keys: tuple[str, str] | None = None
+    warnings: tuple[str, ...] = field(default=())
+
+    def record(self, report: Report) -> None:
+        """Put n_clusters, the bootstrap report and the warnings on the verdict's report."""
+        report.n_clusters, report.bootstrap = self.n_clusters, self.report
+        report.warnings = tuple(dict.fromkeys((*report.warnings, *self.warnings)))
 
 
 def bootstrap_report(spec: ClaimBase, *, iid: bool = False) -> BootstrapReport:
@@ -106,6 +161,25 @@ def resampling(
                     f"needs at least {MIN_CLUSTERS} clusters per key"
                 )
         n_clusters = levels[0] if kind == "cluster" else min(levels)
+        if kind == "cluster":
+            crossing = crossing_key(frame, names[0], codes[0])
+            if crossing is not None:
+                key, other, count = names[0], crossing[0], crossing[1]
+                return Resampling(
+                    make_scheme(kind, codes),
+                    n_clusters,
+                    report,
+                    crossed=make_scheme("crossed", [codes[0], frame.codes(other)]),
+                    crossed_keys=(key, other),
+                    warnings=(
+                        f"bootstrap: a one-way cluster bootstrap by {key!r} on a crossed "
+                        f"design ({count} levels of {other!r} each recur in several levels of "
+                        f"{key!r}) ignores the correlation of units that share a {other!r} "
+                        "and under-covers; the interval reported is the wider of the cluster "
+                        f"t interval and the crossed bootstrap's; declare scheme: crossed, "
+                        f"keys: [{key}, {other}]",
+                    ),
+                )
     else:
         sizes = np.bincount(codes[0])
         small = int(np.count_nonzero(sizes < MIN_STRATUM))
@@ -116,6 +190,31 @@ def resampling(
             )
         n_clusters = levels[0]
     return Resampling(make_scheme(kind, codes), n_clusters, report)
+
+
+def crossing_key(frame: Frame, key: str, codes: IntArray) -> tuple[str, int] | None:
+    """The first other unit key that crosses `key`, with its count of recurring levels.
+
+    Another key crosses the cluster key when at least `MIN_CLUSTERS` of its
+    levels each occur in two or more clusters (a source paired with several
+    targets): units in different clusters that share such a level are
+    correlated, which a one-way cluster bootstrap ignores. A key with fewer
+    recurring levels is taken as a fixed factor, or nested in the clusters.
+
+    Args:
+        codes: (n,) the cluster key's level codes over the frame's units.
+    """
+    clusters = int(codes.max()) + 1
+    for name in frame.unit:
+        if name == key:
+            continue
+        other = frame.codes(name)
+        cells = np.unique(other * clusters + codes)
+        per_level = np.bincount(cells // clusters)
+        recurring = int(np.count_nonzero(per_level >= 2))
+        if recurring >= MIN_CLUSTERS:
+            return name, recurring
+    return None
 
 
 #: Where `checked` notes each bootstrap while `recording_bootstraps` is active.
@@ -141,20 +240,177 @@ def recording_bootstraps() -> Iterator[list[tuple[str, BootstrapResult]]]:
 
 def checked(result: BootstrapResult, what: str) -> BootstrapResult:
     """Refuse an interval built on mostly undefined draws, or an undefined BCa interval."""
+    _record(result, what)
+    _require_defined_draws(result, what)
+    _require_finite_interval(result, what)
+    return result
+
+
+def _record(result: BootstrapResult, what: str) -> None:
     recorded = _RECORDED.get()
     if recorded is not None:
         recorded.append((what, result))
+
+
+def _require_defined_draws(result: BootstrapResult, what: str) -> None:
     if result.n_degenerate > MAX_DEGENERATE_FRACTION * result.n_boot:
         raise Inconclusive(
             f"{what} is undefined in {result.n_degenerate} of {result.n_boot} bootstrap draws "
             "(too little variation in the resamples)"
         )
+
+
+def _require_finite_interval(result: BootstrapResult, what: str) -> None:
     if finite(result.ci[0]) is None or finite(result.ci[1]) is None:
         raise Inconclusive(
             f"the {result.method} interval of {what} is undefined (the estimate lies outside "
             "the bootstrap distribution); try interval: percentile"
         )
-    return result
+
+
+@dataclass(frozen=True, eq=False)
+class ReportedInterval:
+    """The interval a verdict reports, from a bootstrap result, the scheme and n.
+
+    Attributes:
+        ci: (low, high) at the bootstrap's level.
+        p: two-sided p-value of the bootstrap's null by the same method.
+        method: which interval (`schemas.verdicts.IntervalName`).
+        df: the t quantile's degrees of freedom (t, cluster_t); None otherwise.
+        bootstrap: the scheme's bootstrap report with `interval` = method.
+        entry: ``tests["bootstrap"]``: the bootstrap's n_degenerate and
+            standard_error, the interval and df, and the parts of a combined one.
+    """
+
+    ci: tuple[float, float]
+    p: float
+    method: IntervalName
+    df: int | None
+    bootstrap: BootstrapReport
+    entry: dict[str, Any]
+
+    def record(self, report: Report) -> None:
+        """Put ci, p_boot, the bootstrap report and tests["bootstrap"] on the report."""
+        report.ci, report.p_boot, report.bootstrap = self.ci, self.p, self.bootstrap
+        report.tests["bootstrap"] = self.entry
+
+
+def _t_p(estimate: float, standard_error: float, df: float, null: float) -> float:
+    shift = estimate - null
+    if standard_error > 0.0:
+        return float(min(1.0, 2.0 * stats.t.sf(abs(shift) / standard_error, df)))
+    return 1.0 if shift == 0.0 else 0.0
+
+
+def _clip(ci: tuple[float, float], support: tuple[float, float] | None) -> tuple[float, float]:
+    if support is None:
+        return ci
+    low, high = support
+    return (min(max(ci[0], low), high), max(min(ci[1], high), low))
+
+
+def reported_interval(
+    result: BootstrapResult,
+    scheme: Resampling,
+    *,
+    mean_of: FloatArray | None = None,
+    support: tuple[float, float] | None = None,
+    crossed: BootstrapResult | None = None,
+) -> ReportedInterval:
+    """The interval to report for `result` under `scheme` (rules in the module docstring).
+
+    Args:
+        result: the bootstrap under ``scheme.scheme`` (its level and null are used).
+        scheme: from `resampling`; n is ``scheme.scheme.n_units``.
+        mean_of: (n,) the per-unit values when the statistic is their plain
+            mean (a contrast's differences, flatness's curve Spearmans): an iid
+            scheme below `T_INTERVAL_BELOW` units then reports their t interval.
+        support: the statistic's range, e.g. (-1, 1) for a correlation; a t
+            interval is clipped to it.
+        crossed: the same statistic bootstrapped under ``scheme.crossed``;
+            required exactly when that is set.
+
+    Raises:
+        ValueError: `crossed` given without ``scheme.crossed``, or missing with it.
+    """
+    if (crossed is None) != (scheme.crossed is None):
+        raise ValueError(
+            "crossed: give the bootstrap under scheme.crossed exactly when the scheme has one"
+        )
+    n = scheme.scheme.n_units
+    level, null, estimate = result.level, result.null, result.estimate
+    entry: dict[str, Any] = bootstrap_entry(result)
+    interval: TInterval
+    method: IntervalName
+    if scheme.scheme.kind == "cluster":
+        g = scheme.scheme.n_levels[0]
+        se = finite(result.standard_error * math.sqrt(g / (g - 1.0))) or 0.0
+        interval = t_interval(estimate, se, g - 1, level=level)
+        ci, df, method = _clip((interval.low, interval.high), support), g - 1, "cluster_t"
+        p = _t_p(estimate, se, df, null)
+        entry["cluster_t"] = {"ci": list(ci), "df": df, "p": p, "standard_error": se}
+        if crossed is not None:
+            assert scheme.crossed_keys is not None
+            entry["crossed"] = {
+                "keys": list(scheme.crossed_keys),
+                "ci": [finite(crossed.ci[0]), finite(crossed.ci[1])],
+                "p_boot": finite(crossed.p_boot),
+                **bootstrap_entry(crossed),
+            }
+            ci = (min(ci[0], crossed.ci[0]), max(ci[1], crossed.ci[1]))
+            p, method = max(p, crossed.p_boot), "cluster_t_and_crossed"
+    elif scheme.scheme.kind == "iid" and mean_of is not None and n < T_INTERVAL_BELOW:
+        interval = mean_t_interval(mean_of, level=level)
+        df, method = n - 1, "t"
+        ci = _clip((interval.low, interval.high), support)
+        p = _t_p(float(np.mean(mean_of)), interval.standard_error or 0.0, df, null)
+    else:
+        ci, p, df, method = result.ci, result.p_boot, None, result.method
+    entry.update(interval=method, df=df, p_bootstrap=finite(result.p_boot))
+    report = scheme.report.model_copy(update={"interval": method})
+    return ReportedInterval((float(ci[0]), float(ci[1])), float(p), method, df, report, entry)
+
+
+def bootstrap_interval(
+    spec: ClaimBase,
+    scheme: Resampling,
+    run: Callable[[ResamplingScheme, BootstrapOptions], BootstrapResult],
+    *,
+    what: str,
+    mean_of: FloatArray | None = None,
+    support: tuple[float, float] | None = None,
+    null: float = 0.0,
+) -> tuple[BootstrapResult, ReportedInterval]:
+    """Bootstrap a statistic under the claim's scheme and report its interval.
+
+    Runs ``run(scheme.scheme, options(spec, null=null))`` (and, for a cluster
+    scheme on a crossed design, ``run(scheme.crossed, ...)`` from a fresh
+    generator of the same seed), refuses mostly undefined draws and an
+    undefined bootstrap interval that would be reported, and returns the
+    bootstrap with `reported_interval` of it.
+
+    Args:
+        run: bootstraps the statistic: (scheme, options) -> BootstrapResult.
+        what: the statistic in words, for the reasons of an inconclusive.
+        mean_of, support: as `reported_interval`.
+        null: the value p is computed for.
+
+    Raises:
+        Inconclusive: the draws or the interval are undefined.
+    """
+    result = run(scheme.scheme, options(spec, null=null))
+    _record(result, what)
+    _require_defined_draws(result, what)
+    crossed = None
+    if scheme.crossed is not None:
+        crossed = run(scheme.crossed, options(spec, null=null))
+        _record(crossed, f"{what} under the crossed scheme")
+        _require_defined_draws(crossed, f"{what} under the crossed scheme")
+        _require_finite_interval(crossed, f"{what} under the crossed scheme")
+    reported = reported_interval(result, scheme, mean_of=mean_of, support=support, crossed=crossed)
+    if reported.method in ("percentile", "bca"):
+        _require_finite_interval(result, what)
+    return result, reported
 
 
 def bootstrap_entry(result: BootstrapResult) -> dict[str, float | int | None]:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from gate_service.claims import evaluate_claim
+from gate_service.claims import ClaimData, evaluate_claim
 from producers.synthetic import PAIRWISE
 from producers.synthetic.models import PairwiseConfig
 from tests.claims.datasets import claim, pairwise
@@ -126,3 +126,54 @@ def test_seeds_counted_as_units_need_and_report_the_exception() -> None:
     assert evaluation.unit_exception == "pseudo-replication on purpose"
     collapsed = evaluate_claim(_law(), data)
     assert collapsed.unit == ("source", "target") and collapsed.unit_exception is None
+
+
+def test_one_way_cluster_on_a_crossed_design_warns_and_reports_the_wider_interval() -> None:
+    data = _world(-0.8)
+    by_target = {"scheme": "cluster", "keys": ["target"]}
+    evaluation = evaluate_claim(_law(bootstrap=by_target), data)
+    assert evaluation.bootstrap is not None
+    assert evaluation.bootstrap.interval == "cluster_t_and_crossed"
+    assert len(evaluation.warnings) == 1
+    warning = evaluation.warnings[0]
+    assert warning.startswith(
+        "bootstrap: a one-way cluster bootstrap by 'target' on a crossed design (8 levels of "
+        "'source' each recur in several levels of 'target')"
+    )
+    assert warning.endswith("declare scheme: crossed, keys: [target, source]")
+    entry = evaluation.tests["bootstrap"]
+    cluster_t, crossed = entry["cluster_t"]["ci"], entry["crossed"]["ci"]
+    assert entry["crossed"]["keys"] == ["target", "source"] and entry["cluster_t"]["df"] == 7
+    assert evaluation.ci == pytest.approx(
+        (min(cluster_t[0], crossed[0]), max(cluster_t[1], crossed[1]))
+    )
+    assert evaluation.p_boot == pytest.approx(
+        max(entry["cluster_t"]["p"], entry["crossed"]["p_boot"])
+    )
+    # the crossed half is the crossed scheme's own interval, from the claim's seed
+    own = _law(bootstrap={"scheme": "crossed", "keys": ["target", "source"]})
+    assert tuple(crossed) == pytest.approx(evaluate_claim(own, data).ci, rel=1e-12)
+
+
+def test_cluster_on_nested_units_is_the_cluster_t_interval_without_a_warning() -> None:
+    # one source per target: the source key recurs in no second cluster, nothing is crossed
+    data = _world(-0.8)
+    pairs = [(f"b{i:02d}", f"b{(i + 1) % 8:02d}") for i in range(8)]
+    kept = [u for u in data.table.units if (u.unit["source"], u.unit["target"]) in pairs]
+    table = data.table.model_copy(update={"units": kept, "n_units": len(kept)})
+    nested = ClaimData(experiment=data.experiment, table=table, rows=data.rows)
+    evaluation = evaluate_claim(_law(bootstrap={"scheme": "cluster", "keys": ["target"]}), nested)
+    assert evaluation.bootstrap is not None and evaluation.bootstrap.interval == "cluster_t"
+    assert evaluation.warnings == ()
+    entry = evaluation.tests["bootstrap"]
+    se = entry["standard_error"] * np.sqrt(8 / 7)
+    low, high = stats.t.interval(0.95, 7, loc=evaluation.estimate, scale=se)
+    assert evaluation.ci == pytest.approx((max(low, -1.0), min(high, 1.0)), rel=1e-12)
+
+
+def test_crossed_and_iid_schemes_keep_the_bootstrap_interval() -> None:
+    evaluation = evaluate_claim(_law(), _world(-0.8))
+    assert evaluation.bootstrap is not None and evaluation.bootstrap.interval == "percentile"
+    assert evaluation.warnings == ()
+    iid = evaluate_claim(_law(bootstrap={"scheme": "iid"}), _world(-0.8))
+    assert iid.bootstrap is not None and iid.bootstrap.interval == "percentile"

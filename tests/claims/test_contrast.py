@@ -147,9 +147,101 @@ def test_degenerate_differences_are_inconclusive() -> None:
     assert "all 6 paired differences are 0" in zeros.reason
 
 
-def test_monte_carlo_sign_flip_above_twenty_does_not_gate() -> None:
+def _exact(differences: list[float]):
+    """Differences taken as given: gain_same = d, gain_cross = 0 (no rounding)."""
+    rows = [
+        ({"seed": str(i)}, None, {"gain_same": d, "gain_cross": 0.0}, {})
+        for i, d in enumerate(differences)
+    ]
+    return from_rows(SPECS[SAMEBODY], rows)
+
+
+def test_monte_carlo_sign_flip_above_twenty_passes_and_says_so() -> None:
     d = list(np.linspace(0.05, 0.3, 24))
     evaluation = evaluate_claim(_same_body(), _seeds(d))
     assert evaluation.tests["sign_flip"]["exact"] is False
     assert evaluation.verdict == "pass"
-    assert "sign-flip" not in evaluation.reason
+    assert evaluation.reason.endswith("excludes 0 and the Monte Carlo sign-flip p = 1.0e-04 < 0.05")
+
+
+# 60 differences (the bootstrap percentile interval) whose interval lies above 0 but whose
+# sign-flip p is 0.061 (on 100,000 Monte Carlo patterns; the t-test's p is 0.061)
+BORDERLINE = [
+    1.58, 0.62, -0.33, -1.09, -0.86, -0.72, -1.86, 1.47, 0.4, 0.84, -1.12, -0.19, 0.06, 0.38,
+    0.09, -0.94, 1.39, 1.01, 0.37, 1.33, 1.51, 1.69, 0.46, -0.01, -0.18, 1.19, -0.4, -0.61,
+    0.85, 0.82, 0.94, -0.55, 0.6, 1.22, -0.18, 0.03, 0.0, 1.82, 1.2, -1.04, -1.22, 0.95, 0.09,
+    0.83, 0.57, 1.31, -1.33, -0.25, 0.55, 0.53, -0.65, -0.23, -0.29, 0.34, 1.0, 0.02, 0.15,
+    -1.79, -0.76, 2.15,
+]  # fmt: skip
+
+
+def test_monte_carlo_sign_flip_gates_above_twenty() -> None:
+    evaluation = evaluate_claim(_same_body(), _exact(BORDERLINE))
+    assert evaluation.bootstrap is not None and evaluation.bootstrap.interval == "percentile"
+    assert evaluation.ci is not None and evaluation.ci[0] > 0
+    flip = evaluation.tests["sign_flip"]
+    assert flip["exact"] is False and flip["p"] >= 0.05
+    assert evaluation.verdict == "fail"
+    assert "excludes 0, but the Monte Carlo sign-flip p = 0.064 >= 0.05 (10,000 sign " in (
+        evaluation.reason
+    )
+
+
+@pytest.mark.parametrize("n", [3, 10, 59])
+def test_below_sixty_pairs_the_interval_is_the_t_interval(n: int) -> None:
+    d = list(np.random.default_rng(n).normal(0.2, 1.0, n))
+    evaluation = evaluate_claim(_same_body(), _exact(d))
+    low, high = stats.t.interval(0.95, n - 1, loc=np.mean(d), scale=stats.sem(d))
+    assert evaluation.ci == pytest.approx((low, high), rel=1e-12)
+    assert evaluation.bootstrap is not None and evaluation.bootstrap.interval == "t"
+    assert evaluation.tests["bootstrap"]["interval"] == "t"
+    assert evaluation.tests["bootstrap"]["df"] == n - 1
+    assert evaluation.p_boot == pytest.approx(stats.ttest_1samp(d, 0.0).pvalue, rel=1e-9)
+
+
+def test_from_sixty_pairs_the_interval_is_the_bootstraps() -> None:
+    d = list(np.random.default_rng(60).normal(0.2, 1.0, 60))
+    evaluation = evaluate_claim(_same_body(), _exact(d))
+    assert evaluation.bootstrap is not None and evaluation.bootstrap.interval == "percentile"
+    assert evaluation.tests["bootstrap"]["df"] is None
+    t_low, _ = stats.t.interval(0.95, 59, loc=np.mean(d), scale=stats.sem(d))
+    assert evaluation.ci is not None and evaluation.ci[0] != pytest.approx(t_low, rel=1e-6)
+    bca = evaluate_claim(_same_body(bootstrap={"interval": "bca"}), _exact(d))
+    assert bca.bootstrap is not None and bca.bootstrap.interval == "bca"
+
+
+def test_a_cluster_scheme_reports_the_cluster_t_interval() -> None:
+    d = [0.3, 0.1, 0.5, 0.2, 0.4, 0.35, 0.15, 0.25, 0.45, 0.05, 0.3, 0.2, 0.1, 0.4]
+    evaluation = evaluate_claim(
+        _same_body(bootstrap={"scheme": "cluster", "keys": ["seed"]}), _exact(d)
+    )
+    assert evaluation.bootstrap is not None and evaluation.bootstrap.interval == "cluster_t"
+    entry = evaluation.tests["bootstrap"]
+    g = 14  # one unit per level: the cluster bootstrap is the iid one
+    se = entry["standard_error"] * np.sqrt(g / (g - 1))
+    assert entry["df"] == g - 1 and entry["cluster_t"]["standard_error"] == pytest.approx(se)
+    low, high = stats.t.interval(0.95, g - 1, loc=np.mean(d), scale=se)
+    assert evaluation.ci == pytest.approx((low, high), rel=1e-12)
+    assert evaluation.warnings == ()
+
+
+@pytest.mark.parametrize(
+    "differences",
+    [
+        [0.05] * 10,  # sd exactly 0
+        [0.05000000000000002] * 10,  # the mean rounds: sd about 1e-17
+        [0.05, 0.05000000000000001] * 5,  # one ulp apart: sd about 4e-18
+    ],
+)
+def test_zero_variance_is_relative_to_the_size_of_the_differences(
+    differences: list[float],
+) -> None:
+    evaluation = evaluate_claim(_same_body(), _exact(differences))
+    assert evaluation.verdict == "inconclusive"
+    assert "the 10 paired differences have zero variance (all +0.050)" in evaluation.reason
+
+
+def test_small_differences_with_real_spread_are_not_zero_variance() -> None:
+    d = [1e-12 * (1.0 + 0.1 * i) for i in range(10)]
+    evaluation = evaluate_claim(_same_body(), _exact(d))
+    assert evaluation.verdict == "pass", evaluation.reason

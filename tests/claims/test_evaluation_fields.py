@@ -48,6 +48,7 @@ def test_the_report_is_an_evaluation_and_builds_every_field() -> None:
     report.bootstrap = BootstrapReport(scheme="iid", keys=(), n_boot=100, seed=0, interval="bca")
     report.tests["t"] = {"p": np.float64(0.5), "values": np.array([1.0, math.nan])}
     report.power = PowerReport(mde=0.5, note="n")
+    report.warnings = ("bootstrap: a warning",)
     built = report.build("pass", "because")
     assert type(built) is Evaluation
     unset = [
@@ -73,6 +74,7 @@ def test_the_report_is_an_evaluation_and_builds_every_field() -> None:
         "bootstrap": {"scheme": "iid", "keys": [], "n_boot": 100, "seed": 0, "interval": "bca"},
         "tests": {"t": {"p": 0.5, "values": [1.0, None]}},
         "power": {"mde": 0.5, "power": 0.8, "note": "n", "standard_error": None},
+        "warnings": ["bootstrap: a warning"],
     }
     assert type(built.estimate) is float and type(built.n_units) is int
 

@@ -105,3 +105,23 @@ def test_diversity_curve_is_volume_not_a_law_once_volume_is_fixed() -> None:
         diversity(DiversityConfig(seeds=3)),
     )
     assert controlled.verdict == "fail", controlled.reason
+
+
+def test_few_curves_report_the_t_interval_of_the_mean_spearman() -> None:
+    ys = {f"c{i}": [0.1 * x + 0.01 * i for x in XS] for i in range(4)}
+    ys["d0"] = [0.1, 0.3, 0.2, 0.5]
+    ys["d1"] = [0.5, 0.3, 0.4, 0.6]
+    evaluation = evaluate_claim(_spec(), _curves(ys))
+    rho = [c["spearman"] for c in evaluation.tests["flatness"]["per_curve"]]
+    low, high = stats.t.interval(0.95, 5, loc=np.mean(rho), scale=stats.sem(rho))
+    assert evaluation.ci == pytest.approx((low, min(high, 1.0)), rel=1e-12)
+    assert evaluation.bootstrap is not None and evaluation.bootstrap.interval == "t"
+    assert evaluation.tests["bootstrap"]["df"] == 5
+
+
+def test_the_t_interval_is_clipped_to_the_range_of_a_spearman() -> None:
+    ys = {f"c{i}": [0.1 * x + 0.01 * i for x in XS] for i in range(5)}
+    ys["d0"] = [0.1, 0.3, 0.2, 0.5]
+    evaluation = evaluate_claim(_spec(), _curves(ys))
+    assert evaluation.ci is not None and evaluation.ci[1] == 1.0
+    assert evaluation.verdict == "pass"
