@@ -98,4 +98,4 @@ def scenarios() -> list[Scenario]:
 
 
 #: One module per decision rule; each defines ``SCENARIOS: list[Scenario]``.
-MODULES: list[str] = ["families", "power"]
+MODULES: list[str] = ["families", "power", "clusters", "contrasts"]

@@ -1,0 +1,42 @@
+"""Paired contrasts on simulated data: null false passes above n = 20, small-n coverage.
+
+Each test runs the gate's scenario (``after``) and asserts its rate is within the
+bound, and runs the old rule (``before``) and asserts it is not: the test fails on
+the code before the sign-flip condition at every n and the small-n t interval.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from gate_service.calibration import MODULES, Rate, Scenario, run
+from gate_service.calibration.contrasts import SCENARIOS
+
+BY_NAME = {scenario.name: scenario for scenario in SCENARIOS}
+
+
+def _rate(name: str) -> tuple[Rate, Scenario]:
+    scenario = BY_NAME[name]
+    rate = run(scenario, scenario.fast_datasets)
+    print(rate.line(), f"(bound {scenario.bound:g}, nominal {scenario.nominal:g})")
+    return rate, scenario
+
+
+def test_the_module_is_registered() -> None:
+    assert "contrasts" in MODULES
+
+
+@pytest.mark.parametrize("setting", ["null_n21", "null_n25"])
+def test_null_contrasts_above_twenty_pairs_hold_the_level(setting: str) -> None:
+    after, scenario = _rate(f"contrasts.{setting}.after")
+    assert after.datasets >= 300 and after.rate <= scenario.bound
+    before, _ = _rate(f"contrasts.{setting}.before")
+    assert before.rate > scenario.bound
+
+
+@pytest.mark.parametrize("setting", ["coverage_n5", "coverage_n10"])
+def test_small_n_intervals_cover(setting: str) -> None:
+    after, scenario = _rate(f"contrasts.{setting}.after")
+    assert after.datasets >= 300 and after.rate <= scenario.bound
+    before, _ = _rate(f"contrasts.{setting}.before")
+    assert before.rate > scenario.bound
