@@ -147,6 +147,11 @@ class BeatsBaselineClaim(ClaimBase):
     )
     metric: Metric = Field(default="spearman", description="spearman or pearson")
     margin: float = Field(default=0.0, description="the difference the interval must exceed")
+    baseline_cv: Literal["leave_one_unit_out"] | LeaveOneGroupOut | None = Field(
+        default=None,
+        description="the baselines' cross-validation: leave_one_unit_out or "
+        "{leave_one_group_out: <key>}; null: the claim's own (leave_one_unit_out for a covariate)",
+    )
 
 
 class AssociationClaim(ClaimBase):

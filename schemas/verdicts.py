@@ -30,6 +30,22 @@ class BaselineResult(WireModel):
     note: str | None = Field(
         default=None, description="why it does not apply, or how it enters the decision"
     )
+    gap: float | None = Field(
+        default=None,
+        description="beats_baseline: the claim's metric minus this baseline's; null where it "
+        "does not compete",
+    )
+    gap_ci: tuple[float, float] | None = Field(
+        default=None,
+        description="the interval of `gap` (the verdict's interval method, on the decision's "
+        "draws); the claim passes only if the interval of the minimum gap over all competing "
+        "baselines, which lies below each of these, is above the margin",
+    )
+    cv: str | None = Field(
+        default=None,
+        description="how its predictions were cross-validated: leave_one_unit_out or "
+        "leave_one_group_out:<key>; null where nothing is fitted",
+    )
 
 
 class MetricValue(WireModel):

@@ -12,19 +12,23 @@ Choices:
   compete (`Predictions.competes`); the others are reported with a note. A
   baseline the data do not allow has metric None and a note saying why.
 - Baselines are fitted "the same way" as the claim (`baseline_fit`): the
-  claim's model and cv for a model predictor; for a covariate predictor (no
-  model of its own), ridge under leave-one-unit-out.
+  claim's model (ridge for a covariate predictor, which has no model of its
+  own) under `spec.baseline_cv`, which defaults to the claim's own cv
+  (leave-one-unit-out for a covariate predictor): the paper's "identically
+  trained regressor". A held-out unit's outcome never enters its own
+  prediction (`predictors.cross_validated`); each baseline reports its cv.
 - target_prior is the same model on the target's features only; it is
   skipped (noted) when the claim's features already are the target's.
 - scratch_only uses the measure `requires_measure` (default
   ``success_scratch``) as its single feature.
 - class_bit is the indicator "target class == arm" (entity attribute
   ``class`` of the target, else covariate ``target_class``; when no target is
-  an arm, the largest class plays "arm"), fitted like the others; with the
-  tie rule of `predictors` its predictions take two values, so its metric
-  is that of the (oriented) bit itself.
+  an arm, the largest class plays "arm"), fitted like the others.
 - `zero_correlation` (metric 0, no predictions) always competes: a claim must
   at least beat no predictive power.
+- The decision (`beats_baseline.decide`) is an intersection-union test over
+  every competing baseline; `Predictions.result` reports each one's gap to
+  the claim and its interval.
 - within_class: the claim's (fixed) predictions correlated with the outcome
   inside the largest class of targets, with its bootstrap interval under
   the claim's scheme. A check, not a competing predictor: always reported
@@ -49,7 +53,7 @@ from .base import ClaimData, ClaimRefused, Inconclusive, interval, level_text
 from .frame import FloatArray, Frame
 from .names import scratch_measure, target_key
 from .predictors import cross_validated, entity_matrix, folds
-from .resampling import MIN_CORRELATION_UNITS, checked, options, point_correlation, resampling
+from .resampling import MIN_CORRELATION_UNITS, bootstrap_interval, point_correlation, resampling
 
 STANDARD = ("target_prior", "scratch_only", "class_bit")
 #: The trivial baseline of no predictive power (the paper's "zero correlation").
@@ -67,6 +71,11 @@ class Fit:
 
     model: str
     cv: Literal["leave_one_unit_out"] | LeaveOneGroupOut
+
+    @property
+    def cv_name(self) -> str:
+        """``leave_one_unit_out`` or ``leave_one_group_out:<key>``."""
+        return cv_name(self.cv)
 
     def predict(self, matrix: FloatArray, y: FloatArray, frame: Frame, seed: int) -> FloatArray:
         """(n,) out-of-fold predictions of y (n,) from the features `matrix` (n, p)."""
@@ -96,16 +105,36 @@ class Predictions:
     note: str | None = None
     competes: bool = False
 
-    def result(self) -> BaselineResult:
-        return BaselineResult(name=self.name, value=self.metric, note=self.note)
+    def result(
+        self, gap: float | None = None, gap_ci: tuple[float, float] | None = None
+    ) -> BaselineResult:
+        return BaselineResult(
+            name=self.name,
+            value=self.metric,
+            note=self.note,
+            gap=gap,
+            gap_ci=gap_ci,
+            cv=None if self.fit is None else self.fit.cv_name,
+        )
+
+
+def cv_name(cv: Literal["leave_one_unit_out"] | LeaveOneGroupOut) -> str:
+    """A cross-validation scheme as the verdict states it."""
+    if isinstance(cv, LeaveOneGroupOut):
+        return f"leave_one_group_out:{cv.leave_one_group_out}"
+    return cv
 
 
 def baseline_fit(spec: BeatsBaselineClaim) -> Fit:
-    """The claim's own model and cv; ridge under leave-one-unit-out for a covariate predictor."""
+    """The claim's model (ridge for a covariate) under `spec.baseline_cv`, default the claim's cv.
+
+    A covariate predictor has no cv of its own; its baselines then default to
+    leave-one-unit-out.
+    """
     predictor = spec.predictor
     if isinstance(predictor, CovariatePredictor):
-        return Fit("ridge", "leave_one_unit_out")
-    return Fit(predictor.model, predictor.cv)
+        return Fit("ridge", spec.baseline_cv or "leave_one_unit_out")
+    return Fit(predictor.model, spec.baseline_cv or predictor.cv)
 
 
 def target_classes(frame: Frame, data: ClaimData) -> list[str] | None:
@@ -228,16 +257,20 @@ def within_class(
             minimum=MIN_CORRELATION_UNITS,
             what=f"a within-{largest} correlation",
         )
-        result = checked(
-            bootstrap_correlation(
-                claim[mask], y[mask], sub.scheme, kind=spec.metric, options=options(spec)
+        _, reported = bootstrap_interval(
+            spec,
+            sub,
+            lambda resampled, bootstrap: bootstrap_correlation(
+                claim[mask], y[mask], resampled, kind=spec.metric, options=bootstrap
             ),
-            f"the within-{largest} correlation",
+            what=f"the within-{largest} correlation",
+            support=(-1.0, 1.0),
         )
     except Inconclusive as error:
         entry["note"] = f"no interval: {error.reason}"
         return entry
-    entry["ci"], entry["p_boot"] = list(result.ci), result.p_boot
+    entry["ci"], entry["p_boot"] = list(reported.ci), reported.p
+    entry["interval"] = reported.method
     return entry
 
 

@@ -1,33 +1,52 @@
-"""`beats_baseline`: does a predictor beat the strongest trivial baseline?
+"""`beats_baseline`: does a predictor beat every applicable trivial baseline?
 
-The claim's predictor and every standard baseline are fitted once (with the
-claim's cross-validation) and held fixed; the bootstrap resamples only the
-evaluation: corr(claim, y) - corr(strongest baseline, y) on the same draws.
-Passes iff that interval lies above `margin`.
+The claim's predictor and every standard baseline are fitted once (each with
+its stated cross-validation) and held fixed; the bootstrap resamples only the
+evaluation. The decision is an intersection-union test (DESIGN §6): on the
+same draws, the gap corr(claim, y) - corr(b, y) for every competing baseline
+b (the listed, computable ones, and `zero_correlation`, whose gap is
+corr(claim, y)), and the minimum of those gaps within each draw. The claim
+passes iff the interval of that minimum lies above `margin` (which implies
+every gap's percentile interval does). The strongest baseline (best point
+metric; its point gap is the minimum point gap) is reported, never used alone
+to decide: testing against it only passed a claim tied with one baseline and
+slightly better than another 8-10% of the time at a nominal 2.5%.
 
 `evaluate` runs three parts, each its own function:
 1. `claim_predictions`: the claim's held-out predictions and their metric;
 2. `baselines.standard_baselines` / `zero_baseline` / `within_class`: the
    predictions and values it is compared with (see `baselines` for the
    choices);
-3. `decide`: the decision over the competing baselines, its interval and
-   the verdict's reason.
+3. `decide`: the intersection-union decision, its interval and the verdict's
+   reason.
 The claim's power is `claim_power` (the design's minimum detectable
 correlation).
 
+Cross-validation: the claim's is `predictor.cv` (a covariate is read as it
+is); the baselines' is `baseline_cv`, by default the claim's own
+(leave-one-unit-out for a covariate predictor). Both are reported:
+`tests["cross_validation"]` and each baseline's `cv`. Why that default:
+docs/claims.md.
+
 The strongest competing baseline is the one with the best point metric
 (`zero_correlation` when every computed baseline scores at most 0 or none
-applies; a real baseline wins a tie with zero). If "within_class" is listed
-in `spec.baselines`, an interval of the within-class correlation not wholly
-above 0 makes the claim fail.
+applies; a real baseline wins a tie with zero). The baseline that binds is
+the one whose own gap interval reaches lowest; the reason names it. If
+"within_class" is listed in `spec.baselines`, an interval of the
+within-class correlation not wholly above 0 makes the claim fail.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any
 
-from gate_service.stats import bootstrap_correlation, bootstrap_correlation_difference
+import numpy as np
+
+from gate_service.stats import BootstrapOptions, BootstrapResult, ResamplingScheme
+from gate_service.stats.bootstrap import CorrelationGapsResult, bootstrap_correlation_gaps
 from schemas import ExperimentSpec
 from schemas.claims import BeatsBaselineClaim, CovariatePredictor, LeaveOneGroupOut, ModelPredictor
 from schemas.verdicts import PowerReport
@@ -38,6 +57,7 @@ from .base import (
     Evaluation,
     Inconclusive,
     Report,
+    finite,
     interval,
     level_text,
     metric_value,
@@ -45,8 +65,11 @@ from .base import (
     signed,
 )
 from .baselines import (
+    ZERO,
     Fit,
     Predictions,
+    baseline_fit,
+    cv_name,
     standard_baselines,
     within_class,
     within_class_result,
@@ -59,11 +82,10 @@ from .predictors import covariate_predictions, model_predictions
 from .resampling import (
     MIN_CORRELATION_UNITS,
     Resampling,
-    bootstrap_entry,
-    checked,
+    bootstrap_interval,
     correlation_power,
-    options,
     point_correlation,
+    reported_interval,
     resampling,
 )
 
@@ -72,8 +94,9 @@ NEEDS_ROWS = False
 
 
 def validate(spec: BeatsBaselineClaim, experiment: ExperimentSpec, unit: tuple[str, ...]) -> None:
-    """Registration-time checks of the outcome and the predictor's features and cv."""
+    """Registration-time checks of the outcome, the predictor's features and cv, baseline_cv."""
     measure("outcome", spec.outcome, experiment)
+    _check_cv("baseline_cv", spec.baseline_cv, spec, experiment, unit)
     predictor = spec.predictor
     if isinstance(predictor, CovariatePredictor):
         numeric_covariate("predictor.covariate", predictor.covariate, experiment)
@@ -109,10 +132,20 @@ def validate(spec: BeatsBaselineClaim, experiment: ExperimentSpec, unit: tuple[s
                     f"predictor.features: {name!r} is neither a covariate nor 'key.feature' "
                     f"(covariates: {sorted(experiment.covariates)})"
                 )
-    if isinstance(predictor.cv, LeaveOneGroupOut):
-        group = predictor.cv.leave_one_group_out
-        label("predictor.cv.leave_one_group_out", group, spec, experiment)
-        in_unit("predictor.cv.leave_one_group_out", [group], unit, experiment)
+    _check_cv("predictor.cv", predictor.cv, spec, experiment, unit)
+
+
+def _check_cv(
+    field: str,
+    cv: str | LeaveOneGroupOut | None,
+    spec: BeatsBaselineClaim,
+    experiment: ExperimentSpec,
+    unit: tuple[str, ...],
+) -> None:
+    if isinstance(cv, LeaveOneGroupOut):
+        group = cv.leave_one_group_out
+        label(f"{field}.leave_one_group_out", group, spec, experiment)
+        in_unit(f"{field}.leave_one_group_out", [group], unit, experiment)
 
 
 def claim_fit(spec: BeatsBaselineClaim) -> Fit | None:
@@ -147,6 +180,32 @@ def claim_power(spec: BeatsBaselineClaim, frame: Frame, scheme: Resampling) -> P
     return correlation_power(frame.n, spec.alpha)
 
 
+def claim_cv(spec: BeatsBaselineClaim) -> str:
+    """The claim's cross-validation as the verdict states it."""
+    if isinstance(spec.predictor, CovariatePredictor):
+        return "none: the covariate is read as it is"
+    return cv_name(spec.predictor.cv)
+
+
+def cross_validation_entry(spec: BeatsBaselineClaim) -> dict[str, str]:
+    """tests["cross_validation"]: the claim's scheme, the baselines', and where the latter is from."""
+    return {
+        "claim": claim_cv(spec),
+        "baselines": baseline_fit(spec).cv_name,
+        "baselines_from": "baseline_cv" if spec.baseline_cv is not None else "the claim's cv",
+    }
+
+
+def _ci_text(ci: tuple[float, float]) -> str:
+    if finite(ci[0]) is None or finite(ci[1]) is None:
+        return "undefined"
+    return interval(ci)
+
+
+#: the range of a difference of two correlations (a t-type interval is clipped to it)
+GAP_SUPPORT = (-2.0, 2.0)
+
+
 def decide(
     spec: BeatsBaselineClaim,
     claim: Predictions,
@@ -156,40 +215,105 @@ def decide(
     scheme: Resampling,
     report: Report,
 ) -> Evaluation:
-    """Part 3: the claim against the strongest of the competing `baselines`.
+    """Part 3: the claim against every competing baseline (an intersection-union test).
 
-    Bootstraps corr(claim) - corr(strongest) (corr(claim) itself against the
-    zero baseline) with p_boot at the margin; passes iff its interval lies
-    above `margin` and, where within_class is required, the within-class
-    interval lies above 0.
+    Bootstraps, on one set of draws, corr(claim) - corr(b) for every
+    competing baseline b (corr(claim) itself for the zero baseline) and the
+    minimum over b within each draw, with p at the margin; each interval is
+    the one `resampling.reported_interval` reports for the scheme. Passes iff
+    the interval of the minimum lies above `margin` and, where within_class
+    is required, the within-class interval lies above 0. The decisive
+    interval's lower end is never above any single gap's (a percentile
+    interval of the minimum never is; a t-type one could be, so it is
+    lowered to theirs) and its p is at least every gap's. Fills each
+    competing baseline's gap and gap interval into `report.baselines`.
     """
     assert claim.values is not None and claim.metric is not None
     competing = [b for b in baselines if b.competes and b.metric is not None]
     # max keeps the first of equal values: a real baseline wins a tie with zero
     strongest = max(competing, key=lambda b: b.metric or 0.0)
     report.strongest_baseline = strongest.name
-    bootstrap = options(spec, null=spec.margin)
-    if strongest.values is not None:
-        result = bootstrap_correlation_difference(
-            claim.values, strongest.values, y, scheme.scheme, kind=spec.metric, options=bootstrap
-        )
-        what = f"the {spec.metric} difference"
-    else:
-        result = bootstrap_correlation(
-            claim.values, y, scheme.scheme, kind=spec.metric, options=bootstrap
-        )
-        what = f"the claim's {spec.metric}"
-    checked(result, what)
-    report.tests["bootstrap"] = bootstrap_entry(result)
-    report.estimate, report.ci, report.p_boot = result.estimate, result.ci, result.p_boot
+    fitted = [b for b in competing if b.values is not None]
+    unfitted = [b for b in competing if b.values is None]
+    assert all(b.name == ZERO for b in unfitted)  # only the zero baseline has no predictions
+    ordered = [*fitted, *unfitted]  # the order of the gaps
+    predictions = claim.values
+    matrix = np.array([b.values for b in fitted], dtype=np.float64).reshape(len(fitted), len(y))
+    runs: list[CorrelationGapsResult] = []
 
+    def run(resampled: ResamplingScheme, bootstrap: BootstrapOptions) -> BootstrapResult:
+        gaps = bootstrap_correlation_gaps(
+            predictions,
+            matrix,
+            y,
+            resampled,
+            kind=spec.metric,
+            zero=bool(unfitted),
+            options=bootstrap,
+        )
+        runs.append(gaps)  # [the claim's scheme, then the crossed one where there is one]
+        return gaps.minimum
+
+    minimum, reported = bootstrap_interval(
+        spec,
+        scheme,
+        run,
+        what=f"the minimum {spec.metric} gap over the competing baselines",
+        support=GAP_SUPPORT,
+        null=spec.margin,
+    )
+    crossed = runs[1] if len(runs) > 1 else None
+    gaps = {
+        b.name: reported_interval(
+            runs[0].gaps[j],
+            scheme,
+            support=GAP_SUPPORT,
+            crossed=None if crossed is None else crossed.gaps[j],
+        )
+        for j, b in enumerate(ordered)
+    }
+    estimates = {b.name: runs[0].gaps[j].estimate for j, b in enumerate(ordered)}
+    lows = [finite(gap.ci[0]) for gap in gaps.values()]
+    ps = [finite(gap.p) for gap in gaps.values()]
+    decisive = replace(
+        reported,
+        ci=(min(reported.ci[0], *(v for v in lows if v is not None)), reported.ci[1]),
+        p=max(reported.p, *(v for v in ps if v is not None)),
+    )
+    # the baseline that binds: the one whose own gap interval reaches lowest
+    binding = min(ordered, key=lambda b: finite(gaps[b.name].ci[0]) or -math.inf)
+    report.baselines = tuple(
+        entry.model_copy(
+            update={
+                "gap": finite(estimates[entry.name]),
+                "gap_ci": _finite_ci(gaps[entry.name].ci),
+            }
+        )
+        if entry.name in gaps
+        else entry
+        for entry in report.baselines
+    )
+    report.estimate = minimum.estimate
+    decisive.record(report)
+    report.tests["intersection_union"] = {
+        "competing": [b.name for b in ordered],
+        "binding": binding.name,
+        "p": {name: finite(gap.p) for name, gap in gaps.items()},
+        "minimum_gap_ci": [finite(reported.ci[0]), finite(reported.ci[1])],
+    }
+
+    count = f"{len(ordered)} competing baseline{'s' if len(ordered) != 1 else ''}"
     head = (
         f"{spec.metric} {plain(claim.metric)} vs {strongest.name} {plain(strongest.metric or 0.0)}"
-        f": difference {signed(result.estimate)}, {level_text(spec.alpha)} CI "
-        f"{interval(result.ci)}"
+        f", the strongest of {count}: minimum gap {signed(minimum.estimate)}, "
+        f"{level_text(spec.alpha)} CI {interval(decisive.ci)}"
     )
-    if result.ci[0] <= spec.margin:
-        return report.build("fail", f"{head} does not lie above the margin {signed(spec.margin)}")
+    bound = gaps[binding.name]
+    binds = f"{binding.name} binds (gap {signed(estimates[binding.name])}, CI {_ci_text(bound.ci)})"
+    if decisive.ci[0] <= spec.margin:
+        return report.build(
+            "fail", f"{head} does not lie above the margin {signed(spec.margin)}; {binds}"
+        )
     within_ci = within["ci"]
     if "within_class" in spec.baselines and within_ci is not None and within_ci[0] <= 0.0:
         return report.build(
@@ -198,7 +322,12 @@ def decide(
             f"{plain(within['metric'])} has CI {interval(tuple(within_ci))} not above 0: the "
             "signal does not survive inside one class",
         )
-    return report.build("pass", f"{head} lies above the margin {signed(spec.margin)}")
+    return report.build("pass", f"{head} lies above the margin {signed(spec.margin)}; {binds}")
+
+
+def _finite_ci(ci: tuple[float, float]) -> tuple[float, float] | None:
+    low, high = finite(ci[0]), finite(ci[1])
+    return None if low is None or high is None else (low, high)
 
 
 def evaluate(spec: BeatsBaselineClaim, data: ClaimData, report: Report) -> Evaluation:
@@ -206,7 +335,7 @@ def evaluate(spec: BeatsBaselineClaim, data: ClaimData, report: Report) -> Evalu
     report.n_units, report.n_rows = frame.n, frame.total_rows
     y = frame.numeric(spec.outcome)
     scheme = resampling(spec, frame, minimum=MIN_CORRELATION_UNITS, what="a correlation")
-    report.n_clusters, report.bootstrap = scheme.n_clusters, scheme.report
+    scheme.record(report)
     report.power = claim_power(spec, frame, scheme)
     if float(y.min()) == float(y.max()):
         raise Inconclusive(f"{spec.outcome} is constant over the {frame.n} units: no correlation")
@@ -220,6 +349,7 @@ def evaluate(spec: BeatsBaselineClaim, data: ClaimData, report: Report) -> Evalu
     within = within_class(spec, frame, data, claim.values, y)
     report.tests["within_class"] = within
     zero = zero_baseline()
+    report.tests["cross_validation"] = cross_validation_entry(spec)
     report.baselines = (
         *(b.result() for b in standard),
         within_class_result(spec, within),

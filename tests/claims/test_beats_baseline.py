@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from gate_service.calibration.beats_baseline import tied_claim, tied_dataset
 from gate_service.claims import ClaimRefused, evaluate_claim
 from producers.synthetic import PAIRWISE
 from producers.synthetic.models import PairwiseConfig
@@ -192,3 +193,120 @@ def test_too_few_units_is_inconclusive() -> None:
     )
     assert evaluation.verdict == "inconclusive"
     assert evaluation.reason == "2 independent units: a correlation needs at least 5"
+
+
+def test_the_claim_must_beat_every_baseline_not_only_the_strongest() -> None:
+    # 400 targets: the claim's covariate and scratch success are equally good copies of the
+    # driver; the target's feature is the covariate plus a little noise (slightly worse, with
+    # a narrow gap to the claim). This dataset is one where the old rule passed the claim.
+    spec = tied_claim().model_copy(update={"n_boot": 2000})
+    evaluation = evaluate_claim(spec, tied_dataset(np.random.default_rng(2)))
+    values = {b.name: b for b in evaluation.baselines}
+    prior, scratch = values["target_prior"], values["scratch_only"]
+    assert evaluation.strongest_baseline == "target_prior"
+    assert prior.value is not None and scratch.value is not None and prior.value > scratch.value
+    # against the strongest alone the claim would pass: its gap's interval lies above 0 ...
+    assert prior.gap_ci is not None and prior.gap_ci[0] > 0.0
+    # ... but scratch_only, a little weaker at its point, is not beaten
+    assert scratch.gap_ci is not None and scratch.gap_ci[0] <= 0.0
+    assert evaluation.verdict == "fail", evaluation.reason
+    assert "scratch_only binds" in evaluation.reason
+    assert evaluation.tests["intersection_union"]["binding"] == "scratch_only"
+    assert evaluation.tests["intersection_union"]["competing"] == [
+        "target_prior",
+        "scratch_only",
+        "zero_correlation",
+    ]
+    # the verdict's interval is the minimum gap's: never above the lowest single gap's
+    assert evaluation.ci is not None and evaluation.ci[0] <= scratch.gap_ci[0]
+    assert evaluation.metric is not None and evaluation.metric.value is not None
+    for entry in (prior, scratch, values["zero_correlation"]):
+        assert entry.value is not None
+        assert entry.gap == pytest.approx(evaluation.metric.value - entry.value, abs=1e-12)
+    assert evaluation.estimate == pytest.approx(prior.gap, abs=1e-12)
+    assert values["class_bit"].gap is None and values["within_class"].gap is None
+
+
+def test_every_baseline_reports_its_gap_and_cross_validation() -> None:
+    evaluation = evaluate_claim(_distance(), _world(-0.8))
+    values = {b.name: b for b in evaluation.baselines}
+    for name in ("target_prior", "scratch_only", "class_bit"):
+        assert values[name].cv == "leave_one_unit_out"
+        assert values[name].gap is not None and values[name].gap_ci is not None
+    assert values["zero_correlation"].cv is None and values["zero_correlation"].gap_ci is not None
+    # a cluster t interval of the minimum could sit above a single gap's; the verdict's never does
+    assert evaluation.bootstrap is not None and evaluation.bootstrap.interval != "percentile"
+    lows = [b.gap_ci[0] for b in evaluation.baselines if b.gap_ci is not None]
+    assert evaluation.ci is not None and evaluation.ci[0] <= min(lows)
+    assert evaluation.p_boot is not None
+    assert evaluation.p_boot >= max(evaluation.tests["intersection_union"]["p"].values())
+    assert evaluation.tests["cross_validation"] == {
+        "claim": "none: the covariate is read as it is",
+        "baselines": "leave_one_unit_out",
+        "baselines_from": "the claim's cv",
+    }
+
+
+def test_baseline_cv_leaves_out_whole_targets() -> None:
+    data = _world(-0.8)
+    default = evaluate_claim(_distance(), data)
+    by_target = evaluate_claim(_distance(baseline_cv={"leave_one_group_out": "target"}), data)
+    values = {b.name: b for b in by_target.baselines}
+    assert values["target_prior"].cv == "leave_one_group_out:target"
+    assert by_target.tests["cross_validation"] == {
+        "claim": "none: the covariate is read as it is",
+        "baselines": "leave_one_group_out:target",
+        "baselines_from": "baseline_cv",
+    }
+    before = {b.name: b.value for b in default.baselines}
+    assert values["target_prior"].value != before["target_prior"]
+    assert by_target.metric == default.metric  # the claim itself is unchanged
+
+
+def test_a_model_claims_baselines_default_to_its_own_cv() -> None:
+    spec = claim(
+        kind="beats_baseline",
+        experiment="oracle.v1",
+        outcome="gain",
+        predictor={"model": "ridge", "features": "target", "cv": {"leave_one_group_out": "fold"}},
+        n_boot=N_BOOT,
+    )
+    evaluation = evaluate_claim(spec, oracle(16))
+    assert evaluation.tests["cross_validation"] == {
+        "claim": "leave_one_group_out:fold",
+        "baselines": "leave_one_group_out:fold",
+        "baselines_from": "the claim's cv",
+    }
+    assert {b.name: b.cv for b in evaluation.baselines}["class_bit"] == "leave_one_group_out:fold"
+
+
+@pytest.mark.parametrize(
+    ("baseline_cv", "message"),
+    [
+        ({"leave_one_group_out": "colour"}, r"^baseline_cv\.leave_one_group_out: 'colour' is not"),
+        ({"leave_one_group_out": "distance"}, None),
+    ],
+)
+def test_baseline_cv_is_checked_at_registration(baseline_cv: dict, message: str | None) -> None:
+    from gate_service.claims import validate_against_experiment
+
+    spec = _distance(baseline_cv=baseline_cv)
+    experiment = _world(-0.8).experiment
+    if message is None:
+        validate_against_experiment(spec, experiment)
+    else:
+        with pytest.raises(ClaimRefused, match=message):
+            validate_against_experiment(spec, experiment)
+
+
+def test_baseline_cv_on_a_key_outside_the_unit_is_refused() -> None:
+    from gate_service.claims import validate_against_experiment
+
+    spec = _distance(
+        baseline_cv={"leave_one_group_out": "source"},
+        unit=["target"],
+        unit_exception="targets only",
+        bootstrap={"scheme": "iid"},
+    )
+    with pytest.raises(ClaimRefused, match=r"^baseline_cv\.leave_one_group_out"):
+        validate_against_experiment(spec, _world(-0.8).experiment)

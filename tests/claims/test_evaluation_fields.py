@@ -59,7 +59,9 @@ def test_the_report_is_an_evaluation_and_builds_every_field() -> None:
         "verdict": "pass",
         "reason": "because",
         "metric": {"name": "spearman", "value": 0.5},
-        "baselines": [{"name": "b", "value": 0.25, "note": None}],
+        "baselines": [
+            {"name": "b", "value": 0.25, "note": None, "gap": None, "gap_ci": None, "cv": None}
+        ],
         "strongest_baseline": "b",
         "estimate": 0.25,
         "ci": [0.125, 0.375],
