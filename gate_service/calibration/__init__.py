@@ -98,4 +98,4 @@ def scenarios() -> list[Scenario]:
 
 
 #: One module per decision rule; each defines ``SCENARIOS: list[Scenario]``.
-MODULES: list[str] = ["families", "power", "clusters", "contrasts"]
+MODULES: list[str] = ["families", "power", "beats_baseline", "clusters", "contrasts"]
