@@ -42,6 +42,21 @@ def test_committed_data_give_the_expected_verdicts(live_server: LiveServer, tmp_
     )
     assert done.returncode == 0, done.stdout + done.stderr
     assert "5 of 5 verdicts as expected" in done.stderr
+    with GateClient(live_server.url) as client:
+        distance = client.get("/claims/distance-beats-target-prior/verdicts", "history")[0]
+        oracle = client.get("/claims/oracle-beats-class-bit/verdicts", "history")[0]
+    baselines = {b["name"]: b for b in distance["baselines"]}
+    # leave-one-pair-out, no outcome in its own prediction (0.558 when ties were averaged)
+    assert baselines["target_prior"]["value"] == pytest.approx(0.5290, abs=1e-4)
+    assert baselines["target_prior"]["cv"] == "leave_one_unit_out"
+    assert distance["tests"]["cross_validation"]["baselines"] == "leave_one_unit_out"
+    assert distance["strongest_baseline"] == "target_prior"
+    assert "target_prior binds" in distance["reason"]
+    assert distance["estimate"] == pytest.approx(0.4158 - 0.5290, abs=1e-4)
+    # the class bit read with its held-out orientation: the bit itself
+    classes = {b["name"]: b for b in oracle["baselines"]}
+    assert classes["class_bit"]["value"] == pytest.approx(0.2230, abs=1e-4)
+    assert oracle["strongest_baseline"] == "class_bit"
 
 
 def test_demo_on_the_committed_data() -> None:
