@@ -1,6 +1,12 @@
 """Calibration of the gate's rules on simulated data (a study, not a test).
 
     python benchmarks/calibration.py [--datasets 500] [--n-boot 1000] [--seed 0]
+    python benchmarks/calibration.py --scenarios [--datasets N] [--only PREFIX]
+
+The second form runs every scenario registered in `gate_service.calibration` (one
+module per decision rule, each with a "before" row — the old rule, reimplemented —
+and an "after" row — the gate's evaluator), with each scenario's own test size
+unless --datasets is given; the tests in tests/calibration/ assert the same bounds.
 
 For each setting, ``--datasets`` independent datasets are simulated and scored the way
 the gate scores a claim; printed is the rate at which a 95% interval excludes the
@@ -71,13 +77,40 @@ def study(name: str, n: int, trial: Callable[[np.random.Generator], bool], seed:
     return f"| {name} | {n} | {rate(hits, n)} | {time.perf_counter() - started:.0f} s |"
 
 
+def run_scenarios(datasets: int | None, seed: int, only: str) -> None:
+    """Every registered scenario: rate, exact 95% CI, nominal rate and the tested bound."""
+    from gate_service.calibration import run, scenarios
+
+    print(f"scenarios of gate_service.calibration; seed {seed}")
+    print("| scenario | datasets | rate [exact 95% CI] | nominal | bound | within bound | time |")
+    print("|---|---|---|---|---|---|---|")
+    for scenario in scenarios():
+        if not scenario.name.startswith(only):
+            continue
+        rate = run(scenario, datasets or scenario.fast_datasets, seed)
+        within = "yes" if rate.rate <= scenario.bound else "no"
+        print(
+            f"| {scenario.name} | {rate.datasets} | {rate.rate:.3f} [{rate.low:.3f}, "
+            f"{rate.high:.3f}] | {scenario.nominal:g} | {scenario.bound:g} | {within} | "
+            f"{rate.seconds:.0f} s |",
+            flush=True,
+        )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--datasets", type=int, default=500)
+    parser.add_argument("--datasets", type=int, default=None)
     parser.add_argument("--n-boot", type=int, default=1000)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--scenarios", action="store_true", help="run the registered decision-rule scenarios"
+    )
+    parser.add_argument("--only", default="", help="with --scenarios: a name prefix")
     args = parser.parse_args()
-    b, n = args.n_boot, args.datasets
+    if args.scenarios:
+        run_scenarios(args.datasets, args.seed, args.only)
+        return
+    b, n = args.n_boot, args.datasets or 500
 
     def crossed(kind: str) -> Callable[[np.random.Generator], bool]:
         def trial(rng: np.random.Generator) -> bool:
