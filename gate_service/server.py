@@ -56,14 +56,6 @@ def check_binding(database: Database, host: str) -> bool:
     return open_mode
 
 
-def free_port(host: str = "127.0.0.1") -> int:
-    """A port that was free a moment ago (racy: prefer ``listening_socket(host, 0)``)."""
-    with socket.socket() as sock:
-        sock.bind((host, 0))
-        port: int = sock.getsockname()[1]
-        return port
-
-
 def listening_socket(host: str, port: int) -> socket.socket:
     """A TCP socket bound to ``host:port`` and listening; port 0 picks a free one.
 
