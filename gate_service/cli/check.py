@@ -1,27 +1,36 @@
 """``gate check``: post every claim of a file, print one line each, set the exit code.
 
 Exit status: 0 when every verdict equals its ``expect`` (or passes where none is
-given), 1 when one does not, 2 when the file, the connection or a claim is invalid.
-A claim in a family is judged by its family-adjusted verdict.
+given), 1 when one does not, 2 when the file, the connection, a claim or an output
+path is invalid. A claim in a family is judged by its family-adjusted verdict.
+
+A fail or an inconclusive is followed by its explanation, indented (the reason, and for
+an underpowered fail "not shown (underpowered: MDE ...)", see `check_report`).
+``--junit FILE`` and ``--markdown FILE`` write reports; the Markdown (a table for a PR
+comment) is also appended to ``$GITHUB_STEP_SUMMARY`` when that variable is set (GitHub
+Actions' own variable, read from the environment, not a ``GATE_*`` setting). Every
+output path is checked before any claim is posted, so a bad path costs no claim version.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
+import os
 import sys
-from collections.abc import Sequence
+import time
 from pathlib import Path
 from typing import Any
-from xml.etree import ElementTree as ET
 
 import yaml
 from pydantic import TypeAdapter, ValidationError
 
 from schemas import ClaimSpec
 
+from .check_report import Outcome, explained_lines, judged, markdown, write_junit
 from .connection import add_connection_args, connect
 from .errors import CommandError
+
+__all__ = ["check", "judged", "line", "load_claims", "register"]
 
 CLAIMS: TypeAdapter[ClaimSpec] = TypeAdapter(ClaimSpec)
 EXIT_OK, EXIT_MISMATCH, EXIT_INVALID = 0, 1, 2
@@ -67,11 +76,6 @@ def _fmt(value: float | None) -> str:
     return "—" if value is None else f"{value:+.3f}"
 
 
-def judged(verdict: dict[str, Any]) -> str:
-    family = verdict.get("family")
-    return str(family["verdict"]) if family else str(verdict["verdict"])
-
-
 def _mde(verdict: dict[str, Any]) -> str:
     """The minimum detectable effect of the claim's design (``power.mde``), or —."""
     mde = (verdict.get("power") or {}).get("mde")
@@ -91,37 +95,49 @@ def line(verdict: dict[str, Any], ok: bool | None) -> str:
     )
 
 
-def junit(path: Path, results: Sequence[tuple[dict[str, Any], bool]], elapsed: float) -> None:
-    failures = sum(not ok for _, ok in results)
-    suite = ET.Element(
-        "testsuite",
-        name="gate",
-        tests=str(len(results)),
-        failures=str(failures),
-        errors="0",
-        time=f"{elapsed:.3f}",
-    )
-    for verdict, ok in results:
-        case = ET.SubElement(
-            suite, "testcase", classname=f"gate.{verdict['kind']}", name=verdict["claim"]
-        )
-        if not ok:
-            failure = ET.SubElement(
-                case,
-                "failure",
-                message=f"verdict {judged(verdict)}, expected {verdict.get('expect') or 'pass'}",
-            )
-            failure.text = verdict["reason"]
-        ET.SubElement(case, "system-out").text = json.dumps(verdict, indent=2)
-    ET.ElementTree(suite).write(path, encoding="utf-8", xml_declaration=True)
+#: GitHub Actions' step summary file (its own variable, not a GATE_* setting).
+STEP_SUMMARY = "GITHUB_STEP_SUMMARY"
+
+
+def writable(path: Path, option: str) -> None:
+    """Refuse an output path that cannot be written, before any claim is posted."""
+    parent = path.parent if str(path.parent) else Path(".")
+    if path.is_dir():
+        raise CommandError(f"{option} {path}: is a directory")
+    if not parent.is_dir():
+        raise CommandError(f"{option} {path}: no such directory {parent}")
+    target = path if path.exists() else parent
+    if not os.access(target, os.W_OK):
+        raise CommandError(f"{option} {path}: permission denied")
+
+
+def _write(path: Path, option: str, text: str, *, append: bool = False) -> None:
+    try:
+        with path.open("a" if append else "w", encoding="utf-8") as out:
+            out.write(text)
+    except OSError as exc:
+        raise CommandError(f"{option} {path}: {exc.strerror or exc}") from exc
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    return a.resolve() == b.resolve()
 
 
 def check(args: argparse.Namespace) -> int:
-    import time
-
     started = time.monotonic()
     claims = load_claims(Path(args.file))
-    results: list[tuple[dict[str, Any], bool]] = []
+    junit_path = Path(args.junit) if args.junit else None
+    markdown_path = Path(args.markdown) if args.markdown else None
+    summary = os.environ.get(STEP_SUMMARY) or None
+    summary_path = Path(summary) if summary else None
+    for path, option in (
+        (junit_path, "--junit"),
+        (markdown_path, "--markdown"),
+        (summary_path, f"${STEP_SUMMARY}"),
+    ):
+        if path is not None:
+            writable(path, option)
+    outcomes: list[Outcome] = []
     # a refused claim or a lost service (ServiceRefused / ServiceError) is exit 2, via main
     with connect(args, retries=args.retries) as client:
         client.health()
@@ -129,14 +145,29 @@ def check(args: argparse.Namespace) -> int:
             verdict = client.post("/claims", f"claim {claim['name']}", claim)
             if "verdict" not in verdict:  # preregistered only: nothing to judge yet
                 print(f"reg  {claim['name']:<36} registered (version {verdict['claim_version']})")
+                outcomes.append(Outcome(claim, verdict, None))
                 continue
             ok = judged(verdict) == (claim.get("expect") or "pass")
-            results.append((verdict, ok))
+            outcomes.append(Outcome(claim, verdict, ok))
             print(line(verdict, ok))
-    if args.junit:
-        junit(Path(args.junit), results, time.monotonic() - started)
-    mismatches = sum(not ok for _, ok in results)
-    print(f"{len(results) - mismatches} of {len(results)} verdicts as expected", file=sys.stderr)
+            for extra in explained_lines(verdict, claim):
+                print(extra)
+    if junit_path is not None:
+        try:
+            write_junit(junit_path, outcomes, time.monotonic() - started)
+        except OSError as exc:
+            raise CommandError(f"--junit {junit_path}: {exc.strerror or exc}") from exc
+    if markdown_path is not None or summary_path is not None:
+        text = markdown(outcomes, source=str(args.file))
+        if markdown_path is not None and not (
+            summary_path is not None and _same_file(markdown_path, summary_path)
+        ):
+            _write(markdown_path, "--markdown", text)
+        if summary_path is not None:
+            _write(summary_path, f"${STEP_SUMMARY}", text, append=True)
+    judged_ = [o for o in outcomes if o.ok is not None]
+    mismatches = sum(not o.ok for o in judged_)
+    print(f"{len(judged_) - mismatches} of {len(judged_)} verdicts as expected", file=sys.stderr)
     return EXIT_MISMATCH if mismatches else EXIT_OK
 
 
@@ -144,6 +175,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     c = sub.add_parser("check", help="post a claim file and gate on the verdicts (CI)")
     c.add_argument("file", help="a YAML or JSON claim file")
     c.add_argument("--junit", default=None, help="also write a JUnit XML report here")
+    c.add_argument(
+        "--markdown",
+        default=None,
+        metavar="FILE",
+        help="also write a Markdown summary table here (for a PR comment); it is appended "
+        f"to ${STEP_SUMMARY} as well when that is set",
+    )
     c.add_argument("--retries", type=int, default=3)
     add_connection_args(c)
     c.set_defaults(handler=check)

@@ -1,4 +1,5 @@
-"""``gate check``: one line per claim, exit codes 0 / 1 / 2, JUnit XML."""
+"""``gate check``: one line per claim (and the explanation of a fail or an inconclusive),
+exit codes 0 / 1 / 2, JUnit XML, the Markdown summary and the step summary."""
 
 from __future__ import annotations
 
@@ -14,8 +15,10 @@ import pytest
 import yaml
 
 from gate_service.cli.check import line
+from gate_service.cli.check_report import MARKER
 from producers.client import GateClient
 from producers.runner import run_producer
+from tests.cli.test_check_report import parse_table
 from tests.utils.paths import REPO
 from tests.utils.server import LiveServer
 
@@ -40,10 +43,15 @@ CLAIM = {
 }
 
 
-def check(url: str, path: Path, *extra: str) -> subprocess.CompletedProcess[str]:
+def check(
+    url: str, path: Path, *extra: str, summary: Path | None = None
+) -> subprocess.CompletedProcess[str]:
+    env = {k: v for k, v in os.environ.items() if k != "GITHUB_STEP_SUMMARY"}
+    if summary is not None:
+        env["GITHUB_STEP_SUMMARY"] = str(summary)
     return subprocess.run(
         [sys.executable, "-m", "gate_service.cli", "check", str(path), "--url", url, *extra],
-        capture_output=True, text=True, cwd=REPO, env=dict(os.environ), timeout=300,
+        capture_output=True, text=True, cwd=REPO, env=env, timeout=300,
     )
 
 
@@ -61,7 +69,8 @@ def test_expected_verdicts_exit_0_and_write_junit(server: LiveServer, tmp_path: 
     done = check(server.url, path, "--junit", str(report))
     assert done.returncode == 0, done.stdout + done.stderr
     lines = done.stdout.strip().splitlines()
-    assert len(lines) == 2 and lines[0].startswith("ok") and "same-body" in lines[0]
+    assert len(lines) == 3 and lines[0].startswith("ok") and "same-body" in lines[0]
+    assert lines[1].startswith("ok") and lines[2].startswith("     mean paired difference -0.063")
     assert "CI [" in lines[0] and "2 of 2 verdicts as expected" in done.stderr
     assert re.search(r"CI \[[^]]+\] +mde +\d\.\d{3} vs ", lines[0]), lines[0]
     suite = ET.parse(report).getroot()
@@ -112,12 +121,121 @@ def test_invalid_file_connection_or_claim_exit_2(server: LiveServer, tmp_path: P
     assert check(server.url, tmp_path / "missing.yaml").returncode == 2
 
 
-def test_an_unwritable_junit_path_is_one_error_line(server: LiveServer, tmp_path: Path) -> None:
+@pytest.mark.parametrize(
+    ("option", "line_"),
+    [
+        ("--junit", "gate: error: --junit /proc/nope/x.xml: no such directory /proc/nope"),
+        ("--markdown", "gate: error: --markdown /proc/nope/x.xml: no such directory /proc/nope"),
+        ("summary", "gate: error: $GITHUB_STEP_SUMMARY /proc/nope/x.xml: no such directory "
+                    "/proc/nope"),
+    ],
+)
+def test_an_unwritable_output_path_is_one_error_line_before_any_claim_is_posted(
+    server: LiveServer, tmp_path: Path, option: str, line_: str
+) -> None:
     path = write(tmp_path / "claims.yaml", [{**CLAIM, "expect": "pass"}])
-    done = check(server.url, path, "--junit", "/proc/nope/x.xml")
+    bad = Path("/proc/nope/x.xml")
+    if option == "summary":
+        done = check(server.url, path, summary=bad)
+    else:
+        done = check(server.url, path, option, str(bad))
     assert done.returncode == 2 and "Traceback" not in done.stderr
-    assert done.stdout.startswith("ok")  # the claims were judged; only the report failed
-    assert done.stderr.splitlines() == ["gate: error: /proc/nope/x.xml: No such file or directory"]
+    assert done.stderr.splitlines() == [line_]
+    assert done.stdout == ""  # checked up front: nothing was posted
+    with server.client() as client:
+        assert client.get("/claims").json() == []
+
+
+def test_an_output_path_that_is_a_directory_is_refused(server: LiveServer, tmp_path: Path) -> None:
+    path = write(tmp_path / "claims.yaml", [CLAIM])
+    done = check(server.url, path, "--markdown", str(tmp_path))
+    assert done.returncode == 2
+    assert done.stderr.splitlines() == [f"gate: error: --markdown {tmp_path}: is a directory"]
+
+
+# Each claim's verdict on the fixture's ten same-body seeds (checked in-process as well):
+UNDERPOWERED = {  # n = 4: the smallest sign-flip p is 2/16 >= 0.05, so no effect is detectable
+    **CLAIM, "name": "four-seeds", "where": {"seed": [0, 1, 2, 3]}, "expect": "pass",
+}
+REFUTED = {  # the reverse difference: -0.063, far beyond its mde 0.032: a refutation
+    **CLAIM, "name": "reversed", "measures": ["gain_cross", "gain_same"], "expect": "fail",
+}
+NOTHING = {**CLAIM, "name": "no-seeds", "where": {"seed": ["99"]}, "expect": "inconclusive"}
+
+
+def _block(stdout: str, name: str) -> list[str]:
+    """The claim's line and the indented lines under it."""
+    lines = stdout.splitlines()
+    start = next(i for i, text in enumerate(lines) if f" {name} " in text)
+    block = [lines[start]]
+    for text in lines[start + 1:]:
+        if not text.startswith("     "):
+            break
+        block.append(text)
+    return block
+
+
+def test_fail_and_inconclusive_explain_themselves(server: LiveServer, tmp_path: Path) -> None:
+    claims = [{**CLAIM, "expect": "pass"}, UNDERPOWERED, REFUTED, NOTHING]
+    path = write(tmp_path / "claims.yaml", claims)
+    report, table = tmp_path / "report.xml", tmp_path / "check.md"
+    done = check(server.url, path, "--junit", str(report), "--markdown", str(table))
+    assert done.returncode == 1, done.stdout + done.stderr  # four-seeds fails, expected pass
+    assert "3 of 4 verdicts as expected" in done.stderr
+
+    assert len(_block(done.stdout, "same-body")) == 1  # a pass needs no explanation
+    underpowered = _block(done.stdout, "four-seeds")
+    assert underpowered[0].startswith("FAIL") and " fail " in underpowered[0]  # the word stays
+    explained = " ".join(text.strip() for text in underpowered[1:])
+    assert explained.startswith(
+        "not shown (underpowered: no effect of any size is detectable at 4 pairs); "
+        "mean paired difference +0.077"
+    ), explained
+    refuted = " ".join(text.strip() for text in _block(done.stdout, "reversed")[1:])
+    assert "lies below 0, not above as claimed" in refuted and "underpowered" not in refuted
+    nothing = " ".join(text.strip() for text in _block(done.stdout, "no-seeds")[1:])
+    assert nothing.startswith('no units match where {"seed": ["99"]}'), nothing
+
+    failures = {
+        c.get("name"): c.find("failure") for c in ET.parse(report).getroot().iter("testcase")
+    }
+    assert [name for name, f in failures.items() if f is not None] == ["four-seeds"]
+    message = failures["four-seeds"].get("message")  # type: ignore[union-attr]
+    assert message is not None and message.startswith(
+        "verdict fail, expected pass: not shown (underpowered: no effect of any size is "
+        "detectable at 4 pairs); mean paired difference +0.077"
+    ), message
+
+    text = table.read_text()
+    assert text.startswith(MARKER + "\n")
+    assert "gate check failed: 3 of 4 verdicts as expected (1 pass, 2 fail, 1 inconclusive, " \
+        "0 descriptive)" in text
+    header, rows = parse_table(text)
+    assert header == ["", "claim", "expect", "verdict", "estimate", "CI", "strongest baseline",
+                      "MDE", "reason"]
+    by_name = {row[1]: dict(zip(header, row, strict=True)) for row in rows}
+    assert list(by_name) == ["same-body", "four-seeds", "reversed", "no-seeds"]
+    assert by_name["four-seeds"][""] == "❌" and by_name["four-seeds"]["verdict"] == "fail"
+    assert by_name["four-seeds"]["MDE"] == "—"
+    assert by_name["four-seeds"]["reason"].startswith("not shown (underpowered: no effect")
+    assert by_name["reversed"][""] == "✅" and by_name["reversed"]["estimate"] == "-0.063"
+    assert by_name["no-seeds"]["verdict"] == "inconclusive"
+
+
+def test_the_markdown_is_appended_to_the_step_summary(server: LiveServer, tmp_path: Path) -> None:
+    path = write(tmp_path / "claims.yaml", [CLAIM])
+    summary = tmp_path / "summary.md"
+    summary.write_text("earlier step\n")
+    done = check(server.url, path, summary=summary)
+    assert done.returncode == 0, done.stderr
+    first = summary.read_text()
+    assert first.startswith("earlier step\n" + MARKER + "\n")
+    assert "gate check passed: 1 of 1 verdicts as expected" in first
+    # --markdown naming the step summary itself: appended once, not written twice
+    done = check(server.url, path, "--markdown", str(summary), summary=summary)
+    assert done.returncode == 0, done.stderr
+    second = summary.read_text()
+    assert second.startswith(first) and second.count(MARKER) == 2
 
 
 def test_the_url_comes_from_gate_url(server: LiveServer, tmp_path: Path) -> None:

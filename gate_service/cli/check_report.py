@@ -1,0 +1,237 @@
+"""What ``gate check`` says about its verdicts: the explanation of a verdict that is not a
+pass, the Markdown summary (a PR comment, the GitHub step summary) and the JUnit XML.
+
+A failed claim is **underpowered** when its design could not have detected the effect it
+observed: |estimate - null| < power.mde (the null is the claim's `margin` for
+beats_baseline, 0 for a correlation or a mean difference, a variance ratio of 1 for
+overdispersion, whose mde is a ratio), or power.mde is null because no effect of any size
+could be detected at its n. Its verdict stays ``fail`` (and `expect` is judged against
+that word); the explanation says "not shown (underpowered: MDE 0.28 at 812 units)" rather
+than reading as a refutation.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import textwrap
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+from xml.etree import ElementTree as ET
+
+#: The hidden marker that lets a CI job find (and update) its previous PR comment.
+MARKER = "<!-- gate-check -->"
+COLUMNS = (
+    "",
+    "claim",
+    "expect",
+    "verdict",
+    "estimate",
+    "CI",
+    "strongest baseline",
+    "MDE",
+    "reason",
+)
+_UNITS = {"contrast": "pairs", "flatness": "curves"}
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """One posted claim: its merged spec, the service's answer, and whether it was expected.
+
+    ``verdict`` is None for a claim that was only registered (``preregister: true``);
+    ``ok`` is then None as well.
+    """
+
+    claim: Mapping[str, Any]
+    answer: Mapping[str, Any]
+    ok: bool | None
+
+    @property
+    def verdict(self) -> Mapping[str, Any] | None:
+        return self.answer if "verdict" in self.answer else None
+
+
+def judged(verdict: Mapping[str, Any]) -> str:
+    """The verdict `expect` is compared with: the family-adjusted one for a family member."""
+    family = verdict.get("family")
+    return str(family["verdict"]) if family else str(verdict["verdict"])
+
+
+def expected(claim: Mapping[str, Any]) -> str:
+    return str(claim.get("expect") or "pass")
+
+
+def _null(verdict: Mapping[str, Any], claim: Mapping[str, Any]) -> float:
+    """The value of the estimate under no effect, on the scale of power.mde."""
+    kind = verdict.get("kind") or claim.get("kind")
+    if kind == "beats_baseline":
+        return float(claim.get("margin") or 0.0)
+    if kind == "overdispersion":
+        return 1.0
+    return 0.0
+
+
+def _units(verdict: Mapping[str, Any]) -> str:
+    return f"{verdict.get('n_units', 0)} {_UNITS.get(str(verdict.get('kind')), 'units')}"
+
+
+def underpowered(verdict: Mapping[str, Any], claim: Mapping[str, Any]) -> str | None:
+    """"not shown (underpowered: MDE ... at n units)" for an underpowered fail, else None."""
+    if judged(verdict) != "fail":
+        return None
+    power = verdict.get("power")
+    if not isinstance(power, Mapping):
+        return None
+    mde = power.get("mde")
+    if mde is None:
+        return f"not shown (underpowered: no effect of any size is detectable at {_units(verdict)})"
+    estimate = verdict.get("estimate")
+    if estimate is None:
+        return None
+    null = _null(verdict, claim)
+    # overdispersion's mde is a variance ratio: the effect it can detect is mde - 1
+    detectable = float(mde) - null if verdict.get("kind") == "overdispersion" else float(mde)
+    if abs(float(estimate) - null) >= detectable:
+        return None
+    return f"not shown (underpowered: MDE {float(mde):.3g} at {_units(verdict)})"
+
+
+def _family_note(verdict: Mapping[str, Any]) -> str | None:
+    """Why a family member's judged verdict differs from its own, or None."""
+    family = verdict.get("family")
+    if not family or family.get("verdict") == verdict.get("verdict"):
+        return None
+    adjusted = family.get("p_adjusted")
+    p = "no adjusted p" if adjusted is None else f"adjusted p = {adjusted:.3g}"
+    return (
+        f"family {family.get('name')} ({family.get('correction')}): {p}, "
+        f"{verdict.get('verdict')} before adjustment"
+    )
+
+
+def explanation(verdict: Mapping[str, Any], claim: Mapping[str, Any]) -> str:
+    """Why the verdict is what it is: the reason, after the underpowered and family notes."""
+    parts = [underpowered(verdict, claim), _family_note(verdict), str(verdict.get("reason", ""))]
+    return "; ".join(p for p in parts if p)
+
+
+def explained_lines(verdict: Mapping[str, Any], claim: Mapping[str, Any]) -> list[str]:
+    """The indented lines under a claim's line: only for a fail or an inconclusive."""
+    if judged(verdict) not in ("fail", "inconclusive"):
+        return []
+    return textwrap.wrap(
+        explanation(verdict, claim), width=100, initial_indent="     ", subsequent_indent="     "
+    )
+
+
+# -- Markdown -----------------------------------------------------------------------------
+
+
+def cell(text: object) -> str:
+    """A table cell: HTML-escaped, ``|`` escaped, newlines as ``<br>``."""
+    value = html.escape(str(text), quote=False).replace("|", "\\|")
+    return "<br>".join(part.strip() for part in value.splitlines()) if value else " "
+
+
+def _num(value: Any) -> str:
+    return "—" if value is None else f"{float(value):+.3f}"
+
+
+def _ci(ci: Any) -> str:
+    return "—" if not ci else f"[{float(ci[0]):+.3f}, {float(ci[1]):+.3f}]"
+
+
+def _mde(verdict: Mapping[str, Any]) -> str:
+    mde = (verdict.get("power") or {}).get("mde")
+    return "—" if mde is None else f"{float(mde):.3f}"
+
+
+def _row(outcome: Outcome) -> list[str]:
+    claim, verdict = outcome.claim, outcome.verdict
+    name = str(claim.get("name") or outcome.answer.get("claim"))
+    if verdict is None:
+        version = outcome.answer.get("claim_version")
+        note = f"preregistered as version {version}: evaluated once its data exist"
+        return ["—", name, expected(claim), "registered", "—", "—", "—", "—", note]
+    judged_verdict = judged(verdict)
+    if judged_verdict != verdict.get("verdict"):
+        judged_verdict = f"{judged_verdict} (family; {verdict.get('verdict')} alone)"
+    return [
+        "✅" if outcome.ok else "❌",
+        name,
+        expected(claim),
+        judged_verdict,
+        _num(verdict.get("estimate")),
+        _ci(verdict.get("ci")),
+        str(verdict.get("strongest_baseline") or "—"),
+        _mde(verdict),
+        explanation(verdict, claim),
+    ]
+
+
+def markdown(outcomes: Sequence[Outcome], *, source: str) -> str:
+    """The PR-comment-ready summary: marker, a header line, and one table row per claim."""
+    judged_ = [o for o in outcomes if o.verdict is not None]
+    mismatches = sum(not o.ok for o in judged_)
+    counts = {name: 0 for name in ("pass", "fail", "inconclusive", "descriptive")}
+    for o in judged_:
+        assert o.verdict is not None
+        word = judged(o.verdict)
+        counts[word] = counts.get(word, 0) + 1
+    outcome = "failed" if mismatches else "passed"
+    icon = "❌" if mismatches else "✅"
+    tally = ", ".join(f"{n} {word}" for word, n in counts.items())
+    registered = len(outcomes) - len(judged_)
+    extra = f", {registered} registered only" if registered else ""
+    header = (
+        f"### {icon} gate check {outcome}: {len(judged_) - mismatches} of {len(judged_)} "
+        f"verdicts as expected ({tally}{extra}) · `{' '.join(source.split()).replace('`', '')}`"
+    )
+    lines = [MARKER, header, "", "| " + " | ".join(COLUMNS) + " |"]
+    lines.append("|" + "|".join("---" for _ in COLUMNS) + "|")
+    for o in outcomes:
+        lines.append("| " + " | ".join(cell(c) for c in _row(o)) + " |")
+    return "\n".join(lines) + "\n"
+
+
+# -- JUnit --------------------------------------------------------------------------------
+
+
+def junit_xml(outcomes: Sequence[Outcome], elapsed: float) -> ET.ElementTree[ET.Element]:
+    """A JUnit testsuite: one testcase per judged claim, a failure for each not as expected,
+    whose message carries the verdict, the expectation and the explanation."""
+    judged_ = [o for o in outcomes if o.verdict is not None]
+    suite = ET.Element(
+        "testsuite",
+        name="gate",
+        tests=str(len(judged_)),
+        failures=str(sum(not o.ok for o in judged_)),
+        errors="0",
+        time=f"{elapsed:.3f}",
+    )
+    for o in judged_:
+        verdict = o.verdict
+        assert verdict is not None
+        case = ET.SubElement(
+            suite, "testcase", classname=f"gate.{verdict['kind']}", name=str(verdict["claim"])
+        )
+        if not o.ok:
+            failure = ET.SubElement(
+                case,
+                "failure",
+                message=f"verdict {judged(verdict)}, expected {expected(o.claim)}: "
+                f"{explanation(verdict, o.claim)}",
+            )
+            power = verdict.get("power") or {}
+            failure.text = "\n".join(
+                filter(None, [str(verdict.get("reason", "")), power.get("note")])
+            )
+        ET.SubElement(case, "system-out").text = json.dumps(verdict, indent=2)
+    return ET.ElementTree(suite)
+
+
+def write_junit(path: Path, outcomes: Sequence[Outcome], elapsed: float) -> None:
+    junit_xml(outcomes, elapsed).write(path, encoding="utf-8", xml_declaration=True)
