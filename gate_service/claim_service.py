@@ -13,6 +13,7 @@ The store (`db.claims`) hands back domain objects; nothing here touches ORM rows
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from pydantic import TypeAdapter
 from sqlalchemy.orm import Session
@@ -29,20 +30,15 @@ from schemas import (
 )
 
 from . import __version__
-from .claims import (
-    ClaimData,
-    ClaimRefused,
-    RawRow,
-    evaluate_claim,
-    needs_rows,
-    validate_against_experiment,
-)
 from .db import claims as claim_store
 from .db import entities, experiments, results
 from .db.engine import Database, begin_write
 from .db.store_util import iso, utcnow
 from .errors import Conflict, Invalid, NotFound
 from .families import FamilyMember, family_adjustment
+
+if TYPE_CHECKING:  # the evaluators (scipy, scikit-learn) load on the first evaluation
+    from .claims import ClaimData
 from .hashing import content_hash
 
 CLAIM: TypeAdapter[ClaimSpec] = TypeAdapter(ClaimSpec)
@@ -64,6 +60,8 @@ class Snapshot:
 
 
 def _snapshot(database: Database, spec: ClaimSpec) -> Snapshot:
+    from .claims import ClaimData, RawRow, needs_rows
+
     with database.session() as session:
         experiment = claim_store.experiment_spec(session, spec.experiment)
         table = results.unit_table(session, spec.experiment)
@@ -83,6 +81,8 @@ def _snapshot(database: Database, spec: ClaimSpec) -> Snapshot:
 
 
 def _evaluate(spec: ClaimSpec, data: ClaimData) -> Evaluation:
+    from .claims import ClaimRefused, evaluate_claim
+
     try:
         return evaluate_claim(spec, data)
     except ClaimRefused as exc:
@@ -125,6 +125,8 @@ def _add_verdict(session: Session, claim_id: int, verdict: Verdict, snapshot: Sn
 def submit(database: Database, spec: ClaimSpec) -> Verdict | Registration:
     """``POST /claims``: register a new version if the spec changed, then evaluate
     (unless ``preregister``). Nothing is stored when the claim is refused."""
+    from .claims import ClaimRefused, validate_against_experiment
+
     digest = claim_hash(spec)
     with database.session() as session:
         experiment: ExperimentSpec = claim_store.experiment_spec(session, spec.experiment)

@@ -21,8 +21,6 @@ from typing import Literal
 from schemas import ClaimSpec, Verdict
 from schemas.verdicts import DecisionP, FamilyAdjustment
 
-from .claims.deciding import decision_p
-
 
 def holm(p_values: Sequence[float]) -> list[float]:
     """Holm's step-down adjusted p-values: max over j ≤ i of (m − j + 1) p_(j)."""
@@ -77,6 +75,8 @@ def deciding_p(spec: ClaimSpec, verdict: Verdict) -> DecisionP | None:
     """
     if "decision_p" in verdict.model_fields_set:
         return verdict.decision_p
+    from .claims.deciding import decision_p  # verdicts stored before decision_p existed
+
     return decision_p(spec, verdict)
 
 

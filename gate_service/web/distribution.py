@@ -19,8 +19,6 @@ import numpy as np
 from schemas import ClaimSpec, Verdict
 
 from .. import claim_service
-from ..claims import ClaimRefused, evaluate_claim
-from ..claims.resampling import recording_bootstraps
 from ..db.engine import Database
 from ..errors import GateError
 
@@ -46,6 +44,9 @@ def _close(a: float | None, b: float | None) -> bool:
 
 def recompute(database: Database, spec: ClaimSpec, verdict: Verdict) -> Draws | str:
     """The draws of `verdict` (of the claim version `spec`), or why there are none."""
+    from ..claims import ClaimRefused, evaluate_claim
+    from ..claims.resampling import recording_bootstraps
+
     if verdict.ci is None:
         return "this verdict has no bootstrap interval"
     if verdict.stale:

@@ -21,14 +21,12 @@ import threading
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, Generic, TypeVar
+from typing import TYPE_CHECKING, Any, Generic, TypeVar
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+if TYPE_CHECKING:  # matplotlib loads on the first plot, not when the service starts
+    from matplotlib.figure import Figure
 
 #: Okabe & Ito (2008), "Color Universal Design": the verdict colours.
 VERDICT_COLOURS = {
@@ -87,6 +85,20 @@ def _number(value: float) -> str:
     return f"{value:+.3f}".replace("-", "\u2212")
 
 
+def _matplotlib() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    return matplotlib
+
+
+def _new_figure(**options: Any) -> Figure:
+    _matplotlib()
+    from matplotlib.figure import Figure
+
+    return Figure(**options)
+
+
 def _svg(figure: Figure) -> str:
     buffer = io.StringIO()
     figure.savefig(buffer, format="svg", metadata={"Date": None}, bbox_inches="tight")
@@ -96,7 +108,7 @@ def _svg(figure: Figure) -> str:
 
 
 def _render(draw: Callable[[], Figure]) -> str:
-    with _LOCK, matplotlib.rc_context(_STYLE):
+    with _LOCK, _matplotlib().rc_context(_STYLE):
         return _svg(draw())
 
 
@@ -126,7 +138,7 @@ def forest_svg(rows: Sequence[ForestRow], *, width: float = 8.0) -> str:
 
     def draw() -> Figure:
         n = len(rows)
-        figure = Figure(figsize=(width, 0.9 + 0.42 * n))
+        figure = _new_figure(figsize=(width, 0.9 + 0.42 * n))
         axes = figure.add_subplot()
         values = [v for row in rows for v in (*row.ci, row.estimate)]
         xlim = _limits(values)
@@ -225,7 +237,7 @@ def histogram_svg(
         raise ValueError("distribution must hold at least one finite draw")
 
     def draw() -> Figure:
-        figure = Figure(figsize=(width, 2.9))
+        figure = _new_figure(figsize=(width, 2.9))
         axes = figure.add_subplot()
         colour = VERDICT_COLOURS.get(verdict, INK)
         xlim = _limits([float(draws.min()), float(draws.max()), *ci, estimate])
@@ -279,7 +291,7 @@ def note_svg(text: str, *, width: float = 7.0) -> str:
     """A plot-sized SVG that says why there is no plot."""
 
     def draw() -> Figure:
-        figure = Figure(figsize=(width, 0.8))
+        figure = _new_figure(figsize=(width, 0.8))
         figure.text(0.5, 0.5, text, ha="center", va="center", color=MUTED, wrap=True)
         return figure
 
