@@ -101,7 +101,7 @@ STEP_SUMMARY = "GITHUB_STEP_SUMMARY"
 
 def writable(path: Path, option: str) -> None:
     """Refuse an output path that cannot be written, before any claim is posted."""
-    parent = path.parent if str(path.parent) else Path(".")
+    parent = path.parent
     if path.is_dir():
         raise CommandError(f"{option} {path}: is a directory")
     if not parent.is_dir():
