@@ -15,7 +15,6 @@ from .limits import BodyLimitMiddleware
 from .query import reject_unknown_query
 from .routes import claims, entities, experiments, health, results
 
-
 _DESCRIPTION = """Certifies or refutes claims about cross-embodiment robot learning.
 
 The flow: register an experiment (`POST /experiments`), upsert the entities its unit keys
