@@ -250,7 +250,10 @@ ClaimSpec = Annotated[
 class ClaimEnvelope(WireModel):
     """Wrapper used to validate one ClaimSpec from any JSON object."""
 
-    claim: ClaimSpec
+    claim: ClaimSpec = Field(
+        description="one claim spec; its `kind` selects the model (beats_baseline, "
+        "association, contrast, flatness, overdispersion, variance_components)"
+    )
 
 
 class Registration(WireModel):
