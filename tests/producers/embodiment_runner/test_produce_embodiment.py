@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -111,7 +112,13 @@ def test_a_killed_embodiment_run_resumes(live_server: LiveServer, tmp_path: Path
     assert 0 < partial < 29
     resumed = produce(live_server.url, str(plan), "--workers", "2")
     assert resumed.returncode == 0, resumed.stderr
-    assert f"{29 - partial} items run, {partial} skipped" in resumed.stdout
+    # A POST the killed client had already sent may still commit after `partial` was
+    # read, so the resumed run skips at least `partial` items, never fewer, and the
+    # two runs together store each of the 29 items exactly once.
+    counts = re.search(r"(\d+) items run, (\d+) skipped", resumed.stdout)
+    assert counts is not None, resumed.stdout
+    run, skipped = int(counts[1]), int(counts[2])
+    assert run + skipped == 29 and partial <= skipped < 29, resumed.stdout
     table = units(live_server.url, EXPERT)
     assert (table["n_units"], table["n_rows"]) == (29, 29)
 
