@@ -112,19 +112,30 @@ def _family_note(verdict: Mapping[str, Any]) -> str | None:
     )
 
 
+def warnings(verdict: Mapping[str, Any]) -> list[str]:
+    """The verdict's warnings about its design (e.g. a one-way cluster on crossed data)."""
+    return [f"warning: {w}" for w in verdict.get("warnings") or ()]
+
+
 def explanation(verdict: Mapping[str, Any], claim: Mapping[str, Any]) -> str:
-    """Why the verdict is what it is: the reason, after the underpowered and family notes."""
+    """Why the verdict is what it is: the reason, after the underpowered and family notes,
+    then any warning."""
     parts = [underpowered(verdict, claim), _family_note(verdict), str(verdict.get("reason", ""))]
-    return "; ".join(p for p in parts if p)
+    return "; ".join([p for p in parts if p] + warnings(verdict))
 
 
 def explained_lines(verdict: Mapping[str, Any], claim: Mapping[str, Any]) -> list[str]:
-    """The indented lines under a claim's line: only for a fail or an inconclusive."""
-    if judged(verdict) not in ("fail", "inconclusive"):
-        return []
-    return textwrap.wrap(
-        explanation(verdict, claim), width=100, initial_indent="     ", subsequent_indent="     "
-    )
+    """The indented lines under a claim's line: the explanation of a fail or an
+    inconclusive, and every warning whatever the verdict (a pass can carry one too)."""
+    texts = warnings(verdict)
+    if judged(verdict) in ("fail", "inconclusive"):
+        parts = [underpowered(verdict, claim), _family_note(verdict), verdict.get("reason")]
+        texts = ["; ".join(str(p) for p in parts if p), *texts]
+    return [
+        line
+        for text in texts
+        for line in textwrap.wrap(text, width=100, initial_indent="     ", subsequent_indent="     ")
+    ]
 
 
 # -- Markdown -----------------------------------------------------------------------------

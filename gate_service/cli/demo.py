@@ -67,6 +67,8 @@ def _claims(
         ok = judged(verdict) == (claim.get("expect") or "pass") if check_expect else None
         print(line(verdict, ok))
         print(f"     {verdict['reason']}")
+        for warning in verdict.get("warnings") or ():
+            print(f"     warning: {warning}")
     return verdicts
 
 

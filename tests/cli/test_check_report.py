@@ -149,3 +149,13 @@ def test_the_junit_failure_message_carries_the_explanation(reason: str) -> None:
         f"verdict fail, expected pass: not shown (underpowered: MDE 0.05 at 12 pairs); {reason}"
     )
     assert failure.text is not None and failure.text.startswith(reason)
+
+
+def test_warnings_are_shown_whatever_the_verdict() -> None:
+    warning = "bootstrap: a one-way cluster bootstrap by 'target' on a crossed design"
+    passed = {"verdict": "pass", "reason": "it passed", "warnings": [warning]}
+    assert explained_lines(passed, {"name": "c"}) == [f"     warning: {warning}"]
+    failed = {"verdict": "fail", "reason": "it failed", "warnings": [warning], "power": None}
+    lines = explained_lines(failed, {"name": "c", "expect": "fail"})
+    assert lines[0].strip().endswith("it failed") and lines[-1] == f"     warning: {warning}"
+    assert explained_lines({"verdict": "pass", "reason": "ok"}, {"name": "c"}) == []
