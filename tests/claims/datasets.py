@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import json
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
-from gate_service.claims import ClaimData, RawRow
-from gate_service.units import collapse
+from gate_service.calibration.data import claim_data
+from gate_service.claims import ClaimData
 from producers.synthetic import (
     BODY_KIND,
     DIVERSITY,
@@ -47,22 +46,7 @@ def from_rows(
     entities: Mapping[str, Mapping[str, Mapping[str, Any]]] | None = None,
 ) -> ClaimData:
     """ClaimData from (unit, replicate, measures, covariates) rows, collapsed like the store."""
-    raw = [RawRow(dict(u), r, dict(m), dict(c)) for u, r, m, c in rows]
-    records = [
-        (
-            json.dumps([row.unit[k] for k in experiment.unit_keys]),
-            "" if row.replicate is None else str(row.replicate),
-            json.dumps(dict(row.measures)),
-            json.dumps(dict(row.covariates)),
-        )
-        for row in raw
-    ]
-    return ClaimData(
-        experiment=experiment,
-        table=collapse(experiment, records),
-        rows=raw,
-        entities=entities or {},
-    )
+    return claim_data(experiment, rows, entities)
 
 
 def pairwise(config: PairwiseConfig, *, bodies: Sequence[str] | None = None) -> ClaimData:
