@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 from pydantic import ConfigDict, Field, model_validator
 
@@ -116,6 +116,59 @@ class ExperimentSpec(WireModel):
         return frozenset(m.trials for m in self.measures.values() if m.trials is not None)
 
 
+PROTOCOL_HASH_PATTERN = r"^sha256:[0-9a-f]{64}$"
+
+
+class ExperimentProtocol(WireModel):
+    """The protocol that makes an experiment's rows: who produces them and with what.
+
+    Two runs whose ``hash`` is equal make interchangeable rows (the plan's name is only a
+    label: a plan file equal to a registered plan is the same protocol). The service
+    records the first protocol of an experiment and refuses any other, so the rows of two
+    protocols (a null and a planted plan, a smoke and a full budget) never mix.
+    """
+
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "producer": "embodiment",
+                    "plan": "smoke",
+                    "hash": "sha256:" + "0" * 64,
+                    "determinants": {"task": "reach.v1", "budget": {"n_eval": 10}},
+                }
+            ]
+        }
+    )
+
+    producer: Name = Field(description="the producer that makes the rows")
+    plan: str = Field(
+        min_length=1,
+        max_length=1_000,
+        description="the plan (a name or a file path) of the run that recorded it; a label",
+    )
+    hash: str = Field(
+        pattern=PROTOCOL_HASH_PATTERN,
+        description="sha256 of the producer and the determinants' canonical JSON: equal "
+        "hashes make interchangeable rows",
+    )
+    determinants: dict[str, Any] = Field(
+        default_factory=dict,
+        description="what determines the rows besides each item's unit and seed (task "
+        "version, budget, generative model), as JSON",
+    )
+
+
+class ProtocolRecord(WireModel):
+    """The answer to recording a protocol."""
+
+    experiment: Name = Field(description="the experiment")
+    protocol: ExperimentProtocol = Field(description="the protocol the experiment records")
+    recorded: bool = Field(
+        description="true when this request recorded it; false when it was already recorded"
+    )
+
+
 class ExperimentInfo(WireModel):
     """An experiment as the service returns it."""
 
@@ -124,3 +177,8 @@ class ExperimentInfo(WireModel):
     created_at: str = Field(description="when it was registered (ISO 8601, UTC)")
     n_rows: int = Field(description="stored rows (one per unit and replicate)")
     n_units: int = Field(description="distinct independent units among them")
+    protocol: ExperimentProtocol | None = Field(
+        default=None,
+        description="the protocol that made its rows, recorded by the first producer run; "
+        "null while none is recorded (no run yet, or rows imported)",
+    )

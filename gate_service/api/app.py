@@ -13,7 +13,7 @@ from ..settings import Settings, get_settings
 from .docs import install_docs, install_openapi
 from .limits import BodyLimitMiddleware
 from .query import reject_unknown_query
-from .routes import claims, entities, experiments, health, results
+from .routes import claims, entities, experiments, health, protocols, results
 
 _DESCRIPTION = """Certifies or refutes claims about cross-embodiment robot learning.
 
@@ -59,6 +59,6 @@ def create_app(settings: Settings | None = None, database: Database | None = Non
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
     # the pages first: at /claims/{name} and /experiments/{name} they take requests for HTML
     app.include_router(web.router)
-    for module in (health, experiments, entities, results, claims):
+    for module in (health, experiments, protocols, entities, results, claims):
         app.include_router(module.router)
     return app

@@ -1,4 +1,4 @@
-"""Experiments: register (idempotent), read, list."""
+"""Experiments: register (idempotent), read, list, and the protocol that made their rows."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from schemas import ExperimentInfo, ExperimentSpec
+from schemas.experiments import ExperimentProtocol, ProtocolRecord
 
 from ..errors import Conflict, NotFound
 from ..hashing import content_hash
@@ -42,7 +43,12 @@ def _info(session: Session, row: ExperimentRow) -> ExperimentInfo:
         created_at=iso(row.created_at),
         n_rows=n_rows,
         n_units=n_units,
+        protocol=_protocol(row),
     )
+
+
+def _protocol(row: ExperimentRow) -> ExperimentProtocol | None:
+    return None if row.protocol is None else ExperimentProtocol.model_validate_json(row.protocol)
 
 
 def register(session: Session, spec: ExperimentSpec) -> tuple[ExperimentInfo, bool]:
@@ -85,3 +91,42 @@ def get(session: Session, name: str) -> ExperimentInfo:
 def list_all(session: Session) -> list[ExperimentInfo]:
     rows = session.scalars(select(ExperimentRow).order_by(ExperimentRow.name)).all()
     return [_info(session, row) for row in rows]
+
+
+def record_protocol(session: Session, name: str, protocol: ExperimentProtocol) -> ProtocolRecord:
+    """Record the protocol that makes ``name``'s rows, or confirm the one recorded.
+
+    The first protocol is recorded while the experiment holds no rows; the same protocol
+    (by hash) again is a no-op; another one is a ``Conflict``: the rows of two protocols
+    never mix. Rows stored before any protocol was recorded (imported, or made before
+    protocols were recorded) are of an unknown protocol, so a producer run is refused
+    there too.
+    """
+    begin_write(session)  # the check and the write in one transaction: no race between runs
+    row, _ = require(session, name)
+    recorded = _protocol(row)
+    if recorded is not None:
+        session.rollback()
+        if recorded.hash == protocol.hash:
+            return ProtocolRecord(experiment=name, protocol=recorded, recorded=False)
+        raise Conflict(
+            f"experiment {name!r} holds rows of another protocol: {recorded.producer} plan "
+            f"{recorded.plan!r} ({recorded.hash[:19]}), not {protocol.producer} plan "
+            f"{protocol.plan!r} ({protocol.hash[:19]}); rows of two protocols never mix: "
+            "run this plan against its own experiments or another database"
+        )
+    n_rows = session.scalar(
+        select(func.count()).select_from(ResultRecord).where(ResultRecord.experiment_id == row.id)
+    )
+    if n_rows:
+        session.rollback()
+        raise Conflict(
+            f"experiment {name!r} holds {n_rows} rows whose protocol was never recorded "
+            f"(imported, or made before protocols were recorded), so {protocol.producer} plan "
+            f"{protocol.plan!r} cannot be known to match them: run it against its own "
+            "experiments or another database"
+        )
+    row.protocol = protocol.model_dump_json()
+    row.protocol_hash = protocol.hash
+    session.commit()
+    return ProtocolRecord(experiment=name, protocol=protocol, recorded=True)

@@ -29,6 +29,9 @@ class ExperimentRow(Base):
     spec: Mapped[str] = mapped_column(Text)
     spec_hash: Mapped[str] = mapped_column(String(80))
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+    # the protocol that made the rows (schemas.experiments.ExperimentProtocol as JSON)
+    protocol: Mapped[str | None] = mapped_column(Text, nullable=True)
+    protocol_hash: Mapped[str | None] = mapped_column(String(80), nullable=True)
 
 
 class EntityRow(Base):
