@@ -18,6 +18,14 @@ Expect = Literal["pass", "fail", "inconclusive", "descriptive"]
 FeatureSet = Literal["pair_difference", "target", "source"]
 ModelName = Literal["ridge", "knn", "random_forest", "gradient_boosting"]
 
+#: The smallest significance level: 1e-4 leaves 50 draws in each tail at the most draws
+#: (1,000,000); NaN, infinities and tinier levels (1e-300) give intervals of no meaning.
+MIN_ALPHA = 1e-4
+#: A margin compares two correlations, whose difference lies in [-2, 2].
+MAX_MARGIN = 2.0
+#: The range of flat_range: positive, above float rounding, and finite.
+MIN_FLAT_RANGE, MAX_FLAT_RANGE = 1e-9, 1e9
+
 
 class BootstrapSpec(WireModel):
     """How the bootstrap resamples the independent units (DESIGN §5)."""
@@ -99,10 +107,17 @@ class ClaimBase(WireModel):
     experiment: Name = Field(description="the experiment whose units it is evaluated on")
     hypothesis: str = Field(default="", max_length=10_000, description="the claim in words")
     alpha: float = Field(
-        default=0.05, gt=0.0, lt=0.5, description="significance level; intervals are 1 - alpha"
+        default=0.05,
+        ge=MIN_ALPHA,
+        lt=0.5,
+        allow_inf_nan=False,
+        description="significance level, at least 0.0001 and below 0.5; intervals are "
+        "1 - alpha (smaller levels need tail quantiles the bootstrap draws cannot resolve)",
     )
     n_boot: int = Field(default=10_000, ge=100, le=1_000_000, description="bootstrap draws")
-    seed: int = Field(default=0, ge=0, description="seed of every random draw of the evaluation")
+    seed: int = Field(
+        default=0, ge=0, le=2**63 - 1, description="seed of every random draw of the evaluation"
+    )
     bootstrap: BootstrapSpec = Field(
         default=BootstrapSpec(), description="the resampling scheme over independent units"
     )
@@ -146,7 +161,14 @@ class BeatsBaselineClaim(ClaimBase):
         description="the baselines that compete (all are computed and reported)",
     )
     metric: Metric = Field(default="spearman", description="spearman or pearson")
-    margin: float = Field(default=0.0, description="the difference the interval must exceed")
+    margin: float = Field(
+        default=0.0,
+        ge=-MAX_MARGIN,
+        le=MAX_MARGIN,
+        allow_inf_nan=False,
+        description="the difference of metrics the interval must exceed, in [-2, 2] (both "
+        "metrics are correlations, so their difference lies there)",
+    )
     baseline_cv: Literal["leave_one_unit_out"] | LeaveOneGroupOut | None = Field(
         default=None,
         description="the baselines' cross-validation: leave_one_unit_out or "
@@ -213,10 +235,19 @@ class FlatnessClaim(ClaimBase):
     x: Name = Field(description="the ordered factor (a number)")
     curve_by: Name = Field(description="the key whose levels are the curves")
     flat_range: float = Field(
-        default=0.06, gt=0.0, description="a curve whose range is below this is flat"
+        default=0.06,
+        ge=MIN_FLAT_RANGE,
+        le=MAX_FLAT_RANGE,
+        allow_inf_nan=False,
+        description="a curve whose range is below this is flat; in [1e-9, 1e9] (below, "
+        "only float rounding separates a flat curve from another)",
     )
     allowance: float = Field(
-        default=1 / 3, ge=0.0, le=1.0, description="the largest fraction of flat curves allowed"
+        default=1 / 3,
+        ge=0.0,
+        le=1.0,
+        allow_inf_nan=False,
+        description="the largest fraction of flat curves allowed",
     )
 
 

@@ -4,14 +4,18 @@ unknown-query check, and the offline /docs and /redoc."""
 from __future__ import annotations
 
 from fastapi import Depends, FastAPI, Request
+from fastapi.encoders import jsonable_encoder
+from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+
+from schemas.jsonbody import MAX_JSON_DEPTH, renderable
 
 from .. import __version__, web
 from ..db.engine import Database
 from ..errors import GateError
 from ..settings import Settings, get_settings
 from .docs import install_docs, install_openapi
-from .limits import BodyLimitMiddleware
+from .limits import BodyLimitMiddleware, JsonBodyGuardMiddleware
 from .query import reject_unknown_query
 from .routes import claims, entities, experiments, health, protocols, results
 
@@ -29,12 +33,25 @@ higher one (read < producer < admin); `gate token create --role ROLE` prints one
 
 **Errors** are JSON `{"detail": ...}`: a message, or for invalid input a list of errors
 located by path. An unknown query parameter is a 422 too. Nothing is partially written.
-"""
+
+**Limits on every JSON body**, checked before anything is parsed or stored: at most
+`GATE_MAX_BODY_BYTES` bytes (413 beyond); arrays and objects nested at most {depth} deep
+(the top level counts 1); every string encodable as UTF-8 (a lone surrogate such as
+`"\\ud800"` is refused); every integer within the signed 64-bit range. Each is a 422
+located like any invalid input (`loc` is the path of the string or the integer).
+""".replace("{depth}", str(MAX_JSON_DEPTH))
 
 
 async def _gate_error(_request: Request, exc: Exception) -> JSONResponse:
     assert isinstance(exc, GateError)
-    return JSONResponse({"detail": exc.detail}, status_code=exc.status_code)
+    return JSONResponse({"detail": renderable(exc.detail)}, status_code=exc.status_code)
+
+
+async def _invalid_request(_request: Request, exc: Exception) -> JSONResponse:
+    """FastAPI's 422, rendered whatever the input was: the errors echo the input, and a
+    NaN, an infinity or a lone surrogate in it would make the answer itself fail."""
+    assert isinstance(exc, RequestValidationError)
+    return JSONResponse({"detail": renderable(jsonable_encoder(exc.errors()))}, 422)
 
 
 def create_app(settings: Settings | None = None, database: Database | None = None) -> FastAPI:
@@ -56,6 +73,9 @@ def create_app(settings: Settings | None = None, database: Database | None = Non
     app.state.database = database
     app.state.settings = settings
     app.add_exception_handler(GateError, _gate_error)
+    app.add_exception_handler(RequestValidationError, _invalid_request)
+    # inside the body limit (added after it, so outside), which bounds what it buffers
+    app.add_middleware(JsonBodyGuardMiddleware, max_depth=MAX_JSON_DEPTH)
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
     # the pages first: at /claims/{name} and /experiments/{name} they take requests for HTML
     app.include_router(web.router)

@@ -1,4 +1,6 @@
-"""An ASGI middleware that answers 413 to bodies over the limit, before they are buffered."""
+"""ASGI middlewares that bound request bodies before any route reads them: 413 to a
+body over the size limit (before it is buffered), 422 to a JSON body nested deeper than
+`MAX_JSON_DEPTH` or holding a string or an integer the service cannot keep."""
 
 from __future__ import annotations
 
@@ -6,6 +8,9 @@ import json
 from typing import Any
 
 from starlette.exceptions import HTTPException
+from starlette.responses import JSONResponse
+
+from schemas.jsonbody import MAX_JSON_DEPTH, json_body_errors
 
 Scope = dict[str, Any]
 #: How much of an oversized upload is read and dropped before the 413 is sent.
@@ -76,3 +81,64 @@ class BodyLimitMiddleware:
             return message
 
         await self.app(scope, limited_receive, send)
+
+
+#: Methods whose body a route reads.
+_BODY_METHODS = frozenset({"POST", "PUT", "PATCH", "DELETE"})
+
+
+def _is_json(scope: Scope) -> bool:
+    """Whether the routes will read the body as JSON: a JSON media type, or none at all
+    (FastAPI and the results route parse a body without a content type as JSON)."""
+    for name, value in scope.get("headers", []):
+        if name == b"content-type":
+            media = value.split(b";", 1)[0].strip().lower()
+            return media == b"application/json" or media.endswith(b"+json")
+    return True
+
+
+class JsonBodyGuardMiddleware:
+    """Answers 422 to a JSON body that is nested deeper than ``max_depth``, holds a string
+    UTF-8 cannot encode (a lone surrogate) or an integer beyond 64 bits, before any route
+    parses or stores it (``schemas.jsonbody.json_body_errors``; errors are located like
+    pydantic's, ``{"loc": ["body", "rows", 0, "unit", "source"], ...}``).
+
+    It sits inside `BodyLimitMiddleware`, so what it buffers is already bounded; the route
+    then reads the same bytes.
+    """
+
+    def __init__(self, app: Any, max_depth: int = MAX_JSON_DEPTH) -> None:
+        self.app = app
+        self.max_depth = max_depth
+
+    async def __call__(self, scope: Scope, receive: Any, send: Any) -> None:
+        if scope["type"] != "http" or scope["method"] not in _BODY_METHODS or not _is_json(scope):
+            await self.app(scope, receive, send)
+            return
+        chunks: list[bytes] = []
+        try:
+            while True:
+                message = await receive()
+                if message["type"] != "http.request":
+                    break  # the client went away: let the app see the disconnect
+                chunks.append(message.get("body", b""))
+                if not message.get("more_body", False):
+                    break
+        except HTTPException as exc:  # the body limit, raised by the receive it wraps
+            await JSONResponse({"detail": exc.detail}, exc.status_code)(scope, receive, send)
+            return
+        body = b"".join(chunks)
+        errors = json_body_errors(body, max_depth=self.max_depth) if body else []
+        if errors:
+            await JSONResponse({"detail": errors}, 422)(scope, receive, send)
+            return
+        replayed = False
+
+        async def replay() -> Any:
+            nonlocal replayed
+            if not replayed:
+                replayed = True
+                return {"type": "http.request", "body": body, "more_body": False}
+            return await receive()
+
+        await self.app(scope, replay, send)

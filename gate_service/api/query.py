@@ -8,11 +8,23 @@ declare, so a route opts in by declaring its parameters, as FastAPI routes do an
 
 from __future__ import annotations
 
-from fastapi import Request
+from typing import Annotated
+
+from fastapi import Query, Request
 from fastapi.dependencies.models import Dependant
 from fastapi.exceptions import RequestValidationError
 from fastapi.routing import APIRoute
 from pydantic import BaseModel
+
+#: The largest cursor: row ids are signed 64-bit integers in every store.
+MAX_CURSOR = 2**63 - 1
+#: A page cursor (``?after=``): the ``next_after`` of the previous page, 0 for the first.
+Cursor = Annotated[
+    int,
+    Query(
+        ge=0, le=MAX_CURSOR, description="cursor: the next_after of the last page (0 to 2**63 - 1)"
+    ),
+]
 
 
 def declared_query(dependant: Dependant) -> frozenset[str]:

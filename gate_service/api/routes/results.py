@@ -16,6 +16,7 @@ from ...db import experiments, results
 from ..deps import ProducerRole, ReadRole, SessionDep
 from ..docs import raw_json_body
 from ..errors_doc import errors
+from ..query import Cursor
 
 router = APIRouter(
     prefix="/experiments/{name}",
@@ -90,7 +91,7 @@ def get_results(
     name: str,
     session: SessionDep,
     format: Literal["json", "csv"] = "json",
-    after: Annotated[int, Query(ge=0, description="cursor: the next_after of the last page")] = 0,
+    after: Cursor = 0,
     limit: Annotated[int, Query(ge=1, le=MAX_BATCH_ROWS)] = 1000,
 ) -> ResultsPage | StreamingResponse:
     """Stored rows, paginated by cursor; ``?format=csv`` streams every row as CSV."""
