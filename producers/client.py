@@ -13,7 +13,8 @@ from typing import Any
 
 import httpx
 
-from schemas import Entity, ExperimentSpec, IngestResponse, ResultRow
+from schemas import Entity, ExperimentInfo, ExperimentSpec, IngestResponse, ResultRow
+from schemas.experiments import ExperimentProtocol, ProtocolRecord
 
 RETRY_STATUS = {429, 500, 502, 503, 504}
 
@@ -87,6 +88,25 @@ class GateClient:
             "POST", "/experiments", f"registering experiment {spec.name}", json=body
         ).json()
         return result
+
+    def experiment(self, name: str) -> ExperimentInfo | None:
+        """The registered experiment ``name``, or None when it is not registered."""
+        try:
+            response = self.request("GET", f"/experiments/{name}", f"reading experiment {name}")
+        except ServiceRefused as refused:
+            if refused.status == 404:
+                return None
+            raise
+        return ExperimentInfo.model_validate_json(response.content)
+
+    def record_protocol(self, experiment: str, protocol: ExperimentProtocol) -> ProtocolRecord:
+        response = self.request(
+            "PUT",
+            f"/experiments/{experiment}/protocol",
+            f"recording the protocol of {experiment}",
+            json=protocol.model_dump(mode="json"),
+        )
+        return ProtocolRecord.model_validate_json(response.content)
 
     def put_entity(self, entity: Entity, *, force: bool = False) -> dict[str, Any]:
         result: dict[str, Any] = self.request(

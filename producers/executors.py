@@ -1,14 +1,17 @@
 """Executors run work items somewhere and hand back their rows, in completion order.
 
-``local`` is a process pool on this machine. The interface is all the runner knows,
-so a distributed executor (Ray, a batch queue) can be added without touching
-producers: it only has to run ``run_item(producer_name, item)`` somewhere.
+``local`` is a process pool on this machine; ``ray`` (``producers.ray_executor``) runs
+items as tasks of a Ray cluster. The interface is all the runner knows: an executor
+only has to run ``run_item(producer_name, item)`` somewhere, stop handing out items
+once ``stop`` is set (yielding the items already finished), and end whatever still
+runs on ``close``.
 """
 
 from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 import threading
 import time
 from collections.abc import Iterable, Iterator
@@ -45,23 +48,43 @@ def _exit_with_parent(parent: int) -> None:
         os._exit(0)
 
     threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
+    # Ctrl-C reaches the whole foreground process group; the runner decides what stops
+    # (finished items are posted, running ones ended), so a worker must not die mid-item
+    # with a traceback of its own.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+class ExecutorUnavailable(RuntimeError):
+    """The executor cannot run here (an optional extra is missing, no cluster to join)."""
+
+
+#: How often a waiting executor looks at the stop flag (seconds).
+POLL_SECONDS = 0.2
 
 
 class Executor(Protocol):
     def map_unordered(
-        self, producer_name: str, items: Iterable[WorkItem]
-    ) -> Iterator[tuple[WorkItem, list[ResultRow]]]: ...
+        self, producer_name: str, items: Iterable[WorkItem], stop: threading.Event
+    ) -> Iterator[tuple[WorkItem, list[ResultRow]]]:
+        """Each item with its rows, as they finish; after ``stop`` is set, only those
+        already finished, then the iterator ends."""
+        ...
 
-    def close(self) -> None: ...
+    def close(self) -> None:
+        """End anything still running (an interrupted run does not wait for it)."""
+        ...
 
 
 class InlineExecutor:
     """Runs items one after another in this process (workers=0; handy for debugging)."""
 
     def map_unordered(
-        self, producer_name: str, items: Iterable[WorkItem]
+        self, producer_name: str, items: Iterable[WorkItem], stop: threading.Event
     ) -> Iterator[tuple[WorkItem, list[ResultRow]]]:
+        # the item in progress runs in this thread, so a stop waits for it to finish
         for item in items:
+            if stop.is_set():
+                return
             yield item, run_item(producer_name, item)
 
     def close(self) -> None:
@@ -81,14 +104,14 @@ class LocalExecutor:
         )
 
     def map_unordered(
-        self, producer_name: str, items: Iterable[WorkItem]
+        self, producer_name: str, items: Iterable[WorkItem], stop: threading.Event
     ) -> Iterator[tuple[WorkItem, list[ResultRow]]]:
         pending: dict[Future[list[ResultRow]], WorkItem] = {}
         queue = iter(items)
         window = 2 * self.workers  # bounded look-ahead: results post while others run
 
         def refill() -> None:
-            while len(pending) < window:
+            while len(pending) < window and not stop.is_set():
                 item = next(queue, None)
                 if item is None:
                     return
@@ -96,17 +119,44 @@ class LocalExecutor:
 
         refill()
         while pending:
-            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            done, _ = wait(pending, timeout=POLL_SECONDS, return_when=FIRST_COMPLETED)
+            if stop.is_set():  # what finished by now, and nothing more
+                done = {future for future in pending if future.done()}
             for future in done:
                 item = pending.pop(future)
                 yield item, future.result()
+            if stop.is_set():
+                return
             refill()
 
     def close(self) -> None:
+        # No public way to end a running task before Python 3.14 (terminate_workers):
+        # an interrupted run ends its workers' processes rather than wait for their items.
+        workers = list((getattr(self._pool, "_processes", None) or {}).values())
         self._pool.shutdown(wait=False, cancel_futures=True)
+        for process in workers:
+            if process.is_alive():
+                process.terminate()
+        for process in workers:
+            process.join(timeout=5)
 
 
-def make_executor(name: str, workers: int) -> Executor:
+EXECUTORS = ("local", "ray")
+
+
+def make_executor(
+    name: str,
+    workers: int,
+    *,
+    ray_address: str | None = None,
+    resources: dict[str, float] | None = None,
+) -> Executor:
+    """``local``: ``workers`` processes here (0: inline); ``ray``: tasks on the Ray
+    cluster at ``ray_address`` (None: a new local one), each reserving ``resources``."""
     if name == "local":
         return InlineExecutor() if workers == 0 else LocalExecutor(workers)
-    raise ValueError(f"executor: unknown executor {name!r} (known: local)")
+    if name == "ray":
+        from .ray_executor import RayExecutor
+
+        return RayExecutor(address=ray_address, resources=resources or {})
+    raise ValueError(f"executor: unknown executor {name!r} (known: {', '.join(EXECUTORS)})")

@@ -3,23 +3,37 @@
 Simulation code never sees HTTP: producers return rows, the runner posts them. An
 item's rows are always posted together, so a run killed at any moment leaves whole
 items or nothing of them, and running the same plan again skips every stored key.
+
+Before any item runs, every experiment of the plan records the run's protocol
+(``producers.protocol``): a plan whose protocol differs from the one that made the
+stored rows is refused, so rows of two protocols never mix. SIGINT or SIGTERM stops a
+run cleanly (``producers.stopping``): nothing more is handed out, finished items are
+posted, and the summary says how many are stored.
+
+Who registers what: the runner registers an experiment only when the service does not
+hold it yet, which needs an ``admin`` token; a ``producer`` token runs plans against
+experiments an admin registered (entities, protocols and rows need only ``producer``).
 """
 
 from __future__ import annotations
 
 import sys
+import threading
 import time
 import uuid
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import TextIO
 
-from schemas import ProducerInfo, ResultRow
+from schemas import ExperimentInfo, ProducerInfo, ResultRow
+from schemas.experiments import ExperimentProtocol
 
 from .base import Producer, WorkItem
-from .client import GateClient
+from .client import GateClient, ServiceRefused
 from .executors import make_executor
+from .protocol import plan_protocols
 from .registry import load_producer
+from .stopping import StopOnSignals
 
 
 @dataclass(frozen=True)
@@ -28,19 +42,33 @@ class RunSummary:
     plan: str
     run_id: str
     items_total: int
-    items_run: int
+    items_run: int  # items whose rows this run posted
     items_skipped: int
     rows_posted: int
     inserted: int
     duplicates: int
     wall_s: float
+    #: the signal that stopped the run early (``SIGINT``, ``SIGTERM``), None if it ran out
+    interrupted: str | None = None
+    #: the signal's number, for the exit status 128 + n
+    signum: int | None = None
+
+    @property
+    def items_left(self) -> int:
+        return self.items_total - self.items_skipped - self.items_run
 
     def line(self) -> str:
-        return (
+        text = (
             f"{self.producer} plan {self.plan}: {self.items_run} items run, "
             f"{self.items_skipped} skipped (already stored), {self.rows_posted} rows posted "
             f"({self.inserted} inserted, {self.duplicates} duplicates) in {self.wall_s:.1f} s"
         )
+        if self.interrupted is not None:
+            text += (
+                f"\ninterrupted: {self.items_run} items stored; run again to resume "
+                f"({self.items_left} items left)"
+            )
+        return text
 
 
 def _clock(seconds: float) -> str:
@@ -50,38 +78,82 @@ def _clock(seconds: float) -> str:
 
 @dataclass
 class Progress:
-    """A one-line progress bar with an ETA on a terminal; periodic lines otherwise."""
+    """A one-line progress bar on a terminal; periodic lines otherwise.
+
+    The ETA is shown once ``eta_after`` items are done, from the time per item smoothed
+    over windows of at least ``window_s`` (an exponential moving average with weight
+    ``smoothing`` on the newest window). The wait for the first item (worker start-up,
+    imports, compilation) never enters it, so a short job does not show hours.
+    """
 
     total: int
     label: str
     stream: TextIO = field(default_factory=lambda: sys.stderr)
     enabled: bool = True
-    started: float = field(default_factory=time.monotonic)
+    clock: Callable[[], float] = time.monotonic
+    eta_after: int = 5
+    window_s: float = 1.0
+    smoothing: float = 0.3
+    started: float = -1.0
     done: int = 0
     rows: int = 0
     _last_line: float = 0.0
+    _mark: tuple[float, int] | None = None  # (time, done) where the current window began
+    _since_first: tuple[float, int] | None = None
+    _per_item: float | None = None  # smoothed seconds per item
+
+    def __post_init__(self) -> None:
+        if self.started < 0:
+            self.started = self.clock()
+
+    def _observe(self, now: float) -> None:
+        if self._mark is None:  # the first completion: rates are measured from here
+            self._mark = self._since_first = (now, self.done)
+            return
+        began, done_then = self._mark
+        if now - began >= self.window_s and self.done > done_then:
+            sample = (now - began) / (self.done - done_then)
+            self._per_item = (
+                sample
+                if self._per_item is None
+                else self.smoothing * sample + (1 - self.smoothing) * self._per_item
+            )
+            self._mark = (now, self.done)
+
+    def eta(self, now: float) -> float | None:
+        """Seconds left at ``now``, or None while too few items are done to say."""
+        if self.done < self.eta_after or self._since_first is None:
+            return None
+        per_item = self._per_item
+        if per_item is None:  # all within the first window: the mean since the first item
+            first_time, first_done = self._since_first
+            if self.done <= first_done:
+                return None
+            per_item = (now - first_time) / (self.done - first_done)
+        return max(0.0, (self.total - self.done) * per_item)
 
     def update(self, items: int, rows: int) -> None:
         self.done += items
         self.rows += rows
+        now = self.clock()
+        self._observe(now)
         if not self.enabled:
             return
-        elapsed = time.monotonic() - self.started
-        rate = self.done / elapsed if elapsed > 0 else 0.0
-        eta = (self.total - self.done) / rate if rate > 0 else 0.0
+        eta = self.eta(now)
         width = 24
         filled = int(width * self.done / max(self.total, 1))
         text = (
             f"{self.label} [{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} "
-            f"items, {self.rows} rows, elapsed {_clock(elapsed)}, ETA {_clock(eta)}"
+            f"items, {self.rows} rows, elapsed {_clock(now - self.started)}, "
+            f"ETA {'--:--' if eta is None else _clock(eta)}"
         )
         if self.stream.isatty():
             self.stream.write("\r" + text)
             if self.done >= self.total:
                 self.stream.write("\n")
-        elif self.done >= self.total or time.monotonic() - self._last_line > 10:
+        elif self.done >= self.total or now - self._last_line > 10:
             self.stream.write(text + "\n")
-            self._last_line = time.monotonic()
+            self._last_line = now
         self.stream.flush()
 
 
@@ -99,11 +171,86 @@ def pending_items(client: GateClient, items: Sequence[WorkItem]) -> tuple[list[W
     return todo, len(items) - len(todo)
 
 
-def register(client: GateClient, producer: Producer, plan: str) -> None:
+def register_experiments(client: GateClient, producer: Producer) -> dict[str, ExperimentInfo]:
+    """Make sure the service holds each of the producer's experiments, as specified.
+
+    One the service holds already is only compared (a ``producer`` token may run against
+    an experiment an admin registered); a missing one is registered, which needs an
+    ``admin`` token.
+    """
+    held: dict[str, ExperimentInfo] = {}
     for spec in producer.experiments():
-        client.register_experiment(spec)
+        info = client.experiment(spec.name)
+        if info is None:
+            try:
+                client.register_experiment(spec)
+            except ServiceRefused as refused:
+                if refused.status != 403:
+                    raise
+                raise ServiceRefused(
+                    403,
+                    f"experiment {spec.name!r} is not registered yet, and registering one "
+                    f"needs an admin token ({refused.detail}); producer tokens run plans "
+                    "against experiments an admin registered (gate produce "
+                    f"{producer.name} --register-only with an admin token)",
+                    f"registering experiment {spec.name}",
+                ) from None
+            info = client.experiment(spec.name)
+            if info is None:  # pragma: no cover - the service just registered it
+                raise ServiceRefused(404, "not found after registering it", spec.name)
+        elif info.spec != spec:
+            raise ServiceRefused(
+                409,
+                f"the service holds a different spec under the name {spec.name!r} than "
+                f"producer {producer.name} {producer.version} makes rows for; register the "
+                "changed spec under a new name (e.g. a .v2 suffix)",
+                f"experiment {spec.name}",
+            )
+        held[spec.name] = info
+    return held
+
+
+def record_protocols(
+    client: GateClient,
+    held: dict[str, ExperimentInfo],
+    protocols: dict[str, ExperimentProtocol],
+) -> None:
+    """Record each experiment's protocol, all compared first so that a run refused on one
+    experiment records nothing on the others; the service decides (and refuses) again."""
+    for experiment, protocol in sorted(protocols.items()):
+        info = held.get(experiment)
+        if info is None:
+            raise ServiceRefused(
+                422,
+                f"the plan has items of {experiment!r}, which the producer does not declare",
+                f"recording the protocol of {experiment}",
+            )
+        recorded = info.protocol
+        if recorded is not None and recorded.hash != protocol.hash:
+            raise ServiceRefused(
+                409,
+                f"experiment {experiment!r} holds rows of another protocol: "
+                f"{recorded.producer} plan {recorded.plan!r} ({recorded.hash[:19]}), not "
+                f"{protocol.producer} plan {protocol.plan!r} ({protocol.hash[:19]}); rows of "
+                "two protocols never mix: run this plan against its own experiments or "
+                "another database",
+                f"recording the protocol of {experiment}",
+            )
+    for experiment, protocol in sorted(protocols.items()):
+        client.record_protocol(experiment, protocol)
+
+
+def register(client: GateClient, producer: Producer, plan: str) -> None:
+    """Register the experiments (where needed) and the plan's entities."""
+    register_experiments(client, producer)
     for entity in producer.entities(plan):
         client.put_entity(entity)
+
+
+def item_resources(producer: Producer) -> dict[str, float]:
+    """What one item reserves on a cluster: the producer's ``resources()``, else one CPU."""
+    declared = getattr(producer, "resources", None)
+    return dict(declared()) if callable(declared) else {"num_cpus": 1.0}
 
 
 def run_producer(
@@ -113,62 +260,111 @@ def run_producer(
     *,
     workers: int = 1,
     executor: str = "local",
+    ray_address: str | None = None,
     batch_rows: int = 1000,
     flush_seconds: float = 5.0,
     progress: bool = True,
     stream: TextIO | None = None,
+    stop: threading.Event | None = None,
 ) -> RunSummary:
-    """Run ``plan`` of a registered producer against a service; returns what happened."""
+    """Run ``plan`` of a registered producer against a service; returns what happened.
+
+    ``stop`` (set by SIGINT/SIGTERM in the main thread, or by the caller) ends the run
+    early: no new item starts, finished items are posted, the summary is ``interrupted``.
+    """
     started = time.monotonic()
+    stop = stop or threading.Event()
+    out = stream or sys.stderr
     producer = load_producer(producer_name)
     items = list(producer.work(plan))
-    register(client, producer, plan)
-    todo, skipped = pending_items(client, items)
-    run_id = f"{producer.name}-{time.strftime('%Y%m%dT%H%M%S')}-{uuid.uuid4().hex[:6]}"
-    stamp = ProducerInfo(name=producer.name, version=producer.version, run_id=run_id)
-    buffers: dict[str, list[ResultRow]] = {}
-    posted = inserted = duplicates = 0
-    last_flush = time.monotonic()
-    bar = Progress(
-        len(todo), f"{producer.name}/{plan}", stream=stream or sys.stderr, enabled=progress
-    )
-
-    def flush(experiment: str) -> None:
-        nonlocal posted, inserted, duplicates
-        rows = buffers.pop(experiment, [])
-        if rows:
-            answer = client.post_results(experiment, rows)
-            posted += len(rows)
-            inserted += answer.inserted
-            duplicates += answer.duplicates
-
-    runner = make_executor(executor, workers)
-    try:
-        for item, rows in runner.map_unordered(producer_name, todo):
-            stamped = [r if r.producer else r.model_copy(update={"producer": stamp}) for r in rows]
-            buffer = buffers.setdefault(item.experiment, [])
-            buffer.extend(stamped)
-            if len(buffer) >= batch_rows:
-                flush(item.experiment)
-            elif time.monotonic() - last_flush > flush_seconds:
-                # slow items: post what is done, so a killed run loses little
-                for experiment in sorted(buffers):
-                    flush(experiment)
-                last_flush = time.monotonic()
-            bar.update(1, len(rows))
-        for experiment in sorted(buffers):
-            flush(experiment)
-    finally:
-        runner.close()
+    protocols = plan_protocols(producer, plan, items)
+    with StopOnSignals(stop, stream=out) as signals:
+        runner = make_executor(
+            executor, workers, ray_address=ray_address, resources=item_resources(producer)
+        )
+        signals.install()  # after the executor: Ray installs handlers of its own
+        try:
+            held = register_experiments(client, producer)
+            record_protocols(client, held, protocols)
+            for entity in producer.entities(plan):
+                client.put_entity(entity)
+            todo, skipped = pending_items(client, items)
+            counts = _post_all(
+                runner.map_unordered(producer_name, todo, stop),
+                client,
+                producer,
+                batch_rows=batch_rows,
+                flush_seconds=flush_seconds,
+                bar=Progress(len(todo), f"{producer.name}/{plan}", stream=out, enabled=progress),
+            )
+        finally:
+            runner.close()
+    interrupted = stop.is_set() and counts.items < len(todo)
     return RunSummary(
         producer=producer.name,
         plan=plan,
-        run_id=run_id,
+        run_id=counts.run_id,
         items_total=len(items),
-        items_run=len(todo),
+        items_run=counts.items,
         items_skipped=skipped,
-        rows_posted=posted,
-        inserted=inserted,
-        duplicates=duplicates,
+        rows_posted=counts.posted,
+        inserted=counts.inserted,
+        duplicates=counts.duplicates,
         wall_s=time.monotonic() - started,
+        interrupted=(signals.signal_name or "stopped") if interrupted else None,
+        signum=signals.signum if interrupted else None,
     )
+
+
+@dataclass
+class _Counts:
+    run_id: str
+    items: int = 0
+    posted: int = 0
+    inserted: int = 0
+    duplicates: int = 0
+
+
+def _post_all(
+    finished: Iterator[tuple[WorkItem, list[ResultRow]]],
+    client: GateClient,
+    producer: Producer,
+    *,
+    batch_rows: int,
+    flush_seconds: float,
+    bar: Progress,
+) -> _Counts:
+    """Post the rows of ``finished`` items in batches, each item's rows in one batch."""
+    run_id = f"{producer.name}-{time.strftime('%Y%m%dT%H%M%S')}-{uuid.uuid4().hex[:6]}"
+    stamp = ProducerInfo(name=producer.name, version=producer.version, run_id=run_id)
+    counts = _Counts(run_id)
+    buffers: dict[str, list[ResultRow]] = {}
+    buffered_items: dict[str, int] = {}
+    last_flush = time.monotonic()
+
+    def flush(experiment: str) -> None:
+        rows = buffers.pop(experiment, [])
+        n_items = buffered_items.pop(experiment, 0)
+        if rows:
+            answer = client.post_results(experiment, rows)
+            counts.posted += len(rows)
+            counts.inserted += answer.inserted
+            counts.duplicates += answer.duplicates
+        counts.items += n_items
+
+    for item, rows in finished:
+        stamped = [r if r.producer else r.model_copy(update={"producer": stamp}) for r in rows]
+        buffer = buffers.setdefault(item.experiment, [])
+        buffer.extend(stamped)
+        buffered_items[item.experiment] = buffered_items.get(item.experiment, 0) + 1
+        if len(buffer) >= batch_rows:
+            flush(item.experiment)
+        elif time.monotonic() - last_flush > flush_seconds:
+            # slow items: post what is done, so a killed run loses little
+            for experiment in sorted(buffers):
+                flush(experiment)
+            last_flush = time.monotonic()
+        bar.update(1, len(rows))
+    for experiment in sorted(buffers):  # the end, or a stop: every finished item is posted
+        flush(experiment)
+    return counts

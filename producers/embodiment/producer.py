@@ -137,6 +137,30 @@ class EmbodimentProducer:
             for i, robot in enumerate(ROBOTS)
         )
 
+    def protocol(self, plan: str) -> dict[str, dict[str, Any]]:
+        """What determines each experiment's rows besides the unit and seed: the task's
+        version, the code's, and the budget (for leave-one-out, also the bodies the
+        held-out one is pretrained on). A pair's row does not depend on the plan's other
+        bodies, so a plan over more bodies at the same budget extends the same pairs."""
+        from .task import TASK_VERSION
+
+        loaded = _load(plan)
+        common = {"task": TASK_VERSION, "version": VERSION}
+        out: dict[str, dict[str, Any]] = {EXPERT: {**common, "n_episodes": loaded.budget.n_eval}}
+        if loaded.pairwise_seeds:
+            out[PAIRWISE] = {**common, "budget": loaded.budget.to_dict()}
+        if loaded.loo_seeds:
+            out[LOO] = {
+                **common,
+                "budget": loaded.budget.to_dict(),
+                "bodies": sorted(loaded.bodies),
+            }
+        return out
+
+    def resources(self) -> dict[str, float]:
+        """One item reserves one CPU: an item is single-threaded MuJoCo and JAX on CPU."""
+        return {"num_cpus": 1.0}
+
     def work(self, plan: str) -> Sequence[WorkItem]:
         from . import plans
 

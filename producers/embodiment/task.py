@@ -45,6 +45,11 @@ from producers.embodiment.task_model import (
 
 Array = Any  # numpy.ndarray or jax.Array
 
+#: The version of the task's definition, recorded in every experiment's protocol: bump it
+#: whenever a change here (goals, horizon, tolerance, observation) changes the rows, so
+#: that rows of the old and the new task never mix in one experiment.
+TASK_VERSION = "reach.v1"
+
 
 @dataclass(frozen=True)
 class ReachConfig:

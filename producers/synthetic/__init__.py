@@ -6,11 +6,15 @@ Plans (``gate produce synthetic --plan NAME``), or a JSON file with the same fie
 - ``null``: no planted effect anywhere, at paper-like sizes.
 - ``planted``: a negative distance slope, source effects, a real diversity effect at fixed
   volume, and a same-body advantage.
+
+A plan file may also set ``"pace_s"``: seconds each item waits before it returns, so
+tests can watch a run in progress (it changes no row, so it is not part of the protocol).
 """
 
 from __future__ import annotations
 
 import json
+import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -94,6 +98,7 @@ class SyntheticPlan:
     pairwise: PairwiseConfig | None = field(default_factory=PairwiseConfig)
     diversity: DiversityConfig | None = field(default_factory=DiversityConfig)
     samebody: SameBodyConfig | None = field(default_factory=SameBodyConfig)
+    pace_s: float = 0.0
 
 
 PLANS: dict[str, SyntheticPlan] = {
@@ -125,6 +130,11 @@ def load_plan(plan: str) -> SyntheticPlan:
     data = json.loads(path.read_text())
     base = PLANS[data.pop("base", "smoke")]
     parts: dict[str, Any] = {}
+    if "pace_s" in data:
+        pace = data.pop("pace_s")
+        if not isinstance(pace, (int, float)) or isinstance(pace, bool) or not 0 <= pace <= 60:
+            raise UnknownPlan(f"plan {plan!r}: pace_s must be seconds in [0, 60], got {pace!r}")
+        parts["pace_s"] = float(pace)
     for key, kind in (
         ("pairwise", PairwiseConfig),
         ("diversity", DiversityConfig),
@@ -170,6 +180,13 @@ class SyntheticProducer:
             for body in world.bodies
         )
 
+    def protocol(self, plan: str) -> dict[str, dict[str, Any]]:
+        """Each experiment's generative model (its config) and this code's version."""
+        out: dict[str, dict[str, Any]] = {}
+        for item in self.work(plan):
+            out.setdefault(item.experiment, {"version": VERSION, "config": item.params["config"]})
+        return out
+
     def work(self, plan: str) -> Sequence[WorkItem]:
         spec = load_plan(plan)
         items: list[WorkItem] = []
@@ -200,9 +217,12 @@ class SyntheticProducer:
                 WorkItem(SAMEBODY, {"seed": str(seed)}, None, seed, {"config": config})
                 for seed in range(spec.samebody.seeds)
             ]
+        if spec.pace_s:
+            items = [replace(i, params={**i.params, "pace_s": spec.pace_s}) for i in items]
         return items
 
     def run(self, item: WorkItem) -> list[ResultRow]:
+        time.sleep(float(item.params.get("pace_s", 0.0)))
         config = _tuples(item.params["config"])
         seed = int(item.seed)
         if item.experiment == PAIRWISE:
