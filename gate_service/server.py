@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
-import ipaddress
 import socket
 import threading
 import time
+from pathlib import Path
 from types import TracebackType
 
 import uvicorn
+from sqlalchemy.engine import make_url
 
 from .api.app import create_app
+from .api.security import is_loopback, server_log_config
 from .db import tokens
 from .db.engine import Database
 from .db.migrate import current_revision, head_revision, upgrade
@@ -18,29 +20,64 @@ from .errors import StartupRefused, Unmigrated
 from .settings import Settings
 
 
-def is_loopback(host: str) -> bool:
-    if host == "localhost":
-        return True
-    try:
-        return ipaddress.ip_address(host).is_loopback
-    except ValueError:
+def new_sqlite_file(url: str) -> Path | None:
+    """The file of a SQLite URL that does not exist yet (None for any other database).
+
+    ``gate serve`` migrates such a file as it migrates the embedded default, and removes
+    it again if the start is refused (`discard_sqlite_file`), so a refusal leaves nothing.
+    """
+    parsed = make_url(url)
+    if parsed.get_backend_name() != "sqlite" or parsed.database in (None, "", ":memory:"):
+        return None
+    path = Path(parsed.database)
+    return None if path.exists() else path
+
+
+def discard_sqlite_file(path: Path) -> None:
+    """Remove a SQLite file this start created, and its WAL and shared-memory files."""
+    for suffix in ("", "-wal", "-shm", "-journal"):
+        Path(f"{path}{suffix}").unlink(missing_ok=True)
+
+
+def _is_empty(database: Database) -> bool:
+    """A SQLite file with no tables at all (e.g. zero bytes): nothing to lose by migrating."""
+    if not database.is_sqlite:
         return False
+    with database.engine.connect() as conn:
+        return not conn.exec_driver_sql("SELECT count(*) FROM sqlite_master").scalar()
 
 
 def prepare_database(settings: Settings, *, migrate: bool | None = None) -> Database:
-    """Open the database; migrate the embedded default, refuse an unmigrated other one."""
-    database = Database(settings.database_url, busy_timeout_ms=settings.sqlite_busy_timeout_ms)
-    migrate = settings.is_embedded_default if migrate is None else migrate
-    current, head = current_revision(database.engine), head_revision()
-    if current != head:
-        if not migrate:
-            database.dispose()
-            raise Unmigrated(
-                f"the database {database.engine.url.render_as_string(hide_password=True)} is at "
-                f"schema revision {current or 'none (empty)'}, not {head}: run `gate db upgrade` "
-                "first"
-            )
-        upgrade(database.engine)
+    """Open the database and bring it to the newest schema, or refuse.
+
+    Migrated here: the embedded default, and any SQLite file that is new or empty. Any
+    other database below the head (an older gate SQLite file, PostgreSQL) needs
+    ``gate db upgrade`` first: upgrading someone's data is their decision. A refused
+    new SQLite file is removed again.
+    """
+    created = new_sqlite_file(settings.database_url)
+    database = Database.from_settings(settings)
+    try:
+        current, head = current_revision(database.engine), head_revision()
+        if current != head:
+            if migrate is None:
+                migrate = (
+                    settings.is_embedded_default
+                    or created is not None
+                    or (current is None and _is_empty(database))
+                )
+            if not migrate:
+                raise Unmigrated(
+                    f"the database {database.engine.url.render_as_string(hide_password=True)} "
+                    f"is at schema revision {current or 'none (empty)'}, not {head}: run "
+                    "`gate db upgrade` first"
+                )
+            upgrade(database.engine)
+    except BaseException:
+        database.dispose()
+        if created is not None:
+            discard_sqlite_file(created)
+        raise
     return database
 
 
@@ -87,8 +124,13 @@ class BackgroundServer:
         self._socket = listening_socket(host, 0)
         self.port: int = self._socket.getsockname()[1]
         self.url = socket_url(self._socket)
+        settings = settings.model_copy(update={"bind_host": host})
         config = uvicorn.Config(
-            create_app(settings, database), host=host, port=self.port, log_level="warning"
+            create_app(settings, database),
+            host=host,
+            port=self.port,
+            log_level="warning",
+            log_config=server_log_config(),
         )
         self._server = uvicorn.Server(config)
         self._thread = threading.Thread(

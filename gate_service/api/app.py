@@ -17,7 +17,8 @@ from ..settings import Settings, get_settings
 from .docs import install_docs, install_openapi
 from .limits import BodyLimitMiddleware, JsonBodyGuardMiddleware
 from .query import reject_unknown_query
-from .routes import claims, entities, experiments, health, protocols, results
+from .routes import claims, entities, experiments, health, protocols, results, tokens
+from .security import SecurityMiddleware
 
 _DESCRIPTION = """Certifies or refutes claims about cross-embodiment robot learning.
 
@@ -56,9 +57,7 @@ async def _invalid_request(_request: Request, exc: Exception) -> JSONResponse:
 
 def create_app(settings: Settings | None = None, database: Database | None = None) -> FastAPI:
     settings = settings or get_settings()
-    database = database or Database(
-        settings.database_url, busy_timeout_ms=settings.sqlite_busy_timeout_ms
-    )
+    database = database or Database.from_settings(settings)
     app = FastAPI(
         title="the gate",
         version=__version__,
@@ -77,8 +76,9 @@ def create_app(settings: Settings | None = None, database: Database | None = Non
     # inside the body limit (added after it, so outside), which bounds what it buffers
     app.add_middleware(JsonBodyGuardMiddleware, max_depth=MAX_JSON_DEPTH)
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
+    app.add_middleware(SecurityMiddleware, settings=settings, database=database)
     # the pages first: at /claims/{name} and /experiments/{name} they take requests for HTML
     app.include_router(web.router)
-    for module in (health, experiments, protocols, entities, results, claims):
+    for module in (health, experiments, protocols, entities, results, claims, tokens):
         app.include_router(module.router)
     return app

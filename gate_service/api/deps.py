@@ -16,6 +16,7 @@ from sqlalchemy.orm import Session
 
 from ..db import tokens
 from ..db.engine import Database
+from .security import open_mode_allowed
 
 
 def get_database(request: Request) -> Database:
@@ -52,21 +53,33 @@ def request_token(request: Request, authorization: str | None) -> str | None:
     return None
 
 
-def authorise(session: Session, token: str | None, role: tokens.Role) -> None:
+def authorise(
+    session: Session, token: str | None, role: tokens.Role, *, open_allowed: bool = True
+) -> None:
     """Admit a request presenting ``token`` to a route needing ``role``, or raise 401/403.
 
     While no token exists the service is in open mode, and the CLI has bound it to
     loopback only; once any token exists, every route that declares a role needs one.
+    ``open_allowed`` is False where the service listens on another address: revoking
+    the last token there must not open it to everyone (every request is 401 instead).
+    The token is found by its digest (`tokens.authenticate`), never compared as text.
     """
     if not tokens.any_configured(session):
-        return
+        if open_allowed:
+            return
+        raise HTTPException(
+            401,
+            "no active token exists and the service is not on loopback, so it serves no "
+            "one: create one with `gate token create --role admin`",
+            headers={"WWW-Authenticate": "Bearer"},
+        )
     if token is None:
         raise HTTPException(
             401,
             f"this route needs a bearer token with role {role!r} or higher",
             headers={"WWW-Authenticate": "Bearer"},
         )
-    found = tokens.role_of(session, token)
+    found = tokens.authenticate(session, token)
     if found is None:
         raise HTTPException(
             401, "unknown or revoked token", headers={"WWW-Authenticate": "Bearer"}
@@ -85,8 +98,11 @@ def require(role: tokens.Role) -> Any:
         authorization: Annotated[str | None, Header()] = None,
     ) -> None:
         # A session of its own, so the route's session starts with no read transaction open.
+        open_allowed = open_mode_allowed(request.app.state.settings)
         with database.session() as session:
-            authorise(session, request_token(request, authorization), role)
+            authorise(
+                session, request_token(request, authorization), role, open_allowed=open_allowed
+            )
 
     return Depends(check)
 

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from sqlalchemy import Engine, create_engine, event
 from sqlalchemy.engine import make_url
 from sqlalchemy.orm import Session, sessionmaker
+
+if TYPE_CHECKING:
+    from ..settings import Settings
 
 #: Execution option that makes a SQLite transaction take the write lock at BEGIN,
 #: so two writers never deadlock upgrading a read lock ("database is locked").
@@ -33,30 +36,54 @@ def _sqlite_events(engine: Engine, busy_timeout_ms: int) -> None:
         connection.exec_driver_sql("BEGIN IMMEDIATE" if immediate else "BEGIN")
 
 
-def make_engine(url: str, *, busy_timeout_ms: int = 60_000) -> Engine:
+def pool_sizes(max_connections: int) -> dict[str, int]:
+    """A pool that never holds more than ``max_connections``: up to 8 kept open, the
+    rest opened under load and closed again (SQLAlchemy's ``max_overflow``)."""
+    kept = min(8, max_connections)
+    return {"pool_size": kept, "max_overflow": max_connections - kept}
+
+
+def make_engine(url: str, *, busy_timeout_ms: int = 60_000, max_connections: int = 40) -> Engine:
+    """An engine whose pool holds at most ``max_connections`` connections.
+
+    The default (40) matches the thread pool FastAPI runs sync routes on, so no request
+    thread waits for a connection; several worker processes share a budget instead (see
+    ``Settings.connections_per_worker``), so N workers never exceed the server's limit.
+    """
     parsed = make_url(url)
+    sizes = pool_sizes(max_connections)
     if parsed.get_backend_name() == "sqlite":
         engine = create_engine(
             url,
             connect_args={"timeout": busy_timeout_ms / 1000, "check_same_thread": False},
-            pool_size=8,
-            max_overflow=32,
+            **sizes,
         )
         _sqlite_events(engine, busy_timeout_ms)
         return engine
     if parsed.get_backend_name() == "postgresql" and parsed.get_driver_name() in ("", "psycopg2"):
         # psycopg 3 is the driver we ship; plain postgresql:// URLs mean it.
         parsed = parsed.set(drivername="postgresql+psycopg")
-    return create_engine(parsed, pool_size=8, max_overflow=32, pool_pre_ping=True)
+    return create_engine(parsed, pool_pre_ping=True, pool_timeout=60, **sizes)
 
 
 class Database:
     """An engine and its session factory."""
 
-    def __init__(self, url: str, *, busy_timeout_ms: int = 60_000) -> None:
+    def __init__(self, url: str, *, busy_timeout_ms: int = 60_000, max_connections: int = 40) -> None:
         self.url = url
-        self.engine = make_engine(url, busy_timeout_ms=busy_timeout_ms)
+        self.engine = make_engine(
+            url, busy_timeout_ms=busy_timeout_ms, max_connections=max_connections
+        )
         self.sessions = sessionmaker(self.engine, expire_on_commit=False)
+
+    @classmethod
+    def from_settings(cls, settings: Settings) -> Database:
+        """The database ``settings`` name, with this worker's share of the connections."""
+        return cls(
+            settings.database_url,
+            busy_timeout_ms=settings.sqlite_busy_timeout_ms,
+            max_connections=settings.connections_per_worker,
+        )
 
     @property
     def is_sqlite(self) -> bool:

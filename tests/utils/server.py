@@ -139,14 +139,22 @@ class LiveServer:
 
 
 def start_server(
-    database_url: str, log: Path, *, host: str = "127.0.0.1", timeout: float = 60, **env: str
+    database_url: str,
+    log: Path,
+    *,
+    host: str = "127.0.0.1",
+    timeout: float = 60,
+    log_level: str = "warning",
+    args: tuple[str, ...] = (),
+    **env: str,
 ) -> LiveServer:
     """``gate serve --port 0`` as a real process; returns once it reported its port and
-    answers ``/healthz``. ``env`` adds variables to the child's environment."""
+    answers ``/healthz``. ``env`` adds variables to the child's environment, ``args``
+    options to the command (e.g. ``("--workers", "2")``)."""
     command = [sys.executable, "-m", "gate_service.cli", "serve", "--host", host, "--port", "0"]
     with log.open("ab") as stdout:
         process = subprocess.Popen(
-            [*command, "--log-level", "warning"],
+            [*command, "--log-level", log_level, *args],
             env=gate_env(database_url, **env),
             stdout=stdout,
             stderr=subprocess.PIPE,
