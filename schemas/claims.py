@@ -7,9 +7,22 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, model_validator
+from pydantic import AllowInfNan, Field, StrictBool, StrictInt, StringConstraints, model_validator
+from pydantic.types import Strict
 
 from ._base import Name, WireModel
+
+#: Bounds of a claim's `where` (gate check states them too): keys, values per key, text.
+MAX_WHERE_KEYS, MAX_WHERE_VALUES, MAX_WHERE_STRING = 64, 1_000, 256
+WhereScalar = (
+    StrictBool
+    | StrictInt
+    | Annotated[float, Strict(), AllowInfNan(False)]
+    | Annotated[str, StringConstraints(max_length=MAX_WHERE_STRING)]
+    | None
+)
+#: A value to keep, or a flat list of values to keep (never nested).
+WhereValue = WhereScalar | Annotated[list[WhereScalar], Field(max_length=MAX_WHERE_VALUES)]
 
 Scheme = Literal["iid", "cluster", "crossed", "stratified"]
 Metric = Literal["spearman", "pearson"]
@@ -121,8 +134,12 @@ class ClaimBase(WireModel):
     bootstrap: BootstrapSpec = Field(
         default=BootstrapSpec(), description="the resampling scheme over independent units"
     )
-    where: dict[Name, Any] = Field(
-        default_factory=dict, description="keep only units whose key or covariate has this value"
+    where: dict[Name, WhereValue] = Field(
+        default_factory=dict,
+        max_length=MAX_WHERE_KEYS,
+        description="keep only units whose key or covariate has this value (or one of this "
+        f"list of at most {MAX_WHERE_VALUES}; at most {MAX_WHERE_KEYS} keys, text up to "
+        f"{MAX_WHERE_STRING} characters)",
     )
     unit: tuple[Name, ...] | None = Field(
         default=None, description="the keys of one independent unit; default the experiment's"

@@ -18,15 +18,16 @@ import argparse
 import os
 import sys
 import time
+import traceback
 from pathlib import Path
 from typing import Any
 
-import yaml
 from pydantic import TypeAdapter, ValidationError
 
 from schemas import ClaimSpec
 
 from .check_report import Outcome, explained_lines, judged, markdown, write_junit
+from .claim_file import read_claim_file, where_problem
 from .connection import add_connection_args, connect
 from .errors import CommandError
 
@@ -37,11 +38,13 @@ EXIT_OK, EXIT_MISMATCH, EXIT_INVALID = 0, 1, 2
 
 
 def load_claims(path: Path) -> list[dict[str, Any]]:
-    """Claims from YAML or JSON: ``{claims: [...], defaults: {...}}`` or a bare list."""
-    try:
-        data = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise CommandError(f"{path}: cannot read the claim file: {exc}") from exc
+    """Claims from YAML or JSON: ``{claims: [...], defaults: {...}}`` or a bare list.
+
+    The file is read by `claim_file.read_claim_file` (UTF-8, bounded depth, no YAML
+    aliases) and every ``where`` is bounded (`claim_file.where_problem`); any refusal is
+    one `CommandError` line (exit 2) before anything is posted.
+    """
+    data = read_claim_file(path)
     defaults: dict[str, Any] = {}
     if isinstance(data, dict):
         defaults = data.get("defaults") or {}
@@ -56,6 +59,10 @@ def load_claims(path: Path) -> list[dict[str, Any]]:
         if not isinstance(entry, dict):
             raise CommandError(f"{path}: claims[{index}] is not a mapping")
         merged = {**defaults, **entry}
+        problem = where_problem(merged.get("where"))
+        if problem is not None:
+            name = entry.get("name", f"claims[{index}]")
+            raise CommandError(f"{path}: claim {name}: where: {problem}")
         try:
             CLAIMS.validate_python(merged)
         except ValidationError as exc:
@@ -124,6 +131,27 @@ def _same_file(a: Path, b: Path) -> bool:
 
 
 def check(args: argparse.Namespace) -> int:
+    """`_check`, whose own failures are never exit 1 (1 means a verdict differs).
+
+    A failure ``main`` has a line for (a bad file, a refused claim, a lost service) goes
+    on to it as usual; anything else is a bug in the gate: its traceback is printed and
+    it becomes one error line with exit 2, so a CI job never reads it as a verdict.
+    """
+    try:
+        return _check(args)
+    except Exception as exc:
+        from . import _error_line  # the package imports this module first
+
+        if _error_line(exc) is not None:
+            raise
+        traceback.print_exc()
+        raise CommandError(
+            f"internal error in gate check ({type(exc).__name__}: {exc}); this is a bug in "
+            "the gate, not a verdict: please report it with the traceback above"
+        ) from exc
+
+
+def _check(args: argparse.Namespace) -> int:
     started = time.monotonic()
     claims = load_claims(Path(args.file))
     junit_path = Path(args.junit) if args.junit else None

@@ -256,3 +256,129 @@ def test_the_example_workflow_claim_file_holds_on_the_planted_plan(live_server: 
         run_producer("synthetic", "planted", client, workers=2, progress=False)
     done = check(live_server.url, REPO / "claims" / "synthetic.yaml")
     assert done.returncode == 0, done.stdout + done.stderr
+
+
+# -- the claim file is untrusted: every failure of reading it is exit 2, one line -----------
+
+CONTRAST = ("  kind: contrast\n  experiment: synthetic.samebody.v1\n"
+            "  measures: [gain_same, gain_cross]\n  direction: greater\n")
+
+
+def _laughs(levels: int = 9) -> str:
+    """A billion-laughs `where`: 10 ** levels copies of 'x' once expanded."""
+    anchors = ["    k0: &a0 [x, x, x, x, x, x, x, x, x, x]"]
+    anchors += [f"    k{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 10) + "]" for i in range(1, levels)]
+    return "claims:\n- name: laughs\n" + CONTRAST + "  where:\n" + "\n".join(anchors) + "\n"
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        pytest.param("claims:\n- name: caf\xe9\n".encode("latin-1"),
+                     "f.yaml: the claim file is not UTF-8 text (byte 0xe9 at offset 19); "
+                     "save it as UTF-8", id="latin-1"),
+        pytest.param(("claims: " + "[" * 20_000 + "]" * 20_000 + "\n").encode(),
+                     "f.yaml: cannot read the claim file: line 1, column 40: nested deeper "
+                     "than 32 levels", id="nested-20000"),
+        pytest.param(("claims:\n- name: deep\n" + CONTRAST + "  where: {seed: " + "[" * 5_000
+                      + "1" + "]" * 5_000 + "}\n").encode(),
+                     "f.yaml: cannot read the claim file: line 7, column 45: nested deeper "
+                     "than 32 levels", id="deep-where"),
+        pytest.param(_laughs().encode(),
+                     "f.yaml: cannot read the claim file: line 12, column 49: over 100000 values "
+                     "once its YAML aliases are expanded (one alias counts everything it names)",
+                     id="billion-laughs"),
+        pytest.param(("claims:\n- name: cycle\n" + CONTRAST + "  where: {seed: &s [1, *s]}\n")
+                     .encode(),
+                     "f.yaml: cannot read the claim file: line 7, column 24: the alias *s refers "
+                     "to a node that contains it", id="cyclic-alias"),
+        pytest.param(("claims:\n- name: tall\n" + CONTRAST + "  hypothesis: &h " + "[" * 20
+                      + "]" * 20 + "\n  where: {seed: " + "[" * 12 + "*h" + "]" * 12 + "}\n")
+                     .encode(),
+                     "f.yaml: cannot read the claim file: line 8, column 29: nested deeper than "
+                     "32 levels (YAML aliases expanded)", id="alias-deeper-than-the-bound"),
+        pytest.param(("claims:\n- name: nested\n" + CONTRAST + "  where: {seed: [[1]]}\n").encode(),
+                     "f.yaml: claim nested: where: seed: a list is not a scalar (a string, "
+                     "number, bool or null)", id="where-nested-list"),
+        pytest.param(("claims:\n- name: wide\n" + CONTRAST + "  where: {seed: ["
+                      + ",".join(map(str, range(1_001))) + "]}\n").encode(),
+                     "f.yaml: claim wide: where: seed: 1001 values (at most 1000)", id="where-wide"),
+        pytest.param(("claims:\n- name: long\n" + CONTRAST + "  where: {heldout: " + "x" * 257
+                      + "}\n").encode(),
+                     "f.yaml: claim long: where: heldout: a string of 257 characters (at most "
+                     "256)", id="where-long-string"),
+    ],
+)
+def test_a_hostile_claim_file_is_exit_2_with_one_line(
+    tmp_path: Path, content: bytes, message: str
+) -> None:
+    path = tmp_path / "f.yaml"
+    path.write_bytes(content)
+    # no service is needed: the file is refused before any connection; the memory cap
+    # turns an unbounded expansion into a failure of this test, not of the machine
+    done = subprocess.run(
+        ["bash", "-c", 'ulimit -v 4000000; exec "$@"', "-", sys.executable, "-m",
+         "gate_service.cli", "check", "f.yaml", "--url", "http://127.0.0.1:9", "--retries", "0"],
+        capture_output=True, text=True, cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(REPO)},
+        timeout=120,
+    )
+    assert done.returncode == 2, done.stderr[-2000:]
+    assert done.stderr.splitlines() == [f"gate: error: {message}"]
+
+
+def test_a_byte_order_mark_and_aliases_within_the_bounds_are_accepted(tmp_path: Path) -> None:
+    from gate_service.cli.check import load_claims
+
+    path = tmp_path / "bom.yaml"
+    path.write_bytes(b"\xef\xbb\xbf" + yaml.safe_dump({"claims": [CLAIM]}).encode())
+    assert load_claims(path) == [CLAIM]
+    # yaml.safe_dump writes an anchor and an alias for a list two claims share
+    shared = ["gain_same", "gain_cross"]
+    text = yaml.safe_dump({"claims": [{**CLAIM, "measures": shared},
+                                      {**CLAIM, "name": "again", "measures": shared}]})
+    assert "*id001" in text
+    path.write_text(text)
+    assert [c["measures"] for c in load_claims(path)] == [shared, shared]
+
+
+def test_a_bug_in_gate_check_is_exit_2_never_1(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Exit 1 means 'a verdict differs'; the gate's own failure must not read as one."""
+    from gate_service.cli import check as check_module
+    from gate_service.cli import main
+
+    def broken(path: Path) -> list[dict[str, object]]:
+        raise KeyError("verdict")
+
+    monkeypatch.setattr(check_module, "load_claims", broken)
+    assert main(["check", str(tmp_path / "c.yaml"), "--url", "http://127.0.0.1:9"]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" in err  # the bug is shown ...
+    assert err.splitlines()[-1] == (  # ... and ends in the one line CI reads
+        "gate: error: internal error in gate check (KeyError: 'verdict'); this is a bug in "
+        "the gate, not a verdict: please report it with the traceback above"
+    )
+
+
+@pytest.mark.parametrize(
+    ("where", "ok"),
+    [
+        ({"seed": [0, 1, 2]}, True), ({"heldout": "ur5e"}, True), ({"k": None}, True),
+        ({"seed": [[0]]}, False), ({"seed": {"a": 1}}, False), ({"seed": list(range(1_001))}, False),
+        ({"heldout": "x" * 257}, False), ({f"k{i}": 1 for i in range(65)}, False),
+        ({"seed": float("inf")}, False),
+    ],
+)
+def test_the_service_bounds_where_as_gate_check_does(where: dict[str, object], ok: bool) -> None:
+    """The wire model holds the same bounds, so a claim posted directly is held to them."""
+    from pydantic import TypeAdapter, ValidationError
+
+    from schemas import ClaimSpec
+
+    adapter: TypeAdapter[object] = TypeAdapter(ClaimSpec)
+    if ok:
+        assert adapter.validate_python({**CLAIM, "where": where}).where == where  # type: ignore[attr-defined]
+    else:
+        with pytest.raises(ValidationError, match="where"):
+            adapter.validate_python({**CLAIM, "where": where})
