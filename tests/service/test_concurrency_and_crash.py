@@ -1,8 +1,11 @@
-"""Many writers at once on SQLite, and a server killed with SIGKILL mid-ingest."""
+"""Many writers at once, and a server killed with SIGKILL mid-ingest, on SQLite and on
+PostgreSQL (through the ``db_url`` / ``database`` fixtures)."""
 
 from __future__ import annotations
 
 import multiprocessing
+import os
+import signal
 import threading
 import time
 from pathlib import Path
@@ -20,16 +23,36 @@ from tests.utils.server import start_server, wait_until
 EXP = PAIRWISE["name"]
 
 
+def _worker_processes(pid: int) -> list[int]:
+    """The uvicorn worker processes of the ``gate serve`` process ``pid`` (Linux /proc)."""
+    children = Path(f"/proc/{pid}/task/{pid}/children").read_text().split()
+    return [
+        int(child)
+        for child in children
+        if b"spawn_main" in Path(f"/proc/{child}/cmdline").read_bytes()
+    ]
+
+
 @pytest.mark.slow
 def test_eight_processes_posting_at_once_store_exactly_80000_rows(
-    sqlite_url: str, tmp_path: Path
+    db_url: str, tmp_path: Path
 ) -> None:
+    """On SQLite one server process; on PostgreSQL two worker processes (--workers 2),
+    each with its share of the connections."""
     from gate_service.db.migrate import upgrade
 
-    database = Database(sqlite_url)
+    database = Database(db_url)
     upgrade(database.engine)
-    server = start_server(sqlite_url, tmp_path / "server.log")
+    postgres = not database.is_sqlite
+    args = ("--workers", "2") if postgres else ()
+    server = start_server(db_url, tmp_path / "server.log", args=args)
     try:
+        if postgres:
+            wait_until(
+                lambda: len(_worker_processes(server.process.pid)) == 2,
+                60,
+                message="two uvicorn worker processes",
+            )
         httpx.post(f"{server.url}/experiments", json=PAIRWISE).raise_for_status()
         start_at = time.time() + 2.0
         context = multiprocessing.get_context("spawn")
@@ -44,7 +67,9 @@ def test_eight_processes_posting_at_once_store_exactly_80000_rows(
         assert sum(r["inserted"] for r in reports) == 80_000
         with database.session() as session:
             assert session.scalar(select(func.count()).select_from(ResultRecord)) == 80_000
-        assert "database is locked" not in (tmp_path / "server.log").read_text()
+            assert session.scalar(select(func.count()).select_from(IngestBatchRow)) == 80
+        log = (tmp_path / "server.log").read_text()
+        assert "database is locked" not in log and "Traceback" not in log
     finally:
         server.stop()
         database.dispose()
@@ -54,9 +79,39 @@ def test_eight_processes_posting_at_once_store_exactly_80000_rows(
 def test_sigkill_mid_ingest_leaves_no_partial_batch_and_keeps_acknowledged_ones(
     database: Database, tmp_path: Path
 ) -> None:
-    url = database.url
-    log = tmp_path / "server.log"
-    server = start_server(url, log)
+    _kill_mid_ingest(database.url, tmp_path / "server.log", workers=1)
+
+
+@pytest.mark.slow
+def test_sigkill_of_every_worker_on_postgres_mid_ingest(postgres_url: str, tmp_path: Path) -> None:
+    """``--workers 2``: the supervisor and both workers die at once, as in a crash."""
+    from gate_service.db.migrate import upgrade
+
+    database = Database(postgres_url)
+    upgrade(database.engine)
+    database.dispose()
+    _kill_mid_ingest(postgres_url, tmp_path / "server.log", workers=2)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except FileNotFoundError:
+        return False
+    return state != "Z"
+
+
+def _kill_mid_ingest(url: str, log: Path, *, workers: int) -> None:
+    args = ("--workers", str(workers)) if workers > 1 else ()
+    server = start_server(url, log, args=args)
+    pids: list[int] = []
+    if workers > 1:
+
+        def all_workers() -> list[int]:
+            found = _worker_processes(server.process.pid)
+            return found if len(found) == workers else []
+
+        pids = wait_until(all_workers, 60, message=f"{workers} uvicorn worker processes")
     httpx.post(f"{server.url}/experiments", json=PAIRWISE).raise_for_status()
     acknowledged: list[str] = []
     sent: list[str] = []
@@ -90,7 +145,12 @@ def test_sigkill_mid_ingest_leaves_no_partial_batch_and_keeps_acknowledged_ones(
             message="6 acknowledged batches of 2,000 rows",
         )
     finally:
-        server.kill()  # SIGKILL while the other writers' batches are in flight
+        # SIGKILL while the other writers' batches are in flight: the supervisor first (so
+        # it cannot replace a worker), then every worker, as a crash of the machine would
+        for pid in [server.process.pid, *pids]:
+            os.kill(pid, signal.SIGKILL)
+        server.kill()
+        wait_until(lambda: not any(_alive(pid) for pid in pids), 30, message="the workers to die")
         stop.set()
         for thread in threads:
             thread.join(timeout=60)
