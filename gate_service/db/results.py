@@ -196,8 +196,10 @@ def _insert_many(session: Session, records: list[tuple[Any, ...]]) -> None:
     connection.exec_driver_sql(sql, records)
 
 
-def ingest(session: Session, experiment: str, body: bytes | str | ResultBatch) -> IngestResponse:
-    """Store a batch in one transaction: all rows land or none.
+def ingest(
+    session: Session, experiment: str, body: bytes | str | ResultBatch, *, dry_run: bool = False
+) -> IngestResponse:
+    """Store a batch in one transaction: all rows land or none (``dry_run``: none, always).
 
     ``body`` is the raw JSON of a ResultBatch (or a parsed one). Rows identical to stored
     ones (same key, same measures and covariates) count as duplicates, so a retried batch
@@ -218,7 +220,10 @@ def ingest(session: Session, experiment: str, body: bytes | str | ResultBatch) -
             unique, in_batch = _in_batch_duplicates(spec, batch.rows)
             new, stored = _new_rows(session, spec, row.id, unique)
             _write(session, spec, row.id, batch, new)
-            session.commit()
+            if dry_run:  # every check ran, the insert included; keep nothing
+                session.rollback()
+            else:
+                session.commit()
             return IngestResponse(inserted=len(new), duplicates=in_batch + stored)
         except (IntegrityError, OperationalError) as exc:
             # A concurrent writer stored one of our keys between our read and our insert

@@ -1,11 +1,10 @@
 from __future__ import annotations
 
-import csv
-import io
+import logging
 from collections.abc import Iterator
-from typing import Annotated, Any, Literal
+from typing import Annotated, Literal
 
-from fastapi import APIRouter, Query, Request
+from fastapi import APIRouter, HTTPException, Query, Request
 from fastapi.responses import StreamingResponse
 from starlette.concurrency import run_in_threadpool
 
@@ -13,10 +12,13 @@ from schemas import MAX_BATCH_ROWS, IngestResponse, ResultBatch, UnitTable
 from schemas.responses import ResultsPage, StoredKey, StoredKeys, StoredResult
 
 from ...db import experiments, results
+from ..csv_export import ExportFailed, csv_chunks
 from ..deps import ProducerRole, ReadRole, SessionDep
 from ..docs import raw_json_body
 from ..errors_doc import errors
 from ..query import Cursor
+
+log = logging.getLogger(__name__)
 
 router = APIRouter(
     prefix="/experiments/{name}",
@@ -42,38 +44,55 @@ router = APIRouter(
         },
     ),
 )
-async def post_results(name: str, request: Request, session: SessionDep) -> IngestResponse:
+async def post_results(
+    name: str,
+    request: Request,
+    session: SessionDep,
+    dry_run: Annotated[
+        bool,
+        Query(
+            description="check the batch exactly as a real post would (including against "
+            "stored rows) and answer the counts it would give, but store nothing"
+        ),
+    ] = False,
+) -> IngestResponse:
     """Ingest a batch (≤ 10,000 rows) in one transaction: all rows land or none.
 
     Identical re-posts count as duplicates; the same key with other values is 409.
+    ``dry_run=true`` checks and counts without storing (``gate import`` checks every
+    batch of a file this way before posting any).
     """
+    body = await request.body()
     # The raw bytes go to the store, which parses them once against the experiment.
-    return await run_in_threadpool(results.ingest, session, name, await request.body())
+    return await run_in_threadpool(results.ingest, session, name, body, dry_run=dry_run)
 
 
-def _csv_lines(session: SessionDep, name: str) -> Iterator[str]:
-    _, spec = experiments.require(session, name)
-    header: list[str] = list(spec.unit_keys)
-    if spec.replicate_key:
-        header.append(spec.replicate_key)
-    header += list(spec.measures) + list(spec.covariates)
-    header += ["producer_name", "producer_version", "run_id"]
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(header)
-    for row in results.iter_rows(session, name):
-        line: list[Any] = [row.unit[k] for k in spec.unit_keys]
-        if spec.replicate_key:
-            line.append(row.replicate)
-        line += [row.measures[m] for m in spec.measures]
-        line += [row.covariates.get(c) for c in spec.covariates]
-        line += [row.producer["name"], row.producer["version"], row.producer["run_id"]]
-        writer.writerow(line)
-        if buffer.tell() > 64 * 1024:
-            yield buffer.getvalue()
-            buffer.seek(0)
-            buffer.truncate()
-    yield buffer.getvalue()
+def _csv_response(session: SessionDep, name: str, raw: bool) -> StreamingResponse:
+    """The CSV stream; its first chunk is made before the response starts, so a row that
+    cannot be written there is a JSON 500 naming it, and a later one aborts the stream."""
+    _, spec = experiments.require(session, name)  # 404 before the stream starts
+    chunks = csv_chunks(spec, results.iter_rows(session, name), raw=raw)
+    try:
+        first = next(chunks)
+    except ExportFailed as exc:
+        log.error("CSV export of %s refused: %s", name, exc)
+        raise HTTPException(500, f"the CSV export of {name} failed: {exc}") from exc
+
+    def body() -> Iterator[bytes]:
+        yield first
+        try:
+            yield from chunks
+        except ExportFailed as exc:
+            # Re-raised: the server then closes the connection before the final chunk,
+            # so the client sees an incomplete response, never a clean truncated 200.
+            log.error("CSV export of %s aborted midway: %s", name, exc)
+            raise
+
+    return StreamingResponse(
+        body(),
+        media_type="text/csv",
+        headers={"content-disposition": f'attachment; filename="{name}.csv"'},
+    )
 
 
 @router.get(
@@ -93,15 +112,22 @@ def get_results(
     format: Literal["json", "csv"] = "json",
     after: Cursor = 0,
     limit: Annotated[int, Query(ge=1, le=MAX_BATCH_ROWS)] = 1000,
+    raw: Annotated[
+        bool,
+        Query(
+            description="csv only: write every cell verbatim, for programs; by default a "
+            "text cell starting with =, +, -, @, a tab, a carriage return or ' gets a "
+            "leading ' so no spreadsheet runs it as a formula (docs/csv.md)"
+        ),
+    ] = False,
 ) -> ResultsPage | StreamingResponse:
-    """Stored rows, paginated by cursor; ``?format=csv`` streams every row as CSV."""
+    """Stored rows, paginated by cursor; ``?format=csv`` streams every row as CSV.
+
+    The CSV neutralises formula-like text cells unless ``raw=true``; a stream that fails
+    midway is aborted (the client sees an incomplete response), see docs/csv.md.
+    """
     if format == "csv":
-        experiments.require(session, name)  # 404 before the stream starts
-        return StreamingResponse(
-            _csv_lines(session, name),
-            media_type="text/csv",
-            headers={"content-disposition": f'attachment; filename="{name}.csv"'},
-        )
+        return _csv_response(session, name, raw)
     page = list(results.iter_rows(session, name, after_id=after, limit=limit))
     return ResultsPage(
         experiment=name,
