@@ -13,7 +13,8 @@ from pathlib import Path
 import httpx
 import pytest
 
-from gate_service.db.migrate import head_revision
+from gate_service.db.engine import Database
+from gate_service.db.migrate import head_revision, upgrade
 from tests.utils.paths import REPO
 from tests.utils.server import gate_env, start_server
 
@@ -46,6 +47,10 @@ def test_schemas_export(tmp_path: Path) -> None:
 
 def test_db_upgrade_then_token_create(db_url: str) -> None:
     env = gate_env(db_url)
+    if db_url.startswith("sqlite"):  # a new SQLite file is migrated: make an older one
+        older = Database(db_url)
+        upgrade(older.engine, "0002")
+        older.dispose()
     refused = gate("token", "create", "--role", "admin", env=env)
     assert refused.returncode == 2
     assert refused.stderr.count("\n") == 1 and "gate db upgrade" in refused.stderr
@@ -60,6 +65,9 @@ def test_db_upgrade_then_token_create(db_url: str) -> None:
 
 
 def test_serve_refuses_an_unmigrated_database(tmp_path: Path) -> None:
+    older = Database(f"sqlite:///{tmp_path / 'other.db'}")
+    upgrade(older.engine, "0002")  # an older schema (a new or empty file is migrated)
+    older.dispose()
     env = gate_env(f"sqlite:///{tmp_path / 'other.db'}")
     done = gate("serve", "--port", "1", env=env)
     assert done.returncode == 2
@@ -71,7 +79,7 @@ def test_serve_migrates_the_embedded_default_and_runs_open_on_loopback(tmp_path:
     env = {k: v for k, v in os.environ.items() if k != "GATE_DATABASE_URL"}
     refused = gate("serve", "--host", "0.0.0.0", "--port", "1", env=env, cwd=tmp_path)
     assert refused.returncode == 2 and "refusing to bind 0.0.0.0" in refused.stderr
-    assert (tmp_path / "gate.db").exists()  # migrated on the way
+    assert not (tmp_path / "gate.db").exists()  # a refused start leaves no file behind
     server = start_server(f"sqlite:///{tmp_path / 'gate.db'}", tmp_path / "log")
     try:
         assert httpx.get(f"{server.url}/healthz").json()["schema_current"] is True
