@@ -67,7 +67,12 @@ def test_a_signal_posts_every_finished_item_and_says_so(
         "--workers", "2", "--batch-rows", "100000", "--quiet",
     ]  # fmt: skip
     process = subprocess.Popen(
-        command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        command,
+        cwd=REPO,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
     )
     try:
         seen = wait_until(
@@ -76,7 +81,10 @@ def test_a_signal_posts_every_finished_item_and_says_so(
             message="the run's first time flush",
             ignore=(httpx.HTTPError, KeyError),
         )
-        process.send_signal(signum)
+        if signum == signal.SIGINT:  # Ctrl-C at a terminal: the whole process group
+            os.killpg(process.pid, signum)
+        else:  # a service manager's or a container runtime's stop: the process only
+            process.send_signal(signum)
         signalled = time.monotonic()
         out, err = process.communicate(timeout=30)
         took = time.monotonic() - signalled
