@@ -149,12 +149,25 @@ def json_body_errors(
     raw: bytes | str, *, max_depth: int = MAX_JSON_DEPTH, loc: tuple[str | int, ...] = ("body",)
 ) -> list[dict[str, Any]]:
     """The errors of a raw JSON document that a model cannot see (see the module's doc),
-    located below ``loc``; [] for a document without them, or one that does not parse
-    (the parser's own error reports that).
+    located below ``loc``: bytes that are not UTF-8, brackets that do not balance, and the
+    three above. [] for a document without them, or one that does not parse for another
+    reason (the parser's own error reports that).
 
     Cheap for the common case: a few passes over the bytes in C; the document is parsed
     only when it may hold a lone surrogate or an integer of 20 digits or more.
     """
+    if isinstance(raw, bytes) and not raw.isascii():
+        try:
+            raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            return [
+                _error(
+                    loc,
+                    "json_invalid",
+                    f"the body is not UTF-8 (byte {exc.start}: {exc.reason}); JSON is sent "
+                    "as UTF-8",
+                )
+            ]
     depth = json_depth(raw, max_depth)
     if depth is None:
         return [_error(loc, "json_invalid", "not valid JSON: its brackets do not balance")]

@@ -16,13 +16,14 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.routing import APIRoute
 from pydantic import BaseModel
 
-#: The largest cursor: row ids are signed 64-bit integers in every store.
-MAX_CURSOR = 2**63 - 1
+#: The largest cursor: the largest row id the stores hold (their keys are SQL INTEGER,
+#: 32-bit on PostgreSQL, whose driver refuses a larger value outright).
+MAX_CURSOR = 2**31 - 1
 #: A page cursor (``?after=``): the ``next_after`` of the previous page, 0 for the first.
 Cursor = Annotated[
     int,
     Query(
-        ge=0, le=MAX_CURSOR, description="cursor: the next_after of the last page (0 to 2**63 - 1)"
+        ge=0, le=MAX_CURSOR, description="cursor: the next_after of the last page (0 to 2**31 - 1)"
     ),
 ]
 
