@@ -71,7 +71,10 @@ def csv_chunks(
 ) -> Iterator[bytes]:
     """The CSV as UTF-8 chunks of about `CHUNK_BYTES`; `ExportFailed` names a bad row."""
     buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
+    # CRLF, as RFC 4180 has it: the writer quotes a cell holding any character of the line
+    # terminator, so with "\n" alone a cell holding a bare "\r" went out unquoted and
+    # split its row in two for every reader
+    writer = csv.writer(buffer, lineterminator="\r\n")
     writer.writerow(header(spec))
     starts: list[int] = []  # where each row of this chunk starts in the buffer
     ids: list[int] = []
