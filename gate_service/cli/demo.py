@@ -94,7 +94,7 @@ def _serve(settings: Settings, port: int) -> None:
     # the line `gate serve` prints, for whoever waits on it
     print(f"gate: listening on {url}", file=sys.stderr, flush=True)
     config = uvicorn.Config(
-        create_app(settings, database),
+        create_app(settings.model_copy(update={"bind_host": "127.0.0.1"}), database),
         host="127.0.0.1",
         port=sock.getsockname()[1],
         log_level="warning",
