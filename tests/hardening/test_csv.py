@@ -242,3 +242,19 @@ def test_a_stream_that_fails_midway_ends_in_an_error_the_client_sees(
         f"CSV export of midway.v1 aborted midway: row id {row_id} of midway.v1 cannot be "
         "written as UTF-8 text"
     ) in log
+
+
+def test_minus_zero_is_zero(server: LiveServer) -> None:
+    """-0.0 and 0.0 are one value: a re-post with -0.0 is a duplicate, not a 409, and the
+    export (so the round trip) writes one form."""
+    row = _plain_rows(1)[0]
+    minus = {**row, "measures": {"x": -0.0, "p": -0.0, "n": 10},
+             "covariates": {"c": "arm", "d": -0.0, "b": True}}
+    plus = {**row, "measures": {"x": 0.0, "p": 0.0, "n": 10},
+            "covariates": {"c": "arm", "d": 0.0, "b": True}}
+    _register(server, "zero.v1", [plus])
+    again = httpx.post(f"{server.url}/experiments/zero.v1/results", json={"rows": [minus]})
+    assert again.status_code == 200, again.text
+    assert again.json() == {"inserted": 0, "duplicates": 1}
+    _register(server, "zero2.v1", [minus])
+    assert _export(server, "zero2.v1") == _export(server, "zero.v1")
