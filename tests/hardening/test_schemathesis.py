@@ -1,0 +1,203 @@
+"""Schemathesis over the whole API against a real ``gate serve``, open and with tokens.
+
+Every operation of ``/openapi.json`` gets a bounded number of generated requests, valid
+ones (positive) and invalid ones (negative), on a store seeded with an experiment, its
+rows, an entity and a claim, so the routes that name them reach their stores. Checks:
+no 5xx (``not_a_server_error``), and every answer matches the documented status codes,
+content types and response schemas. Examples are derandomised (the same cases every
+run) and not shrunk, so the cost is fixed: about 1 minute on 2 cores, hence ``slow``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+from urllib.parse import urlsplit
+
+import httpx
+import pytest
+import requests
+import schemathesis
+from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis.errors import Unsatisfiable
+from schemathesis import GenerationMode
+from schemathesis.checks import not_a_server_error
+from schemathesis.errors import FailureGroup
+from schemathesis.specs.openapi.checks import (
+    content_type_conformance,
+    response_schema_conformance,
+    status_code_conformance,
+)
+
+from gate_service.db import tokens
+from gate_service.db.engine import Database
+from gate_service.db.migrate import upgrade
+from tests.utils.factories import PAIRWISE, pair_rows
+from tests.utils.server import LiveServer, start_server
+
+pytestmark = pytest.mark.slow
+
+#: Generated requests per operation and generation mode (positive, negative).
+EXAMPLES = 10
+CHECKS = [
+    not_a_server_error,
+    status_code_conformance,
+    content_type_conformance,
+    response_schema_conformance,
+]
+
+
+def _seed(client: httpx.Client) -> None:
+    """An experiment with rows, an entity and a claim, for the routes that read them."""
+    assert client.post("/experiments", json=PAIRWISE).status_code == 201
+    entity = {"attributes": {"class": "arm", "features": {"dof": 6.0}}}
+    assert client.put("/entities/morphology/ur5e", json=entity).status_code == 201
+    rows = pair_rows(6, seeds=2)
+    answer = client.post(f"/experiments/{PAIRWISE['name']}/results", json={"rows": rows})
+    assert answer.status_code == 200, answer.text
+    claim = {
+        "name": "distance-law",
+        "kind": "association",
+        "experiment": PAIRWISE["name"],
+        "outcome": "transfer_gain",
+        "x": {"covariate": "distance"},
+        "n_boot": 200,
+    }
+    answer = client.post("/claims", json=claim)
+    assert answer.status_code in (200, 201), answer.text
+
+
+@pytest.fixture(scope="module")
+def store(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[str, str]]:
+    """A migrated SQLite file and an admin token created in it (unused until a server
+    is started with it: the open-mode server gets its own file)."""
+    root = tmp_path_factory.mktemp("fuzz")
+    url = f"sqlite:///{root / 'token.db'}"
+    database = Database(url)
+    upgrade(database.engine)
+    with database.session() as session:
+        token = tokens.create(session, "admin", "schemathesis")
+        session.commit()
+    database.dispose()
+    yield url, token
+
+
+def _server(database_url: str, log: Path) -> LiveServer:
+    if database_url.startswith("sqlite:///") and not Path(database_url[10:]).exists():
+        database = Database(database_url)
+        upgrade(database.engine)
+        database.dispose()
+    return start_server(database_url, log)
+
+
+#: Path parameters that name what `_seed` stored, so a second pass reaches the stores.
+SEEDED = {
+    "/experiments/{name}": {"name": PAIRWISE["name"]},
+    "/entities/{kind}/{name}": {"kind": "morphology", "name": "ur5e"},
+    "/entities/{kind}": {"kind": "morphology"},
+    "/claims/{name}": {"name": "distance-law"},
+}
+
+
+def _seeded(path: str) -> dict[str, str] | None:
+    for prefix, values in SEEDED.items():
+        if path == prefix or path.startswith(prefix + "/"):
+            return values
+    return None
+
+
+def _order(operation: Any) -> tuple[bool, bool, str]:
+    """/tokens last (in open mode the first token created ends open mode), and deletes
+    last of all (a revoked token ends the run's access)."""
+    return (operation.path.startswith("/tokens"), operation.method == "delete", operation.label)
+
+
+def _fuzz(server: LiveServer, headers: dict[str, str]) -> list[str]:
+    """Run every operation's examples; the failures, one line each (with a curl)."""
+    # the Host the server is bound to, as the open mode's rebinding check wants it
+    headers = {**headers, "host": urlsplit(server.url).netloc}
+    schema = schemathesis.openapi.from_url(f"{server.url}/openapi.json", headers=headers)
+    session = requests.Session()
+    failures: list[str] = []
+    operations = sorted((result.ok() for result in schema.get_all_operations()), key=_order)
+    for operation in operations:
+        seeded = _seeded(operation.path)
+        for mode in (GenerationMode.POSITIVE, GenerationMode.NEGATIVE):
+            failures += _examples(server, session, headers, operation, mode, None)
+            # again on the stored names, invalid bodies only where there is a body
+            if seeded and (mode is GenerationMode.POSITIVE or len(operation.body) > 0):
+                failures += _examples(server, session, headers, operation, mode, seeded)
+    covered = {operation.label for operation in operations}
+    documented = _documented(server)
+    assert covered == documented, f"not generated for: {sorted(documented - covered)}"
+    return failures
+
+
+def _documented(server: LiveServer) -> set[str]:
+    """Every operation /openapi.json lists, as "METHOD /path"."""
+    document = httpx.get(f"{server.url}/openapi.json", timeout=30).json()
+    return {
+        f"{method.upper()} {path}"
+        for path, item in document["paths"].items()
+        for method in item
+        if method in {"get", "put", "post", "delete", "patch"}
+    }
+
+
+def _examples(
+    server: LiveServer,
+    session: requests.Session,
+    headers: dict[str, str],
+    operation: Any,
+    mode: GenerationMode,
+    path_parameters: dict[str, str] | None,
+) -> list[str]:
+    strategy = operation.as_strategy(generation_mode=mode, path_parameters=path_parameters)
+    seen: list[str] = []
+
+    @given(case=strategy)
+    @settings(
+        max_examples=EXAMPLES,
+        deadline=None,
+        derandomize=True,
+        database=None,
+        phases=[Phase.explicit, Phase.generate],
+        suppress_health_check=list(HealthCheck),
+    )
+    def run(case: Any) -> None:
+        try:
+            case.call_and_validate(
+                base_url=server.url, session=session, headers=headers, checks=CHECKS
+            )
+        except (FailureGroup, AssertionError) as error:  # collected, reported together
+            first = str(error).strip().splitlines()[:8]
+            seen.append(
+                f"{operation.label} [{mode.value}]: {' | '.join(first)}\n"
+                f"    {case.as_curl_command(headers=headers, base_url=server.url)}"
+            )
+
+    try:
+        run()
+    except Unsatisfiable:
+        # nothing to make invalid (e.g. GET /healthz takes no input)
+        assert mode is GenerationMode.NEGATIVE, operation.label
+    return seen[:3]
+
+
+def test_schemathesis_open_mode(tmp_path: Path) -> None:
+    with _server(f"sqlite:///{tmp_path / 'open.db'}", tmp_path / "open.log") as server:
+        with server.client() as client:
+            _seed(client)
+        failures = _fuzz(server, {})
+    assert not failures, "\n".join(failures)
+
+
+def test_schemathesis_token_mode(store: tuple[str, str], tmp_path: Path) -> None:
+    url, token = store
+    headers = {"authorization": f"Bearer {token}"}
+    with _server(url, tmp_path / "token.log") as server:
+        with server.client(token) as client:
+            _seed(client)
+        failures = _fuzz(server, headers)
+    assert not failures, "\n".join(failures)
