@@ -5,7 +5,7 @@ See DESIGN §4 and §6; verdicts are in `schemas.verdicts`.
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Annotated, Literal
 
 from pydantic import AllowInfNan, Field, StrictBool, StrictInt, StringConstraints, model_validator
 from pydantic.types import Strict
@@ -211,8 +211,10 @@ class ContrastClaim(ClaimBase):
     kind: Literal["contrast"] = Field(description="contrast")
     outcome: Name | None = Field(default=None, description="the measure (a contrast by levels)")
     factor: Name | None = Field(default=None, description="the key or covariate of the levels")
-    levels: tuple[Any, Any] | None = Field(
-        default=None, description="[A, B]: the difference is A - B (compared as text)"
+    levels: tuple[WhereScalar, WhereScalar] | None = Field(
+        default=None,
+        description="[A, B]: the difference is A - B (compared as text); each a number "
+        "(finite), a boolean or a text of at most 256 characters",
     )
     paired_by: tuple[Name, ...] = Field(
         default=(), description="the keys pairing A with B (default: the unit's other keys)"

@@ -277,6 +277,31 @@ def test_a_cursor_beyond_64_bits_is_a_422(api: httpx.Client, experiment: str) ->
     assert last.status_code == 200 and last.json()["rows"] == []
 
 
+def test_a_token_id_beyond_the_stores_integer_is_a_422(api: httpx.Client) -> None:
+    """Token ids are SQL INTEGER (32-bit on PostgreSQL, whose driver refused 3e9: 500)."""
+    answer = api.delete("/tokens/3000000000")
+    assert _locs(answer) == [["path", "token_id"]]
+    assert api.delete("/tokens/2147483647").status_code == 404
+
+
+@pytest.mark.parametrize("level", ["NaN", "Infinity", '{"a": [1]}'])
+def test_a_contrast_level_is_a_finite_scalar(
+    api: httpx.Client, experiment: str, level: str
+) -> None:
+    claim = {
+        "name": f"levels-{uuid.uuid4().hex[:8]}",
+        "kind": "contrast",
+        "experiment": experiment,
+        "outcome": "transfer_gain",
+        "factor": "source",
+    }
+    body = json.dumps(claim)[:-1] + f', "levels": [{level}, 1]}}'
+    answer = _send(api, "POST", "/claims", body)
+    assert answer.status_code == 422, answer.text
+    assert all(loc[:4] == ["body", "contrast", "levels", 0] for loc in _locs(answer))
+    assert api.get(f"/claims/{claim['name']}").status_code == 404
+
+
 @pytest.mark.parametrize("constant", ["NaN", "Infinity", "-Infinity"])
 @pytest.mark.parametrize(
     ("path", "body"),

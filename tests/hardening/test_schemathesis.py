@@ -10,6 +10,7 @@ run) and not shrunk, so the cost is fixed: about 1 minute on 2 cores, hence ``sl
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -38,8 +39,9 @@ from tests.utils.server import LiveServer, start_server
 
 pytestmark = pytest.mark.slow
 
-#: Generated requests per operation and generation mode (positive, negative).
-EXAMPLES = 10
+#: Generated requests per operation and generation mode (positive, negative);
+#: ``GATE_FUZZ_EXAMPLES=200`` runs a deeper search locally.
+EXAMPLES = int(os.environ.get("GATE_FUZZ_EXAMPLES", "10"))
 CHECKS = [
     not_a_server_error,
     status_code_conformance,

@@ -40,7 +40,7 @@ def list_tokens(
 
 @router.delete("/{token_id}", responses=errors(404, notes={404: "No token has this id"}))
 def revoke_token(
-    token_id: Annotated[int, Path(ge=1, le=2**63 - 1, description="the token's id")],
+    token_id: Annotated[int, Path(ge=1, le=2**31 - 1, description="the token's id")],
     session: SessionDep,
 ) -> TokenInfo:
     """Revoke a token: every request presenting it from now on is refused (401)."""
