@@ -42,16 +42,11 @@ def history(database: Database, name: str) -> list[Verdict]:
         if claim_store.latest(session, name) is None:
             raise NotFound(f"claim {name!r} is not registered")
         entries = claim_store.verdict_history(session, name)
-        states: dict[str, str] = {}
-        for claim, _ in entries:
-            if claim.experiment not in states:
-                experiment = claim_store.experiment_spec(session, claim.experiment)
-                kinds = set(experiment.entities.values())
-                states[claim.experiment] = claim_store.data_state(session, claim.experiment, kinds)
+        states = claim_store.data_states(session, {claim.experiment for claim, _ in entries})
     out = []
     for claim, stored in entries:
-        verdict = with_identity(Verdict.model_validate_json(stored.body), claim.spec)
-        stale = stored.data_state != states[claim.experiment]
+        verdict = with_identity(claim_service.stored_verdict(stored.body), claim.spec)
+        stale = stored.data_state != states.get(claim.experiment)
         out.append(verdict.model_copy(update={"stale": stale}))
     return out
 
@@ -68,11 +63,12 @@ def dashboard(
     `unevaluated` lists the matching claims without a verdict; a `verdict` or `stale`
     filter matches no such claim, so it is then empty.
     """
-    full = claim_service.dashboard(database)
-    specs = {info.name: info.spec for info in claim_service.list_claims(database)}
+    current = claim_service.current_verdicts(database, experiment)
     kept = []
-    for item in full.verdicts:
-        item = with_identity(item, specs[item.claim]) if item.claim in specs else item
+    for entry in current:
+        if entry.verdict is None:
+            continue
+        item = with_identity(entry.verdict, entry.spec)
         if experiment is not None and item.experiment != experiment:
             continue
         if verdict is not None and item.verdict != verdict:
@@ -83,9 +79,9 @@ def dashboard(
     unevaluated: tuple[str, ...] = ()
     if verdict is None and stale is None:
         unevaluated = tuple(
-            name
-            for name in full.summary.unevaluated
-            if experiment is None or (name in specs and specs[name].experiment == experiment)
+            entry.name
+            for entry in current
+            if entry.verdict is None and (experiment is None or entry.spec.experiment == experiment)
         )
     counts = {key: 0 for key in ("pass", "fail", "inconclusive", "descriptive")}
     for item in kept:

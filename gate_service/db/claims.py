@@ -6,8 +6,11 @@ models), never ORM rows: the claim service above never sees SQLAlchemy.
 
 from __future__ import annotations
 
+import json
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
+from functools import lru_cache
 
 from pydantic import TypeAdapter
 from sqlalchemy import func, select
@@ -18,9 +21,20 @@ from schemas import ClaimSpec, ExperimentSpec
 from ..hashing import sha256_text
 from . import experiments
 from .engine import begin_write
-from .models import ClaimRow, EntityRow, ExperimentRow, ResultRecord, VerdictRow
+from .models import ClaimRow, EntityRefRow, EntityRow, ExperimentRow, ResultRecord, VerdictRow
+from .store_util import chunks
+
+#: Bound parameters per IN (...) lookup; far below SQLite's and PostgreSQL's limits.
+LOOKUP_CHUNK = 900
 
 _SPEC: TypeAdapter[ClaimSpec] = TypeAdapter(ClaimSpec)
+
+
+@lru_cache(maxsize=4096)
+def parse_spec(text: str) -> ClaimSpec:
+    """A stored spec, parsed once per process (keyed by its text: stored specs never
+    change, and the parsed spec is frozen)."""
+    return _SPEC.validate_json(text)
 
 
 @dataclass(frozen=True)
@@ -76,7 +90,7 @@ def _claim(row: ClaimRow) -> StoredClaim:
         version=row.version,
         kind=row.kind,
         experiment=row.experiment,
-        spec=_SPEC.validate_json(row.spec),
+        spec=parse_spec(row.spec),
         spec_hash=row.spec_hash,
         preregistered=row.preregistered,
         created_at=_utc(row.created_at),
@@ -138,22 +152,157 @@ def latest_verdict(session: Session, claim_id: int) -> StoredVerdict | None:
     return None if row is None else _verdict(row)
 
 
-def data_state(session: Session, experiment: str, entity_kinds: set[str]) -> str:
+def _experiment_ids(session: Session, names: Collection[str]) -> dict[str, int]:
+    found: dict[str, int] = {}
+    for part in chunks(sorted(set(names)), LOOKUP_CHUNK):
+        rows = session.execute(
+            select(ExperimentRow.name, ExperimentRow.id).where(ExperimentRow.name.in_(part))
+        )
+        found.update((name, experiment_id) for name, experiment_id in rows)
+    return found
+
+
+def data_states(session: Session, names: Collection[str]) -> dict[str, str]:
+    """`data_state` of each named experiment, in three queries whatever the store holds."""
+    ids = _experiment_ids(session, names)
+    by_id = {experiment_id: name for name, experiment_id in ids.items()}
+    counts: dict[int, int] = {}
+    versions: dict[int, list[str]] = {experiment_id: [] for experiment_id in by_id}
+    for part in chunks(sorted(by_id), LOOKUP_CHUNK):
+        counted = session.execute(
+            select(ResultRecord.experiment_id, func.count())
+            .where(ResultRecord.experiment_id.in_(part))
+            .group_by(ResultRecord.experiment_id)
+        )
+        counts.update((experiment_id, n) for experiment_id, n in counted)
+        named = session.execute(
+            select(EntityRefRow.experiment_id, EntityRow.kind, EntityRow.name, EntityRow.version)
+            .join(
+                EntityRow,
+                (EntityRow.kind == EntityRefRow.kind) & (EntityRow.name == EntityRefRow.name),
+            )
+            .where(EntityRefRow.experiment_id.in_(part))
+            .order_by(EntityRefRow.experiment_id, EntityRow.kind, EntityRow.name)
+        )
+        for experiment_id, kind, name, version in named:
+            versions[experiment_id].append(f"{kind}/{name}@{version}")
+    return {
+        name: state_text(counts.get(experiment_id, 0), versions[experiment_id])
+        for experiment_id, name in by_id.items()
+    }
+
+
+def state_text(n_rows: int, entity_versions: Sequence[str]) -> str:
+    """The state string of an experiment with `n_rows` rows whose rows name the entities
+    `entity_versions` (``kind/name@version``, sorted by kind and name)."""
+    return f"rows={n_rows};refs={sha256_text(';'.join(entity_versions))}"
+
+
+def data_state(session: Session, experiment: str) -> str:
     """What a verdict depends on besides its spec: the experiment's rows (append-only, so
-    their count changes exactly when they change) and the versions of the entities."""
-    n_rows = session.scalar(
-        select(func.count())
-        .select_from(ResultRecord)
-        .join(ExperimentRow, ExperimentRow.id == ResultRecord.experiment_id)
-        .where(ExperimentRow.name == experiment)
+    their count changes exactly when they change) and the versions of the entities its
+    rows name (`entity_refs`). Entities no row of it names are not read: changing one
+    leaves its verdicts current, and a store of many other entities costs nothing here."""
+    states = data_states(session, [experiment])
+    if experiment not in states:
+        experiments.require(session, experiment)  # NotFound
+    return states[experiment]
+
+
+def experiment_entities(
+    session: Session, experiment: str, kinds: Collection[str]
+) -> dict[str, dict[str, dict[str, object]]]:
+    """kind -> name -> attributes of the entities the experiment's rows name (every kind in
+    `kinds` present, possibly empty): what its claims can read, and nothing else."""
+    out: dict[str, dict[str, dict[str, object]]] = {kind: {} for kind in sorted(kinds)}
+    experiment_id = _experiment_ids(session, [experiment]).get(experiment)
+    if experiment_id is None:
+        experiments.require(session, experiment)  # NotFound
+    # driven from entity_refs' primary key (experiment_id, kind, name): a seek per entity
+    rows = session.execute(
+        select(EntityRow.kind, EntityRow.name, EntityRow.attributes)
+        .select_from(EntityRefRow)
+        .join(
+            EntityRow,
+            (EntityRow.kind == EntityRefRow.kind) & (EntityRow.name == EntityRefRow.name),
+        )
+        .where(EntityRefRow.experiment_id == experiment_id)
+        .order_by(EntityRefRow.kind, EntityRefRow.name)
     )
-    versions = session.execute(
-        select(EntityRow.kind, EntityRow.name, EntityRow.version)
-        .where(EntityRow.kind.in_(sorted(entity_kinds)))
-        .order_by(EntityRow.kind, EntityRow.name)
-    ).all()
-    digest = sha256_text(";".join(f"{k}/{n}@{v}" for k, n, v in versions))
-    return f"rows={n_rows};entities={digest}"
+    for kind, name, attributes in rows:
+        if kind in out:
+            out[kind][name] = json.loads(attributes)
+    return out
+
+
+def latest_with_verdicts(
+    session: Session, *, family: str | None = None, experiment: str | None = None
+) -> list[tuple[StoredClaim, StoredVerdict | None]]:
+    """The latest version of every claim, by name, each with its newest verdict (or None),
+    in one query. With `family`, only the claims of that family; with `experiment`, only
+    the claims on that experiment."""
+    newest = (
+        select(ClaimRow.name, func.max(ClaimRow.version).label("version"))
+        .group_by(ClaimRow.name)
+        .subquery()
+    )
+    last = (
+        select(VerdictRow.claim_id, func.max(VerdictRow.id).label("id"))
+        .group_by(VerdictRow.claim_id)
+        .subquery()
+    )
+    claim_columns = [getattr(ClaimRow, c) for c in _CLAIM_COLUMNS]
+    verdict_columns = [getattr(VerdictRow, c) for c in _VERDICT_COLUMNS]
+    # columns, not ORM objects: a thousand rows through the identity map cost more than
+    # the query
+    query = (
+        select(*claim_columns, *verdict_columns)
+        .join(newest, (ClaimRow.name == newest.c.name) & (ClaimRow.version == newest.c.version))
+        .outerjoin(last, last.c.claim_id == ClaimRow.id)
+        .outerjoin(VerdictRow, VerdictRow.id == last.c.id)
+        .order_by(ClaimRow.name)
+    )
+    if experiment is not None:
+        query = query.where(ClaimRow.experiment == experiment)
+    if family is not None:
+        # a prefilter on the stored JSON (a superset: names cannot hold a quote); the
+        # parsed spec decides
+        query = query.where(ClaimRow.spec.contains(f'"family":"{family}"', autoescape=True))
+    out: list[tuple[StoredClaim, StoredVerdict | None]] = []
+    width = len(_CLAIM_COLUMNS)
+    for row in session.execute(query):
+        fields = dict(zip(_CLAIM_COLUMNS, row[:width], strict=True))
+        claim = StoredClaim(
+            **{
+                **fields,
+                "spec": parse_spec(fields["spec"]),
+                "created_at": _utc(fields["created_at"]),
+            }
+        )
+        if family is not None and claim.spec.family != family:
+            continue
+        values = dict(zip(_VERDICT_COLUMNS, row[width:], strict=True))
+        verdict = (
+            None
+            if values["id"] is None
+            else StoredVerdict(**{**values, "evaluated_at": _utc(values["evaluated_at"])})
+        )
+        out.append((claim, verdict))
+    return out
+
+
+_CLAIM_COLUMNS = (
+    "id",
+    "name",
+    "version",
+    "kind",
+    "experiment",
+    "spec",
+    "spec_hash",
+    "preregistered",
+    "created_at",
+)
+_VERDICT_COLUMNS = ("id", "claim_id", "body", "data_hash", "data_state", "evaluated_at")
 
 
 def store(
