@@ -1,21 +1,77 @@
-"""``/claims`` and ``/verdicts``: thin routes over the claim service."""
+"""``/claims`` and ``/verdicts``: thin routes over the claim service.
+
+An evaluating route (``POST /claims``, ``POST /claims/{name}/evaluate``) takes a place
+in the evaluation pool before anything else (503 with Retry-After when there is none)
+and waits in a thread of the pool's own limiter, never in the threads that serve
+reads: a queue of heavy claims cannot hold up ``/healthz`` or a GET.
+"""
 
 from __future__ import annotations
 
-from typing import Annotated
+import asyncio
+import weakref
+from collections.abc import Callable
+from typing import Annotated, Any, TypeVar
 
-from fastapi import APIRouter, Body, Query, Response
-from starlette.concurrency import run_in_threadpool
+import anyio.to_thread
+from anyio import CapacityLimiter
+from fastapi import APIRouter, Body, HTTPException, Query, Request, Response
 
 from schemas import ClaimInfo, ClaimSpec, Dashboard, Registration, Verdict
+from schemas.responses import ErrorDetail
 from schemas.verdicts import VerdictName
 
 from ... import claim_history, claim_service
+from ...evaluation_pool import Busy, EvaluationPool, pool_for
 from ..deps import AdminRole, DatabaseDep, ReadRole
 from ..errors_doc import errors
 from ..examples import CLAIM_EXAMPLES
 
 router = APIRouter(tags=["claims"], responses=errors(401, 403, 404, 409, 413, 422))
+
+T = TypeVar("T")
+
+_BUSY: dict[int | str, dict[str, Any]] = {
+    503: {
+        "model": ErrorDetail,
+        "description": "Every evaluation worker is busy and the queue is full "
+        "(GATE_CLAIM_WORKERS, GATE_CLAIM_QUEUE); the Retry-After header says when to retry",
+        "content": {
+            "application/json": {
+                "example": {
+                    "detail": "the gate is evaluating 2 claims and 64 more are waiting "
+                    "(GATE_CLAIM_WORKERS, GATE_CLAIM_QUEUE); retry in 5 s"
+                }
+            }
+        },
+    }
+}
+
+#: one limiter per event loop (a limiter belongs to the loop it was made on)
+_LIMITERS: weakref.WeakKeyDictionary[asyncio.AbstractEventLoop, dict[int, CapacityLimiter]] = (
+    weakref.WeakKeyDictionary()
+)
+
+
+def _pool(request: Request) -> EvaluationPool:
+    settings = request.app.state.settings
+    return pool_for(settings.claim_workers, settings.claim_queue, settings.claim_time_limit_s)
+
+
+def _limiter(pool: EvaluationPool) -> CapacityLimiter:
+    per_pool = _LIMITERS.setdefault(asyncio.get_running_loop(), {})
+    if id(pool) not in per_pool:
+        per_pool[id(pool)] = CapacityLimiter(pool.capacity)
+    return per_pool[id(pool)]
+
+
+async def _in_pool(request: Request, call: Callable[[EvaluationPool], T]) -> T:
+    pool = _pool(request)
+    try:
+        with pool.admitted():
+            return await anyio.to_thread.run_sync(call, pool, limiter=_limiter(pool))
+    except Busy as exc:
+        raise HTTPException(503, exc.detail, headers={"Retry-After": str(exc.retry_after)}) from exc
 
 
 def _exact(body: Verdict | Registration, status_code: int = 200) -> Response:
@@ -31,15 +87,22 @@ def _exact(body: Verdict | Registration, status_code: int = 200) -> Response:
         201: {
             "model": Registration,
             "description": "preregister: true: the claim is stored, not evaluated",
-        }
+        },
+        **_BUSY,
     },
 )
 async def post_claim(
-    spec: Annotated[ClaimSpec, Body(openapi_examples=CLAIM_EXAMPLES)], database: DatabaseDep
+    spec: Annotated[ClaimSpec, Body(openapi_examples=CLAIM_EXAMPLES)],
+    database: DatabaseDep,
+    request: Request,
 ) -> Response:
     """Register a claim (a new version if the spec changed) and evaluate it, returning the
-    Verdict; with ``preregister: true`` only register it (201, before any data exist)."""
-    outcome = await run_in_threadpool(claim_service.submit, database, spec)
+    Verdict; with ``preregister: true`` only register it (201, before any data exist).
+
+    A claim whose estimated cost exceeds the time limit is refused (422, with the
+    estimate); one stopped at the limit is ``inconclusive`` saying so, and not stored as
+    a verdict."""
+    outcome = await _in_pool(request, lambda pool: claim_service.submit(database, spec, pool))
     if isinstance(outcome, Registration):
         return _exact(outcome, status_code=201)
     return _exact(outcome)
@@ -57,10 +120,13 @@ def get_claim(name: str, database: DatabaseDep) -> ClaimInfo:
     return claim_service.get_claim(database, name)
 
 
-@router.post("/claims/{name}/evaluate", dependencies=[AdminRole], response_model=Verdict)
-async def evaluate(name: str, database: DatabaseDep) -> Response:
+@router.post(
+    "/claims/{name}/evaluate", dependencies=[AdminRole], response_model=Verdict, responses=_BUSY
+)
+async def evaluate(name: str, database: DatabaseDep, request: Request) -> Response:
     """Re-evaluate the latest version on the current data (same data: the stored verdict)."""
-    return _exact(await run_in_threadpool(claim_service.evaluate, database, name))
+    verdict = await _in_pool(request, lambda pool: claim_service.evaluate(database, name, pool))
+    return _exact(verdict)
 
 
 @router.get("/claims/{name}/verdicts", dependencies=[ReadRole])
@@ -70,7 +136,7 @@ def verdict_history(name: str, database: DatabaseDep) -> list[Verdict]:
     return claim_history.history(database, name)
 
 
-@router.get("/verdicts", dependencies=[ReadRole])
+@router.get("/verdicts", dependencies=[ReadRole], response_model=Dashboard)
 def dashboard(
     database: DatabaseDep,
     experiment: Annotated[
@@ -80,7 +146,10 @@ def dashboard(
     stale: Annotated[
         bool | None, Query(description="only stale (true) or only current (false) verdicts")
     ] = None,
-) -> Dashboard:
+) -> Response:
     """The dashboard JSON: the latest verdict of every claim that matches the filters, and
     a summary that counts those (an unknown query parameter is 422)."""
-    return claim_history.dashboard(database, experiment=experiment, verdict=verdict, stale=stale)
+    board = claim_history.dashboard(database, experiment=experiment, verdict=verdict, stale=stale)
+    # serialised once by its own model: validating a thousand verdicts again as the
+    # response model would cost more than reading them
+    return Response(board.model_dump_json(), media_type="application/json")

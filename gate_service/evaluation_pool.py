@@ -1,0 +1,247 @@
+"""Claim evaluation off the request path: a bounded pool of worker processes.
+
+Why processes, not threads: an evaluation is CPU-bound Python and numpy
+(scikit-learn fits, bootstrap loops) that holds the GIL for long stretches; in
+a thread it would slow every request the server answers meanwhile, and a thread
+cannot be stopped at a time limit. A worker process shares no GIL with the
+server, runs at a lower priority (`WORKER_NICENESS`) so the server's own
+threads win the CPU, and is killed (and replaced) when it runs past the limit.
+
+Bounds (``GATE_CLAIM_*`` settings):
+
+- `workers` processes evaluate at once; up to `queue` more claims wait for one.
+  A claim beyond those is refused at once (`Busy`: 503 with Retry-After), so
+  waiting claims can never pile up without bound.
+- `time_limit_s` per evaluation, counted from the moment a worker takes it.
+  An evaluation past it is stopped and answered as `TimedOut`; the service
+  turns that into an ``inconclusive`` verdict that says so and never stores it
+  as the verdict of the data. Same spec, data and seed give the same verdict:
+  a claim whose estimated cost exceeds the limit is refused up front
+  (`claims.cost`, deterministic), and the wall-clock limit only stops what the
+  estimate missed; its outcome is not a data verdict, so nothing cached
+  depends on the machine's load.
+
+Workers start on the first evaluation (the server itself never loads the
+evaluators), are reused, and a pool is shared by every app of one process with
+the same bounds (`pool_for`).
+"""
+
+from __future__ import annotations
+
+import atexit
+import math
+import multiprocessing
+import os
+import queue as queue_module
+import threading
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from multiprocessing.connection import Connection
+from typing import Any
+
+from .errors import GateError
+
+#: Worker processes run at this nice value: evaluation is background work, reads are not.
+WORKER_NICENESS = 10
+#: How long a new worker may take to import the evaluators before it counts as failed.
+WORKER_START_S = 120.0
+
+
+class Busy(GateError):
+    """Every worker is busy and the queue is full: try again after `retry_after` seconds."""
+
+    status_code = 503
+
+    def __init__(self, detail: str, retry_after: int) -> None:
+        super().__init__(detail)
+        self.retry_after = retry_after
+
+
+class WorkerFailed(GateError):
+    """A worker process died (e.g. out of memory) or failed to start."""
+
+    status_code = 503
+
+
+@dataclass(frozen=True)
+class TimedOut:
+    """The evaluation ran past the time limit and was stopped."""
+
+    limit_s: float
+
+
+def _worker_main(connection: Connection) -> None:  # pragma: no cover - runs in the child
+    try:
+        os.nice(WORKER_NICENESS)
+    except OSError:
+        pass
+    from .claims import ClaimRefused, evaluate_claim
+
+    connection.send(("ready", None))
+    while True:
+        try:
+            job = connection.recv()
+        except (EOFError, OSError):
+            return
+        spec, data = job
+        try:
+            connection.send(("ok", evaluate_claim(spec, data)))
+        except ClaimRefused as exc:
+            connection.send(("refused", str(exc)))
+        except Exception as exc:  # reported to the caller, which raises it there
+            connection.send(("error", f"{type(exc).__name__}: {exc}"))
+
+
+class _Worker:
+    def __init__(self, context: Any) -> None:
+        self.connection, child = context.Pipe()
+        self.process = context.Process(target=_worker_main, args=(child,), daemon=True)
+        self.process.start()
+        child.close()
+        self.ready = False
+
+    def wait_ready(self) -> None:
+        if self.ready:
+            return
+        if not self.connection.poll(WORKER_START_S):
+            self.stop()
+            raise WorkerFailed(f"an evaluation worker did not start within {WORKER_START_S:g} s")
+        try:
+            self.connection.recv()
+        except EOFError:
+            self.stop()
+            raise WorkerFailed(
+                f"an evaluation worker exited while starting (code {self.process.exitcode})"
+            ) from None
+        self.ready = True
+
+    def stop(self) -> None:
+        if self.process.is_alive():
+            self.process.kill()
+        self.process.join(timeout=10)
+        self.connection.close()
+
+
+class EvaluationPool:
+    """`workers` evaluation processes, `queue` waiting places, `time_limit_s` per claim."""
+
+    def __init__(self, *, workers: int, queue: int, time_limit_s: float) -> None:
+        if workers < 1 or queue < 0 or not time_limit_s > 0:
+            raise ValueError("an evaluation pool needs workers >= 1, queue >= 0, a positive limit")
+        self.workers = workers
+        self.queue = queue
+        self.time_limit_s = time_limit_s
+        self.capacity = workers + queue
+        self._context = multiprocessing.get_context("spawn")  # no fork of a threaded server
+        self._admitted = threading.BoundedSemaphore(self.capacity)
+        # an idle worker, or None for a place whose worker is not started (or was killed);
+        # last in, first out: a warm worker is reused before another one is started
+        self._idle: queue_module.LifoQueue[_Worker | None] = queue_module.LifoQueue()
+        for _ in range(workers):
+            self._idle.put(None)
+        self._lock = threading.Lock()
+        self._live: set[_Worker] = set()
+        self._mean_s = 1.0  # a running mean of evaluation times, for Retry-After
+        self._closed = False
+
+    @contextmanager
+    def admitted(self) -> Iterator[None]:
+        """Hold one of the pool's places (running or waiting) or raise `Busy` at once."""
+        if not self._admitted.acquire(blocking=False):
+            retry = max(1, min(60, math.ceil(self._mean_s * self.capacity / self.workers)))
+            raise Busy(
+                f"the gate is evaluating {self.workers} claims and {self.queue} more are "
+                f"waiting (GATE_CLAIM_WORKERS, GATE_CLAIM_QUEUE); retry in {retry} s",
+                retry,
+            )
+        try:
+            yield
+        finally:
+            self._admitted.release()
+
+    def _take(self) -> _Worker:
+        worker = self._idle.get()
+        if worker is None:
+            try:
+                worker = _Worker(self._context)
+                with self._lock:
+                    self._live.add(worker)
+                worker.wait_ready()
+            except BaseException:
+                self._idle.put(None)
+                raise
+        return worker
+
+    def _discard(self, worker: _Worker) -> None:
+        worker.stop()
+        with self._lock:
+            self._live.discard(worker)
+        self._idle.put(None)
+
+    def evaluate(self, spec: Any, data: Any) -> Any:
+        """The Evaluation of `spec` on `data` in a worker, or `TimedOut`.
+
+        Blocks until a worker is free (call it inside `admitted`). Raises
+        ClaimRefused as the evaluator did, `WorkerFailed` if the worker died.
+        """
+        from .claims import ClaimRefused
+
+        worker = self._take()
+        started = time.monotonic()
+        try:
+            worker.connection.send((spec, data))
+            if not worker.connection.poll(self.time_limit_s):
+                self._discard(worker)
+                return TimedOut(self.time_limit_s)
+            status, value = worker.connection.recv()
+        except (EOFError, OSError, BrokenPipeError):
+            code = worker.process.exitcode
+            self._discard(worker)
+            raise WorkerFailed(
+                f"the evaluation worker exited (code {code}) before it finished the claim"
+            ) from None
+        except BaseException:
+            self._discard(worker)
+            raise
+        self._idle.put(worker)
+        self._mean_s = 0.8 * self._mean_s + 0.2 * (time.monotonic() - started)
+        if status == "refused":
+            raise ClaimRefused(value)
+        if status == "error":
+            raise RuntimeError(f"claim evaluation failed: {value}")
+        return value
+
+    def close(self) -> None:
+        """Stop every worker (at exit)."""
+        self._closed = True
+        with self._lock:
+            live = list(self._live)
+            self._live.clear()
+        for worker in live:
+            worker.stop()
+
+
+_POOLS: dict[tuple[int, int, float], EvaluationPool] = {}
+_POOLS_LOCK = threading.Lock()
+
+
+def pool_for(workers: int, queue: int, time_limit_s: float) -> EvaluationPool:
+    """The process's pool with these bounds (one per distinct bounds, made on first use)."""
+    key = (workers, queue, float(time_limit_s))
+    with _POOLS_LOCK:
+        pool = _POOLS.get(key)
+        if pool is None:
+            pool = _POOLS[key] = EvaluationPool(
+                workers=workers, queue=queue, time_limit_s=time_limit_s
+            )
+        return pool
+
+
+@atexit.register
+def _close_all() -> None:
+    with _POOLS_LOCK:
+        pools = list(_POOLS.values())
+    for pool in pools:
+        pool.close()
