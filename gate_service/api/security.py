@@ -238,6 +238,10 @@ class RedactTokens(logging.Filter):
 
     def filter(self, record: logging.LogRecord) -> bool:
         record.msg = _redact(record.msg)
+        if record.exc_info and not record.exc_text:
+            # formatters print a set exc_text as it is, instead of formatting the traceback
+            record.exc_text = logging.Formatter().formatException(record.exc_info)
+        record.exc_text = _redact(record.exc_text)
         if isinstance(record.args, tuple):
             record.args = tuple(_redact(arg) for arg in record.args)
         elif isinstance(record.args, dict):
@@ -246,12 +250,14 @@ class RedactTokens(logging.Filter):
 
 
 def server_log_config() -> dict[str, Any]:
-    """uvicorn's logging configuration with `RedactTokens` on every handler (a dict, so
-    each worker process installs it too)."""
+    """uvicorn's logging configuration with `RedactTokens` on every handler, the root
+    logger's included (a dict, so each worker process installs it too)."""
     from uvicorn.config import LOGGING_CONFIG
 
     config = copy.deepcopy(LOGGING_CONFIG)
     config.setdefault("filters", {})["redact_tokens"] = {"()": RedactTokens}
     for handler in config["handlers"].values():
         handler.setdefault("filters", []).append("redact_tokens")
+    # the gate's own loggers (warnings and errors) through the same filtered handler
+    config["root"] = {"handlers": ["default"], "level": "WARNING"}
     return config

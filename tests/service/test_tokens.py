@@ -188,3 +188,21 @@ def test_no_token_appears_in_a_log_line(sqlite_url: str, tmp_path: Path) -> None
     for secret in (admin, made):
         assert secret not in text
         assert secret[5:] not in text
+
+
+def test_the_log_filter_redacts_messages_arguments_and_tracebacks() -> None:
+    import logging
+
+    from gate_service.api.security import RedactTokens
+
+    secret = "gate_" + "A" * 43
+    try:
+        raise ValueError(f"bad {secret}")
+    except ValueError:
+        record = logging.LogRecord(
+            "gate", logging.ERROR, __file__, 1, "got %s", (secret,), sys.exc_info()
+        )
+    assert RedactTokens().filter(record)
+    line = logging.Formatter().format(record)
+    assert secret not in line
+    assert line.count("gate_[redacted]") == 2
