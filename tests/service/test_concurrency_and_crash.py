@@ -184,3 +184,19 @@ def _kill_mid_ingest(url: str, log: Path, *, workers: int) -> None:
             assert answer.json() == {"inserted": 2_000, "duplicates": 0}
     finally:
         restarted.stop()
+
+
+@pytest.mark.parametrize(("workers", "kept", "overflow"), [(1, 8, 32), (4, 8, 2), (40, 2, 0)])
+def test_workers_share_the_connection_budget(
+    db_url: str, workers: int, kept: int, overflow: int
+) -> None:
+    """N worker processes each hold at most GATE_DB_MAX_CONNECTIONS // N connections."""
+    from gate_service.settings import Settings
+
+    settings = Settings(database_url=db_url, workers=workers, db_max_connections=40)
+    database = Database.from_settings(settings)
+    try:
+        pool = database.engine.pool
+        assert (pool.size(), pool._max_overflow) == (kept, overflow)  # type: ignore[attr-defined]
+    finally:
+        database.dispose()
