@@ -24,6 +24,7 @@ from typing import Any
 
 from pydantic import TypeAdapter, ValidationError
 
+from producers.client import ServiceError, ServiceRefused
 from schemas import ClaimSpec
 
 from .check_report import Outcome, explained_lines, judged, markdown, write_junit
@@ -34,6 +35,9 @@ from .errors import CommandError
 __all__ = ["check", "judged", "line", "load_claims", "register"]
 
 CLAIMS: TypeAdapter[ClaimSpec] = TypeAdapter(ClaimSpec)
+#: What gate check raises for a bad file, claim, path or service: ``main`` gives each its
+#: one line and exit 2. Anything else is a bug (see `check`).
+USER_FACING = (CommandError, ServiceError, ServiceRefused, OSError, ValidationError)
 EXIT_OK, EXIT_MISMATCH, EXIT_INVALID = 0, 1, 2
 
 
@@ -133,17 +137,15 @@ def _same_file(a: Path, b: Path) -> bool:
 def check(args: argparse.Namespace) -> int:
     """`_check`, whose own failures are never exit 1 (1 means a verdict differs).
 
-    A failure ``main`` has a line for (a bad file, a refused claim, a lost service) goes
-    on to it as usual; anything else is a bug in the gate: its traceback is printed and
+    A `USER_FACING` failure (a bad file, a refused claim, a lost service) goes on to
+    ``main`` as usual, which prints its one line; anything else is a bug in the gate: its traceback is printed and
     it becomes one error line with exit 2, so a CI job never reads it as a verdict.
     """
     try:
         return _check(args)
+    except USER_FACING:
+        raise
     except Exception as exc:
-        from . import _error_line  # the package imports this module first
-
-        if _error_line(exc) is not None:
-            raise
         traceback.print_exc()
         raise CommandError(
             f"internal error in gate check ({type(exc).__name__}: {exc}); this is a bug in "

@@ -238,7 +238,7 @@ def test_an_unknown_query_parameter_is_a_422_naming_it(client: TestClient) -> No
     results = f"/experiments/{name}/results"
 
     message = _unknown(client.get(results, params={"limt": 5}), "limt")
-    assert message.endswith("this route takes: after, format, limit")
+    assert message.endswith("this route takes: after, format, limit, raw")
     assert client.get(results, params={"limit": 5, "format": "json"}).status_code == 200
     _unknown(client.get(results, params={"limit": 5, "sort": "x", "page": 2}), "sort", "page")
 
