@@ -27,6 +27,8 @@ TOKEN_PREFIX = "gate_"
 #: ``token_urlsafe(32)`` gives 43 characters; the redacting log filter matches this shape.
 TOKEN_PATTERN = TOKEN_PREFIX + r"[A-Za-z0-9_-]{43}"
 MAX_NAME = 128
+#: The largest id the ``INTEGER`` primary key holds on PostgreSQL.
+MAX_ID = 2**31 - 1
 #: ``last_used_at`` is written at most this often per token: a write per request would
 #: put every read behind SQLite's one write lock.
 LAST_USED_RESOLUTION = timedelta(seconds=60)
@@ -107,6 +109,8 @@ def revoke(session: Session, token_id: int) -> TokenInfo:
 
     Revoking a revoked token is a no-op that answers the same. Unknown ids are NotFound.
     """
+    if not 1 <= token_id <= MAX_ID:  # beyond the INTEGER key PostgreSQL raises, not misses
+        raise NotFound(f"no token with id {token_id}")
     begin_write(session)
     row = session.get(ApiTokenRow, token_id)
     if row is None:

@@ -76,8 +76,9 @@ def test_cli_create_list_revoke(
     assert out.splitlines()[0].split()[-1] == "revoked"
     assert [line.split()[0] for line in out.splitlines()[1:]] == ["1", "2"]
 
-    status, _, err = _gate(capsys, monkeypatch, url, "token", "revoke", "99")
-    assert status == 2 and err.strip() == "gate: error: no token with id 99"
+    for missing in ("99", "3000000000", "-1"):
+        status, _, err = _gate(capsys, monkeypatch, url, "token", "revoke", missing)
+        assert status == 2 and err.strip() == f"gate: error: no token with id {missing}"
 
 
 def test_admin_routes_create_list_revoke(api: httpx.Client, database: Database) -> None:
