@@ -20,18 +20,18 @@ from typing import Protocol
 
 from schemas import ResultRow
 
-from .base import Producer, WorkItem
-from .registry import load_producer
+from .base import WorkItem
+from .work import POLL_SECONDS, ExecutorUnavailable, run_item
 
-_WORKER_PRODUCERS: dict[str, Producer] = {}
-
-
-def run_item(producer_name: str, item: WorkItem) -> list[ResultRow]:
-    """Run one item in this process, building the producer once per process."""
-    producer = _WORKER_PRODUCERS.get(producer_name)
-    if producer is None:
-        producer = _WORKER_PRODUCERS[producer_name] = load_producer(producer_name)
-    return producer.run(item)
+__all__ = [
+    "POLL_SECONDS",
+    "Executor",
+    "ExecutorUnavailable",
+    "InlineExecutor",
+    "LocalExecutor",
+    "make_executor",
+    "run_item",
+]
 
 
 def _exit_with_parent(parent: int) -> None:
@@ -52,14 +52,6 @@ def _exit_with_parent(parent: int) -> None:
     # (finished items are posted, running ones ended), so a worker must not die mid-item
     # with a traceback of its own.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-class ExecutorUnavailable(RuntimeError):
-    """The executor cannot run here (an optional extra is missing, no cluster to join)."""
-
-
-#: How often a waiting executor looks at the stop flag (seconds).
-POLL_SECONDS = 0.2
 
 
 class Executor(Protocol):

@@ -20,7 +20,7 @@ from typing import Any
 from schemas import ResultRow
 
 from .base import WorkItem
-from .executors import POLL_SECONDS, ExecutorUnavailable, run_item
+from .work import POLL_SECONDS, ExecutorUnavailable, run_item
 
 RAY_INSTALL = "pip install -e '.[ray]' (or pip install 'cross-embodiment-gate[ray]')"
 #: Task options Ray takes by name; any other resource goes into ``resources=``.
