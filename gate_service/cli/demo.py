@@ -55,6 +55,8 @@ def _produce(client: GateClient) -> None:
 
     summary = run_producer("embodiment", "smoke", client, workers=max(1, os.cpu_count() or 1))
     print(summary.line())
+    if summary.signum is not None:  # Ctrl-C stopped the run cleanly: the demo ends there
+        raise KeyboardInterrupt
 
 
 def _claims(
