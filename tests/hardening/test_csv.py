@@ -133,7 +133,8 @@ def test_no_text_cell_starts_a_formula_and_numbers_stay_numbers(
     assert first["name"] == "'=1+1" and first["kind"] == "'-k" and first["c"] == "'-neg"
     assert first["run_id"] == "'-r" and first["producer_version"] == "'=1.0"
     # numbers are the service's own: a negative stays a number a spreadsheet sums
-    assert first["x"] == "-0.5" and first["d"] == "-0.0" and first["rep"] == "0"
+    assert first["x"] == "-0.5" and first["rep"] == "0"
+    assert dict(zip(header, body[2], strict=True))["d"] == "-3.25"
     second = dict(zip(header, body[1], strict=True))
     assert second["rep"] == "-1" and second["x"] == "-1e-05"
     texts = {dict(zip(header, r, strict=True))["rep"] for r in body}
