@@ -134,7 +134,9 @@ def test_no_text_cell_starts_a_formula_and_numbers_stay_numbers(
     assert first["run_id"] == "'-r" and first["producer_version"] == "'=1.0"
     # numbers are the service's own: a negative stays a number a spreadsheet sums
     assert first["x"] == "-0.5" and first["rep"] == "0"
-    assert dict(zip(header, body[2], strict=True))["d"] == "-3.25"
+    by_name = {dict(zip(header, r, strict=True))["name"]: dict(zip(header, r, strict=True))
+               for r in body}
+    assert by_name["'" + NAMES[1]]["d"] == "-3.25"
     second = dict(zip(header, body[1], strict=True))
     assert second["rep"] == "-1" and second["x"] == "-1e-05"
     texts = {dict(zip(header, r, strict=True))["rep"] for r in body}
