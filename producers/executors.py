@@ -116,6 +116,8 @@ class LocalExecutor:
                 done = {future for future in pending if future.done()}
             for future in done:
                 item = pending.pop(future)
+                if stop.is_set() and future.exception() is not None:
+                    continue  # not a finished item; the next run runs it (and shows why)
                 yield item, future.result()
             if stop.is_set():
                 return
