@@ -102,8 +102,15 @@ def record_protocol(session: Session, name: str, protocol: ExperimentProtocol) -
     protocols were recorded) are of an unknown protocol, so a producer run is refused
     there too.
     """
-    begin_write(session)  # the check and the write in one transaction: no race between runs
-    row, _ = require(session, name)
+    # the check and the write in one transaction, the row locked (FOR UPDATE on
+    # PostgreSQL, BEGIN IMMEDIATE on SQLite): of two runs racing, the second sees the first
+    begin_write(session)
+    row = session.scalars(
+        select(ExperimentRow).where(ExperimentRow.name == name).with_for_update()
+    ).one_or_none()
+    if row is None:
+        session.rollback()
+        raise NotFound(f"experiment {name!r} is not registered")
     recorded = _protocol(row)
     if recorded is not None:
         session.rollback()
