@@ -278,32 +278,38 @@ def run_producer(
     producer = load_producer(producer_name)
     items = list(producer.work(plan))
     protocols = plan_protocols(producer, plan, items)
+    run_id = f"{producer.name}-{time.strftime('%Y%m%dT%H%M%S')}-{uuid.uuid4().hex[:6]}"
+    counts = _Counts(run_id)
     with StopOnSignals(stop, stream=out) as signals:
-        runner = make_executor(
-            executor, workers, ray_address=ray_address, resources=item_resources(producer)
-        )
-        signals.install()  # after the executor: Ray installs handlers of its own
-        try:
-            held = register_experiments(client, producer)
-            record_protocols(client, held, protocols)
-            for entity in producer.entities(plan):
-                client.put_entity(entity)
-            todo, skipped = pending_items(client, items)
-            counts = _post_all(
-                runner.map_unordered(producer_name, todo, stop),
-                client,
-                producer,
-                batch_rows=batch_rows,
-                flush_seconds=flush_seconds,
-                bar=Progress(len(todo), f"{producer.name}/{plan}", stream=out, enabled=progress),
+        held = register_experiments(client, producer)
+        record_protocols(client, held, protocols)
+        for entity in producer.entities(plan):
+            client.put_entity(entity)
+        todo, skipped = pending_items(client, items)
+        if todo and not stop.is_set():  # a finished plan needs no executor (nor a cluster)
+            runner = make_executor(
+                executor, workers, ray_address=ray_address, resources=item_resources(producer)
             )
-        finally:
-            runner.close()
+            signals.install()  # after the executor: Ray installs handlers of its own
+            try:
+                _post_all(
+                    runner.map_unordered(producer_name, todo, stop),
+                    client,
+                    producer,
+                    counts,
+                    batch_rows=batch_rows,
+                    flush_seconds=flush_seconds,
+                    bar=Progress(
+                        len(todo), f"{producer.name}/{plan}", stream=out, enabled=progress
+                    ),
+                )
+            finally:
+                runner.close()
     interrupted = stop.is_set() and counts.items < len(todo)
     return RunSummary(
         producer=producer.name,
         plan=plan,
-        run_id=counts.run_id,
+        run_id=run_id,
         items_total=len(items),
         items_run=counts.items,
         items_skipped=skipped,
@@ -329,15 +335,15 @@ def _post_all(
     finished: Iterator[tuple[WorkItem, list[ResultRow]]],
     client: GateClient,
     producer: Producer,
+    counts: _Counts,
     *,
     batch_rows: int,
     flush_seconds: float,
     bar: Progress,
-) -> _Counts:
-    """Post the rows of ``finished`` items in batches, each item's rows in one batch."""
-    run_id = f"{producer.name}-{time.strftime('%Y%m%dT%H%M%S')}-{uuid.uuid4().hex[:6]}"
-    stamp = ProducerInfo(name=producer.name, version=producer.version, run_id=run_id)
-    counts = _Counts(run_id)
+) -> None:
+    """Post the rows of ``finished`` items in batches, each item's rows in one batch;
+    ``counts`` is updated after every batch, so it is right even if a post fails."""
+    stamp = ProducerInfo(name=producer.name, version=producer.version, run_id=counts.run_id)
     buffers: dict[str, list[ResultRow]] = {}
     buffered_items: dict[str, int] = {}
     last_flush = time.monotonic()
@@ -367,4 +373,3 @@ def _post_all(
         bar.update(1, len(rows))
     for experiment in sorted(buffers):  # the end, or a stop: every finished item is posted
         flush(experiment)
-    return counts
