@@ -2,7 +2,7 @@
 on loopback, started and stopped by the test): the same rows as the local pool, resume,
 and a clean stop on SIGINT (issue 13 item 4).
 
-Slow (about a minute and a half on 2 cores: the cluster starts in ~20 s and each
+Slow (3 min on 2 cores at a load of 2-5: the cluster starts in ~20 s, and each
 embodiment run compiles its JAX functions once per worker process).
 """
 
