@@ -6,9 +6,12 @@
 #   1. stand-ins for python:3.11-slim and postgres:15 (docker/standins.sh; kept when present)
 #   2. a wheelhouse made on the host with `pip wheel` (cached per requirement set), and the
 #      service image built with --no-index --find-links from it
-#   3. compose up: PostgreSQL healthy, `gate db upgrade` exits 0, the gate healthy
-#   4. an admin and a producer token created inside the gate container; with tokens the
-#      service refuses a request without one
+#   3. the image's own command (0.0.0.0) in a container without network: open mode refused,
+#      healthy once a token exists; then compose up: PostgreSQL healthy, `gate db upgrade`
+#      exits 0, the gate healthy
+#   4. the first admin token as docker/README.md makes it (compose run, before the gate
+#      starts) and a producer token inside the running gate container; `gate token list`
+#      shows both and neither secret; a request without a token is 401
 #   5. the producer service (profile `produce`) runs the synthetic `planted` plan with the
 #      producer token; `gate check claims/synthetic.yaml` runs from the host and passes
 #   6. compose down + up: every row (the CSV export of each experiment, byte for byte),
@@ -84,6 +87,8 @@ cleanup() {
   if [ -f "$env_file" ]; then
     compose --profile produce down -v --remove-orphans >/dev/null 2>&1 || true
   fi
+  docker rm -f "${solo:-none}" >/dev/null 2>&1 || true
+  docker volume rm "${project}_sqlite" >/dev/null 2>&1 || true
   find "$here/wheelhouse" -mindepth 1 ! -name README.md -delete 2>/dev/null || true
   rm -rf "$work"
   exit "$rc"
@@ -125,9 +130,13 @@ cp -al "$wheels"/*.whl "$here/wheelhouse/" 2>/dev/null || cp -a "$wheels"/*.whl 
 say "wheelhouse: $(find "$here/wheelhouse" -name '*.whl' | wc -l) wheels, $(du -shL "$here/wheelhouse" | cut -f1)"
 
 build_target() {  # build_target TARGET TAG
-  local t0=$SECONDS
+  local t0=$SECONDS old new
+  old="$(docker image inspect -f '{{.Id}}' "$2" 2>/dev/null || true)"
   docker build --quiet --network host -f "$here/Dockerfile" --target "$1" \
     --build-arg PIP_INSTALL_ARGS="--no-index --find-links /wheelhouse" -t "$2" "$root" >/dev/null
+  new="$(docker image inspect -f '{{.Id}}' "$2")"
+  # the image this tag named before, now untagged: removed (its build cache stays)
+  if [ -n "$old" ] && [ "$old" != "$new" ]; then docker rmi "$old" >/dev/null 2>&1 || true; fi
   say "built $2 (target $1) in $((SECONDS - t0)) s: $(docker image inspect -f '{{.Size}}' "$2" | awk '{printf "%.0f MB", $1 / 1e6}')"
 }
 build_target service "$image"
@@ -144,6 +153,27 @@ if [ "$sim" = 1 ]; then
   docker run --rm --network none "$producer_image" python -c 'import mujoco, jax, optax; print("sim extra: mujoco", mujoco.__version__, "jax", jax.__version__)' >&2 \
     || die "the producer image cannot import the sim extra"
 fi
+
+# The image as `docker run` runs it, in a container with no network at all (its own
+# loopback only): the default command binds 0.0.0.0 there, so with no token it must refuse;
+# once a token exists in its volume (the embedded SQLite default), it serves and turns healthy.
+phase "the image's own command and HEALTHCHECK (embedded SQLite, --network none)"
+volume="${project}_sqlite"
+if docker run --rm --network none -v "$volume:/var/lib/gate" "$image" >"$work/open.log" 2>&1; then
+  die "gate serve --host 0.0.0.0 started in open mode"
+fi
+grep -q "refusing to bind 0.0.0.0" "$work/open.log" || { cat "$work/open.log" >&2; die "no refusal of open mode on 0.0.0.0"; }
+docker run --rm --network none -v "$volume:/var/lib/gate" "$image" gate token create --role admin >/dev/null 2>&1 \
+  || die "gate token create failed on the embedded default"
+solo="$(docker run -d --network none -v "$volume:/var/lib/gate" "$image")"
+deadline=$((SECONDS + 90))
+until [ "$(docker inspect -f '{{.State.Health.Status}}' "$solo")" = healthy ]; do
+  [ $SECONDS -ge $deadline ] && { docker logs "$solo" >&2; docker rm -f "$solo" >/dev/null; die "the image never turned healthy"; }
+  sleep 1
+done
+say "the image turned healthy on its own command (gate serve --host 0.0.0.0, a token in its volume)"
+docker rm -f "$solo" >/dev/null
+docker volume rm "$volume" >/dev/null
 
 # -- 3. the stack -----------------------------------------------------------------------------
 phase "compose up (PostgreSQL on 127.0.0.1:$pg_port, the gate on $url)"
@@ -169,6 +199,11 @@ wait_healthy() {  # wait_healthy SERVICE SECONDS
   done
 }
 
+# the first admin token as docker/README.md makes it: `run` starts db, waits until it is
+# healthy, runs migrate to completion, then creates the token in a one-off gate container
+admin_token="$(compose run --rm gate gate token create --role admin --name first-admin 2>"$work/run.log")" \
+  || { cat "$work/run.log" >&2; die "compose run gate gate token create failed"; }
+[ -n "$admin_token" ] || die "gate token create printed no admin token"
 compose up -d --no-build >/dev/null 2>&1 || { compose up -d --no-build; die "compose up failed"; }
 wait_healthy db 120
 wait_healthy gate 120
@@ -185,10 +220,9 @@ for port in "$gate_port" "$pg_port"; do
 done
 
 # -- 4. tokens ----------------------------------------------------------------------------------
-phase "tokens, created inside the gate container"
-admin_token="$(compose exec -T gate gate token create --role admin --name ci-admin 2>/dev/null)"
+phase "a producer token, created inside the running gate container"
 producer_token="$(compose exec -T gate gate token create --role producer --name ci-producer 2>/dev/null)"
-[ -n "$admin_token" ] && [ -n "$producer_token" ] || die "gate token create printed no token"
+[ -n "$producer_token" ] || die "gate token create printed no producer token"
 sed -i "s/^GATE_PRODUCER_TOKEN=.*/GATE_PRODUCER_TOKEN=$producer_token/" "$env_file"
 status_of() {  # status_of PATH [TOKEN]: the HTTP status of a GET
   "$PYTHON" - "$url$1" "${2:-}" <<'EOF'
@@ -202,6 +236,10 @@ except urllib.error.HTTPError as exc:
     print(exc.code)
 EOF
 }
+listing="$(compose exec -T gate gate token list 2>&1)"
+grep -q first-admin <<<"$listing" && grep -q ci-producer <<<"$listing" \
+  || { echo "$listing" >&2; die "gate token list does not show both tokens"; }
+if grep -qF -e "$admin_token" -e "$producer_token" <<<"$listing"; then die "gate token list shows a secret"; fi
 [ "$(status_of /experiments)" = 401 ] || die "with tokens, GET /experiments without one is not 401"
 [ "$(status_of /experiments "$admin_token")" = 200 ] || die "the admin token is refused"
 [ "$(status_of /healthz)" = 200 ] || die "/healthz needs no token, yet is not 200"
