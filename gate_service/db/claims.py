@@ -14,7 +14,7 @@ from functools import lru_cache
 
 from pydantic import TypeAdapter
 from sqlalchemy import func, select
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import Session, aliased
 
 from schemas import ClaimSpec, ExperimentSpec
 
@@ -241,15 +241,15 @@ def latest_with_verdicts(
     """The latest version of every claim, by name, each with its newest verdict (or None),
     in one query. With `family`, only the claims of that family; with `experiment`, only
     the claims on that experiment."""
-    newest = (
-        select(ClaimRow.name, func.max(ClaimRow.version).label("version"))
-        .group_by(ClaimRow.name)
-        .subquery()
-    )
+    newer = aliased(ClaimRow)
+    # correlated through the indexes on claims.name and verdicts.claim_id, so that a
+    # filter (experiment, family) reads only the claims it keeps
+    newest = select(func.max(newer.version)).where(newer.name == ClaimRow.name).scalar_subquery()
     last = (
-        select(VerdictRow.claim_id, func.max(VerdictRow.id).label("id"))
-        .group_by(VerdictRow.claim_id)
-        .subquery()
+        select(func.max(VerdictRow.id))
+        .where(VerdictRow.claim_id == ClaimRow.id)
+        .correlate(ClaimRow)
+        .scalar_subquery()
     )
     claim_columns = [getattr(ClaimRow, c) for c in _CLAIM_COLUMNS]
     verdict_columns = [getattr(VerdictRow, c) for c in _VERDICT_COLUMNS]
@@ -257,9 +257,9 @@ def latest_with_verdicts(
     # the query
     query = (
         select(*claim_columns, *verdict_columns)
-        .join(newest, (ClaimRow.name == newest.c.name) & (ClaimRow.version == newest.c.version))
-        .outerjoin(last, last.c.claim_id == ClaimRow.id)
-        .outerjoin(VerdictRow, VerdictRow.id == last.c.id)
+        .select_from(ClaimRow)
+        .outerjoin(VerdictRow, VerdictRow.id == last)
+        .where(ClaimRow.version == newest)
         .order_by(ClaimRow.name)
     )
     if experiment is not None:

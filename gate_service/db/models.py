@@ -115,7 +115,7 @@ class ClaimRow(Base):
     name: Mapped[str] = mapped_column(String(128), index=True)
     version: Mapped[int] = mapped_column(Integer)
     kind: Mapped[str] = mapped_column(String(32))
-    experiment: Mapped[str] = mapped_column(String(128))
+    experiment: Mapped[str] = mapped_column(String(128), index=True)
     spec: Mapped[str] = mapped_column(Text)
     spec_hash: Mapped[str] = mapped_column(String(80))
     preregistered: Mapped[bool] = mapped_column(Boolean)

@@ -1,4 +1,5 @@
-"""verdict data states name only the entities an experiment's rows reference
+"""verdict data states name only the entities an experiment's rows reference; claims
+indexed by experiment
 
 A verdict's data state used to hash the versions of every entity of its
 experiment's kinds (all 10,700 of a large store, read on every claim and every
@@ -6,7 +7,8 @@ experiment's kinds (all 10,700 of a large store, read on every claim and every
 `db.claims.data_state` computes it. A stored verdict whose state equals the old
 state of the current data is current: its state is rewritten in the new form so
 it stays current. Any other keeps its old state, which no new state equals, so it
-stays stale. No schema change.
+stays stale. The index on claims.experiment lets one experiment's claims (the
+filtered dashboard) be read without reading the others.
 
 Revision ID: 0005
 Revises: 0004
@@ -57,6 +59,7 @@ def _states(connection: sa.Connection, experiment_id: int, kinds: list[str]) -> 
 
 
 def upgrade() -> None:
+    op.create_index(op.f("ix_claims_experiment"), "claims", ["experiment"], unique=False)
     connection = op.get_bind()
     experiments = connection.execute(sa.text("SELECT id, name, spec FROM experiments")).all()
     for experiment_id, name, spec in experiments:
@@ -84,3 +87,4 @@ def downgrade() -> None:
             ),
             {"new": new, "old": old, "name": name},
         )
+    op.drop_index(op.f("ix_claims_experiment"), table_name="claims")
