@@ -154,6 +154,7 @@ if [ "$sim" = 1 ]; then
     || die "the producer image cannot import the sim extra"
 fi
 
+# -- 3. the image alone, then the stack --------------------------------------------------------
 # The image as `docker run` runs it, in a container with no network at all (its own
 # loopback only): the default command binds 0.0.0.0 there, so with no token it must refuse;
 # once a token exists in its volume (the embedded SQLite default), it serves and turns healthy.
@@ -175,7 +176,7 @@ say "the image turned healthy on its own command (gate serve --host 0.0.0.0, a t
 docker rm -f "$solo" >/dev/null
 docker volume rm "$volume" >/dev/null
 
-# -- 3. the stack -----------------------------------------------------------------------------
+# the stack
 phase "compose up (PostgreSQL on 127.0.0.1:$pg_port, the gate on $url)"
 password="$("$PYTHON" -c 'import secrets; print(secrets.token_hex(24))')"
 cat >"$env_file" <<EOF
@@ -201,7 +202,7 @@ wait_healthy() {  # wait_healthy SERVICE SECONDS
 
 # the first admin token as docker/README.md makes it: `run` starts db, waits until it is
 # healthy, runs migrate to completion, then creates the token in a one-off gate container
-admin_token="$(compose run --rm gate gate token create --role admin --name first-admin 2>"$work/run.log")" \
+admin_token="$(compose run --rm -T gate gate token create --role admin --name first-admin 2>"$work/run.log")" \
   || { cat "$work/run.log" >&2; die "compose run gate gate token create failed"; }
 [ -n "$admin_token" ] || die "gate token create printed no admin token"
 compose up -d --no-build >/dev/null 2>&1 || { compose up -d --no-build; die "compose up failed"; }
@@ -247,7 +248,7 @@ if grep -qF -e "$admin_token" -e "$producer_token" <<<"$listing"; then die "gate
 # -- 5. produce and gate ------------------------------------------------------------------------
 phase "the producer service (profile produce, $producer_image): synthetic --plan planted"
 # an admin registers the experiments and entities once; a producer token then runs the plan
-GATE_TOKEN="$admin_token" compose --profile produce run --rm --no-deps -e GATE_TOKEN producer \
+GATE_TOKEN="$admin_token" compose --profile produce run --rm -T --no-deps -e GATE_TOKEN producer \
   gate produce synthetic --plan planted --register-only >&2 || die "registering the producer's experiments failed"
 compose --profile produce up -d --no-build producer >/dev/null 2>&1 \
   || { compose --profile produce up -d --no-build producer; die "starting the producer failed"; }
