@@ -1,14 +1,24 @@
-"""Ingestion throughput: the HTTP API vs a raw sqlite3 executemany of the same rows.
+"""Ingestion throughput: the HTTP API vs a raw DBAPI insert of the same rows.
 
-    python benchmarks/ingest.py [--rows 100000] [--batch 1000]
+    python benchmarks/ingest.py [--rows 100000] [--batch 1000] [--rounds 3]
+    python benchmarks/ingest.py --database postgresql://postgres@127.0.0.1:55432/postgres
 
-Both sides write into a fresh SQLite file migrated to the gate's schema, with the gate's
-pragmas (WAL, synchronous=FULL, foreign keys), one transaction per batch. The gate side
-goes through a real uvicorn server (the product's ``BackgroundServer``, in a thread of
-this process; the request bodies are serialised before the clock starts): JSON over
-loopback HTTP, strict validation against the experiment, duplicate/conflict checks,
-provenance records. The raw side inserts already-serialised rows with ``executemany``.
-Printed: rows/s for each, and the ratio.
+SQLite (the default): both sides write into a fresh SQLite file migrated to the gate's
+schema, with the gate's pragmas (WAL, synchronous=FULL, foreign keys), one transaction per
+batch; the raw side is ``sqlite3`` ``executemany``.
+
+PostgreSQL (``--database URL``, any database the URL's user may create databases beside):
+each side gets a fresh database (``CREATE DATABASE bench_…``, dropped afterwards) migrated
+to the gate's schema; the raw side is ``psycopg`` ``executemany`` and, separately, ``COPY``,
+one transaction per batch.
+
+The gate side goes through a real uvicorn server (the product's ``BackgroundServer``, in a
+thread of this process; the request bodies are serialised before the clock starts): JSON
+over loopback HTTP, strict validation against the experiment, duplicate/conflict checks,
+provenance records, entity references. The raw side inserts rows already validated and
+serialised (by the reference path, pydantic + ``validate_row``), outside the clock.
+Each round runs both sides afresh; printed: rows/s of each, the ratio, the median over
+rounds, and whether the gate stored exactly the rows the reference path made.
 """
 
 from __future__ import annotations
@@ -16,12 +26,17 @@ from __future__ import annotations
 import argparse
 import json
 import sqlite3
+import statistics
 import tempfile
 import time
+import uuid
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import httpx
+from sqlalchemy.engine import URL, make_url
 
 from gate_service.db.engine import Database
 from gate_service.db.migrate import upgrade
@@ -44,6 +59,12 @@ PAIRWISE: dict[str, Any] = {
     "covariates": {"distance": "real", "class_match": "bool"},
     "entities": {"source": "morphology", "target": "morphology"},
 }
+GOAL_RATE, GOAL_RATIO = 50_000, 0.3
+#: What the raw side stores; the gate side must store exactly these rows.
+Stored = list[tuple[str, str, str, str]]
+_STORED_SQL = (
+    "SELECT unit_key, replicate, measures, covariates FROM results ORDER BY unit_key, replicate"
+)
 
 
 def row(source: str, target: str, seed: int, *, distance: float) -> dict[str, Any]:
@@ -67,8 +88,21 @@ def make_batches(n_rows: int, batch: int) -> list[list[dict[str, object]]]:
     return [rows[i : i + batch] for i in range(0, n_rows, batch)]
 
 
-def through_api(directory: Path, batches: list[list[dict[str, object]]]) -> float:
-    url = f"sqlite:///{directory / 'api.db'}"
+def reference_rows(batches: list[list[dict[str, object]]]) -> list[list[tuple[Any, ...]]]:
+    """The rows as the reference path makes them, as (experiment, key..., batch) tuples."""
+    spec = ExperimentSpec.model_validate(PAIRWISE)
+    prepared = []
+    for b in batches:
+        canonical, errors = validate_batch(spec, ResultBatch.model_validate({"rows": b}).rows)
+        assert not errors, errors
+        prepared.append(
+            [(1, r.unit_key, r.replicate, r.measures, r.covariates, 1) for r in canonical]
+        )
+    return prepared
+
+
+def through_api(url: str, batches: list[list[dict[str, object]]]) -> tuple[float, Stored]:
+    """Seconds to POST every batch to a live gate on ``url`` (migrated here), and its rows."""
     database = Database(url)
     upgrade(database.engine)
     try:
@@ -86,58 +120,188 @@ def through_api(directory: Path, batches: list[list[dict[str, object]]]) -> floa
                     headers={"content-type": "application/json"},
                 )
                 answer.raise_for_status()
-            return time.perf_counter() - started
+            elapsed = time.perf_counter() - started
+        with database.engine.connect() as connection:
+            stored = [tuple(r) for r in connection.exec_driver_sql(_STORED_SQL)]
+        return elapsed, stored  # type: ignore[return-value]
     finally:
         database.dispose()
 
 
-def raw_sqlite(directory: Path, batches: list[list[dict[str, object]]]) -> float:
-    url = f"sqlite:///{directory / 'raw.db'}"
-    database = Database(url)
+_SEED_ROWS = (
+    "INSERT INTO experiments (id, name, spec, spec_hash, created_at) "
+    "VALUES (1, 'x', '{}', 'h', '2026-01-01')",
+    "INSERT INTO ingest_batches (id, experiment_id, request_id, producer_name, "
+    "producer_version, run_id, n_rows, inserted, duplicates, received_at) "
+    "VALUES (1, 1, 'r', 'p', '1', 'r', 0, 0, 0, '2026-01-01')",
+)
+_INSERT = (
+    "INSERT INTO results (experiment_id, unit_key, replicate, measures, covariates, batch_id) "
+    "VALUES ({m}, {m}, {m}, {m}, {m}, {m})"
+)
+
+
+def raw_sqlite(path: Path, prepared: list[list[tuple[Any, ...]]]) -> tuple[float, Stored]:
+    database = Database(f"sqlite:///{path}")
     upgrade(database.engine)
     database.dispose()
-    spec = ExperimentSpec.model_validate(PAIRWISE)
-    prepared = []
-    for b in batches:
-        canonical, _ = validate_batch(spec, ResultBatch.model_validate({"rows": b}).rows)
-        prepared.append(
-            [(1, r.unit_key, r.replicate, r.measures, r.covariates, 1) for r in canonical]
+    conn = sqlite3.connect(path, isolation_level=None)
+    try:
+        for pragma in ("journal_mode=WAL", "synchronous=FULL", "foreign_keys=ON"):
+            conn.execute(f"PRAGMA {pragma}")
+        for sql in _SEED_ROWS:
+            conn.execute(sql)
+        insert = _INSERT.format(m="?")
+        started = time.perf_counter()
+        for rows in prepared:
+            conn.execute("BEGIN IMMEDIATE")
+            conn.executemany(insert, rows)
+            conn.execute("COMMIT")
+        elapsed = time.perf_counter() - started
+        return elapsed, conn.execute(_STORED_SQL).fetchall()
+    finally:
+        conn.close()
+
+
+def _libpq(url: URL) -> str:
+    return url.set(drivername="postgresql").render_as_string(hide_password=False)
+
+
+@contextmanager
+def fresh_postgres(admin_url: str) -> Iterator[URL]:
+    """A new, empty database beside ``admin_url``'s, dropped on exit."""
+    import psycopg
+
+    admin = make_url(admin_url).set(drivername="postgresql+psycopg")
+    name = f"bench_{uuid.uuid4().hex[:12]}"
+    with psycopg.connect(_libpq(admin), autocommit=True) as conn:
+        conn.execute(f'CREATE DATABASE "{name}"')
+    try:
+        yield admin.set(database=name)
+    finally:
+        with psycopg.connect(_libpq(admin), autocommit=True) as conn:
+            conn.execute(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
+
+
+def raw_postgres(
+    url: URL, prepared: list[list[tuple[Any, ...]]], *, copy: bool
+) -> tuple[float, Stored]:
+    import psycopg
+
+    database = Database(url.render_as_string(hide_password=False))
+    upgrade(database.engine)
+    database.dispose()
+    with psycopg.connect(_libpq(url)) as conn:
+        for sql in _SEED_ROWS:
+            conn.execute(sql)
+        conn.commit()
+        insert = _INSERT.format(m="%s")
+        copy_sql = (
+            "COPY results (experiment_id, unit_key, replicate, measures, covariates, batch_id) "
+            "FROM STDIN"
         )
-    conn = sqlite3.connect(directory / "raw.db", isolation_level=None)
-    for pragma in ("journal_mode=WAL", "synchronous=FULL", "foreign_keys=ON"):
-        conn.execute(f"PRAGMA {pragma}")
-    conn.execute("INSERT INTO experiments VALUES (1, 'x', '{}', 'h', '2026-01-01')")
-    conn.execute(
-        "INSERT INTO ingest_batches VALUES (1, 1, 'r', 'p', '1', 'r', 0, 0, 0, '2026-01-01')"
-    )
-    started = time.perf_counter()
-    for rows in prepared:
-        conn.execute("BEGIN IMMEDIATE")
-        conn.executemany(
-            "INSERT INTO results (experiment_id, unit_key, replicate, measures, covariates, "
-            "batch_id) VALUES (?, ?, ?, ?, ?, ?)",
-            rows,
-        )
-        conn.execute("COMMIT")
-    elapsed = time.perf_counter() - started
-    conn.close()
-    return elapsed
+        started = time.perf_counter()
+        for rows in prepared:
+            with conn.cursor() as cursor:
+                if copy:
+                    with cursor.copy(copy_sql) as sink:
+                        for record in rows:
+                            sink.write_row(record)
+                else:
+                    cursor.executemany(insert, rows)
+            conn.commit()
+        elapsed = time.perf_counter() - started
+        stored = [tuple(r) for r in conn.execute(_STORED_SQL).fetchall()]
+        return elapsed, stored  # type: ignore[return-value]
+
+
+def _same(label: str, gate: Stored, raw: Stored) -> bool:
+    if gate == raw:
+        return True
+    print(f"  MISMATCH: the gate stored other rows than {label} ({len(gate)} vs {len(raw)})")
+    return False
+
+
+def run_sqlite(batches: list[list[dict[str, object]]], prepared: Any) -> dict[str, float]:
+    with tempfile.TemporaryDirectory() as tmp:
+        api, gate_rows = through_api(f"sqlite:///{Path(tmp) / 'api.db'}", batches)
+        raw, raw_rows = raw_sqlite(Path(tmp) / "raw.db", prepared)
+    _same("raw sqlite3", gate_rows, raw_rows)
+    return {"gate HTTP API": api, "raw sqlite3 executemany": raw}
+
+
+def run_postgres(
+    admin_url: str, batches: list[list[dict[str, object]]], prepared: Any
+) -> dict[str, float]:
+    with fresh_postgres(admin_url) as url:
+        api, gate_rows = through_api(url.render_as_string(hide_password=False), batches)
+    with fresh_postgres(admin_url) as url:
+        many, many_rows = raw_postgres(url, prepared, copy=False)
+    with fresh_postgres(admin_url) as url:
+        copy, copy_rows = raw_postgres(url, prepared, copy=True)
+    _same("raw psycopg executemany", gate_rows, many_rows)
+    _same("raw psycopg COPY", gate_rows, copy_rows)
+    return {"gate HTTP API": api, "raw psycopg executemany": many, "raw psycopg COPY": copy}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rows", type=int, default=100_000)
     parser.add_argument("--batch", type=int, default=1_000)
+    parser.add_argument("--rounds", type=int, default=3, help="fresh runs of both sides")
+    parser.add_argument(
+        "--database",
+        default=None,
+        help="a postgresql:// URL to measure PostgreSQL (default: SQLite files)",
+    )
     args = parser.parse_args()
     batches = make_batches(args.rows, args.batch)
-    with tempfile.TemporaryDirectory() as tmp:
-        api = through_api(Path(tmp), batches)
-        raw = raw_sqlite(Path(tmp), batches)
-    api_rate, raw_rate = args.rows / api, args.rows / raw
-    print(f"rows={args.rows} batch={args.batch} (SQLite file, WAL, synchronous=FULL)")
-    print(f"{'gate HTTP API':<28} {api:8.2f} s {api_rate:12,.0f} rows/s")
-    print(f"{'raw sqlite3 executemany':<28} {raw:8.2f} s {raw_rate:12,.0f} rows/s")
-    print(f"ratio api/raw = {api_rate / raw_rate:.3f}")
+    prepared = reference_rows(batches)
+    run: Callable[[], dict[str, float]]
+    if args.database:
+        admin_url = args.database
+        what = f"PostgreSQL {make_url(admin_url).render_as_string(hide_password=True)}"
+
+        def run() -> dict[str, float]:
+            return run_postgres(admin_url, batches, prepared)
+    else:
+        what = "SQLite file, WAL, synchronous=FULL"
+
+        def run() -> dict[str, float]:
+            return run_sqlite(batches, prepared)
+
+    print(f"rows={args.rows} batch={args.batch} rounds={args.rounds} ({what})")
+    rates: dict[str, list[float]] = {}
+    for number in range(1, args.rounds + 1):
+        times = run()
+        print(f"round {number}:")
+        for label, seconds in times.items():
+            rates.setdefault(label, []).append(args.rows / seconds)
+            print(f"  {label:<26} {seconds:8.2f} s {args.rows / seconds:12,.0f} rows/s")
+        gate = args.rows / times["gate HTTP API"]
+        for label, seconds in times.items():
+            if label != "gate HTTP API":
+                print(
+                    f"  ratio gate/{label.removeprefix('raw ')} = {gate * seconds / args.rows:.3f}"
+                )
+    print(f"median of {args.rounds} rounds:")
+    median = {label: statistics.median(values) for label, values in rates.items()}
+    for label, rate in median.items():
+        print(f"  {label:<26} {rate:12,.0f} rows/s")
+    for label, rate in median.items():
+        if label != "gate HTTP API":
+            ratio = median["gate HTTP API"] / rate
+            print(f"  ratio gate/{label.removeprefix('raw ')} = {ratio:.3f}")
+    if not args.database:
+        gate, ratio = (
+            median["gate HTTP API"],
+            median["gate HTTP API"] / median["raw sqlite3 executemany"],
+        )
+        met = gate >= GOAL_RATE and ratio >= GOAL_RATIO
+        print(
+            f"goal (issue 10): >= {GOAL_RATE:,} rows/s and >= {GOAL_RATIO} of raw: "
+            f"{'met' if met else 'NOT met'} ({gate:,.0f} rows/s, {ratio:.3f})"
+        )
 
 
 if __name__ == "__main__":

@@ -6,6 +6,8 @@ import json
 import uuid
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
+from itertools import repeat
+from operator import itemgetter
 from typing import Any
 
 from sqlalchemy import select
@@ -26,11 +28,9 @@ from ..ingest import (
 from ..units import collapse
 from . import experiments
 from .engine import begin_write
-from .models import EntityRefRow, IngestBatchRow, ResultRecord
-from .store_util import chunks, insert_ignoring_conflicts, utcnow
+from .models import IngestBatchRow, ResultRecord
+from .store_util import utcnow
 
-#: Bound parameters per IN (...) lookup; far below SQLite's and PostgreSQL's limits.
-LOOKUP_CHUNK = 900
 MAX_RACE_RETRIES = 5
 
 
@@ -57,6 +57,8 @@ def _describe(spec: ExperimentSpec, unit_key: str, replicate: str) -> dict[str, 
 def _in_batch_duplicates(
     spec: ExperimentSpec, rows: Sequence[CanonicalRow]
 ) -> tuple[list[CanonicalRow], int]:
+    if len(set(map(_KEY, rows))) == len(rows):  # the usual batch: every key once
+        return list(rows), 0
     unique: dict[tuple[str, str], CanonicalRow] = {}
     duplicates = 0
     clashes = []
@@ -83,28 +85,36 @@ def _in_batch_duplicates(
 def _stored_for_units(
     session: Session, experiment_id: int, unit_keys: Sequence[str]
 ) -> list[tuple[str, str, str, str]]:
-    found: list[tuple[str, str, str, str]] = []
-    for part in chunks(sorted(set(unit_keys)), LOOKUP_CHUNK):
-        found.extend(
-            session.execute(
-                select(
-                    ResultRecord.unit_key,
-                    ResultRecord.replicate,
-                    ResultRecord.measures,
-                    ResultRecord.covariates,
-                ).where(
-                    ResultRecord.experiment_id == experiment_id, ResultRecord.unit_key.in_(part)
-                )
-            )
+    """Stored (unit_key, replicate, measures, covariates) of these units: one query a batch.
+
+    The keys travel as one parameter (a JSON array on SQLite, an array on PostgreSQL), so
+    the statement is the same text for every batch size and needs no IN list.
+    """
+    keys = sorted(set(unit_keys))
+    connection = session.connection()
+    if connection.dialect.name == "postgresql":
+        sql = (
+            "SELECT unit_key, replicate, measures, covariates FROM results "
+            "WHERE experiment_id = %s AND unit_key = ANY(%s)"
         )
-    return found
+        found = connection.exec_driver_sql(sql, (experiment_id, keys))
+    else:
+        sql = (
+            "SELECT unit_key, replicate, measures, covariates FROM results "
+            "WHERE experiment_id = ? AND unit_key IN (SELECT value FROM json_each(?))"
+        )
+        # unit keys are canonical JSON (ASCII), so the array needs no further care
+        found = connection.exec_driver_sql(sql, (experiment_id, json.dumps(keys)))
+    return [tuple(r) for r in found]  # type: ignore[misc]
 
 
 def _new_rows(
     session: Session, spec: ExperimentSpec, experiment_id: int, rows: Sequence[CanonicalRow]
 ) -> tuple[list[CanonicalRow], int]:
     """Split rows into new ones and duplicates of stored ones; 409 on any other overlap."""
-    stored = _stored_for_units(session, experiment_id, [row.unit_key for row in rows])
+    stored = _stored_for_units(session, experiment_id, list(map(_UNIT_KEY, rows)))
+    if not stored:  # none of these units has a stored row: all new, nothing to compare
+        return list(rows), 0
     by_key = {(unit, rep): (measures, covariates) for unit, rep, measures, covariates in stored}
     covariates_of = {unit: covariates for unit, _, _, covariates in stored}
     new, duplicates, clashes, covariate_clashes = [], 0, [], []
@@ -149,13 +159,18 @@ def _write(
     """One provenance record per distinct producer in the batch, then the new rows."""
     request_id = str(uuid.uuid4())
     now = utcnow()
-    new_ids = {id(row) for row in new}
-    groups: dict[ProducerKey, list[CanonicalRow]] = {}
-    for row, producer in zip(batch.rows, batch.producers, strict=True):
-        groups.setdefault(producer, []).append(row)
-    records: list[tuple[Any, ...]] = []
-    for producer, rows in groups.items():
-        mine = [row for row in rows if id(row) in new_ids]
+    if len(set(batch.producers)) == 1:  # the usual batch: one producer, no grouping
+        groups = {batch.producers[0]: (batch.rows, new)}
+    else:
+        new_ids = set(map(id, new))
+        by_producer: dict[ProducerKey, list[CanonicalRow]] = {}
+        for row, producer in zip(batch.rows, batch.producers, strict=True):
+            by_producer.setdefault(producer, []).append(row)
+        groups = {
+            producer: (rows, [row for row in rows if id(row) in new_ids])
+            for producer, rows in by_producer.items()
+        }
+    for producer, (rows, mine) in groups.items():
         name, version, run_id = producer if producer is not None else (None, None, None)
         record = IngestBatchRow(
             experiment_id=experiment_id,
@@ -170,30 +185,60 @@ def _write(
         )
         session.add(record)
         session.flush()
-        records.extend(
-            (experiment_id, r.unit_key, r.replicate, r.measures, r.covariates, record.id)
-            for r in mine
-        )
-    _insert_many(session, records)
-    refs = {(kind, row.unit[key]) for row in new for key, kind in spec.entities.items()}
-    insert_ignoring_conflicts(
-        session,
-        EntityRefRow.__table__,  # type: ignore[arg-type]
-        [{"experiment_id": experiment_id, "kind": k, "name": n} for k, n in sorted(refs)],
-    )
+        _insert_results(session, experiment_id, record.id, mine)
+    refs: set[tuple[str, str]] = set()
+    for key, kind in spec.entities.items():
+        values = map(itemgetter(spec.unit_keys.index(key)), map(_UNIT_VALUES, new))
+        refs.update(zip(repeat(kind), values))
+    _insert_refs(session, experiment_id, sorted(refs))
 
 
-_INSERT_COLUMNS = "experiment_id, unit_key, replicate, measures, covariates, batch_id"
+#: CanonicalRow fields by position, for C-speed ``map`` over a batch's rows
+_UNIT_KEY = itemgetter(0)
+_KEY = itemgetter(0, 1)  # (unit_key, replicate)
+_STORED = itemgetter(0, 1, 2, 3)  # (unit_key, replicate, measures, covariates)
+_UNIT_VALUES = itemgetter(4)
 
 
-def _insert_many(session: Session, records: list[tuple[Any, ...]]) -> None:
-    """A plain DBAPI executemany: the ORM/Core layer costs more than the insert itself here."""
-    if not records:
+def _insert_results(
+    session: Session, experiment_id: int, batch_id: int, rows: Sequence[CanonicalRow]
+) -> None:
+    """A plain DBAPI insert: the ORM/Core layer costs more than the insert itself here.
+
+    The two ids are the same for every row, so they are written into the statement
+    (integers we made, never client text) and each row binds only its four texts.
+    """
+    if not rows:
         return
     connection = session.connection()
-    marker = "?" if connection.dialect.paramstyle == "qmark" else "%s"
-    sql = f"INSERT INTO results ({_INSERT_COLUMNS}) VALUES ({', '.join([marker] * 6)})"
-    connection.exec_driver_sql(sql, records)
+    head = (
+        "INSERT INTO results (experiment_id, batch_id, unit_key, replicate, measures, covariates) "
+    )
+    ids = f"{int(experiment_id)}, {int(batch_id)}"
+    if connection.dialect.name == "postgresql":
+        # one statement for the whole batch: the rows travel as four arrays
+        columns = [list(c) for c in zip(*map(_STORED, rows), strict=True)]
+        connection.exec_driver_sql(
+            head + f"SELECT {ids}, * FROM unnest(%s::text[], %s::text[], %s::text[], %s::text[])",
+            tuple(columns),
+        )
+    else:
+        connection.exec_driver_sql(head + f"VALUES ({ids}, ?, ?, ?, ?)", list(map(_STORED, rows)))
+
+
+def _insert_refs(session: Session, experiment_id: int, refs: list[tuple[str, str]]) -> None:
+    """The experiment's (kind, name) entity references, stored ones skipped (as above)."""
+    if not refs:
+        return
+    connection = session.connection()
+    head = "INSERT INTO entity_refs (experiment_id, kind, name) "
+    if connection.dialect.name == "postgresql":
+        kinds, names = ([*column] for column in zip(*refs, strict=True))
+        sql = f"SELECT {int(experiment_id)}, * FROM unnest(%s::text[], %s::text[])"
+        connection.exec_driver_sql(head + sql + " ON CONFLICT DO NOTHING", (kinds, names))
+    else:
+        sql = f"VALUES ({int(experiment_id)}, ?, ?) ON CONFLICT DO NOTHING"
+        connection.exec_driver_sql(head + sql, refs)
 
 
 def ingest(

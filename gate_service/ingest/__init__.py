@@ -16,16 +16,17 @@ from .canonical import (
     validate_batch,
     validate_row,
 )
-from .fast_path import RowCanonicaliser
+from .fast_path import BatchDecoder, decoder_for
 
 __all__ = [
     "BatchRejected",
     "CanonicalRow",
     "PreparedBatch",
     "ProducerKey",
-    "RowCanonicaliser",
+    "BatchDecoder",
     "RowError",
     "canonical_row",
+    "decoder_for",
     "prepare_batch",
     "replicate_text",
     "replicate_value",

@@ -2,17 +2,18 @@
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from dataclasses import dataclass
+from operator import itemgetter
 from typing import Any
 
 from pydantic import ValidationError
 
-from schemas import MAX_BATCH_ROWS, ExperimentSpec, ResultBatch
+from schemas import ExperimentSpec, ResultBatch
+from schemas.jsonbody import json_body_errors
 
 from .canonical import CanonicalRow, ProducerKey, RowError, validate_batch
-from .fast_path import RowCanonicaliser
+from .fast_path import decoder_for
 
 
 @dataclass(frozen=True)
@@ -33,6 +34,10 @@ class BatchRejected(ValueError):
 
 
 def _covariate_agreement(rows: Sequence[CanonicalRow]) -> list[RowError]:
+    # as many distinct (unit, covariates) pairs as distinct units: every unit agrees
+    pairs = set(map(itemgetter(0, 3), rows))  # (unit_key, covariates)
+    if len(pairs) == len(set(map(itemgetter(0), rows))):
+        return []
     errors = []
     first: dict[str, tuple[int, str]] = {}
     for index, row in enumerate(rows):
@@ -49,21 +54,9 @@ def _covariate_agreement(rows: Sequence[CanonicalRow]) -> list[RowError]:
     return errors
 
 
-def _fast(spec: ExperimentSpec, data: object) -> PreparedBatch | None:
-    if type(data) is not dict or data.keys() != {"rows"}:
-        return None
-    rows = data["rows"]
-    if type(rows) is not list or not 0 < len(rows) <= MAX_BATCH_ROWS:
-        return None
-    fast = RowCanonicaliser(spec)
-    canonical, producers = [], []
-    for row in rows:
-        done = fast.one(row)
-        if done is None:
-            return None
-        canonical.append(done[0])
-        producers.append(done[1])
-    return PreparedBatch(canonical, producers)
+def _fast(spec: ExperimentSpec, body: bytes | str) -> PreparedBatch | None:
+    done = decoder_for(spec).decode(body)
+    return None if done is None else PreparedBatch(*done)
 
 
 def _body_errors(errors: Sequence[RowError]) -> list[dict[str, Any]]:
@@ -75,16 +68,16 @@ def prepare_batch(spec: ExperimentSpec, body: bytes | str | ResultBatch) -> Prep
 
     Raises ``BatchRejected`` with every located error; nothing about the batch is partial.
     """
-    prepared = None
-    if not isinstance(body, ResultBatch):
-        try:
-            prepared = _fast(spec, json.loads(body))
-        except ValueError:
-            prepared = None
+    prepared = None if isinstance(body, ResultBatch) else _fast(spec, body)
     if prepared is None:
         if isinstance(body, ResultBatch):
             batch = body
         else:
+            # what the models cannot see (lone surrogates, integers beyond 64 bits, depth),
+            # located; the service's body guard already ran it on every HTTP body
+            guarded = json_body_errors(body)
+            if guarded:
+                raise BatchRejected(guarded)
             try:
                 batch = ResultBatch.model_validate_json(body)
             except ValidationError as exc:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 from schemas import ExperimentSpec, ResultRow, canonical_json
 
@@ -30,15 +30,24 @@ class RowError:
         return {"loc": list(self.loc), "msg": self.msg, "type": self.type}
 
 
-@dataclass(frozen=True)
-class CanonicalRow:
-    """A validated row in the canonical text form the store keeps and compares."""
+class CanonicalRow(NamedTuple):
+    """A validated row in the canonical text form the store keeps and compares.
+
+    A named tuple rather than a frozen dataclass: the fast path makes one per ingested
+    row, and a tuple is built several times faster.
+    """
 
     unit_key: str
     replicate: str
     measures: str
     covariates: str
-    unit: dict[str, str]
+    #: the unit key's values, in the experiment's ``unit_keys`` order, and those keys
+    unit_values: tuple[str, ...]
+    unit_keys: tuple[str, ...]
+
+    @property
+    def unit(self) -> dict[str, str]:
+        return dict(zip(self.unit_keys, self.unit_values, strict=True))
 
 
 def replicate_text(replicate: int | str | None) -> str:
@@ -57,16 +66,31 @@ def replicate_value(text: str) -> int | str | None:
     return int(value) if tag == "i:" else value
 
 
+def _too_large(value: int) -> str:
+    sign = "-" if value < 0 else ""
+    return f"an integer too large for a float ({sign}2**{value.bit_length() - 1} or beyond): a real is a finite 64-bit float"
+
+
 def _measure_error(kind: str, value: int | float) -> str | None:
     if kind == "count":
         if not isinstance(value, int) or value < 0:
             return f"a count must be a non-negative integer, got {value!r}"
         return None
+    if isinstance(value, int) and not _fits_float(value):
+        return _too_large(value)
     if not math.isfinite(value):
         return f"must be finite, got {value!r}"
     if kind == "proportion" and not 0.0 <= value <= 1.0:
         return f"a proportion must lie in [0, 1], got {value!r}"
     return None
+
+
+def _fits_float(value: int) -> bool:
+    try:
+        float(value)
+    except OverflowError:
+        return False
+    return True
 
 
 def _covariate_error(kind: str, value: bool | int | float | str) -> str | None:
@@ -76,6 +100,8 @@ def _covariate_error(kind: str, value: bool | int | float | str) -> str | None:
         return None if isinstance(value, str) else f"must be a string category, got {value!r}"
     if isinstance(value, bool) or not isinstance(value, int | float):
         return f"must be a real number, got {value!r}"
+    if isinstance(value, int) and not _fits_float(value):
+        return _too_large(value)
     return None if math.isfinite(value) else f"must be finite, got {value!r}"
 
 
@@ -136,22 +162,27 @@ def validate_row(spec: ExperimentSpec, row: ResultRow, index: int) -> list[RowEr
 
 
 def canonical_row(spec: ExperimentSpec, row: ResultRow) -> CanonicalRow:
-    """The stored form of a valid row: reals as floats, counts as ints, keys sorted."""
+    """The stored form of a valid row: reals as floats, counts as ints, keys sorted.
+
+    -0.0 is stored as 0.0 (``+ 0.0`` changes no other float): they are one value, so a
+    re-post with either is a duplicate of the other.
+    """
     measures = {
-        name: (int(value) if spec.measures[name].type == "count" else float(value))
+        name: (int(value) if spec.measures[name].type == "count" else float(value) + 0.0)
         for name, value in row.measures.items()
     }
     covariates = {
-        name: (float(value) if spec.covariates[name] == "real" else value)
+        name: (float(value) + 0.0 if spec.covariates[name] == "real" else value)
         for name, value in row.covariates.items()
     }
-    unit = {key: row.unit[key] for key in spec.unit_keys}
+    values = tuple(row.unit[key] for key in spec.unit_keys)
     return CanonicalRow(
-        unit_key=canonical_json([unit[key] for key in spec.unit_keys]),
+        unit_key=canonical_json(list(values)),
         replicate=replicate_text(row.replicate),
         measures=canonical_json(measures),
         covariates=canonical_json(covariates),
-        unit=unit,
+        unit_values=values,
+        unit_keys=tuple(spec.unit_keys),
     )
 
 

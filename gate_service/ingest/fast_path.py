@@ -1,153 +1,309 @@
-"""The ingest fast path: one pass per raw JSON row that checks and serialises it."""
+"""The ingest fast path: a compiled decoder per experiment, then one short step per row.
+
+``BatchDecoder(spec).decode(body)`` parses and checks a raw JSON batch in C (msgspec,
+with a struct type built from the experiment: exactly its unit keys, measures and
+covariates, each with its type and bounds), then turns every row into its canonical text
+with a few string operations. It accepts a batch only when both the wire model
+(``ResultBatch``) and the experiment would, and then gives exactly what
+``validate_row`` + ``canonical_row`` give; tests hold the two paths equal. Anything it
+does not accept (``None``) goes through pydantic and ``validate_row`` for located errors.
+"""
 
 from __future__ import annotations
 
-import json
-import math
 import re
+from collections.abc import Sequence
+from functools import partial
+from itertools import repeat
+from operator import add, attrgetter
+from threading import Lock
+from typing import Annotated, Any
 
-from schemas import NAME_PATTERN, ExperimentSpec, ProducerInfo, ResultRow, canonical_json
+import msgspec
+from msgspec import Meta
+from msgspec.structs import astuple
+
+from schemas import MAX_BATCH_ROWS, NAME_PATTERN, ExperimentSpec, canonical_json
+from schemas.jsonbody import MAX_JSON_INT, MIN_JSON_INT
 
 from .canonical import CanonicalRow, ProducerKey, replicate_text
 
 #: Strings that ``json.dumps`` writes as themselves in quotes: printable ASCII but " and \\.
 _PLAIN = re.compile(r"[ !#-\[\]-~]*")
+#: NAME_PATTERN as pydantic means it: its ``$`` is the end of the text (a Rust regex), which
+#: in Python's ``re`` is ``\Z`` (``$`` would also accept a final newline).
+_NAME = NAME_PATTERN.removesuffix("$") + r"\Z"
+
+_KeyValue = Annotated[str, Meta(min_length=1, max_length=256)]
+#: integers the service takes (``schemas.jsonbody``: signed 64-bit)
+_Int = Annotated[int, Meta(ge=MIN_JSON_INT, le=MAX_JSON_INT)]
+_MEASURE_TYPES: dict[str, Any] = {
+    "count": Annotated[int, Meta(ge=0, le=MAX_JSON_INT)],
+    "proportion": Annotated[float, Meta(ge=0.0, le=1.0)],
+    "real": float,
+}
+_TRIALS = Annotated[int, Meta(ge=1, le=MAX_JSON_INT)]
+#: An integer literal of 20 digits or more (over 64 bits) reads as a float in a real field
+#: here, but the service refuses it (``schemas.jsonbody``): such a body goes the slow way.
+_DIGITS_TO_ZERO = bytes.maketrans(b"123456789", b"000000000")
+_LONG_DIGITS = b"0" * 20
+_COVARIATE_TYPES: dict[str, Any] = {
+    "bool": bool,
+    "category": Annotated[str, Meta(max_length=256)],
+    "real": float,
+}
+_JSON_BOOL = ("false", "true")
 
 
-_ROW_FIELDS = frozenset(ResultRow.model_fields)
-_PRODUCER_FIELDS = frozenset(ProducerInfo.model_fields)
-_NAME_RE = re.compile(NAME_PATTERN)
+# gc=False: instances hold only strings, numbers and other such structs (no cycles), so the
+# collector need not track the ~5 objects a row decodes into (it cost about a third).
+class _Producer(msgspec.Struct, forbid_unknown_fields=True, gc=False):
+    name: Annotated[str, Meta(pattern=_NAME)]
+    version: Annotated[str, Meta(min_length=1, max_length=64)]
+    run_id: Annotated[str, Meta(min_length=1, max_length=128)]
 
 
-def _short_str(value: object, longest: int) -> bool:
-    return type(value) is str and 0 < len(value) <= longest
+_producer_key = attrgetter("name", "version", "run_id")
 
 
-def _producer_key(producer: object) -> ProducerKey | bool:
-    """The producer as a key, None when absent, False when it is not a valid ProducerInfo."""
-    if producer is None:
-        return None
-    if type(producer) is not dict or producer.keys() != _PRODUCER_FIELDS:
-        return False
-    name, version, run_id = producer["name"], producer["version"], producer["run_id"]
-    if not (
-        type(name) is str
-        and _NAME_RE.match(name)
-        and _short_str(version, 64)
-        and _short_str(run_id, 128)
-    ):
-        return False
-    return (name, version, run_id)
+def _struct(name: str, fields: list[tuple[str, Any]]) -> Any:
+    """A struct with exactly these JSON keys (stored as f0, f1, ...: keys need not be identifiers)."""
+    attrs = [f"f{i}" for i in range(len(fields))]
+    return msgspec.defstruct(
+        name,
+        [(attr, kind) for attr, (_, kind) in zip(attrs, fields, strict=True)],
+        rename={attr: key for attr, (key, _) in zip(attrs, fields, strict=True)},
+        forbid_unknown_fields=True,
+        gc=False,
+    )
 
 
-class RowCanonicaliser:
-    """A per-experiment fast path: one pass per raw JSON row that checks and serialises.
+def _template(names: list[str], kinds: list[str]) -> str:
+    """``json.dumps`` of a sorted dict as a %-template: ``%d`` for ints, ``%r`` (float repr),
+    ``%s`` for what is already JSON text (booleans, quoted strings)."""
+    parts = [
+        f'"{n}":' + ("%d" if k == "count" else "%s" if k in ("bool", "category") else "%r")
+        for n, k in zip(names, kinds, strict=True)
+    ]
+    return "{" + ",".join(parts) + "}"
 
-    It accepts a row only when both the wire model (``ResultRow``) and the experiment
-    would (names of declared keys already match NAME_PATTERN, so they need no escaping
-    either), and then produces exactly what ``validate_row`` + ``canonical_row`` give; a
-    test holds the two paths equal. Anything it does not accept goes through pydantic
-    and ``validate_row`` for located error messages.
-    """
+
+class BatchDecoder:
+    """The compiled fast path of one experiment (build once, use from any thread)."""
 
     def __init__(self, spec: ExperimentSpec) -> None:
-        self.spec = spec
-        self.unit_keys = spec.unit_keys
-        self.unit_key_set = set(spec.unit_keys)
-        self.measure_names = sorted(spec.measures)
-        self.measure_set = set(spec.measures)
-        self.measure_kinds = [spec.measures[n].type for n in self.measure_names]
-        self.trials = {m.trials for m in spec.measures.values() if m.trials}
-        self.covariate_names = sorted(spec.covariates)
-        self.covariate_set = set(spec.covariates)
-        self.covariate_kinds = [spec.covariates[n] for n in self.covariate_names]
-        self.wants_replicate = spec.replicate_key is not None
-        self.measure_plan = list(zip(self.measure_names, self.measure_kinds, strict=True))
-        # '%d' for counts, '%r' (= float repr, what json.dumps writes) for the rest
-        self.measure_template = (
-            "{"
-            + ",".join(
-                f'"{name}":' + ("%d" if kind == "count" else "%r")
-                for name, kind in self.measure_plan
-            )
-            + "}"
+        self.unit_keys = tuple(spec.unit_keys)
+        trials = spec.trials_measures()
+        measure_names = sorted(spec.measures)
+        measure_kinds: list[str] = [spec.measures[n].type for n in measure_names]
+        covariate_names = sorted(spec.covariates)
+        covariate_kinds: list[str] = [spec.covariates[n] for n in covariate_names]
+        unit = _struct("Unit", [(k, _KeyValue) for k in self.unit_keys])
+        measures = _struct(
+            "Measures",
+            [
+                (n, _TRIALS if n in trials else _MEASURE_TYPES[k])
+                for n, k in zip(measure_names, measure_kinds, strict=True)
+            ],
         )
+        covariates = _struct(
+            "Covariates",
+            [
+                (n, _COVARIATE_TYPES[k])
+                for n, k in zip(covariate_names, covariate_kinds, strict=True)
+            ],
+        )
+        fields: list[Any] = [("unit", unit), ("measures", measures)]
+        if spec.replicate_key is not None:
+            fields.append(("replicate", _Int | _KeyValue))
+        else:
+            fields.append(("replicate", None, None))
+        if covariate_names:
+            fields.append(("covariates", covariates))
+        else:
+            fields.append(("covariates", covariates, msgspec.field(default_factory=covariates)))
+        fields.append(("producer", _Producer | None, None))
+        row = msgspec.defstruct("Row", fields, forbid_unknown_fields=True, gc=False)
+        batch = msgspec.defstruct(
+            "Batch",
+            [("rows", Annotated[list[row], Meta(min_length=1, max_length=MAX_BATCH_ROWS)])],  # type: ignore[valid-type]
+            forbid_unknown_fields=True,
+        )
+        self._decoder: msgspec.json.Decoder[Any] = msgspec.json.Decoder(batch)
+        n_units, n_measures, n_covariates = (
+            len(self.unit_keys),
+            len(measure_names),
+            len(covariate_names),
+        )
+        # one C getter per column, for the %-format way (see _ObjectTexts)
+        self._measure_columns = [attrgetter(f"measures.f{i}") for i in range(n_measures)]
+        self._covariate_columns = [attrgetter(f"covariates.f{i}") for i in range(n_covariates)]
+        self._unit_template = "[" + ",".join(['"%s"'] * n_units) + "]"
+        self._measure_template = _template(measure_names, measure_kinds)
+        self._covariate_template = _template(covariate_names, covariate_kinds)
+        self._measure_kinds = measure_kinds
+        self._covariate_kinds = covariate_kinds
+        self._covariates_numeric = "category" not in covariate_kinds
+        self._encoded_measures = _ObjectTexts(measure_names, measure_kinds)
+        self._encoded_covariates = _ObjectTexts(covariate_names, covariate_kinds)
+        self._wants_replicate = spec.replicate_key is not None
 
-    def _measures(self, measures: dict[str, object]) -> str | None:
-        values: list[object] = []
-        for name, kind in self.measure_plan:
-            value = measures[name]
-            kind_of = type(value)
-            if kind == "count":
-                if kind_of is not int or value < 0 or (value == 0 and name in self.trials):  # type: ignore[operator]
-                    return None
-                values.append(value)
-                continue
-            if kind_of is not float and kind_of is not int:
-                return None
-            number = float(value)  # type: ignore[arg-type]
-            if not math.isfinite(number) or (kind == "proportion" and not 0.0 <= number <= 1.0):
-                return None
-            values.append(number)
-        return self.measure_template % tuple(values)
+    def decode(self, body: bytes | str) -> tuple[list[CanonicalRow], list[ProducerKey]] | None:
+        """The canonical rows and their producers, or None when the batch is not valid.
 
-    def _covariates(self, covariates: dict[str, object]) -> str | None:
-        parts = []
-        for name, kind in zip(self.covariate_names, self.covariate_kinds, strict=True):
-            value = covariates[name]
-            if kind == "bool":
-                if type(value) is not bool:
-                    return None
-                parts.append(f'"{name}":{"true" if value else "false"}')
-            elif kind == "category":
-                if type(value) is not str or len(value) > 256:
-                    return None
-                parts.append(f'"{name}":{json.dumps(value)}')
-            else:
-                if type(value) is not float and type(value) is not int:
-                    return None
-                number = float(value)
-                if not math.isfinite(number):
-                    return None
-                parts.append(f'"{name}":{number!r}')
-        return "{" + ",".join(parts) + "}"
-
-    def one(self, row: object) -> tuple[CanonicalRow, ProducerKey] | None:
-        """The canonical row and its producer, or None when the row is not valid."""
-        if type(row) is not dict or not row.keys() <= _ROW_FIELDS:
+        The work is done a column at a time with ``map`` over C callables (str.__mod__,
+        tuple.__new__, msgspec's encoder), so no Python code runs once per row.
+        """
+        raw = body.encode("utf-8", "surrogatepass") if isinstance(body, str) else body
+        if _LONG_DIGITS in raw.translate(_DIGITS_TO_ZERO):
             return None
-        unit, measures = row.get("unit"), row.get("measures")
-        covariates = row.get("covariates", {})
-        replicate = row.get("replicate")
+        try:
+            batch = self._decoder.decode(raw)
+        except (msgspec.ValidationError, msgspec.DecodeError):
+            return None
+        rows = batch.rows
+        n = len(rows)
+        unit_rows = list(map(astuple, map(_unit_of, rows)))
+        if _PLAIN.fullmatch("".join(map("".join, unit_rows))):
+            unit_keys = list(map(self._unit_template.__mod__, unit_rows))
+        else:
+            unit_keys = [canonical_json(list(unit)) for unit in unit_rows]
+        measures_text = self._encoded_measures(list(map(_measures_of, rows)))
+        if measures_text is None:
+            measures_text = self._formatted(
+                rows, self._measure_template, self._measure_columns, self._measure_kinds
+            )
+        covariates_text: list[str] | None = None
+        if not self._covariate_kinds:
+            covariates_text = ["{}"] * n
+        else:
+            if self._covariates_numeric:
+                covariates_text = self._encoded_covariates(list(map(_covariates_of, rows)))
+            if covariates_text is None:
+                covariates_text = self._formatted(
+                    rows, self._covariate_template, self._covariate_columns, self._covariate_kinds
+                )
+        if self._wants_replicate:
+            replicates = _replicate_texts(tuple(map(_replicate_of, rows)))
+        else:
+            replicates = [""] * n
+        canonical = list(
+            map(
+                partial(tuple.__new__, CanonicalRow),
+                zip(
+                    unit_keys,
+                    replicates,
+                    measures_text,
+                    covariates_text,
+                    unit_rows,
+                    repeat(self.unit_keys),
+                    strict=False,  # repeat() is endless
+                ),
+            )
+        )
+        producer_column = list(map(_producer_of, rows))
+        if None in producer_column:
+            producers = [None if p is None else _producer_key(p) for p in producer_column]
+        else:
+            producers = list(map(_producer_key, producer_column))
+        return canonical, producers  # type: ignore[return-value]
+
+    @staticmethod
+    def _formatted(
+        rows: list[Any], template: str, getters: list[attrgetter[Any]], kinds: list[str]
+    ) -> list[str]:
+        """Each row's object by %-formatting (float repr, as ``json.dumps`` writes floats)."""
+        texts = [
+            _text_column(tuple(map(getter, rows)), kind)
+            for getter, kind in zip(getters, kinds, strict=True)
+        ]
+        return list(map(template.__mod__, zip(*texts, strict=True)))
+
+
+_unit_of = attrgetter("unit")
+_measures_of = attrgetter("measures")
+_covariates_of = attrgetter("covariates")
+_replicate_of = attrgetter("replicate")
+_producer_of = attrgetter("producer")
+_encode = msgspec.json.Encoder().encode
+
+
+class _ObjectTexts:
+    """Each row's object text from one msgspec encode of all rows' structs of numbers/bools.
+
+    msgspec and Python's float repr (which ``json.dumps`` writes) both give the shortest
+    round-trip digits; they differ only in an exponent (msgspec 1e16, repr 1e+16), in the
+    fixed form below 1e-4 (msgspec 0.00001, repr 1e-05), and -0.0 is stored as 0.0. A
+    batch whose text holds any of those goes the %-format way instead; tests hold the two
+    ways equal. Every row has the same keys, so an exponent shows as more ``e`` than the
+    keys and booleans hold; no string is inside, so ``},{`` only ever separates rows.
+    """
+
+    def __init__(self, names: list[str], kinds: list[str]) -> None:
+        # the keys' e, and one in each true or false
+        self.e_per_row = sum(name.count("e") for name in names) + kinds.count("bool")
+        # a key that holds a telltale text itself would always look suspect: never use it
+        self.usable = not any("0.0000" in n or "-0.0" in n for n in names)
+
+    def __call__(self, structs: list[Any]) -> list[str] | None:
+        if not self.usable:
+            return None
+        try:
+            text = _encode(structs).decode()
+        except (OverflowError, ValueError, TypeError):
+            return None
+        n = len(structs)
         if (
-            type(unit) is not dict
-            or type(measures) is not dict
-            or type(covariates) is not dict
-            or unit.keys() != self.unit_key_set
-            or measures.keys() != self.measure_set
-            or covariates.keys() != self.covariate_set
-            or (replicate is None) == self.wants_replicate
+            text.count("e") != n * self.e_per_row
+            or "0.0000" in text
+            or "-0.0," in text
+            or "-0.0}" in text
         ):
             return None
-        if replicate is not None and type(replicate) is not int and not _short_str(replicate, 256):
-            return None
-        values = [unit[key] for key in self.unit_keys]
-        plain = True
-        for value in values:
-            if type(value) is not str or not 0 < len(value) <= 256:
-                return None
-            plain = plain and _PLAIN.fullmatch(value) is not None
-        producer = _producer_key(row.get("producer"))
-        measures_text = self._measures(measures)
-        covariates_text = self._covariates(covariates) if self.covariate_names else "{}"
-        if producer is False or measures_text is None or covariates_text is None:
-            return None
-        unit_key = '["' + '","'.join(values) + '"]' if plain else canonical_json(values)
-        canonical = CanonicalRow(
-            unit_key=unit_key,
-            replicate=replicate_text(replicate),  # type: ignore[arg-type]
-            measures=measures_text,
-            covariates=covariates_text,
-            unit=dict(zip(self.unit_keys, values, strict=True)),
-        )
-        return canonical, producer  # type: ignore[return-value]
+        pieces = text[2:-2].split("},{")
+        return list(map("{%s}".__mod__, pieces)) if len(pieces) == n else None
+
+
+def _zeroed(column: tuple[float, ...]) -> tuple[float, ...]:
+    """-0.0 and 0.0 are one value: x + 0.0 is x for every float but -0.0, which becomes 0.0."""
+    return tuple(map(add, column, repeat(0.0))) if 0.0 in column else column
+
+
+def _text_column(column: tuple[Any, ...], kind: str) -> Sequence[Any]:
+    """One measure's or covariate's values as its %-template wants them."""
+    if kind == "count":
+        return column
+    if kind == "bool":
+        return list(map(_JSON_BOOL.__getitem__, column))
+    if kind == "category":
+        if _PLAIN.fullmatch("".join(column)):
+            return list(map('"%s"'.__mod__, column))
+        return list(map(canonical_json, column))
+    return _zeroed(column)
+
+
+def _replicate_texts(column: tuple[int | str, ...]) -> list[str]:
+    kinds = set(map(type, column))
+    if kinds == {int}:
+        return list(map("i:%d".__mod__, column))
+    if kinds == {str}:
+        return list(map("s:".__add__, column))  # type: ignore[arg-type]
+    return [replicate_text(value) for value in column]
+
+
+_decoders: dict[str, BatchDecoder] = {}
+_decoders_lock = Lock()
+_MAX_DECODERS = 256
+
+
+def decoder_for(spec: ExperimentSpec) -> BatchDecoder:
+    """The experiment's compiled decoder, built on first use (a few hundred µs) and kept."""
+    key = spec.model_dump_json()
+    found = _decoders.get(key)
+    if found is None:
+        found = BatchDecoder(spec)
+        with _decoders_lock:
+            if len(_decoders) >= _MAX_DECODERS:
+                _decoders.pop(next(iter(_decoders)))
+            _decoders[key] = found
+    return found

@@ -11,9 +11,9 @@ from pydantic import ValidationError
 
 from gate_service.ingest import BatchRejected, prepare_batch, validate_batch
 from gate_service.ingest.batch import _fast
-from gate_service.ingest.fast_path import RowCanonicaliser
 from schemas import ExperimentSpec, ResultBatch
 from schemas.experiments import MeasureSpec
+from schemas.jsonbody import json_body_errors
 from tests.utils.factories import PAIRWISE, row
 
 SPEC = ExperimentSpec.model_validate(
@@ -24,15 +24,22 @@ ODD = st.one_of(
     st.none(),
     st.booleans(),
     st.integers(min_value=-3, max_value=3),
-    st.sampled_from([0.0, 0.5, 1.0, 1.5, -0.1, 1e308, 2**70]),
+    st.sampled_from([0.0, -0.0, 0.5, 1.0, 1.5, -0.1, 1e308, 2**70, 2**63, 10**400]),
+    st.sampled_from([1e-05, 2.5e-07, 1e16, 0.0001, 10.00001, 0.1 + 0.2, 5e-324]),
     st.floats(allow_nan=True, allow_infinity=True),
     st.sampled_from(["", "x", "panda", 'q"uote', "back\\slash", "ü", "a" * 257, "Bad Name"]),
-    st.just([1]),
-    st.just({"a": 1}),
+    st.sampled_from(["\ud800", "a\udc00", "embodiment\n", "-0.0", "0.0000", "},{"]),
+    # fresh containers for every example: _apply writes into nested dicts, and a shared
+    # one would grow across examples (even into a cycle)
+    st.builds(lambda: [1]),
+    st.builds(lambda: {"a": 1}),
 )
 
 
 def reference(body: str) -> tuple[Any, ...] | None:
+    """The service's decision on a body: its JSON guard, then pydantic and validate_row."""
+    if json_body_errors(body):
+        return None
     try:
         batch = ResultBatch.model_validate_json(body)
     except ValidationError:
@@ -89,7 +96,7 @@ def _apply(changes: list[tuple[tuple[str, ...], Any, bool]]) -> dict[str, Any]:
 def test_fast_path_agrees_with_the_reference(rows: list[dict[str, Any]]) -> None:
     body = json.dumps({"rows": rows})
     expected = reference(body)
-    fast = _fast(SPEC, json.loads(body))
+    fast = _fast(SPEC, body)
     if fast is not None:
         assert expected is not None, f"fast path accepted what the reference refuses: {body}"
         assert tuple(fast.rows) == expected
@@ -107,8 +114,8 @@ def test_valid_rows_take_the_fast_path() -> None:
     rows = [row(), row(seed=1), row("a", "b", "s1")]
     for r in rows:
         r["covariates"]["source_class"] = "arm"
-    assert _fast(SPEC, {"rows": rows}) is not None
-    assert RowCanonicaliser(SPEC).one({**rows[0], "replicate": True}) is None
+    assert _fast(SPEC, json.dumps({"rows": rows})) is not None
+    assert _fast(SPEC, json.dumps({"rows": [{**rows[0], "replicate": True}]})) is None
 
 
 def test_measure_spec_is_strict() -> None:
@@ -124,12 +131,17 @@ SINGLE_VALUES = [
     1,
     3,
     0.0,
+    -0.0,
+    1e-05,
+    1e16,
     0.5,
     1.0,
     1.5,
     -0.1,
     1e308,
     2**70,
+    2**63,
+    10**400,
     float("nan"),
     float("inf"),
     "",
@@ -141,6 +153,9 @@ SINGLE_VALUES = [
     "a" * 256,
     "a" * 257,
     "Bad Name",
+    "\ud800",
+    "embodiment\n",
+    "},{",
     [1],
     {"a": 1},
 ]
@@ -152,7 +167,7 @@ def test_every_single_change_is_decided_as_the_reference_decides() -> None:
             for delete in (False, True):
                 body = json.dumps({"rows": [_apply([(path, value, delete)])]})
                 expected = reference(body)
-                fast = _fast(SPEC, json.loads(body))
+                fast = _fast(SPEC, body)
                 if fast is not None:
                     assert expected is not None, body
                     assert tuple(fast.rows) == expected, body
