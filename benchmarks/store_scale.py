@@ -1,14 +1,15 @@
 """Cost that depends on the claim, not on the store: the same calls on an empty and a full store.
 
-    python benchmarks/store_scale.py [--experiments 1000] [--repeats 7]
+    python benchmarks/store_scale.py [--experiments 1000] [--repeats 15]
 
 Builds two SQLite stores in a temporary folder. Both hold the measured experiment
 (40 units: ordered pairs of 7 bodies less two, entities with 13 features). The full
 one also holds `--experiments` other experiments of the same shape, each with 33 more
 entities of the same kind that no row names (about 40 entities per experiment, as in
 the store of issue 10: 10,700 entities over 267 experiments) and one evaluated
-claim with its verdict. Then, against a real server (`BackgroundServer`, the
-service's own evaluation pool), it times
+claim with its verdict. Then, against two real ``gate serve`` processes (one per
+store, each with its own evaluation pool), calls interleaved so that the machine's
+load falls on both alike, it times
 
 - ``GET /verdicts`` (the whole dashboard; goal < 200 ms at any store size),
 - ``GET /verdicts?experiment=<measured>`` (one experiment's claims),
@@ -24,9 +25,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -40,9 +46,7 @@ from gate_service.db import experiments, results
 from gate_service.db.engine import Database
 from gate_service.db.migrate import upgrade
 from gate_service.db.models import EntityRow
-from gate_service.server import BackgroundServer
-from gate_service.settings import Settings
-from schemas import ExperimentSpec
+from schemas import ExperimentSpec, ResultBatch
 
 BODIES = 7
 UNITS = 40  # 7 x 6 ordered pairs = 42, less two
@@ -131,7 +135,9 @@ def add_experiment(database: Database, prefix: str, rng: np.random.Generator) ->
         session.add_all(_entity_rows(prefix, BODIES + SPARE_ENTITIES, rng))
         session.commit()
     with database.session() as session:
-        results.ingest(session, name, json.dumps(_rows(prefix, rng)))
+        # a parsed batch: the store's checked path, not the HTTP fast path being measured
+        # elsewhere
+        results.ingest(session, name, ResultBatch.model_validate(_rows(prefix, rng)))
     return name
 
 
@@ -144,38 +150,76 @@ def populate(database: Database, n_experiments: int, *, n_boot: int = 200, start
         claim_service.submit(database, CLAIM.validate_python(claim(f"other-{i:04d}", name, n_boot)))
 
 
-def _median_ms(call: Any, repeats: int) -> float:
-    times = []
-    for i in range(repeats):
-        started = time.perf_counter()
-        call(i)
-        times.append(1000 * (time.perf_counter() - started))
-    return statistics.median(times)
+@contextmanager
+def serve(url: str, log: Path) -> Iterator[str]:
+    """A real ``gate serve`` process on the store `url`; yields its base URL."""
+    env = {**os.environ, "GATE_DATABASE_URL": url}
+    command = [sys.executable, "-m", "gate_service.cli", "serve", "--port", "0"]
+    with log.open("wb") as out:
+        process = subprocess.Popen(
+            [*command, "--log-level", "warning"], env=env, stdout=out, stderr=subprocess.PIPE
+        )
+    assert process.stderr is not None
+    try:
+        deadline = time.monotonic() + 120
+        base = None
+        while base is None and time.monotonic() < deadline:
+            line = process.stderr.readline().decode(errors="replace").strip()
+            if line.startswith("gate: listening on "):
+                base = line.removeprefix("gate: listening on ")
+            elif not line and process.poll() is not None:
+                break
+        if base is None:
+            raise RuntimeError(f"gate serve did not start on {url}")
+        yield base
+    finally:
+        process.terminate()
+        process.wait(timeout=30)
 
 
-def measure(url: str, repeats: int, tag: str) -> dict[str, float]:
-    with httpx.Client(base_url=url, timeout=600) as client:
+def measure(urls: dict[str, str], repeats: int) -> dict[str, dict[str, float]]:
+    """The median time (ms) of each call on each server, the servers' calls interleaved
+    so that a change of the machine's load falls on both alike."""
+    clients = {label: httpx.Client(base_url=url, timeout=600) for label, url in urls.items()}
+    counter = iter(range(1_000_000))
 
-        def post(i: int) -> None:
-            answer = client.post("/claims", json=claim(f"measured-{tag}-{i}", MEASURED))
-            assert answer.status_code == 200, answer.text
+    def post(client: httpx.Client) -> None:
+        answer = client.post("/claims", json=claim(f"measured-{next(counter)}", MEASURED))
+        assert answer.status_code == 200, answer.text
 
-        def dashboard(_: int) -> None:
-            assert client.get("/verdicts").status_code == 200
+    def dashboard(client: httpx.Client) -> None:
+        assert client.get("/verdicts").status_code == 200
 
-        def one(_: int) -> None:
-            assert client.get("/verdicts", params={"experiment": MEASURED}).status_code == 200
+    def one(client: httpx.Client) -> None:
+        assert client.get("/verdicts", params={"experiment": MEASURED}).status_code == 200
 
-        post(-1)  # starts the evaluation workers
-        return {
-            "GET /verdicts": _median_ms(dashboard, repeats),
-            "GET /verdicts?experiment=": _median_ms(one, repeats),
-            "POST /claims (40 units)": _median_ms(post, repeats),
-        }
+    calls = {
+        "GET /verdicts": dashboard,
+        "GET /verdicts?experiment=": one,
+        "POST /claims (40 units)": post,
+    }
+    times: dict[str, dict[str, list[float]]] = {
+        label: {name: [] for name in calls} for label in urls
+    }
+    for client in clients.values():  # start each server's evaluation worker, warm caches
+        post(client)
+        dashboard(client)
+    for _ in range(repeats):
+        for name, call in calls.items():
+            for label, client in clients.items():
+                started = time.perf_counter()
+                call(client)
+                times[label][name].append(1000 * (time.perf_counter() - started))
+    for client in clients.values():
+        client.close()
+    return {
+        label: {name: statistics.median(values) for name, values in per.items()}
+        for label, per in times.items()
+    }
 
 
 def run(folder: Path, n_experiments: int, repeats: int) -> None:
-    figures: dict[str, dict[str, float]] = {}
+    urls = {}
     for label, others in (("empty", 0), ("full", n_experiments)):
         url = f"sqlite:///{folder / label}.db"
         database = Database(url)
@@ -183,14 +227,18 @@ def run(folder: Path, n_experiments: int, repeats: int) -> None:
         started = time.perf_counter()
         add_experiment(database, MEASURED, np.random.default_rng(0))
         populate(database, others)
+        database.dispose()
         print(
             f"{label} store: {others} other experiments and claims, built in "
             f"{time.perf_counter() - started:.0f} s",
             flush=True,
         )
-        with BackgroundServer(Settings(database_url=url), database) as server:
-            figures[label] = measure(server.url, repeats, label)
-        database.dispose()
+        urls[label] = url
+    with (
+        serve(urls["empty"], folder / "empty.log") as empty,
+        serve(urls["full"], folder / "full.log") as full,
+    ):
+        figures = measure({"empty": empty, "full": full}, repeats)
     print(f"\n{'call':<28}{'empty (ms)':>12}{'full (ms)':>12}{'ratio':>8}   goal")
     goals = {
         "GET /verdicts": "< 200 ms",
@@ -198,14 +246,17 @@ def run(folder: Path, n_experiments: int, repeats: int) -> None:
         "POST /claims (40 units)": "< 500 ms, <= 1.5x",
     }
     for call in figures["empty"]:
-        empty, full = figures["empty"][call], figures["full"][call]
-        print(f"{call:<28}{empty:>12.1f}{full:>12.1f}{full / empty:>7.2f}x   {goals[call]}")
+        empty_ms, full_ms = figures["empty"][call], figures["full"][call]
+        print(
+            f"{call:<28}{empty_ms:>12.1f}{full_ms:>12.1f}{full_ms / empty_ms:>7.2f}x   "
+            f"{goals[call]}"
+        )
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--experiments", type=int, default=1000)
-    parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--repeats", type=int, default=15)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as folder:
         run(Path(folder), args.experiments, args.repeats)

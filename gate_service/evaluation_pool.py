@@ -170,6 +170,10 @@ class EvaluationPool:
                     self._live.add(worker)
                 worker.wait_ready()
             except BaseException:
+                if worker is not None:
+                    worker.stop()
+                    with self._lock:
+                        self._live.discard(worker)
                 self._idle.put(None)
                 raise
         return worker
