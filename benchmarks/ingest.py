@@ -12,10 +12,12 @@ each side gets a fresh database (``CREATE DATABASE bench_…``, dropped afterwar
 to the gate's schema; the raw side is ``psycopg`` ``executemany`` and, separately, ``COPY``,
 one transaction per batch.
 
-The gate side goes through a real uvicorn server (the product's ``BackgroundServer``, in a
-thread of this process; the request bodies are serialised before the clock starts): JSON
-over loopback HTTP, strict validation against the experiment, duplicate/conflict checks,
-provenance records, entity references. The raw side inserts rows already validated and
+The gate side goes through a real ``gate serve`` process, as deployed (``--in-thread``: the
+product's ``BackgroundServer`` in a thread of this process instead, sharing one GIL with
+the client); the request bodies are serialised before the clock starts. Measured: JSON
+over loopback HTTP from this process's ``httpx`` client, the service's body guard, strict
+validation against the experiment, duplicate/conflict checks, provenance records, entity
+references, one transaction per batch. The raw side inserts rows already validated and
 serialised (by the reference path, pydantic + ``validate_row``), outside the clock.
 Each round runs both sides afresh; printed: rows/s of each, the ratio, the median over
 rounds, and whether the gate stored exactly the rows the reference path made.
@@ -25,8 +27,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sqlite3
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 import uuid
@@ -101,15 +106,50 @@ def reference_rows(batches: list[list[dict[str, object]]]) -> list[list[tuple[An
     return prepared
 
 
-def through_api(url: str, batches: list[list[dict[str, object]]]) -> tuple[float, Stored]:
+@contextmanager
+def gate_serve(url: str) -> Iterator[str]:
+    """A real ``gate serve`` process (as deployed) on the store ``url``; yields its base URL."""
+    env = {**os.environ, "GATE_DATABASE_URL": url}
+    command = [sys.executable, "-m", "gate_service.cli", "serve", "--port", "0"]
+    process = subprocess.Popen(
+        [*command, "--log-level", "warning"],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
+    assert process.stderr is not None
+    try:
+        deadline = time.monotonic() + 120
+        base = None
+        while base is None and time.monotonic() < deadline:
+            line = process.stderr.readline().decode(errors="replace").strip()
+            if line.startswith("gate: listening on "):
+                base = line.removeprefix("gate: listening on ")
+            elif not line and process.poll() is not None:
+                break
+        if base is None:
+            raise RuntimeError(f"gate serve did not start on {url}")
+        yield base
+    finally:
+        process.terminate()
+        process.wait(timeout=30)
+
+
+@contextmanager
+def in_thread(url: str, database: Database) -> Iterator[str]:
+    with BackgroundServer(Settings(database_url=url), database) as server:
+        yield server.url
+
+
+def through_api(
+    url: str, batches: list[list[dict[str, object]]], *, thread: bool = False
+) -> tuple[float, Stored]:
     """Seconds to POST every batch to a live gate on ``url`` (migrated here), and its rows."""
     database = Database(url)
     upgrade(database.engine)
     try:
-        with (
-            BackgroundServer(Settings(database_url=url), database) as server,
-            httpx.Client(base_url=server.url, timeout=120) as client,
-        ):
+        server = in_thread(url, database) if thread else gate_serve(url)
+        with server as base, httpx.Client(base_url=base, timeout=120) as client:
             client.post("/experiments", json=PAIRWISE).raise_for_status()
             bodies = [json.dumps({"rows": b}).encode() for b in batches]
             started = time.perf_counter()
@@ -222,19 +262,23 @@ def _same(label: str, gate: Stored, raw: Stored) -> bool:
     return False
 
 
-def run_sqlite(batches: list[list[dict[str, object]]], prepared: Any) -> dict[str, float]:
+def run_sqlite(
+    batches: list[list[dict[str, object]]], prepared: Any, *, thread: bool
+) -> dict[str, float]:
     with tempfile.TemporaryDirectory() as tmp:
-        api, gate_rows = through_api(f"sqlite:///{Path(tmp) / 'api.db'}", batches)
+        api, gate_rows = through_api(f"sqlite:///{Path(tmp) / 'api.db'}", batches, thread=thread)
         raw, raw_rows = raw_sqlite(Path(tmp) / "raw.db", prepared)
     _same("raw sqlite3", gate_rows, raw_rows)
     return {"gate HTTP API": api, "raw sqlite3 executemany": raw}
 
 
 def run_postgres(
-    admin_url: str, batches: list[list[dict[str, object]]], prepared: Any
+    admin_url: str, batches: list[list[dict[str, object]]], prepared: Any, *, thread: bool
 ) -> dict[str, float]:
     with fresh_postgres(admin_url) as url:
-        api, gate_rows = through_api(url.render_as_string(hide_password=False), batches)
+        api, gate_rows = through_api(
+            url.render_as_string(hide_password=False), batches, thread=thread
+        )
     with fresh_postgres(admin_url) as url:
         many, many_rows = raw_postgres(url, prepared, copy=False)
     with fresh_postgres(admin_url) as url:
@@ -254,6 +298,12 @@ def main() -> None:
         default=None,
         help="a postgresql:// URL to measure PostgreSQL (default: SQLite files)",
     )
+    parser.add_argument(
+        "--in-thread",
+        action="store_true",
+        help="serve from a thread of this process (one GIL with the client) instead of a "
+        "gate serve process",
+    )
     args = parser.parse_args()
     batches = make_batches(args.rows, args.batch)
     prepared = reference_rows(batches)
@@ -263,14 +313,15 @@ def main() -> None:
         what = f"PostgreSQL {make_url(admin_url).render_as_string(hide_password=True)}"
 
         def run() -> dict[str, float]:
-            return run_postgres(admin_url, batches, prepared)
+            return run_postgres(admin_url, batches, prepared, thread=args.in_thread)
     else:
         what = "SQLite file, WAL, synchronous=FULL"
 
         def run() -> dict[str, float]:
-            return run_sqlite(batches, prepared)
+            return run_sqlite(batches, prepared, thread=args.in_thread)
 
-    print(f"rows={args.rows} batch={args.batch} rounds={args.rounds} ({what})")
+    where = "server in a thread of the client's process" if args.in_thread else "gate serve process"
+    print(f"rows={args.rows} batch={args.batch} rounds={args.rounds} ({what}; {where})")
     rates: dict[str, list[float]] = {}
     for number in range(1, args.rounds + 1):
         times = run()

@@ -87,17 +87,19 @@ def _stored_for_units(
 ) -> list[tuple[str, str, str, str]]:
     """Stored (unit_key, replicate, measures, covariates) of these units: one query a batch.
 
-    The keys travel as one parameter (a JSON array on SQLite, an array on PostgreSQL), so
-    the statement is the same text for every batch size and needs no IN list.
+    The keys travel as one parameter, a JSON array, so the statement is the same text for
+    every batch size and needs no IN list (a JSON text, not a PostgreSQL array: psycopg
+    writes arrays element by element in Python, json.dumps in C).
     """
     keys = sorted(set(unit_keys))
     connection = session.connection()
     if connection.dialect.name == "postgresql":
         sql = (
             "SELECT unit_key, replicate, measures, covariates FROM results "
-            "WHERE experiment_id = %s AND unit_key = ANY(%s)"
+            "WHERE experiment_id = %s AND unit_key IN "
+            "(SELECT json_array_elements_text(%s::json))"
         )
-        found = connection.exec_driver_sql(sql, (experiment_id, keys))
+        found = connection.exec_driver_sql(sql, (experiment_id, json.dumps(keys)))
     else:
         sql = (
             "SELECT unit_key, replicate, measures, covariates FROM results "
@@ -216,11 +218,11 @@ def _insert_results(
     )
     ids = f"{int(experiment_id)}, {int(batch_id)}"
     if connection.dialect.name == "postgresql":
-        # one statement for the whole batch: the rows travel as four arrays
-        columns = [list(c) for c in zip(*map(_STORED, rows), strict=True)]
+        # one statement for the whole batch: the rows travel as one JSON array of arrays
+        # (json.dumps escapes every non-ASCII character, which PostgreSQL's ->> restores)
         connection.exec_driver_sql(
-            head + f"SELECT {ids}, * FROM unnest(%s::text[], %s::text[], %s::text[], %s::text[])",
-            tuple(columns),
+            head + f"SELECT {ids}, r->>0, r->>1, r->>2, r->>3 FROM json_array_elements(%s::json) r",
+            (json.dumps(list(map(_STORED, rows))),),
         )
     else:
         connection.exec_driver_sql(head + f"VALUES ({ids}, ?, ?, ?, ?)", list(map(_STORED, rows)))
@@ -233,9 +235,8 @@ def _insert_refs(session: Session, experiment_id: int, refs: list[tuple[str, str
     connection = session.connection()
     head = "INSERT INTO entity_refs (experiment_id, kind, name) "
     if connection.dialect.name == "postgresql":
-        kinds, names = ([*column] for column in zip(*refs, strict=True))
-        sql = f"SELECT {int(experiment_id)}, * FROM unnest(%s::text[], %s::text[])"
-        connection.exec_driver_sql(head + sql + " ON CONFLICT DO NOTHING", (kinds, names))
+        sql = f"SELECT {int(experiment_id)}, r->>0, r->>1 FROM json_array_elements(%s::json) r"
+        connection.exec_driver_sql(head + sql + " ON CONFLICT DO NOTHING", (json.dumps(refs),))
     else:
         sql = f"VALUES ({int(experiment_id)}, ?, ?) ON CONFLICT DO NOTHING"
         connection.exec_driver_sql(head + sql, refs)
