@@ -145,6 +145,7 @@ class EvaluationPool:
         self._live: set[_Worker] = set()
         self._mean_s = 1.0  # a running mean of evaluation times, for Retry-After
         self._closed = False
+        self._warmed = False
 
     @contextmanager
     def admitted(self) -> Iterator[None]:
@@ -161,7 +162,40 @@ class EvaluationPool:
         finally:
             self._admitted.release()
 
+    def _warm(self) -> None:
+        """Start every worker at once, on the first evaluation: a worker started later, while
+        claims run, would cost a start (a fork, the evaluators' imports) in the middle of
+        the load that reads must not feel."""
+        with self._lock:
+            if self._warmed:
+                return
+            self._warmed = True
+        places = []
+        while True:
+            try:
+                places.append(self._idle.get_nowait())
+            except queue_module.Empty:
+                break
+        started = []
+        for place in places:
+            if place is None:
+                place = _Worker(self._context)
+                with self._lock:
+                    self._live.add(place)
+            started.append(place)
+        for worker in started:
+            try:
+                worker.wait_ready()
+            except WorkerFailed:
+                with self._lock:
+                    self._live.discard(worker)
+                self._idle.put(None)  # started again when a claim needs it
+                continue
+            self._idle.put(worker)
+
     def _take(self) -> _Worker:
+        if not self._warmed:
+            self._warm()
         worker = self._idle.get()
         if worker is None:
             try:

@@ -3,7 +3,10 @@ limit, and an up-front refusal of a claim whose estimated cost is over that limi
 
 from __future__ import annotations
 
+import json
 import statistics
+import subprocess
+import sys
 import threading
 import time
 from collections.abc import Iterator
@@ -155,6 +158,24 @@ def _post(url: str, body: dict[str, Any], out: list[httpx.Response]) -> None:
         out.append(client.post("/claims", json=body))
 
 
+#: Posts every claim of a JSON list read on stdin at once, one thread each, and prints
+#: their status codes: run as its own process, so that the posters' work (45 clients, JSON,
+#: sockets) is not timed as the latency of the reads measured beside them.
+POSTER = """
+import json, sys, threading, httpx
+bodies = json.load(sys.stdin)
+clients = [httpx.Client(base_url=sys.argv[1], timeout=600) for _ in bodies]
+codes = [None] * len(bodies)
+def post(i):
+    codes[i] = clients[i].post("/claims", json=bodies[i]).status_code
+threads = [threading.Thread(target=post, args=(i,)) for i in range(len(bodies))]
+print("ready", flush=True)
+for t in threads: t.start()
+for t in threads: t.join()
+print(json.dumps(codes), flush=True)
+"""
+
+
 def test_a_full_queue_answers_503_with_retry_after(store_url: str, tmp_path: Path) -> None:
     env = {"GATE_CLAIM_WORKERS": "1", "GATE_CLAIM_QUEUE": "1"}
     with start_server(store_url, tmp_path / "gate.log", **env) as server:
@@ -207,21 +228,27 @@ def test_health_and_reads_stay_fast_while_45_heavy_claims_run(
             idle: list[float] = []
             for _ in range(50):
                 _sample(client, idle)
-            answers: list[httpx.Response] = []
-            threads = [
-                threading.Thread(target=_post, args=(server.url, heavy(f"heavy-{i}"), answers))
-                for i in range(45)
-            ]
-            for thread in threads:
-                thread.start()
+            poster = subprocess.Popen(
+                [sys.executable, "-c", POSTER, server.url],
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                text=True,
+            )
+            assert poster.stdin is not None and poster.stdout is not None
+            poster.stdin.write(json.dumps([heavy(f"heavy-{i}") for i in range(45)]))
+            poster.stdin.close()
+            assert poster.stdout.readline().strip() == "ready"
             loaded: list[float] = []
-            while any(t.is_alive() for t in threads):
+            while poster.poll() is None:
                 _sample(client, loaded)
-        for thread in threads:
-            thread.join()
-        assert [a.status_code for a in answers] == [200] * 45
+            codes = json.loads(poster.stdout.read())
+        assert codes == [200] * 45, codes
         assert len(loaded) >= 100, f"only {len(loaded)} reads while the claims ran"
         bound = 0.100 + 2 * _p99(idle)
+        print(
+            f"reads: idle p99 {1000 * _p99(idle):.1f} ms, p99 while 45 claims ran "
+            f"{1000 * _p99(loaded):.1f} ms over {len(loaded)} reads (bound {1000 * bound:.0f} ms)"
+        )
         assert _p99(loaded) < bound, (
             f"p99 of {len(loaded)} reads while 45 heavy claims ran: {1000 * _p99(loaded):.0f} ms "
             f"(median {1000 * statistics.median(loaded):.1f} ms), over {1000 * bound:.0f} ms "

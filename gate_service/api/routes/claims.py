@@ -1,9 +1,10 @@
 """``/claims`` and ``/verdicts``: thin routes over the claim service.
 
 An evaluating route (``POST /claims``, ``POST /claims/{name}/evaluate``) takes a place
-in the evaluation pool before anything else (503 with Retry-After when there is none)
-and waits in a thread of the pool's own limiter, never in the threads that serve
-reads: a queue of heavy claims cannot hold up ``/healthz`` or a GET.
+in the evaluation pool before anything else (503 with Retry-After when there is none),
+then runs in one of the pool's own few threads (`SPARE_THREADS` more than its workers),
+never in the threads that serve reads, and waits for one without holding a thread or a
+database connection: a queue of heavy claims cannot hold up ``/healthz`` or a GET.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from typing import Annotated, Any, TypeVar
 
 import anyio.to_thread
 from anyio import CapacityLimiter
-from fastapi import APIRouter, Body, HTTPException, Query, Request, Response
+from fastapi import APIRouter, Body, Depends, Header, HTTPException, Query, Request, Response
 
 from schemas import ClaimInfo, ClaimSpec, Dashboard, Registration, Verdict
 from schemas.responses import ErrorDetail
@@ -58,11 +59,41 @@ def _pool(request: Request) -> EvaluationPool:
     return pool_for(settings.claim_workers, settings.claim_queue, settings.claim_time_limit_s)
 
 
+#: Claim threads beyond the pool's workers: those reading a snapshot or storing a verdict
+#: while every worker evaluates. The rest of the admitted claims wait for a thread without
+#: holding one (and without a database connection), so a burst of claims never takes the
+#: connections and the CPU that /healthz and reads need.
+SPARE_THREADS = 2
+
+
 def _limiter(pool: EvaluationPool) -> CapacityLimiter:
     per_pool = _LIMITERS.setdefault(asyncio.get_running_loop(), {})
     if id(pool) not in per_pool:
-        per_pool[id(pool)] = CapacityLimiter(pool.capacity)
+        per_pool[id(pool)] = CapacityLimiter(pool.workers + SPARE_THREADS)
     return per_pool[id(pool)]
+
+
+#: Threads that check the token of an evaluating route; the rest of a burst waits for one
+#: without holding a thread of the shared pool that /healthz and reads run in.
+AUTH_THREADS = 2
+_AUTH = -1  # the auth limiter's key among a loop's limiters
+
+
+async def _admin(
+    request: Request,
+    database: DatabaseDep,
+    authorization: Annotated[str | None, Header()] = None,
+) -> None:
+    """`AdminRole`'s own check, in this router's few threads: 45 claims posted at once would
+    otherwise take 45 of the shared threads (and connections) for their token checks."""
+    per_loop = _LIMITERS.setdefault(asyncio.get_running_loop(), {})
+    limiter = per_loop.setdefault(_AUTH, CapacityLimiter(AUTH_THREADS))
+    check = AdminRole.dependency
+    assert check is not None
+    await anyio.to_thread.run_sync(check, request, database, authorization, limiter=limiter)
+
+
+AdminInPool = Depends(_admin)
 
 
 async def _in_pool(request: Request, call: Callable[[EvaluationPool], T]) -> T:
@@ -81,7 +112,7 @@ def _exact(body: Verdict | Registration, status_code: int = 200) -> Response:
 
 @router.post(
     "/claims",
-    dependencies=[AdminRole],
+    dependencies=[AdminInPool],
     response_model=Verdict,
     responses={
         201: {
@@ -121,7 +152,7 @@ def get_claim(name: str, database: DatabaseDep) -> ClaimInfo:
 
 
 @router.post(
-    "/claims/{name}/evaluate", dependencies=[AdminRole], response_model=Verdict, responses=_BUSY
+    "/claims/{name}/evaluate", dependencies=[AdminInPool], response_model=Verdict, responses=_BUSY
 )
 async def evaluate(name: str, database: DatabaseDep, request: Request) -> Response:
     """Re-evaluate the latest version on the current data (same data: the stored verdict)."""
