@@ -60,6 +60,9 @@ def test_two_servers_pick_their_own_ports_and_log_their_stderr(
 
 
 def test_a_server_that_cannot_start_fails_with_its_log(tmp_path: Path) -> None:
-    unmigrated = f"sqlite:///{tmp_path / 'other.db'}"  # not the embedded default: refused
+    unmigrated = f"sqlite:///{tmp_path / 'other.db'}"
+    older = Database(unmigrated)
+    upgrade(older.engine, "0002")  # an older schema is refused (a new or empty file is migrated)
+    older.dispose()
     with pytest.raises(AssertionError, match=r"(?s)without reporting its port.*gate db upgrade"):
         start_server(unmigrated, tmp_path / "server.log")
