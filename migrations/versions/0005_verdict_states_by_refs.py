@@ -58,33 +58,28 @@ def _states(connection: sa.Connection, experiment_id: int, kinds: list[str]) -> 
     return old, new
 
 
-def upgrade() -> None:
-    op.create_index(op.f("ix_claims_experiment"), "claims", ["experiment"], unique=False)
+def _rewrite_states(*, to_new: bool) -> None:
+    """Rewrite each experiment's still-current verdict states from one form to the other."""
     connection = op.get_bind()
     experiments = connection.execute(sa.text("SELECT id, name, spec FROM experiments")).all()
     for experiment_id, name, spec in experiments:
         kinds = sorted(set(json.loads(spec).get("entities", {}).values()))
         old, new = _states(connection, experiment_id, kinds)
+        source, target = (old, new) if to_new else (new, old)
         connection.execute(
             sa.text(
-                "UPDATE verdicts SET data_state = :new WHERE data_state = :old AND claim_id IN "
-                "(SELECT id FROM claims WHERE experiment = :name)"
+                "UPDATE verdicts SET data_state = :target WHERE data_state = :source AND claim_id "
+                "IN (SELECT id FROM claims WHERE experiment = :name)"
             ),
-            {"new": new, "old": old, "name": name},
+            {"target": target, "source": source, "name": name},
         )
+
+
+def upgrade() -> None:
+    op.create_index(op.f("ix_claims_experiment"), "claims", ["experiment"], unique=False)
+    _rewrite_states(to_new=True)
 
 
 def downgrade() -> None:
-    connection = op.get_bind()
-    experiments = connection.execute(sa.text("SELECT id, name, spec FROM experiments")).all()
-    for experiment_id, name, spec in experiments:
-        kinds = sorted(set(json.loads(spec).get("entities", {}).values()))
-        old, new = _states(connection, experiment_id, kinds)
-        connection.execute(
-            sa.text(
-                "UPDATE verdicts SET data_state = :old WHERE data_state = :new AND claim_id IN "
-                "(SELECT id FROM claims WHERE experiment = :name)"
-            ),
-            {"new": new, "old": old, "name": name},
-        )
+    _rewrite_states(to_new=False)
     op.drop_index(op.f("ix_claims_experiment"), table_name="claims")
