@@ -30,7 +30,7 @@ from yaml.nodes import Node
 
 from schemas.claims import MAX_WHERE_KEYS, MAX_WHERE_STRING, MAX_WHERE_VALUES
 
-from .errors import CommandError
+from .errors import CommandError, utf8_text
 
 __all__ = ["MAX_DEPTH", "MAX_FILE_BYTES", "MAX_NODES", "read_claim_file", "where_problem"]
 
@@ -108,13 +108,7 @@ def _text(path: Path) -> str:
         raise CommandError(f"{path}: cannot read the claim file: {exc.strerror or exc}") from exc
     if len(raw) > MAX_FILE_BYTES:
         raise CommandError(f"{path}: the claim file is over {MAX_FILE_BYTES} bytes")
-    try:
-        return raw.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise CommandError(
-            f"{path}: the claim file is not UTF-8 text (byte 0x{raw[exc.start]:02x} at "
-            f"offset {exc.start}); save it as UTF-8"
-        ) from None
+    return utf8_text(raw, path, "the claim file is")
 
 
 def _mark(exc: yaml.YAMLError) -> str:

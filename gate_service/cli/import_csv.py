@@ -36,7 +36,7 @@ from producers.client import GateClient, ServiceError, ServiceRefused
 from schemas import MAX_BATCH_ROWS, ExperimentSpec, ProducerInfo, ResultRow
 
 from .connection import add_connection_args, connect
-from .errors import CommandError
+from .errors import CommandError, utf8_text
 
 #: The provenance columns ``?format=csv`` writes after the row's own (all optional here).
 PROVENANCE = ("producer_name", "producer_version", "run_id")
@@ -94,13 +94,7 @@ def _decoded(path: Path) -> str:
     nul = raw.find(b"\0")
     if nul >= 0:
         raise CommandError(f"{path}: binary data (a NUL byte at offset {nul}), not a CSV file")
-    try:
-        return raw.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise CommandError(
-            f"{path}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset {exc.start}); "
-            "save the file as UTF-8"
-        ) from None
+    return utf8_text(raw, path, "")
 
 
 def _records(path: Path, text: str) -> list[tuple[int, list[str]]]:
