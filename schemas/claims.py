@@ -24,7 +24,7 @@ WhereScalar = (
 #: A value to keep, or a flat list of values to keep (never nested).
 WhereValue = WhereScalar | Annotated[list[WhereScalar], Field(max_length=MAX_WHERE_VALUES)]
 
-Scheme = Literal["iid", "cluster", "crossed", "stratified"]
+Scheme = Literal["iid", "cluster", "crossed", "stratified", "shared"]
 Metric = Literal["spearman", "pearson"]
 Baseline = Literal["target_prior", "scratch_only", "class_bit", "within_class"]
 Expect = Literal["pass", "fail", "inconclusive", "descriptive"]
@@ -46,10 +46,13 @@ class BootstrapSpec(WireModel):
     scheme: Scheme = Field(
         default="iid",
         description="iid | cluster (by one key) | crossed (two keys, e.g. source and target) | "
-        "stratified (within the levels of one key)",
+        "stratified (within the levels of one key) | shared (two keys whose levels come from "
+        "one set, e.g. source and target morphologies: one multiplicity per level, a unit "
+        "weighted by the product of its two levels')",
     )
     keys: tuple[Name, ...] = Field(
-        default=(), description="the scheme's keys: 0 for iid, 1 for cluster/stratified, 2 crossed"
+        default=(),
+        description="the scheme's keys: 0 for iid, 1 for cluster/stratified, 2 for crossed/shared",
     )
     interval: Literal["percentile", "bca"] = Field(
         default="percentile", description="percentile or bca interval"
@@ -57,7 +60,7 @@ class BootstrapSpec(WireModel):
 
     @model_validator(mode="after")
     def _keys_match_scheme(self) -> BootstrapSpec:
-        need = {"iid": 0, "cluster": 1, "crossed": 2, "stratified": 1}[self.scheme]
+        need = {"iid": 0, "cluster": 1, "crossed": 2, "stratified": 1, "shared": 2}[self.scheme]
         if len(self.keys) != need:
             raise ValueError(
                 f"bootstrap.keys: scheme {self.scheme!r} needs exactly {need} key(s), "

@@ -66,6 +66,8 @@ def _scheme_text(bootstrap: BootstrapReport | None) -> str:
     keys = list(bootstrap.keys)
     if bootstrap.scheme == "crossed":
         return f"the crossed bootstrap over {' x '.join(keys)}"
+    if bootstrap.scheme == "shared":
+        return f"the shared-level bootstrap over {' and '.join(keys)}"
     if bootstrap.scheme == "stratified":
         return f"the bootstrap stratified by {', '.join(keys)}"
     return f"the cluster bootstrap over {', '.join(keys)}"
@@ -76,7 +78,12 @@ def _clusters_text(evaluation: Evaluation) -> str:
     scheme = evaluation.bootstrap.scheme if evaluation.bootstrap is not None else "iid"
     if count is None or scheme == "iid":
         return ""
-    what = {"cluster": "clusters", "crossed": "levels of the smaller key", "stratified": "strata"}
+    what = {
+        "cluster": "clusters",
+        "crossed": "levels of the smaller key",
+        "stratified": "strata",
+        "shared": "levels shared by both keys",
+    }
     return f" ({count} {what[scheme]})"
 
 
@@ -101,7 +108,7 @@ def degrees_of_freedom(kind: str, evaluation: Evaluation) -> int | None:
     clusters = evaluation.n_clusters
     if scheme == "cluster" and clusters is not None:
         return max(1, clusters - 1)
-    if scheme == "crossed" or kind not in ("contrast", "flatness"):
+    if scheme in ("crossed", "shared") or kind not in ("contrast", "flatness"):
         return None
     if scheme == "stratified" and clusters is not None:
         return max(1, n - clusters)

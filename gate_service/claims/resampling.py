@@ -10,8 +10,9 @@ how many are needed):
   (a single-unit stratum would always be drawn once and add no variability).
 
 `n_clusters` reports the levels of the cluster key (cluster), the strata
-(stratified), and for crossed the smaller of the two keys' level counts (the
-binding one for the interval's width); None for iid.
+(stratified), for crossed the smaller of the two keys' level counts (the
+binding one for the interval's width), and for shared the levels of the
+union of its two keys (`MIN_CLUSTERS` of them at least); None for iid.
 
 The reported interval (`reported_interval`, or `bootstrap_interval`, which
 runs the bootstrap and calls it; every kind uses one of them), chosen by the
@@ -151,6 +152,8 @@ def resampling(
     report = bootstrap_report(spec, iid=iid)
     if kind == "iid":
         return Resampling(make_scheme("iid", n=n), None, report)
+    if kind == "shared":
+        return _shared(frame, names, report)
     codes: list[IntArray] = [frame.codes(name) for name in names]
     levels = [int(c.max()) + 1 for c in codes]
     if kind in ("cluster", "crossed"):
@@ -190,6 +193,36 @@ def resampling(
             )
         n_clusters = levels[0]
     return Resampling(make_scheme(kind, codes), n_clusters, report)
+
+
+def shared_codes(frame: Frame, names: Sequence[str]) -> tuple[IntArray, IntArray, int]:
+    """Both keys' level codes over the sorted union of their levels, and that union's size.
+
+    Args:
+        names: the two keys (e.g. source and target), whose values name levels of one set.
+
+    Returns:
+        (first, second, L): two (n,) code arrays in one code space, and L.
+    """
+    first, second = frame.keys(names[0]), frame.keys(names[1])
+    levels = sorted(set(first) | set(second))
+    index = {level: code for code, level in enumerate(levels)}
+    return (
+        np.array([index[v] for v in first], dtype=np.int64),
+        np.array([index[v] for v in second], dtype=np.int64),
+        len(levels),
+    )
+
+
+def _shared(frame: Frame, names: Sequence[str], report: BootstrapReport) -> Resampling:
+    """The shared scheme: one multiplicity per level of the union of both keys."""
+    first, second, count = shared_codes(frame, names)
+    if count < MIN_CLUSTERS:
+        raise Inconclusive(
+            f"{count} level{'s' if count != 1 else ''} shared by {names[0]!r} and "
+            f"{names[1]!r}: a shared bootstrap needs at least {MIN_CLUSTERS}"
+        )
+    return Resampling(make_scheme("shared", [first, second]), count, report)
 
 
 def crossing_key(frame: Frame, key: str, codes: IntArray) -> tuple[str, int] | None:

@@ -33,6 +33,7 @@ from .intervals import (
 from .overdispersion import GroupDispersion, OverdispersionResult, overdispersion_test
 from .power import PowerResult, minimum_detectable_correlation, minimum_detectable_mean_difference
 from .ranks import TieStructure, WeightedMidranks, tie_structure, weighted_midranks
+from .residuals import TwoWayResiduals, two_way_residuals
 from .significance import PairedTResult, SignFlipResult, paired_t_test, sign_flip_test
 from .variance import (
     AnovaResult,
@@ -82,6 +83,7 @@ __all__ = [
     "SignFlipResult",
     "TInterval",
     "TieStructure",
+    "TwoWayResiduals",
     "VarianceDecomposition",
     "WeightStatistic",
     "WeightedMidranks",
@@ -115,6 +117,7 @@ __all__ = [
     "sign_flip_test",
     "t_interval",
     "tie_structure",
+    "two_way_residuals",
     "two_way_variance_decomposition",
     "weighted_mean",
     "weighted_midranks",

@@ -21,6 +21,13 @@ multinomial(n, 1/n) draw. Schemes and the row sums of their weights:
   that draw are NaN).
 - ``stratified`` (one key): a multinomial within each level of the key, so
   each stratum keeps its size. Row sum: n.
+- ``shared`` (two keys whose levels come from one set, e.g. source and target
+  of ordered pairs of morphologies): one multinomial over the L levels of the
+  union, m[l], shared by both keys (a body drawn twice counts twice as source
+  and twice as target); a unit's weight is m[k1] * m[k2]. Row sum: random;
+  for all L(L - 1) ordered pairs without the diagonal it is
+  L^2 - sum_l m[l]^2, and 0 when one level takes all L draws (then weighted
+  statistics of that draw are NaN).
 
 Draw order (why the chunk size never changes the draws): each chunk of b
 draws is one call ``rng.integers(0, high, size=(b, T))`` over the T slots
@@ -49,11 +56,11 @@ from .validation import (
     read_only,
 )
 
-SchemeKind = Literal["iid", "cluster", "crossed", "stratified"]
-SCHEME_KINDS: tuple[str, ...] = ("iid", "cluster", "crossed", "stratified")
+SchemeKind = Literal["iid", "cluster", "crossed", "stratified", "shared"]
+SCHEME_KINDS: tuple[str, ...] = ("iid", "cluster", "crossed", "stratified", "shared")
 MAX_CHUNK_ROWS = 1000
 CHUNK_ELEMENTS = 1_000_000
-_KEY_COUNT = {"iid": 0, "cluster": 1, "crossed": 2, "stratified": 1}
+_KEY_COUNT = {"iid": 0, "cluster": 1, "crossed": 2, "stratified": 1, "shared": 2}
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,14 +68,16 @@ class ResamplingScheme:
     """A validated bootstrap scheme over n units (build it with `make_scheme`).
 
     Attributes:
-        kind: "iid" | "cluster" | "crossed" | "stratified".
+        kind: "iid" | "cluster" | "crossed" | "stratified" | "shared".
         n_units: n, the number of independent units.
         codes: one array of shape (n,) per key, level codes relabelled 0..L-1
-            in sorted order of the original codes.
-        n_levels: L per key (() for iid).
+            in sorted order of the original codes (for shared: of the union
+            of both keys' codes, so equal codes name the same level).
+        n_levels: L per key (() for iid; for shared, L of the union twice).
         n_jackknife: number of leave-one-out rows used by BCa: n for iid and
             stratified (units), L for cluster (clusters), L1 + L2 for crossed
-            (each level of either key left out in turn).
+            (each level of either key left out in turn), L for shared (each
+            level left out of both keys at once).
     """
 
     kind: SchemeKind
@@ -92,9 +101,11 @@ def make_scheme(
     """Validate a scheme spec and precompute its slot layout.
 
     Args:
-        kind: "iid" | "cluster" | "crossed" | "stratified".
+        kind: "iid" | "cluster" | "crossed" | "stratified" | "shared".
         keys: level codes, one integer array of shape (n,) per key: none for
-            iid, one for cluster and stratified, two for crossed.
+            iid, one for cluster and stratified, two for crossed and shared
+            (for shared, both in one code space: code c names the same level
+            in either key).
         n: number of units; required for iid, checked against the keys otherwise.
 
     Returns:
@@ -114,12 +125,17 @@ def make_scheme(
         key_codes = as_level_codes(key, f"keys[{index}]", n=n_units)
         n_units = key_codes.shape[0]
         codes.append(read_only(key_codes))
+    if checked_kind == "shared":
+        codes = _joint_codes(keys)
     if n_units is None:
         raise ValueError("n is required for scheme 'iid'")
     if n_units < 2:
         raise ValueError(f"the scheme needs at least 2 units, got {n_units}")
     n_levels = tuple(int(key_codes.max()) + 1 for key_codes in codes)
-    if checked_kind in ("cluster", "crossed"):
+    if checked_kind == "shared":
+        joint_levels = max(n_levels)
+        n_levels = (joint_levels, joint_levels)
+    if checked_kind in ("cluster", "crossed", "shared"):
         for index, levels in enumerate(n_levels):
             if levels < 2:
                 raise ValueError(
@@ -127,6 +143,15 @@ def make_scheme(
                     f"got {levels}"
                 )
     return _build(checked_kind, n_units, tuple(codes), n_levels)
+
+
+def _joint_codes(keys: Sequence[ArrayLike]) -> list[IntArray]:
+    """Both keys relabelled 0..L-1 over the sorted union of their (validated) codes."""
+    first, second = (np.asarray(key).astype(np.int64) for key in keys)
+    _, joint = np.unique(np.concatenate([first, second]), return_inverse=True)
+    joint = joint.astype(np.int64).reshape(-1)
+    n = first.shape[0]
+    return [read_only(joint[:n].copy()), read_only(joint[n:].copy())]
 
 
 def _build(
@@ -147,6 +172,9 @@ def _build(
         slot_offset = np.repeat(np.array([0, first], dtype=np.int64), [first, second])
         n_categories = first + second
         membership = np.stack([codes[0], codes[1] + first])
+    elif kind == "shared":
+        slot_high, n_categories = n_levels[0], n_levels[0]
+        membership = np.stack([codes[0], codes[1]])
     else:  # stratified: slots are the units sorted by stratum
         order = np.argsort(codes[0], kind="stable")
         sizes = np.bincount(codes[0], minlength=n_levels[0])
@@ -192,6 +220,10 @@ def _draw_chunk(scheme: ResamplingScheme, b: int, rng: np.random.Generator) -> I
     if scheme.kind == "crossed":
         weights = np.take(counts, scheme.codes[0], axis=1)
         weights *= np.take(counts, scheme.codes[1] + scheme.n_levels[0], axis=1)
+        return weights
+    if scheme.kind == "shared":
+        weights = np.take(counts, scheme.codes[0], axis=1)
+        weights *= np.take(counts, scheme.codes[1], axis=1)
         return weights
     assert scheme._unit_column is not None
     return np.take(counts, scheme._unit_column, axis=1)
@@ -244,8 +276,9 @@ def iter_jackknife_chunks(
     """Yield the leave-one-out weights that BCa's acceleration uses.
 
     Row j (of scheme.n_jackknife) is all ones except zeros on the units left
-    out: unit j (iid, stratified), cluster j (cluster), or level j of the
-    first key then level j - L1 of the second key (crossed).
+    out: unit j (iid, stratified), cluster j (cluster), level j of the
+    first key then level j - L1 of the second key (crossed), or every unit
+    with level j in either key (shared).
 
     Yields:
         int64 chunks of shape (b, n), b <= chunk_size.
