@@ -206,6 +206,13 @@ class AssociationClaim(ClaimBase):
     direction: Literal["positive", "negative", "nonzero"] = Field(
         default="nonzero", description="the side of 0 the interval must lie on"
     )
+    residualize: tuple[Name, Name] | None = Field(
+        default=None,
+        description="[key1, key2]: correlate x with the outcome minus its additive main "
+        "effects of these two keys (a two-way least-squares fit on the claim's units, fitted "
+        "once and held fixed under the bootstrap), e.g. [target, source] for the "
+        "pair-interaction residual",
+    )
 
 
 class ContrastClaim(ClaimBase):
