@@ -7,14 +7,20 @@ module: ``smoke``, ``full``) or given by path::
       "name": "smoke",
       "description": "...",
       "bodies": ["robotstudio_so101", ...] | "all",
-      "experiments": {"pairwise": {"seeds": [0]}, "loo": {"seeds": [0]}},
+      "experiments": {"pairwise": {"seeds": [0]}, "loo": {"seeds": [0]},
+                      "campaign": {"seeds": [0, 1, 2]}, "samebody": {"seeds": [0, ...]},
+                      "diversity": {"controlled": {...}, "uncontrolled": {...}}},
       "budget": "smoke" | {"base": "smoke", "n_eval": 20, ...}
     }
 
 ``plan_items`` lists the work: one ``pairwise`` item per ordered pair of
 distinct bodies and seed, one ``loo`` item per body and seed (its sources: the
-plan's other bodies). Each item's ``params`` is JSON and carries everything
-``run_item`` needs besides the morphology features.
+plan's other bodies); ``campaign`` as ``pairwise`` (paper §4.1), ``samebody`` every
+ordered pair including X -> X (§4.6), ``diversity`` one item per target body, seed and
+grid cell (§4.4; the section's format in ``experiments/diversity.py``). Each item's
+``params`` is JSON and carries everything ``run_item`` needs besides the morphology
+features. The registered plans ``campaign``, ``diversity`` and ``samebody`` (and their
+``-smoke`` variants) each hold one of the three.
 
 ``python -m producers.embodiment.plans smoke`` lists a plan's items;
 ``--run`` runs them here, in order, and prints per-phase timings.
@@ -32,11 +38,14 @@ from pathlib import Path
 from typing import Any
 
 from producers.embodiment import transfer
+from producers.embodiment.experiments import campaign, diversity, samebody
+from producers.embodiment.experiments.diversity import Grid as DiversityGrid
 from producers.embodiment.robots import ROBOT_NAMES, get_robot
 from producers.embodiment.transfer import BUDGETS, Budget
 
 PLANS_DIR = Path(__file__).resolve().parent / "plans"
-EXPERIMENTS: tuple[str, ...] = ("pairwise", "loo")
+EXPERIMENTS: tuple[str, ...] = ("pairwise", "loo", "campaign", "samebody", "diversity")
+_NEEDS_FEATURES = ("loo", "diversity")
 _PLAN_FIELDS = {"name", "description", "bodies", "experiments", "budget"}
 
 
@@ -52,14 +61,17 @@ class Plan:
     loo_seeds: tuple[int, ...]
     budget: Budget
     description: str = ""
+    campaign_seeds: tuple[int, ...] = ()
+    samebody_seeds: tuple[int, ...] = ()
+    diversity: DiversityGrid | None = None
 
 
 @dataclass(frozen=True)
 class PlanItem:
     """One unit of work: ``unit`` names the bodies, ``seed`` is the replicate."""
 
-    experiment: str  # "pairwise" | "loo"
-    unit: dict[str, str]  # {"source", "target"} | {"target"}
+    experiment: str  # one of EXPERIMENTS
+    unit: dict[str, str]  # {"source", "target"} | {"target"} | diversity's four keys
     seed: int
     params: dict[str, Any] = field(default_factory=dict)  # JSON: budget (+ LOO sources)
 
@@ -94,9 +106,15 @@ def parse_plan(data: Mapping[str, Any], *, default_name: str = "plan") -> Plan:
     if not isinstance(experiments, Mapping) or not set(experiments) <= set(EXPERIMENTS):
         raise PlanError(f"experiments: expected an object with keys among {EXPERIMENTS}")
     bodies = _bodies(data.get("bodies", "all"))
-    seeds = {name: _seeds(name, spec) for name, spec in experiments.items()}
-    if any(seeds.values()) and len(bodies) < 2:
+    seeds = {name: _seeds(name, spec) for name, spec in experiments.items() if name != "diversity"}
+    if any(seeds.get(n) for n in ("pairwise", "loo", "campaign")) and len(bodies) < 2:
         raise PlanError(f"bodies: pairs and leave-one-out need at least 2 bodies, got {bodies}")
+    grid = None
+    if "diversity" in experiments:
+        try:
+            grid = diversity.parse_grid(experiments["diversity"])
+        except ValueError as error:
+            raise PlanError(str(error)) from None
     return Plan(
         name=str(data.get("name", default_name)),
         bodies=bodies,
@@ -104,6 +122,9 @@ def parse_plan(data: Mapping[str, Any], *, default_name: str = "plan") -> Plan:
         loo_seeds=seeds.get("loo", ()),
         budget=_budget(data.get("budget", "full")),
         description=str(data.get("description", "")),
+        campaign_seeds=seeds.get("campaign", ()),
+        samebody_seeds=seeds.get("samebody", ()),
+        diversity=grid,
     )
 
 
@@ -150,7 +171,8 @@ def _budget(value: Any) -> Budget:
 
 
 def plan_items(plan: Plan) -> list[PlanItem]:
-    """The plan's work, pairwise first (by seed, source, target), then leave-one-out.
+    """The plan's work, pairwise first (by seed, source, target), then leave-one-out, then
+    campaign, same-body and diversity (each in its module's order).
 
     Consecutive pairwise items share a source, so a worker handed a run of them
     trains that source once (``transfer.train_source`` is cached per process).
@@ -171,11 +193,17 @@ def plan_items(plan: Plan) -> list[PlanItem]:
         for seed in plan.loo_seeds
         for t in plan.bodies
     ]
+    triples = [("campaign", t) for t in campaign.items(plan.bodies, plan.campaign_seeds, budget)]
+    triples += [("samebody", t) for t in samebody.items(plan.bodies, plan.samebody_seeds, budget)]
+    if plan.diversity is not None:
+        triples += [("diversity", t) for t in diversity.items(plan.bodies, plan.diversity, budget)]
+    items += [PlanItem(name, unit, seed, params) for name, (unit, seed, params) in triples]
     return items
 
 
 def run_item(item: PlanItem, features: Mapping[str, Any] | None = None) -> dict[str, float | int]:
-    """The measures of one item; ``features`` (robot -> normalised 13-vector) for ``loo``."""
+    """The measures of one item; ``features`` (robot -> normalised 13-vector) for ``loo``
+    and ``diversity``."""
     budget = Budget.from_dict(item.params.get("budget", {}))
     if item.experiment == "pairwise":
         return transfer.pairwise_item(item.unit["source"], item.unit["target"], item.seed, budget)
@@ -185,6 +213,14 @@ def run_item(item: PlanItem, features: Mapping[str, Any] | None = None) -> dict[
         return transfer.loo_item(
             item.unit["target"], item.seed, budget, features, sources=item.params.get("sources")
         )
+    if item.experiment == "campaign":
+        return campaign.measures(item.unit, item.seed, budget)
+    if item.experiment == "samebody":
+        return samebody.measures(item.unit, item.seed, budget)
+    if item.experiment == "diversity":
+        if features is None:
+            raise ValueError("features: a diversity item needs the morphology features")
+        return diversity.measures(item.unit, item.seed, budget, features, item.params["sources"])
     raise ValueError(f"experiment: {item.experiment!r} is not one of {EXPERIMENTS}")
 
 
@@ -212,7 +248,7 @@ def main(argv: Sequence[str] | None = None) -> None:
             print(json.dumps({"experiment": item.experiment, "unit": item.unit, "seed": item.seed}))
         print(f"# {len(items)} items", flush=True)
         return
-    feats = suite_features() if any(i.experiment == "loo" for i in items) else None
+    feats = suite_features() if any(i.experiment in _NEEDS_FEATURES for i in items) else None
     start = time.perf_counter()
     for item in items:
         t = time.perf_counter()

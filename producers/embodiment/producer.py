@@ -6,12 +6,19 @@ Experiments:
 - ``embodiment.expert.v1``: the IK expert's success per body (the task is solvable).
 - ``embodiment.pairwise.v1``: frozen-core BC transfer over ordered pairs (paper §4.3).
 - ``embodiment.loo.v1``: the leave-one-morphology-out oracle (paper §4.2).
+- ``embodiment.campaign.v1``, ``embodiment.diversity.v1``, ``embodiment.samebody.v1``:
+  the seven-body campaign (§4.1), the diversity grid (§4.4) and the same-body control
+  (§4.6), specified in ``experiments/``.
 """
 
 from __future__ import annotations
 
+import json
+import os
+import time
 from collections.abc import Sequence
 from functools import cache
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -19,6 +26,7 @@ import numpy as np
 from schemas import Entity, ExperimentSpec, ResultRow
 
 from ..base import UnknownPlan, WorkItem
+from .experiments import campaign, diversity, samebody
 from .features import FEATURE_NAMES, feature_table, fit_normalisation
 from .robots import ROBOT_NAMES, ROBOTS, get_robot
 
@@ -27,7 +35,12 @@ KIND = "morphology"
 EXPERT = "embodiment.expert.v1"
 PAIRWISE = "embodiment.pairwise.v1"
 LOO = "embodiment.loo.v1"
+CAMPAIGN, DIVERSITY, SAMEBODY = campaign.NAME, diversity.NAME, samebody.NAME
 _SUCCESS = {"type": "proportion", "trials": "n_eval"}
+PHASE_LOG_ENV = "EMBODIMENT_PHASE_LOG"
+"""When set to a file path, every worker appends one JSON line per item it finishes: its
+process id, the item, the item's seconds and the process's cumulative per-phase seconds
+(``transfer.phase_times``), so a run's phases can be summed over its workers."""
 
 EXPERIMENTS = (
     ExperimentSpec.model_validate(
@@ -84,6 +97,9 @@ EXPERIMENTS = (
             "entities": {"target": KIND},
         }
     ),
+    campaign.SPEC,
+    diversity.SPEC,
+    samebody.SPEC,
 )
 
 
@@ -140,8 +156,10 @@ class EmbodimentProducer:
     def protocol(self, plan: str) -> dict[str, dict[str, Any]]:
         """What determines each experiment's rows besides the unit and seed: the task's
         version, the code's, and the budget (for leave-one-out, also the bodies the
-        held-out one is pretrained on). A pair's row does not depend on the plan's other
-        bodies, so a plan over more bodies at the same budget extends the same pairs."""
+        held-out one is pretrained on; for the diversity grid, the rule that draws each
+        target's sources and the pool it draws from). A pair's row (pairwise, campaign,
+        same-body) does not depend on the plan's other bodies, nor a diversity row on the
+        plan's other targets or cells, so a larger plan at the same budget extends them."""
         from .task import TASK_VERSION
 
         loaded = _load(plan)
@@ -154,6 +172,17 @@ class EmbodimentProducer:
                 **common,
                 "budget": loaded.budget.to_dict(),
                 "bodies": sorted(loaded.bodies),
+            }
+        if loaded.campaign_seeds:
+            out[CAMPAIGN] = {**common, "budget": loaded.budget.to_dict()}
+        if loaded.samebody_seeds:
+            out[SAMEBODY] = {**common, "budget": loaded.budget.to_dict()}
+        if loaded.diversity is not None:
+            out[DIVERSITY] = {
+                **common,
+                "budget": loaded.budget.to_dict(),
+                "sources": diversity.SOURCE_RULE,
+                "pool": list(ROBOT_NAMES),
             }
         return out
 
@@ -170,7 +199,13 @@ class EmbodimentProducer:
             WorkItem(EXPERT, {"robot": body}, 0, 0, {"n_episodes": n_eval})
             for body in loaded.bodies
         ]
-        experiment = {"pairwise": PAIRWISE, "loo": LOO}
+        experiment = {
+            "pairwise": PAIRWISE,
+            "loo": LOO,
+            "campaign": CAMPAIGN,
+            "samebody": SAMEBODY,
+            "diversity": DIVERSITY,
+        }
         items += [
             WorkItem(experiment[p.experiment], dict(p.unit), p.seed, p.seed, dict(p.params))
             for p in plans.plan_items(loaded)
@@ -178,12 +213,26 @@ class EmbodimentProducer:
         return items
 
     def run(self, item: WorkItem) -> list[ResultRow]:
+        started = time.perf_counter()
+        rows = self._run(item)
+        log = os.environ.get(PHASE_LOG_ENV)
+        if log:
+            _log_phases(Path(log), item, time.perf_counter() - started)
+        return rows
+
+    def _run(self, item: WorkItem) -> list[ResultRow]:
         if item.experiment == EXPERT:
             measures, covariates = self._expert(item)
         elif item.experiment == PAIRWISE:
             measures, covariates = self._pairwise(item)
         elif item.experiment == LOO:
             measures, covariates = self._loo(item)
+        elif item.experiment == CAMPAIGN:
+            measures, covariates = self._pairwise(item, "campaign")
+        elif item.experiment == SAMEBODY:
+            measures, covariates = self._samebody(item)
+        elif item.experiment == DIVERSITY:
+            measures, covariates = self._diversity(item)
         else:
             raise ValueError(f"embodiment cannot run items of {item.experiment!r}")
         return [
@@ -210,12 +259,12 @@ class EmbodimentProducer:
         )
 
     @staticmethod
-    def _pairwise(item: WorkItem) -> tuple[dict[str, Any], dict[str, Any]]:
+    def _pairwise(item: WorkItem, kind: str = "pairwise") -> tuple[dict[str, Any], dict[str, Any]]:
         from . import plans
 
         source, target = item.unit["source"], item.unit["target"]
         measures = plans.run_item(
-            plans.PlanItem("pairwise", dict(item.unit), item.seed, dict(item.params))
+            plans.PlanItem(kind, dict(item.unit), item.seed, dict(item.params))
         )
         distance = float(np.linalg.norm(normalised(source) - normalised(target)))
         s_class, t_class = get_robot(source).robot_class, get_robot(target).robot_class
@@ -235,3 +284,39 @@ class EmbodimentProducer:
             plans.PlanItem("loo", dict(item.unit), item.seed, dict(item.params)), features
         )
         return dict(measures), {"target_class": get_robot(item.unit["target"]).robot_class}
+
+    @classmethod
+    def _samebody(cls, item: WorkItem) -> tuple[dict[str, Any], dict[str, Any]]:
+        measures, pair = cls._pairwise(item, "samebody")
+        covariates = {
+            "same_body": item.unit["source"] == item.unit["target"],
+            "distance": pair["distance"],
+            "source_class": pair["source_class"],
+            "target_class": pair["target_class"],
+        }
+        return measures, covariates
+
+    @staticmethod
+    def _diversity(item: WorkItem) -> tuple[dict[str, Any], dict[str, Any]]:
+        from . import plans
+
+        features = {robot: normalised(robot) for robot in ROBOT_NAMES}
+        measures = plans.run_item(
+            plans.PlanItem("diversity", dict(item.unit), item.seed, dict(item.params)), features
+        )
+        return dict(measures), diversity.covariates(item.unit)
+
+
+def _log_phases(path: Path, item: WorkItem, seconds: float) -> None:
+    from .transfer import phase_times
+
+    line = {
+        "pid": os.getpid(),
+        "experiment": item.experiment,
+        "unit": item.unit,
+        "seed": item.seed,
+        "seconds": round(seconds, 3),
+        "phases": {k: round(v, 3) for k, v in phase_times().items()},
+    }
+    with path.open("a") as out:  # one short line per write: appends do not interleave
+        out.write(json.dumps(line) + "\n")

@@ -392,13 +392,17 @@ def pairwise_item(
 
 
 def _pretrain_conditioned(
-    sources: Sequence[str], seed: int, budget: Budget, features: Mapping[str, Any], heldout: str
+    sources: Sequence[str],
+    seed: int,
+    budget: Budget,
+    features: Mapping[str, Any],
+    heldout: str,
+    demos_per_source: int | None = None,
 ) -> Params:
-    """Conditioned multi-source pretraining: own encoder/head per source, one shared core."""
-    datasets = [
-        demonstrations(s, seed, budget.loo_demos_per_body, "source", budget.demo_noise)
-        for s in sources
-    ]
+    """Conditioned multi-source pretraining: own encoder/head per source, one shared core,
+    on ``demos_per_source`` (default ``budget.loo_demos_per_body``) demonstrations each."""
+    n = budget.loo_demos_per_body if demos_per_source is None else demos_per_source
+    datasets = [demonstrations(s, seed, n, "source", budget.demo_noise) for s in sources]
     config = budget.policy(conditioned=True)
     with _phase("loo_pretrain"):
         bodies = [pol.init_body(_key("loo-body", f"{heldout}/{s}", seed), config) for s in sources]
@@ -423,12 +427,23 @@ def loo_item(
     features: Mapping[str, Any],
     *,
     sources: Sequence[str] | None = None,
+    demos_per_source: int | None = None,
 ) -> dict[str, float | int]:
     """Leave-one-morphology-out: pretrain the conditioned core on ``sources`` (default: the
     other 28 bodies), adapt a fresh encoder/head on the held-out ``target`` with the core
     frozen, and compare with the conditioned architecture trained from scratch on the same
     ``n_adapt`` demonstrations. ``features`` maps each body to its normalised 13-vector.
+
+    ``demos_per_source`` (default ``budget.loo_demos_per_body``) is each source's
+    demonstration count (the diversity grid varies it); it leaves the budget, and so the
+    cached scratch arm of the target, unchanged.
     """
+    if demos_per_source is not None and (
+        not isinstance(demos_per_source, int)
+        or isinstance(demos_per_source, bool)
+        or demos_per_source < 1
+    ):
+        raise ValueError(f"demos_per_source: must be a positive integer, got {demos_per_source!r}")
     target = get_robot(target).name
     _check_seed(seed)
     pool = (
@@ -445,7 +460,7 @@ def loo_item(
         raise ValueError(f"features: no vector for {missing}")
     f_target = _check_features(features[target])
     goals = evaluation_goals(target, seed, budget.n_eval)
-    pretrained = _pretrain_conditioned(pool, seed, budget, features, target)
+    pretrained = _pretrain_conditioned(pool, seed, budget, features, target, demos_per_source)
     core = {"trunk": pretrained["trunk"], "embedding": pretrained["embedding"]}
     fewshot = transfer(core, target, seed, budget=budget, features=f_target)
     success_fewshot = evaluate(fewshot, target, goals, features=f_target)

@@ -16,7 +16,16 @@ SMOKE_BODIES = ("robotstudio_so101", "ufactory_lite6", "spot", "unitree_h1")
 
 
 def test_registered_plans() -> None:
-    assert plans.plan_names() == ("full", "smoke")
+    assert plans.plan_names() == (
+        "campaign",
+        "campaign-smoke",
+        "diversity",
+        "diversity-smoke",
+        "full",
+        "samebody",
+        "samebody-smoke",
+        "smoke",
+    )
 
 
 def test_smoke_plan_lists_exactly_the_expected_items() -> None:
@@ -81,7 +90,8 @@ def test_a_plan_file_with_a_budget_override(tmp_path: Path) -> None:
         ({"bodies": ["panda", "nao"]}, "bodies: robot: 'nao' is not one of"),
         ({"bodies": ["panda", "panda"]}, "bodies: listed twice"),
         ({"bodies": ["panda"], "experiments": {"loo": {"seeds": [0]}}}, "at least 2 bodies"),
-        ({"experiments": {"diversity": {"seeds": [0]}}}, "experiments: expected an object"),
+        ({"experiments": {"locomotion": {"seeds": [0]}}}, "experiments: expected an object"),
+        ({"experiments": {"diversity": {"seeds": [0]}}}, "experiments.diversity: expected"),
         ({"experiments": {"pairwise": {"seeds": [-1]}}}, "seeds: expected non-negative ints"),
         ({"budget": "huge"}, "budget: 'huge' is not one of"),
         ({"budget": {"n_evals": 3}}, "budget: budget: unknown fields \\['n_evals'\\]"),

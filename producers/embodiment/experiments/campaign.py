@@ -1,0 +1,57 @@
+"""``embodiment.campaign.v1``: the seven-body campaign of paper §4.1.
+
+All 42 ordered pairs of ``PAPER_BODIES`` at three seeds (126 rows, 42 units), each row
+exactly a pairwise row (``transfer.pairwise_item``: frozen-core transfer against
+scratch, budget ``full``). A row depends only on its pair, seed and budget, never on the
+other bodies of the plan, so the seed-0 rows equal the 812-pair rows of the same pairs.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+from typing import Any
+
+from schemas import ExperimentSpec
+
+from .. import transfer
+from . import KIND, SUCCESS, Triple
+
+NAME = "embodiment.campaign.v1"
+
+SPEC = ExperimentSpec.model_validate(
+    {
+        "name": NAME,
+        "description": "seven-body campaign (paper 4.1): frozen-core BC transfer over the 42 "
+        "ordered pairs of seven bodies, three seeds each",
+        "unit_keys": ["source", "target"],
+        "replicate_key": "seed",
+        "measures": {
+            "success_transfer": SUCCESS,
+            "success_scratch": SUCCESS,
+            "transfer_gain": {"type": "real"},
+            "n_eval": {"type": "count"},
+        },
+        "covariates": {
+            "distance": "real",
+            "class_match": "bool",
+            "source_class": "category",
+            "target_class": "category",
+        },
+        "entities": {"source": KIND, "target": KIND},
+    }
+)
+
+
+def items(bodies: Sequence[str], seeds: Sequence[int], budget: dict[str, Any]) -> list[Triple]:
+    """Every ordered pair of distinct bodies at every seed, by seed, source, target
+    (consecutive items share a source, whose training is cached per process)."""
+    return [
+        ({"source": s, "target": t}, seed, {"budget": budget})
+        for seed in seeds
+        for s, t in itertools.permutations(bodies, 2)
+    ]
+
+
+def measures(unit: dict[str, str], seed: int, budget: transfer.Budget) -> dict[str, float | int]:
+    return transfer.pairwise_item(unit["source"], unit["target"], seed, budget)
