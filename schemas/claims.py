@@ -27,7 +27,8 @@ WhereValue = WhereScalar | Annotated[list[WhereScalar], Field(max_length=MAX_WHE
 Scheme = Literal["iid", "cluster", "crossed", "stratified", "shared"]
 Metric = Literal["spearman", "pearson"]
 Baseline = Literal["target_prior", "scratch_only", "class_bit", "within_class"]
-Expect = Literal["pass", "fail", "inconclusive", "descriptive"]
+#: ``refused``: gate check expects POST /claims to refuse the claim (422) and prints why.
+Expect = Literal["pass", "fail", "inconclusive", "descriptive", "refused"]
 FeatureSet = Literal["pair_difference", "target", "source"]
 ModelName = Literal["ridge", "knn", "random_forest", "gradient_boosting"]
 
@@ -157,7 +158,9 @@ class ClaimBase(WireModel):
         default=None, description="the measure of the morphology_varies guard and scratch_only"
     )
     expect: Expect | None = Field(
-        default=None, description="the verdict gate check expects (default: pass)"
+        default=None,
+        description="the verdict gate check expects (default: pass), or refused: the "
+        "service must refuse the claim (422), as a guard should",
     )
     preregister: bool = Field(
         default=False, description="register only, before any of the experiment's rows exist"
@@ -212,6 +215,37 @@ class AssociationClaim(ClaimBase):
         "effects of these two keys (a two-way least-squares fit on the claim's units, fitted "
         "once and held fixed under the bootstrap), e.g. [target, source] for the "
         "pair-interaction residual",
+    )
+
+
+class BestOfCandidate(ModelPredictor):
+    """One candidate of a best_of claim: a model on a feature set, with an optional label."""
+
+    label: Name | None = Field(
+        default=None, description="the candidate's name in the verdict (default model:features)"
+    )
+
+
+#: The most candidates a best_of claim may compare (each is fitted under its cv).
+MAX_CANDIDATES = 64
+
+
+class BestOfClaim(ClaimBase):
+    """Does the best of several model predictors, its selection accounted for, predict?"""
+
+    kind: Literal["best_of"] = Field(description="best_of")
+    outcome: Name = Field(description="the measure predicted")
+    candidates: tuple[BestOfCandidate, ...] = Field(
+        min_length=2,
+        max_length=MAX_CANDIDATES,
+        description="the model predictors compared (model x feature set, each with its cv); "
+        "the one with the best held-out metric is selected",
+    )
+    metric: Metric = Field(default="spearman", description="spearman or pearson")
+    direction: Literal["positive", "negative"] = Field(
+        default="positive",
+        description="which correlation is best (the largest, or the most negative) and the "
+        "side of 0 the selected candidate's interval must lie on",
     )
 
 
@@ -299,6 +333,7 @@ class VarianceComponentsClaim(ClaimBase):
 ClaimSpec = Annotated[
     BeatsBaselineClaim
     | AssociationClaim
+    | BestOfClaim
     | ContrastClaim
     | FlatnessClaim
     | OverdispersionClaim
@@ -312,7 +347,7 @@ class ClaimEnvelope(WireModel):
 
     claim: ClaimSpec = Field(
         description="one claim spec; its `kind` selects the model (beats_baseline, "
-        "association, contrast, flatness, overdispersion, variance_components)"
+        "association, best_of, contrast, flatness, overdispersion, variance_components)"
     )
 
 

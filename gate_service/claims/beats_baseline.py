@@ -48,7 +48,13 @@ import numpy as np
 from gate_service.stats import BootstrapOptions, BootstrapResult, ResamplingScheme
 from gate_service.stats.bootstrap import CorrelationGapsResult, bootstrap_correlation_gaps
 from schemas import ExperimentSpec
-from schemas.claims import BeatsBaselineClaim, CovariatePredictor, LeaveOneGroupOut, ModelPredictor
+from schemas.claims import (
+    BeatsBaselineClaim,
+    ClaimBase,
+    CovariatePredictor,
+    LeaveOneGroupOut,
+    ModelPredictor,
+)
 from schemas.verdicts import PowerReport
 
 from .base import (
@@ -102,6 +108,17 @@ def validate(spec: BeatsBaselineClaim, experiment: ExperimentSpec, unit: tuple[s
         numeric_covariate("predictor.covariate", predictor.covariate, experiment)
         return
     assert isinstance(predictor, ModelPredictor)
+    validate_model_predictor("predictor", predictor, spec, experiment, unit)
+
+
+def validate_model_predictor(
+    field: str,
+    predictor: ModelPredictor,
+    spec: ClaimBase,
+    experiment: ExperimentSpec,
+    unit: tuple[str, ...],
+) -> None:
+    """Registration-time checks of a model predictor's features and cv (`field` names it)."""
     features = predictor.features
     needs: list[tuple[str, str | None]] = []
     if features in ("pair_difference", "target"):
@@ -111,34 +128,34 @@ def validate(spec: BeatsBaselineClaim, experiment: ExperimentSpec, unit: tuple[s
     for role, key in needs:
         if key is None or key not in experiment.entities:
             raise ClaimRefused(
-                f"predictor.features: {features!r} needs an entity-mapped {role} unit key; "
+                f"{field}.features: {features!r} needs an entity-mapped {role} unit key; "
                 f"{experiment.name!r} maps {sorted(experiment.entities)}"
             )
-        in_unit("predictor.features", [key], unit, experiment)
+        in_unit(f"{field}.features", [key], unit, experiment)
     if isinstance(features, tuple):
         if not features:
-            raise ClaimRefused("predictor.features: the list of features is empty")
+            raise ClaimRefused(f"{field}.features: the list of features is empty")
         for name in features:
             if "." in name:
                 key = name.split(".", 1)[0]
                 if key not in experiment.entities:
                     raise ClaimRefused(
-                        f"predictor.features: {name!r}: {key!r} is not an entity-mapped unit key "
+                        f"{field}.features: {name!r}: {key!r} is not an entity-mapped unit key "
                         f"(entity keys: {sorted(experiment.entities)})"
                     )
-                in_unit("predictor.features", [key], unit, experiment)
+                in_unit(f"{field}.features", [key], unit, experiment)
             elif name not in experiment.covariates:
                 raise ClaimRefused(
-                    f"predictor.features: {name!r} is neither a covariate nor 'key.feature' "
+                    f"{field}.features: {name!r} is neither a covariate nor 'key.feature' "
                     f"(covariates: {sorted(experiment.covariates)})"
                 )
-    _check_cv("predictor.cv", predictor.cv, spec, experiment, unit)
+    _check_cv(f"{field}.cv", predictor.cv, spec, experiment, unit)
 
 
 def _check_cv(
     field: str,
     cv: str | LeaveOneGroupOut | None,
-    spec: BeatsBaselineClaim,
+    spec: ClaimBase,
     experiment: ExperimentSpec,
     unit: tuple[str, ...],
 ) -> None:

@@ -33,7 +33,7 @@ from schemas.verdicts import DecisionP, Evaluation
 from .base import finite
 
 #: kinds whose verdict rests on a bootstrap interval (its p_boot)
-INTERVAL_KINDS = ("association", "beats_baseline", "contrast", "flatness")
+INTERVAL_KINDS = ("association", "beats_baseline", "best_of", "contrast", "flatness")
 
 
 def _p(entry: Any) -> float | None:

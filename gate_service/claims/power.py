@@ -54,6 +54,7 @@ POWER = 0.8
 MAX_EXACT_SIGN_FLIP_N = 20
 _WHAT = {
     "association": "the {metric}correlation",
+    "best_of": "the selected candidate's {metric}correlation",
     "contrast": "the mean paired difference",
     "flatness": "the mean within-curve Spearman",
 }
@@ -126,7 +127,7 @@ def smallest_sign_flip_p(evaluation: Evaluation) -> float | None:
 
 def _correlation(kind: str, evaluation: Evaluation) -> float | None:
     """The correlation a correlation claim decides on (its estimate), else None."""
-    if kind == "association":
+    if kind in ("association", "best_of"):
         r = finite(evaluation.estimate)
         return r if r is not None and abs(r) < 1.0 else None
     return None
@@ -205,6 +206,8 @@ def design_power(spec: ClaimBase, evaluation: Evaluation) -> PowerReport | None:
     """The minimum detectable effect of `evaluation`'s claim at its n, for its own design."""
     kind: str = getattr(spec, "kind")  # noqa: B009 - ClaimBase itself declares no kind
     alpha = spec.alpha
+    if kind == "best_of":  # decided at the Bonferroni level alpha / m
+        alpha = alpha / len(getattr(spec, "candidates"))  # noqa: B009
     if kind == "variance_components":
         return evaluation.power
     if kind == "overdispersion":

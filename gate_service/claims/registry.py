@@ -15,6 +15,7 @@ from schemas.claims import ClaimBase
 from . import (
     association,
     beats_baseline,
+    best_of,
     contrast,
     flatness,
     overdispersion,
@@ -47,6 +48,7 @@ class ClaimKind(Protocol):
 KINDS: Mapping[str, ClaimKind] = {
     "beats_baseline": beats_baseline,
     "association": association,
+    "best_of": best_of,
     "contrast": contrast,
     "flatness": flatness,
     "overdispersion": overdispersion,
