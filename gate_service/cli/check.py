@@ -6,6 +6,11 @@ path is invalid. A claim in a family is judged by its family-adjusted verdict.
 
 A fail or an inconclusive is followed by its explanation, indented (the reason, and for
 an underpowered fail "not shown (underpowered: MDE ...)", see `check_report`).
+
+``expect: refused`` says the service must refuse the claim (a guard, such as a diversity
+contrast without volume control): its 422 counts as expected and the refusal's reason is
+printed under its line; a verdict instead is a mismatch (exit 1). Any other refused
+claim is still exit 2.
 ``--junit FILE`` and ``--markdown FILE`` write reports; the Markdown (a table for a PR
 comment) is also appended to ``$GITHUB_STEP_SUMMARY`` when that variable is set (GitHub
 Actions' own variable, read from the environment, not a ``GATE_*`` setting). Every
@@ -15,8 +20,10 @@ output path is checked before any claim is posted, so a bad path costs no claim 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
+import textwrap
 import time
 import traceback
 from pathlib import Path
@@ -106,6 +113,26 @@ def line(verdict: dict[str, Any], ok: bool | None) -> str:
     )
 
 
+#: The status of a refused claim spec (`ClaimRefused`); others (401, 404, 409) stay exit 2.
+REFUSED_STATUS = 422
+
+
+def refusal_text(detail: Any) -> str:
+    """The service's reason for a refusal, as one line (a string, or JSON of anything else)."""
+    if isinstance(detail, str):
+        return detail
+    return json.dumps(detail, ensure_ascii=False, sort_keys=True)
+
+
+def refused_line(claim: dict[str, Any]) -> str:
+    """The line of a claim refused as its file expected."""
+    return f"ok   {claim['name']:<36} {'refused':<12} (422, no verdict) expect refused"
+
+
+def wrapped(text: str) -> list[str]:
+    return textwrap.wrap(text, width=100, initial_indent="     ", subsequent_indent="     ")
+
+
 #: GitHub Actions' step summary file (its own variable, not a GATE_* setting).
 STEP_SUMMARY = "GITHUB_STEP_SUMMARY"
 
@@ -172,7 +199,17 @@ def _check(args: argparse.Namespace) -> int:
     with connect(args, retries=args.retries) as client:
         client.health()
         for claim in claims:
-            verdict = client.post("/claims", f"claim {claim['name']}", claim)
+            try:
+                verdict = client.post("/claims", f"claim {claim['name']}", claim)
+            except ServiceRefused as exc:
+                if exc.status != REFUSED_STATUS or claim.get("expect") != "refused":
+                    raise
+                refusal = refusal_text(exc.detail)
+                outcomes.append(Outcome(claim, {"claim": claim["name"]}, True, refusal))
+                print(refused_line(claim))
+                for extra in wrapped(f"refused: {refusal}"):
+                    print(extra)
+                continue
             if "verdict" not in verdict:  # preregistered only: nothing to judge yet
                 print(f"reg  {claim['name']:<36} registered (version {verdict['claim_version']})")
                 outcomes.append(Outcome(claim, verdict, None))
@@ -180,6 +217,9 @@ def _check(args: argparse.Namespace) -> int:
             ok = judged(verdict) == (claim.get("expect") or "pass")
             outcomes.append(Outcome(claim, verdict, ok))
             print(line(verdict, ok))
+            if claim.get("expect") == "refused":
+                print(*wrapped("expected the service to refuse this claim (422); it gave a verdict"),
+                      sep="\n")
             for extra in explained_lines(verdict, claim):
                 print(extra)
     if junit_path is not None:
@@ -195,7 +235,7 @@ def _check(args: argparse.Namespace) -> int:
             _write(markdown_path, "--markdown", text)
         if summary_path is not None:
             _write(summary_path, f"${STEP_SUMMARY}", text, append=True)
-    judged_ = [o for o in outcomes if o.ok is not None]
+    judged_ = [o for o in outcomes if o.judged]
     mismatches = sum(not o.ok for o in judged_)
     print(f"{len(judged_) - mismatches} of {len(judged_)} verdicts as expected", file=sys.stderr)
     return EXIT_MISMATCH if mismatches else EXIT_OK

@@ -42,16 +42,32 @@ class Outcome:
     """One posted claim: its merged spec, the service's answer, and whether it was expected.
 
     ``verdict`` is None for a claim that was only registered (``preregister: true``);
-    ``ok`` is then None as well.
+    ``ok`` is then None as well. ``refusal`` is the service's reason for refusing a claim
+    whose file said ``expect: refused`` (its ``verdict`` is None, ``ok`` True); any other
+    refused claim never becomes an Outcome (gate check exits 2).
     """
 
     claim: Mapping[str, Any]
     answer: Mapping[str, Any]
     ok: bool | None
+    refusal: str | None = None
 
     @property
     def verdict(self) -> Mapping[str, Any] | None:
         return self.answer if "verdict" in self.answer else None
+
+    @property
+    def judged(self) -> bool:
+        """Whether this outcome was checked against its ``expect`` (a verdict or a refusal)."""
+        return self.verdict is not None or self.refusal is not None
+
+    @property
+    def word(self) -> str:
+        """The judged verdict, or ``refused``."""
+        if self.refusal is not None:
+            return "refused"
+        assert self.verdict is not None
+        return judged(self.verdict)
 
 
 def judged(verdict: Mapping[str, Any]) -> str:
@@ -163,6 +179,10 @@ def _mde(verdict: Mapping[str, Any]) -> str:
 def _row(outcome: Outcome) -> list[str]:
     claim, verdict = outcome.claim, outcome.verdict
     name = str(claim.get("name") or outcome.answer.get("claim"))
+    if outcome.refusal is not None:
+        note = f"refused by the service (422): {outcome.refusal}"
+        return ["✅" if outcome.ok else "❌", name, expected(claim), "refused", "—", "—", "—",
+                "—", note]
     if verdict is None:
         version = outcome.answer.get("claim_version")
         note = f"preregistered as version {version}: evaluated once its data exist"
@@ -185,13 +205,11 @@ def _row(outcome: Outcome) -> list[str]:
 
 def markdown(outcomes: Sequence[Outcome], *, source: str) -> str:
     """The PR-comment-ready summary: marker, a header line, and one table row per claim."""
-    judged_ = [o for o in outcomes if o.verdict is not None]
+    judged_ = [o for o in outcomes if o.judged]
     mismatches = sum(not o.ok for o in judged_)
     counts = {name: 0 for name in ("pass", "fail", "inconclusive", "descriptive")}
     for o in judged_:
-        assert o.verdict is not None
-        word = judged(o.verdict)
-        counts[word] = counts.get(word, 0) + 1
+        counts[o.word] = counts.get(o.word, 0) + 1
     outcome = "failed" if mismatches else "passed"
     icon = "❌" if mismatches else "✅"
     tally = ", ".join(f"{n} {word}" for word, n in counts.items())
@@ -213,8 +231,9 @@ def markdown(outcomes: Sequence[Outcome], *, source: str) -> str:
 
 def junit_xml(outcomes: Sequence[Outcome], elapsed: float) -> ET.ElementTree[ET.Element]:
     """A JUnit testsuite: one testcase per judged claim, a failure for each not as expected,
-    whose message carries the verdict, the expectation and the explanation."""
-    judged_ = [o for o in outcomes if o.verdict is not None]
+    whose message carries the verdict, the expectation and the explanation; a claim
+    refused as expected is a passing testcase whose output is the refusal."""
+    judged_ = [o for o in outcomes if o.judged]
     suite = ET.Element(
         "testsuite",
         name="gate",
@@ -225,7 +244,14 @@ def junit_xml(outcomes: Sequence[Outcome], elapsed: float) -> ET.ElementTree[ET.
     )
     for o in judged_:
         verdict = o.verdict
-        assert verdict is not None
+        if verdict is None:
+            assert o.refusal is not None
+            case = ET.SubElement(
+                suite, "testcase", classname=f"gate.{o.claim.get('kind')}",
+                name=str(o.claim.get("name")),
+            )
+            ET.SubElement(case, "system-out").text = f"refused (422): {o.refusal}"
+            continue
         case = ET.SubElement(
             suite, "testcase", classname=f"gate.{verdict['kind']}", name=str(verdict["claim"])
         )

@@ -20,11 +20,11 @@ import time
 from pathlib import Path
 from typing import Any
 
-from producers.client import GateClient
+from producers.client import GateClient, ServiceRefused
 from schemas import Entity
 
 from ..settings import Settings
-from .check import judged, line, load_claims
+from .check import REFUSED_STATUS, judged, line, load_claims, refusal_text, refused_line
 from .import_csv import read_csv_rows
 
 CLAIMS_FILE = Path(__file__).resolve().parent / "claims" / "paper.yaml"
@@ -64,7 +64,14 @@ def _claims(
 ) -> list[dict[str, Any]]:
     verdicts = []
     for claim in claims:
-        verdict = client.post("/claims", f"claim {claim['name']}", claim)
+        try:
+            verdict = client.post("/claims", f"claim {claim['name']}", claim)
+        except ServiceRefused as exc:  # a guard shown at work: gate check's expect: refused
+            if exc.status != REFUSED_STATUS or claim.get("expect") != "refused":
+                raise
+            print(refused_line(claim))
+            print(f"     refused: {refusal_text(exc.detail)}")
+            continue
         verdicts.append(verdict)
         ok = judged(verdict) == (claim.get("expect") or "pass") if check_expect else None
         print(line(verdict, ok))

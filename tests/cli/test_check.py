@@ -382,3 +382,62 @@ def test_the_service_bounds_where_as_gate_check_does(where: dict[str, object], o
     else:
         with pytest.raises(ValidationError, match="where"):
             adapter.validate_python({**CLAIM, "where": where})
+
+
+#: A diversity contrast without volume control: the service refuses it at registration (422).
+UNCONTROLLED = {
+    "name": "diversity-without-volume-control", "kind": "contrast",
+    "experiment": "synthetic.diversity.v1", "outcome": "success_fewshot", "factor": "k",
+    "levels": [6, 1], "paired_by": ["heldout"], "direction": "greater", "n_boot": 1000,
+}
+
+
+def test_an_expected_refusal_counts_and_prints_its_reason(
+    server: LiveServer, tmp_path: Path
+) -> None:
+    path = write(tmp_path / "claims.yaml",
+                 [{**CLAIM, "expect": "pass"}, {**UNCONTROLLED, "expect": "refused"}])
+    report, table = tmp_path / "report.xml", tmp_path / "check.md"
+    done = check(server.url, path, "--junit", str(report), "--markdown", str(table))
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "2 of 2 verdicts as expected" in done.stderr
+    block = _block(done.stdout, "diversity-without-volume-control")
+    assert block[0].startswith("ok   diversity-without-volume-control")
+    assert " refused " in block[0] and block[0].endswith("expect refused")
+    reason = " ".join(text.strip() for text in block[1:])
+    assert reason.startswith("refused: volume_control: a contrast over the diversity factor "
+                             "'k' is volume-confounded"), reason
+    cases = {c.get("name"): c for c in ET.parse(report).getroot().iter("testcase")}
+    assert cases["diversity-without-volume-control"].find("failure") is None
+    out = cases["diversity-without-volume-control"].findtext("system-out") or ""
+    assert out.startswith("refused (422): volume_control:")
+    text = table.read_text()
+    assert "gate check passed: 2 of 2 verdicts as expected (1 pass, 0 fail, 0 inconclusive, " \
+        "0 descriptive, 1 refused)" in text
+    header, rows = parse_table(text)
+    by_name = {row[1]: dict(zip(header, row, strict=True)) for row in rows}
+    refused = by_name["diversity-without-volume-control"]
+    assert refused[""] == "✅" and refused["verdict"] == "refused"
+    assert refused["reason"].startswith("refused by the service (422): volume_control:")
+
+
+def test_expect_refused_with_a_verdict_is_a_mismatch(server: LiveServer, tmp_path: Path) -> None:
+    path = write(tmp_path / "claims.yaml", [{**CLAIM, "expect": "refused"}])
+    report = tmp_path / "report.xml"
+    done = check(server.url, path, "--junit", str(report))
+    assert done.returncode == 1, done.stdout + done.stderr
+    assert done.stdout.startswith("FAIL same-body") and "expect refused" in done.stdout
+    assert "expected the service to refuse this claim (422); it gave a verdict" in done.stdout
+    assert "0 of 1 verdicts as expected" in done.stderr
+    failure = ET.parse(report).getroot().find("testcase/failure")
+    assert failure is not None and "expected refused" in (failure.get("message") or "")
+
+
+@pytest.mark.parametrize("expect", [None, "fail"])
+def test_a_refusal_not_expected_is_still_exit_2(
+    server: LiveServer, tmp_path: Path, expect: str | None
+) -> None:
+    claim = {**UNCONTROLLED, **({"expect": expect} if expect else {})}
+    done = check(server.url, write(tmp_path / "claims.yaml", [claim]))
+    assert done.returncode == 2, done.stdout + done.stderr
+    assert "422" in done.stderr and "volume-confounded" in done.stderr
