@@ -19,8 +19,8 @@ plan's other bodies); ``campaign`` as ``pairwise`` (paper §4.1), ``samebody`` e
 ordered pair including X -> X (§4.6), ``diversity`` one item per target body, seed and
 grid cell (§4.4; the section's format in ``experiments/diversity.py``). Each item's
 ``params`` is JSON and carries everything ``run_item`` needs besides the morphology
-features. The registered plans ``campaign``, ``diversity`` and ``samebody`` (and their
-``-smoke`` variants) each hold one of the three.
+features. The registered plans ``campaign``, ``diversity`` and ``samebody`` each hold
+one of the three at the paper's size; ``paper-smoke`` all three at a tiny budget (tests).
 
 ``python -m producers.embodiment.plans smoke`` lists a plan's items;
 ``--run`` runs them here, in order, and prints per-phase timings.

@@ -18,12 +18,10 @@ SMOKE_BODIES = ("robotstudio_so101", "ufactory_lite6", "spot", "unitree_h1")
 def test_registered_plans() -> None:
     assert plans.plan_names() == (
         "campaign",
-        "campaign-smoke",
         "diversity",
-        "diversity-smoke",
         "full",
+        "paper-smoke",
         "samebody",
-        "samebody-smoke",
         "smoke",
     )
 

@@ -1,0 +1,205 @@
+"""The campaign, diversity and same-body experiments as planned work (no simulation):
+item counts, the deterministic nested source sets, the volume arithmetic, protocols."""
+
+from __future__ import annotations
+
+import itertools
+import json
+from collections import Counter, defaultdict
+
+import pytest
+
+from producers.embodiment import plans
+from producers.embodiment.experiments import PAPER_BODIES, diversity
+from producers.embodiment.producer import (
+    CAMPAIGN,
+    DIVERSITY,
+    SAMEBODY,
+    EmbodimentProducer,
+)
+from producers.embodiment.robots import ROBOT_NAMES, get_robot
+from producers.embodiment.transfer import FULL, Budget
+from schemas import ResultRow
+
+SAMEBODY_BODIES = ("ur5e", "ur10e", "panda")
+
+
+def _items(plan: str, experiment: str) -> list[plans.PlanItem]:
+    return [i for i in plans.plan_items(plans.load_plan(plan)) if i.experiment == experiment]
+
+
+def test_campaign_plan_is_42_pairs_at_three_seeds() -> None:
+    plan = plans.load_plan("campaign")
+    assert plan.bodies == PAPER_BODIES
+    assert {get_robot(b).robot_class for b in plan.bodies} == {"arm", "quadruped", "humanoid"}
+    assert plan.budget == FULL
+    items = _items("campaign", "campaign")
+    assert len(items) == 126
+    keys = [(i.unit["source"], i.unit["target"], i.seed) for i in items]
+    assert keys == [
+        (s, t, seed) for seed in (0, 1, 2) for s, t in itertools.permutations(PAPER_BODIES, 2)
+    ]
+    assert len({(s, t) for s, t, _ in keys}) == 42
+    assert all(Budget.from_dict(i.params["budget"]) == FULL for i in items)
+    # the other experiments are not in this plan
+    assert {i.experiment for i in plans.plan_items(plan)} == {"campaign"}
+
+
+def test_samebody_plan_is_nine_pairs_including_x_to_x_at_ten_seeds() -> None:
+    plan = plans.load_plan("samebody")
+    assert plan.bodies == SAMEBODY_BODIES
+    assert plan.budget == Budget.from_dict({"n_adapt": 5}, FULL)
+    items = _items("samebody", "samebody")
+    assert len(items) == 90
+    pairs = Counter((i.unit["source"], i.unit["target"]) for i in items)
+    assert set(pairs) == set(itertools.product(SAMEBODY_BODIES, repeat=2))
+    assert set(pairs.values()) == {10}
+    assert sum(s == t for s, t in pairs) == 3
+    assert sorted({i.seed for i in items}) == list(range(10))
+
+
+def test_diversity_plan_is_the_grid() -> None:
+    plan = plans.load_plan("diversity")
+    assert plan.bodies == PAPER_BODIES
+    assert plan.budget == Budget.from_dict({"n_adapt": 20}, FULL)
+    items = _items("diversity", "diversity")
+    cells = Counter(
+        (i.unit["design"], int(i.unit["k"]), int(i.unit["episodes_per_source"]), i.seed)
+        for i in items
+    )
+    expected: set[tuple[str, int, int, int]] = set()
+    for total, seeds in ((30, (0, 1)), (60, (0, 1, 2)), (120, (0, 1))):
+        expected |= {("controlled", k, total // k, s) for k in (1, 3, 6) for s in seeds}
+    expected |= {("uncontrolled", k, 20, s) for k in (1, 3, 6) for s in (0, 1, 2)}
+    assert set(cells) == expected
+    assert set(cells.values()) == {7}  # one item per held-out body
+    assert len(items) == 7 * len(expected) == 210
+    assert {i.unit["target"] for i in items} == set(PAPER_BODIES)
+    # 60 x 1, 20 x 3, 10 x 6 at T = 60 (the paper's volume-controlled split)
+    t60 = {(k, e) for d, k, e, _ in cells if d == "controlled" and k * e == 60}
+    assert t60 == {(1, 60), (3, 20), (6, 10)}
+
+
+def test_volume_arithmetic() -> None:
+    """total_episodes = k x episodes_per_source = T on controlled rows; the uncontrolled
+    rows hold 20 per source, so their total (and T) grows with k."""
+    grid = plans.load_plan("diversity").diversity
+    assert grid is not None
+    for cell in grid.cells:
+        unit = {
+            "target": "ur5e",
+            "design": cell.design,
+            "k": str(cell.k),
+            "episodes_per_source": str(cell.episodes_per_source),
+        }
+        t = diversity.covariates(unit)["t"]
+        assert t == cell.total_episodes == cell.k * cell.episodes_per_source
+        if cell.design == "controlled":
+            assert t in (30, 60, 120)
+        else:
+            assert (cell.episodes_per_source, t) == (20, 20 * cell.k)
+    totals = sorted(c.total_episodes for c in grid.cells if c.design == "uncontrolled")
+    assert totals == [20, 60, 120]
+
+
+def test_source_sets_are_deterministic_nested_permutations() -> None:
+    items = _items("diversity", "diversity")
+    by_target_seed: dict[tuple[str, int], dict[int, list[str]]] = defaultdict(dict)
+    for item in items:
+        chosen = item.params["sources"]
+        k = int(item.unit["k"])
+        assert len(chosen) == len(set(chosen)) == k
+        assert item.unit["target"] not in chosen
+        earlier = by_target_seed[item.unit["target"], item.seed].setdefault(k, chosen)
+        assert earlier == chosen  # the same set for every design and total at this k
+    for (target, seed), sets in by_target_seed.items():
+        order = diversity.source_order(target, seed)
+        assert sorted(order) == sorted(b for b in ROBOT_NAMES if b != target)
+        assert order == diversity.source_order(target, seed)  # a pure function of the key
+        assert sets[1] == sets[3][:1] and sets[3] == sets[6][:3]  # nested
+        assert sets[6] == list(order[:6])
+    # different (target, seed) keys draw different permutations
+    orders = {diversity.source_order(t, s) for t, s in by_target_seed}
+    assert len(orders) == len(by_target_seed) == 21
+    # pinned: the committed data were made with exactly these sets
+    assert diversity.sources("ur5e", 0, 6) == diversity.source_order("ur5e", 0)[:6]
+    assert diversity.source_order("ur5e", 0)[:6] == PINNED_UR5E_SEED0
+
+
+PINNED_UR5E_SEED0 = (  # data/README.md lists every set of the committed run
+    "anymal_c",
+    "unitree_go1",
+    "fourier_n1",
+    "robotstudio_so101",
+    "anymal_b",
+    "stanford_tidybot",
+)
+
+
+def test_diversity_measures_refuse_sources_off_the_rule() -> None:
+    unit = {"target": "ur5e", "design": "controlled", "k": "3", "episodes_per_source": "20"}
+    wrong = list(diversity.source_order("ur5e", 0)[1:4])
+    with pytest.raises(ValueError, match="not the rule's first 3"):
+        diversity.measures(unit, 0, FULL, {}, wrong)
+
+
+@pytest.mark.parametrize(
+    ("section", "message"),
+    [
+        ({"controlled": {"totals": [30], "k": [4], "seeds": {"30": [0]}}}, "does not split"),
+        ({"controlled": {"totals": [30], "k": [1], "seeds": {"60": [0]}}}, "one seed list"),
+        ({"controlled": {"totals": [30], "k": [1]}}, r"missing \['seeds'\]"),
+        ({"uncontrolled": {"episodes_per_source": 0, "k": [1], "seeds": [0]}}, "positive int"),
+        ({"uncontrolled": {"episodes_per_source": 2, "k": [29], "seeds": [0]}}, "k = 29"),
+        ({"designs": {}}, "'controlled' and/or 'uncontrolled'"),
+    ],
+)
+def test_bad_diversity_sections_name_the_field(section: dict, message: str) -> None:
+    with pytest.raises(plans.PlanError, match=message):
+        plans.parse_plan({"bodies": ["ur5e"], "experiments": {"diversity": section}})
+
+
+def test_protocols_and_specs() -> None:
+    producer = EmbodimentProducer()
+    names = {s.name for s in producer.experiments()}
+    assert {CAMPAIGN, DIVERSITY, SAMEBODY} <= names
+    spec = {s.name: s for s in producer.experiments()}
+    assert list(spec[DIVERSITY].unit_keys) == ["target", "design", "k", "episodes_per_source"]
+    assert spec[DIVERSITY].measures["total_episodes"].type == "count"
+    assert spec[SAMEBODY].covariates["same_body"] == "bool"
+    assert spec[CAMPAIGN].measures == spec["embodiment.pairwise.v1"].measures
+    full = producer.protocol("diversity")[DIVERSITY]
+    assert full["budget"]["n_adapt"] == 20 and full["sources"] == diversity.SOURCE_RULE
+    assert full["pool"] == list(ROBOT_NAMES)
+    assert producer.protocol("paper-smoke")[DIVERSITY] != full
+    assert producer.protocol("samebody")[SAMEBODY]["budget"]["n_adapt"] == 5
+    assert producer.protocol("campaign")[CAMPAIGN]["budget"] == FULL.to_dict()
+    assert set(producer.protocol("campaign")) == {"embodiment.expert.v1", CAMPAIGN}
+    # every planned item is JSON and names its producer experiment
+    for plan in ("campaign", "samebody", "diversity"):
+        work = producer.work(plan)
+        assert {w.experiment for w in work} <= names
+        for w in work:
+            assert json.loads(json.dumps(w.params)) == w.params
+
+
+def test_rows_validate_against_the_specs() -> None:
+    """A row shaped as the producer shapes it is accepted by the schema (no simulation)."""
+    producer = EmbodimentProducer()
+    spec = {s.name: s for s in producer.experiments()}[DIVERSITY]
+    unit = {"target": "go2", "design": "uncontrolled", "k": "6", "episodes_per_source": "20"}
+    row = ResultRow(
+        unit=unit,
+        replicate=0,
+        measures={
+            "success_fewshot": 0.5,
+            "success_scratch": 0.4,
+            "transfer_gain": 0.1,
+            "n_eval": 50,
+            "total_episodes": 120,
+        },
+        covariates=diversity.covariates(unit),
+    )
+    assert set(row.measures) == set(spec.measures)
+    assert set(row.covariates) == set(spec.covariates)
+    assert row.covariates == {"target_class": "quadruped", "t": 120.0}
