@@ -1,11 +1,14 @@
 """Export a service's embodiment results as the files committed under data/.
 
     python scripts/export_results.py --url http://127.0.0.1:8000 --out data
+    python scripts/export_results.py --url ... --out data --experiment embodiment.campaign.v1
 
 Writes ``<experiment>.csv`` (``GET /experiments/{name}/results?format=csv``, every
 row with its provenance) for each embodiment experiment the service holds, and
 ``entities.morphology.json`` (the 29 bodies as Entity objects), which is what
-``gate demo --data`` and ``gate import`` read back.
+``gate demo --data`` and ``gate import`` read back. With ``--experiment`` (repeatable)
+only those experiments' CSVs are written, and the entities only with ``--entities``: a
+run of one plan then leaves the other committed files alone.
 """
 
 from __future__ import annotations
@@ -16,24 +19,44 @@ from pathlib import Path
 
 import httpx
 
-EXPERIMENTS = ("embodiment.expert.v1", "embodiment.pairwise.v1", "embodiment.loo.v1")
+EXPERIMENTS = (
+    "embodiment.expert.v1",
+    "embodiment.pairwise.v1",
+    "embodiment.loo.v1",
+    "embodiment.campaign.v1",
+    "embodiment.diversity.v1",
+    "embodiment.samebody.v1",
+)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--url", required=True)
     parser.add_argument("--out", default="data")
+    parser.add_argument(
+        "--experiment",
+        action="append",
+        choices=EXPERIMENTS,
+        help="export only this experiment (repeatable; default: every one the service holds)",
+    )
+    parser.add_argument(
+        "--entities",
+        action="store_true",
+        help="with --experiment, also write entities.morphology.json (always written without)",
+    )
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     with httpx.Client(base_url=args.url, timeout=300) as client:
-        for name in EXPERIMENTS:
+        for name in args.experiment or EXPERIMENTS:
             answer = client.get(f"/experiments/{name}/results", params={"format": "csv"})
             if answer.status_code == 404:
                 continue
             answer.raise_for_status()
             (out / f"{name}.csv").write_text(answer.text)
             print(f"{out / f'{name}.csv'}: {answer.text.count(chr(10)) - 1} rows")
+        if args.experiment and not args.entities:
+            return
         entities = [
             {"kind": e["kind"], "name": e["name"], "attributes": e["attributes"]}
             for e in client.get("/entities/morphology").raise_for_status().json()

@@ -28,7 +28,14 @@ from .check import REFUSED_STATUS, judged, line, load_claims, refusal_text, refu
 from .import_csv import read_csv_rows
 
 CLAIMS_FILE = Path(__file__).resolve().parent / "claims" / "paper.yaml"
-EXPERIMENTS = ("embodiment.expert.v1", "embodiment.pairwise.v1", "embodiment.loo.v1")
+EXPERIMENTS = (
+    "embodiment.expert.v1",
+    "embodiment.pairwise.v1",
+    "embodiment.loo.v1",
+    "embodiment.campaign.v1",
+    "embodiment.diversity.v1",
+    "embodiment.samebody.v1",
+)
 
 
 def load_data(client: GateClient, data: Path) -> None:
