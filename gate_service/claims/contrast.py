@@ -268,12 +268,21 @@ def evaluate(spec: ContrastClaim, data: ClaimData, report: Report) -> Evaluation
     side_ok = {"greater": low > 0.0, "less": high < 0.0, "nonzero": low > 0.0 or high < 0.0}[
         spec.direction
     ]
+    # at a small n no sign pattern can reach alpha: say so whatever else failed
+    hopeless = (
+        f"; no contrast of {n} pairs can pass: the smallest attainable exact sign-flip p is "
+        f"{pvalue(flip.min_attainable_p)} >= {spec.alpha:g}"
+        if flip.exact and flip.min_attainable_p >= spec.alpha
+        else ""
+    )
     if not side_ok:
         if low > 0.0 or high < 0.0:
             wrong = "above" if low > 0.0 else "below"
             stated = "above" if spec.direction == "greater" else "below"
-            return report.build("fail", f"{head} lies {wrong} 0, not {stated} as claimed")
-        return report.build("fail", f"{head} includes 0")
+            return report.build(
+                "fail", f"{head} lies {wrong} 0, not {stated} as claimed{hopeless}"
+            )
+        return report.build("fail", f"{head} includes 0{hopeless}")
     test = "exact sign-flip" if flip.exact else "Monte Carlo sign-flip"
     if flip.p >= spec.alpha:
         attainable = (

@@ -245,3 +245,26 @@ def test_small_differences_with_real_spread_are_not_zero_variance() -> None:
     d = [1e-12 * (1.0 + 0.1 * i) for i in range(10)]
     evaluation = evaluate_claim(_same_body(), _exact(d))
     assert evaluation.verdict == "pass", evaluation.reason
+
+
+@pytest.mark.parametrize(
+    ("differences", "ending"),
+    [
+        ([0.3, -0.1, 0.2], "includes 0"),  # interval spans 0
+        ([-0.3, -0.2, -0.25], "lies below 0, not above as claimed"),  # the wrong side
+    ],
+)
+def test_three_pairs_say_that_no_contrast_can_pass(differences: list[float], ending: str) -> None:
+    # n = 3: the smallest two-sided exact sign-flip p is 2 / 2^3 = 0.25, above any alpha
+    evaluation = evaluate_claim(_same_body(), _seeds(differences))
+    assert evaluation.verdict == "fail"
+    assert evaluation.tests["sign_flip"]["min_attainable_p"] == 0.25
+    assert evaluation.reason.endswith(
+        f"{ending}; no contrast of 3 pairs can pass: the smallest attainable exact sign-flip "
+        "p is 0.25 >= 0.05"
+    ), evaluation.reason
+
+
+def test_at_six_pairs_nothing_is_said_about_the_attainable_p() -> None:
+    evaluation = evaluate_claim(_same_body(), _seeds([0.3, -0.1, 0.2, -0.2, 0.1, 0.05]))
+    assert evaluation.reason.endswith("includes 0"), evaluation.reason
