@@ -23,7 +23,9 @@ features. The registered plans ``campaign``, ``diversity`` and ``samebody`` each
 one of the three at the paper's size; ``paper-smoke`` all three at a tiny budget (tests).
 
 ``python -m producers.embodiment.plans smoke`` lists a plan's items;
-``--run`` runs them here, in order, and prints per-phase timings.
+``--run`` runs them here, in order, and prints per-phase timings;
+``--phase-log FILE`` sums the per-phase seconds a ``gate produce`` run's workers wrote to
+``$EMBODIMENT_PHASE_LOG`` (``producer.PHASE_LOG_ENV``) over those workers.
 """
 
 from __future__ import annotations
@@ -233,14 +235,41 @@ def suite_features() -> dict[str, Any]:
     return dict(zip(ROBOT_NAMES, z, strict=True))
 
 
+def summarise_phase_log(path: Path) -> dict[str, Any]:
+    """Per-phase seconds summed over a run's workers (each line holds its process's
+    cumulative phases, so a worker's last line counts), and item seconds per experiment."""
+    last: dict[int, dict[str, float]] = {}
+    per_experiment: dict[str, list[float]] = {}
+    for text in path.read_text().splitlines():
+        line = json.loads(text)
+        last[line["pid"]] = line["phases"]
+        per_experiment.setdefault(line["experiment"], []).append(line["seconds"])
+    phases: dict[str, float] = {}
+    for worker in last.values():
+        for name, seconds in worker.items():
+            phases[name] = phases.get(name, 0.0) + seconds
+    return {
+        "workers": len(last),
+        "phases_s": {k: round(v, 1) for k, v in sorted(phases.items())},
+        "items": {
+            name: {"n": len(times), "sum_s": round(sum(times), 1), "max_s": round(max(times), 1)}
+            for name, times in sorted(per_experiment.items())
+        },
+    }
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("plan", help=f"a plan name {plan_names()} or a JSON file")
     parser.add_argument("--run", action="store_true", help="run the items here, in order")
     parser.add_argument("--limit", type=int, default=None, help="run only the first N items")
     parser.add_argument("--experiment", choices=EXPERIMENTS, default=None)
+    parser.add_argument("--phase-log", type=Path, default=None, help="sum a run's phase log")
     args = parser.parse_args(argv)
     plan = load_plan(args.plan)
+    if args.phase_log is not None:
+        print(json.dumps({"plan": plan.name, **summarise_phase_log(args.phase_log)}, indent=1))
+        return
     items = [i for i in plan_items(plan) if args.experiment in (None, i.experiment)]
     items = items[: args.limit]
     if not args.run:
