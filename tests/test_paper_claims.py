@@ -19,6 +19,8 @@ from tests.utils.paths import REPO
 from tests.utils.server import LiveServer
 
 DATA = REPO / "data"
+#: every claim of claims/paper.yaml (a refused one counts: its refusal is expected)
+EXPECTED_CLAIMS = 13
 
 
 @pytest.fixture
@@ -41,7 +43,7 @@ def test_committed_data_give_the_expected_verdicts(live_server: LiveServer, tmp_
         capture_output=True, text=True, cwd=REPO, env=dict(os.environ), timeout=900,
     )
     assert done.returncode == 0, done.stdout + done.stderr
-    assert "5 of 5 verdicts as expected" in done.stderr
+    assert f"{EXPECTED_CLAIMS} of {EXPECTED_CLAIMS} verdicts as expected" in done.stderr
     with GateClient(live_server.url) as client:
         distance = client.get("/claims/distance-beats-target-prior/verdicts", "history")[0]
         oracle = client.get("/claims/oracle-beats-class-bit/verdicts", "history")[0]
@@ -57,6 +59,21 @@ def test_committed_data_give_the_expected_verdicts(live_server: LiveServer, tmp_
     classes = {b["name"]: b for b in oracle["baselines"]}
     assert classes["class_bit"]["value"] == pytest.approx(0.2230, abs=1e-4)
     assert oracle["strongest_baseline"] == "class_bit"
+    with GateClient(live_server.url) as client:
+        residual = client.get("/claims/pairwise-residual-distance/verdicts", "history")[0]
+        best = client.get("/claims/within-arm-best-of-nine/verdicts", "history")[0]
+    # the pair-interaction residual: target and source main effects fitted once, held fixed
+    assert residual["tests"]["residualize"]["held_fixed"] is True
+    assert residual["tests"]["residualize"]["n_parameters"] == 1 + 28 + 28
+    assert residual["n_units"] == 812 and residual["bootstrap"]["scheme"] == "crossed"
+    # best of nine over the 14 arms, decided at the Bonferroni level 1 - 0.05 / 9
+    selection = best["tests"]["selection"]
+    assert best["n_units"] == 14 and selection["m"] == 9
+    assert best["ci_level"] == pytest.approx(1 - 0.05 / 9)
+    assert {c["label"] for c in selection["candidates"]} == {
+        f"{model}-{features}" for model in ("ridge", "knn", "rf")
+        for features in ("all13", "scalar9", "kinematic5")
+    }
 
 
 def test_demo_on_the_committed_data() -> None:
@@ -66,4 +83,4 @@ def test_demo_on_the_committed_data() -> None:
     )
     assert done.returncode == 0, done.stderr
     assert "embodiment.pairwise.v1: 812 units from 812 rows" in done.stdout
-    assert done.stdout.count("\nok   ") == 5
+    assert done.stdout.count("\nok   ") == EXPECTED_CLAIMS

@@ -52,3 +52,106 @@ claims:
     outcome: transfer_gain
     factors: [target, source]
     expect: descriptive
+
+  # ---- 4.2 the oracle's other model classes (Table 2 notes) and the within-arm check
+  - name: oracle-ridge-beats-class-bit
+    hypothesis: ridge on the 13 morphology features of a held-out body predicts its transfer gain better than the arm/not-arm bit (paper 4.2, Table 2 notes)
+    kind: beats_baseline
+    experiment: embodiment.loo.v1
+    outcome: transfer_gain
+    predictor: {model: ridge, features: target, cv: leave_one_unit_out}
+    baselines: [class_bit, scratch_only, within_class]
+    metric: spearman
+    bootstrap: {scheme: iid, keys: []}
+    expect: fail
+  - name: oracle-knn-beats-class-bit
+    hypothesis: kNN on the 13 morphology features of a held-out body predicts its transfer gain better than the arm/not-arm bit (paper 4.2, Table 2 notes)
+    kind: beats_baseline
+    experiment: embodiment.loo.v1
+    outcome: transfer_gain
+    predictor: {model: knn, features: target, cv: leave_one_unit_out}
+    baselines: [class_bit, scratch_only, within_class]
+    metric: spearman
+    bootstrap: {scheme: iid, keys: []}
+    expect: fail
+  - name: oracle-gbr-beats-class-bit
+    hypothesis: gradient boosting on the 13 morphology features of a held-out body predicts its transfer gain better than the arm/not-arm bit (paper 4.2, Table 2 notes)
+    kind: beats_baseline
+    experiment: embodiment.loo.v1
+    outcome: transfer_gain
+    predictor: {model: gradient_boosting, features: target, cv: leave_one_unit_out}
+    baselines: [class_bit, scratch_only, within_class]
+    metric: spearman
+    bootstrap: {scheme: iid, keys: []}
+    expect: fail
+  # Three regressors x three feature sets over the 14 arms (paper 4.2, Table 2 "within-arm,
+  # best of nine"): all 13 features; the nine scalar descriptors (no base-type one-hot);
+  # and a kinematic subset chosen here (the paper does not list its sets): degrees of
+  # freedom, action dimension, kinematic-chain depth, workspace volume and maximum joint
+  # velocity. Decided at the Bonferroni level 1 - 0.05/9; the plain 95% interval of the
+  # selected candidate (what the paper prints) is in tests.selection.unadjusted_ci.
+  - name: within-arm-best-of-nine
+    hypothesis: within the 14 arms, the best of nine regressor and feature-set combinations predicts a held-out arm's transfer gain, its selection accounted for (paper 4.2, Table 2)
+    kind: best_of
+    experiment: embodiment.loo.v1
+    outcome: transfer_gain
+    where: {target_class: arm}
+    metric: spearman
+    direction: positive
+    bootstrap: {scheme: iid, keys: []}
+    candidates:
+      - {label: ridge-all13, model: ridge, features: target}
+      - {label: knn-all13, model: knn, features: target}
+      - {label: rf-all13, model: random_forest, features: target}
+      - {label: ridge-scalar9, model: ridge, features: [target.dof, target.total_mass, target.max_payload, target.action_dim, target.sensor_modalities, target.chain_depth, target.workspace_volume, target.max_joint_velocity, target.actuation_frequency]}
+      - {label: knn-scalar9, model: knn, features: [target.dof, target.total_mass, target.max_payload, target.action_dim, target.sensor_modalities, target.chain_depth, target.workspace_volume, target.max_joint_velocity, target.actuation_frequency]}
+      - {label: rf-scalar9, model: random_forest, features: [target.dof, target.total_mass, target.max_payload, target.action_dim, target.sensor_modalities, target.chain_depth, target.workspace_volume, target.max_joint_velocity, target.actuation_frequency]}
+      - {label: ridge-kinematic5, model: ridge, features: [target.dof, target.action_dim, target.chain_depth, target.workspace_volume, target.max_joint_velocity]}
+      - {label: knn-kinematic5, model: knn, features: [target.dof, target.action_dim, target.chain_depth, target.workspace_volume, target.max_joint_velocity]}
+      - {label: rf-kinematic5, model: random_forest, features: [target.dof, target.action_dim, target.chain_depth, target.workspace_volume, target.max_joint_velocity]}
+    expect: fail
+
+  # ---- 4.3 row 3 in full on the 812 pairs: each predictor against raw transfer gain and
+  # against the pair-interaction residual, each with the crossed bootstrap
+  - name: pairwise-law-class-match
+    hypothesis: pairs of the same class transfer better (positive Spearman of class match and transfer gain, paper 4.3, Figure 1c)
+    kind: association
+    experiment: embodiment.pairwise.v1
+    outcome: transfer_gain
+    x: {covariate: class_match}
+    metric: spearman
+    direction: positive
+    bootstrap: {scheme: crossed, keys: [source, target]}
+    expect: fail
+  - name: pairwise-law-target-learnability
+    hypothesis: the target's from-scratch success predicts a pair's transfer gain (Spearman nonzero, paper 4.3 and 4.8 "target trainability does not predict the gain")
+    kind: association
+    experiment: embodiment.pairwise.v1
+    outcome: transfer_gain
+    x: {measure: success_scratch}
+    metric: spearman
+    direction: nonzero
+    bootstrap: {scheme: crossed, keys: [source, target]}
+    expect: fail
+  - name: pairwise-residual-distance
+    hypothesis: closer pairs transfer better beyond the target and source main effects (negative Spearman of distance and the pair-interaction residual, paper 4.3, Figure 1c)
+    kind: association
+    experiment: embodiment.pairwise.v1
+    outcome: transfer_gain
+    x: {covariate: distance}
+    residualize: [target, source]
+    metric: spearman
+    direction: negative
+    bootstrap: {scheme: crossed, keys: [source, target]}
+    expect: fail
+  - name: pairwise-residual-class-match
+    hypothesis: same-class pairs transfer better beyond the target and source main effects (positive Spearman of class match and the pair-interaction residual, paper 4.3, Figure 1c)
+    kind: association
+    experiment: embodiment.pairwise.v1
+    outcome: transfer_gain
+    x: {covariate: class_match}
+    residualize: [target, source]
+    metric: spearman
+    direction: positive
+    bootstrap: {scheme: crossed, keys: [source, target]}
+    expect: fail
