@@ -20,7 +20,7 @@ from tests.utils.server import LiveServer
 
 DATA = REPO / "data"
 #: every claim of claims/paper.yaml (a refused one counts: its refusal is expected)
-EXPECTED_CLAIMS = 13
+EXPECTED_CLAIMS = 18
 
 
 @pytest.fixture
@@ -34,8 +34,10 @@ def test_committed_data_give_the_expected_verdicts(live_server: LiveServer, tmp_
         load_data(client, DATA)
         pairwise = client.units("embodiment.pairwise.v1")
         loo = client.units("embodiment.loo.v1")
+        campaign = client.units("embodiment.campaign.v1")
     assert pairwise["n_units"] == 812
     assert loo["n_units"] == 29 and loo["n_rows"] == 87
+    assert campaign["n_units"] == 42 and campaign["n_rows"] == 126
     report = tmp_path / "report.xml"
     done = subprocess.run(
         [sys.executable, "-m", "gate_service.cli", "check", str(CLAIMS_FILE),
@@ -59,6 +61,15 @@ def test_committed_data_give_the_expected_verdicts(live_server: LiveServer, tmp_
     classes = {b["name"]: b for b in oracle["baselines"]}
     assert classes["class_bit"]["value"] == pytest.approx(0.2230, abs=1e-4)
     assert oracle["strongest_baseline"] == "class_bit"
+    with GateClient(live_server.url) as client:
+        pairs = client.get("/claims/campaign-distance-beats-target-prior/verdicts", "history")[0]
+        seeds = client.get("/claims/campaign-distance-seeds-as-units/verdicts", "history")[0]
+        shared = client.get("/claims/campaign-distance-morphology-clusters/verdicts", "history")[0]
+    # the independent-units rule: 126 pair-seed rows give a narrower interval than 42 pairs
+    assert (pairs["n_units"], seeds["n_units"]) == (42, 126)
+    assert seeds["unit_exception"] and seeds["unit"] == ["source", "target", "seed"]
+    assert seeds["ci"][1] - seeds["ci"][0] < pairs["ci"][1] - pairs["ci"][0]
+    assert shared["bootstrap"]["scheme"] == "shared" and shared["n_clusters"] == 7
     with GateClient(live_server.url) as client:
         residual = client.get("/claims/pairwise-residual-distance/verdicts", "history")[0]
         best = client.get("/claims/within-arm-best-of-nine/verdicts", "history")[0]

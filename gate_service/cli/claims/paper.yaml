@@ -1,4 +1,4 @@
-# The paper's headline claims (sections 4.1-4.3) on the embodiment producer's data.
+# The paper's claims (sections 4.1-4.4 and 4.6) on the embodiment producer's data.
 #   gate check gate_service/cli/claims/paper.yaml --url $GATE_URL
 #   (gate demo posts it by default; it ships in the package so a wheel install has it)
 # Each `expect` is what the committed full data in data/ give (see data/README.md);
@@ -52,6 +52,62 @@ claims:
     outcome: transfer_gain
     factors: [target, source]
     expect: descriptive
+
+  # ---- 4.1 the seven-body campaign (Table 4 row 1): 42 ordered pairs of ur5e, ur10e,
+  # panda, go2, anymal_c, spot, g1, three seeds each (embodiment.campaign.v1)
+  - name: campaign-distance-beats-target-prior
+    hypothesis: a ridge regressor on the feature difference of a pair, leave-one-pair-out, predicts its transfer gain better than the same regressor on the target's features (paper 4.1, Table 4 row 1; the paper's verdict resamples the 42 pairs)
+    kind: beats_baseline
+    experiment: embodiment.campaign.v1
+    outcome: transfer_gain
+    predictor: {model: ridge, features: pair_difference, cv: leave_one_unit_out}
+    baselines: [target_prior]
+    metric: spearman
+    bootstrap: {scheme: iid, keys: []}
+    expect: fail
+  - name: campaign-distance-target-clusters
+    hypothesis: the same comparison with the interval resampling whole targets (paper 4.1, the target-cluster sensitivity reading)
+    kind: beats_baseline
+    experiment: embodiment.campaign.v1
+    outcome: transfer_gain
+    predictor: {model: ridge, features: pair_difference, cv: leave_one_unit_out}
+    baselines: [target_prior]
+    metric: spearman
+    bootstrap: {scheme: cluster, keys: [target]}
+    expect: fail
+  - name: campaign-distance-morphology-clusters
+    hypothesis: the same comparison with the interval resampling morphologies, one multiplicity per body shared by its source and target roles (paper 4.1, the morphology-cluster sensitivity reading)
+    kind: beats_baseline
+    experiment: embodiment.campaign.v1
+    outcome: transfer_gain
+    predictor: {model: ridge, features: pair_difference, cv: leave_one_unit_out}
+    baselines: [target_prior]
+    metric: spearman
+    bootstrap: {scheme: shared, keys: [source, target]}
+    expect: fail
+  - name: campaign-distance-seeds-as-units
+    hypothesis: the same comparison with the 126 pair-seed rows counted as independent units (paper 4.1, the independent-units rule; compare its interval with campaign-distance-beats-target-prior's)
+    kind: beats_baseline
+    experiment: embodiment.campaign.v1
+    outcome: transfer_gain
+    predictor: {model: ridge, features: pair_difference, cv: leave_one_unit_out}
+    baselines: [target_prior]
+    metric: spearman
+    bootstrap: {scheme: iid, keys: []}
+    unit: [source, target, seed]
+    unit_exception: "the independent-units demonstration of paper 4.1: seeds of one pair share its source and target, so these 126 rows are not independent; evaluated only to show the narrower (wrong) interval beside the 42-pair one"
+    expect: fail
+  - name: campaign-seeds-as-units-refused
+    hypothesis: the same comparison on pair-seed rows without a stated exception, which the gate must refuse (paper 4.1, the independent-units rule)
+    kind: beats_baseline
+    experiment: embodiment.campaign.v1
+    outcome: transfer_gain
+    predictor: {model: ridge, features: pair_difference, cv: leave_one_unit_out}
+    baselines: [target_prior]
+    metric: spearman
+    bootstrap: {scheme: iid, keys: []}
+    unit: [source, target, seed]
+    expect: refused
 
   # ---- 4.2 the oracle's other model classes (Table 2 notes) and the within-arm check
   - name: oracle-ridge-beats-class-bit
