@@ -125,3 +125,8 @@ def test_shared_with_too_few_levels_is_inconclusive() -> None:
 def test_residualize_refusals(residualize: list[str], message: str) -> None:
     with pytest.raises(ClaimRefused, match=message):
         validate_against_experiment(_law(residualize=residualize), SPECS[PAIRWISE])
+
+
+def test_shared_needs_two_keys() -> None:
+    with pytest.raises(ValueError, match=r"scheme 'shared' needs exactly 2 key\(s\), got \['source'\]"):
+        _law(bootstrap={"scheme": "shared", "keys": ["source"]})
