@@ -22,7 +22,7 @@ from producers.registry import UnknownProducer
 
 from .. import __version__
 from ..errors import GateError
-from . import check, db_cmd, demo, import_csv, produce, schemas_cmd, serve, token_cmd, wait
+from . import check, db_cmd, demo, import_csv, produce, report, schemas_cmd, serve, token_cmd, wait
 from .errors import EXIT_ERROR, CommandError
 
 __all__ = ["EXIT_ERROR", "CommandError", "build_parser", "main"]
@@ -31,7 +31,7 @@ __all__ = ["EXIT_ERROR", "CommandError", "build_parser", "main"]
 SIM_MODULES = frozenset({"mujoco", "mujoco_mjx", "mjx", "jax", "jaxlib", "optax", "mujoco_menagerie"})
 SIM_INSTALL = "pip install -e '.[sim]' (or pip install 'cross-embodiment-gate[sim]')"
 
-COMMANDS = (serve, db_cmd, token_cmd, schemas_cmd, produce, import_csv, check, wait, demo)
+COMMANDS = (serve, db_cmd, token_cmd, schemas_cmd, produce, import_csv, check, wait, demo, report)
 
 
 def build_parser() -> argparse.ArgumentParser:
