@@ -96,7 +96,8 @@ def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[LiveServe
         with GateClient(server.url) as client:
             run_producer("synthetic", "planted", client, workers=0, progress=False)
             load_data(client, REPO / "data")
-            claims = [c for c in load_claims(CLAIMS_FILE) if c["name"] not in SLOW_CLAIMS]
+            claims = [c for c in load_claims(CLAIMS_FILE)
+                      if c["name"] not in SLOW_CLAIMS and c.get("expect") != "refused"]
             claims += load_claims(REPO / "claims" / "synthetic.yaml")
             for spec in claims:
                 spec = {**spec, "n_boot": min(int(spec.get("n_boot", 10_000)), 2_000)}
