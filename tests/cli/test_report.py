@@ -1,0 +1,405 @@
+"""``gate report``: the committed reproduction report regenerates byte for byte from data/,
+and the descriptive computations, verdict fields and agree rules on hand-computed cases."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from gate_service.cli.errors import CommandError
+from gate_service.cli.report import VALUES_FILE, Evidence, Ours, build_report, load_values
+from gate_service.cli.report.agree import AGREE, DIFFERS, NOT_RUN, agreement, rule_text
+from gate_service.cli.report.sources import (
+    curve_spearmans,
+    level_differences,
+    ours_for,
+    select,
+)
+from gate_service.cli.report.values import Entry, Paper, Section
+from tests.utils.paths import REPO
+
+COMMITTED = REPO / "docs" / "reproduction.md"
+
+
+def unit(measure: float, **keys: Any) -> dict[str, Any]:
+    """A unit-table row: string unit keys, typed covariates, one measure ``y``."""
+    covariates = {k: v for k, v in keys.items() if not isinstance(v, str) or k == "cls"}
+    return {
+        "unit": {k: v for k, v in keys.items() if k not in covariates},
+        "measures": {"y": measure},
+        "covariates": covariates,
+    }
+
+
+def entry(ours: dict[str, Any], paper: Paper | None = None, **agree: Any) -> Entry:
+    return Entry("ref", "label", paper or Paper(), ours, agree, "known cause", 3)
+
+
+def evidence(
+    units: list[dict[str, Any]] | None = None,
+    answers: dict[str, dict[str, Any]] | None = None,
+    rows: list[dict[str, Any]] | None = None,
+) -> Evidence:
+    answers = answers or {}
+    return Evidence(
+        claims={name: {"name": name, "experiment": "e"} for name in answers},
+        answers=answers,
+        units={"e": units or []},
+        rows={"e": rows or []},
+    )
+
+
+# ---- descriptive computations -------------------------------------------------------------
+
+
+GRID = [
+    unit(0.5, target="a", k="6", cls="arm"),
+    unit(0.3, target="a", k="1", cls="arm"),
+    unit(0.2, target="b", k="6", cls="leg"),
+    unit(0.4, target="b", k="1", cls="leg"),
+    unit(0.6, target="b", k="1", cls="leg"),
+    unit(0.9, target="c", k="3", cls="leg"),  # no k = 1 or 6: left out of a difference
+]
+
+
+def test_select_matches_keys_and_covariates_as_text_and_lists_as_any_of() -> None:
+    assert len(select(GRID, {"k": 6})) == 2  # the unit key "6" matches the number 6
+    assert len(select(GRID, {"cls": ["arm", "leg"], "k": [1, 3]})) == 4
+    flagged = [unit(0.1, same_body=True), unit(0.2, same_body=False)]
+    assert [u["measures"]["y"] for u in select(flagged, {"same_body": True})] == [0.1]
+    assert select(GRID, {"missing": 1}) == []
+
+
+def test_level_differences_average_within_a_level_then_difference_per_group() -> None:
+    # a: 0.5 - 0.3 = 0.2; b: 0.2 - mean(0.4, 0.6) = -0.3; c lacks both levels
+    diffs = level_differences(GRID, "y", "k", [6, 1], ["target"])
+    assert diffs == pytest.approx([0.2, -0.3])
+
+
+def test_curve_spearmans_per_group_and_zero_for_a_constant_curve() -> None:
+    units = [
+        unit(y, target=t, k=str(k))
+        for t, ys in (("a", (0.1, 0.2, 0.3)), ("b", (0.3, 0.2, 0.25)), ("c", (0.4, 0.4, 0.4)))
+        for k, y in zip((1, 3, 6), ys, strict=True)
+    ]
+    # b: ranks of y (3, 1, 2) against (1, 2, 3): rho = 1 - 6 * (4 + 1 + 1) / (3 * 8) = -0.5
+    assert curve_spearmans(units, "y", "k", ["target"]) == pytest.approx([1.0, -0.5, 0.0])
+
+
+@pytest.mark.parametrize(
+    ("compute", "extra", "value", "n"),
+    [
+        ("mean", {}, (0.5 + 0.3 + 0.2 + 0.4 + 0.6 + 0.9) / 6, 6),
+        ("median", {}, 0.45, 6),
+        # sample sd of (0.5, 0.3) is 0.1414...; se = sd / sqrt(2) = 0.1
+        ("se", {"where": {"target": "a"}}, 0.1, 2),
+        ("fraction_above", {"threshold": 0.45}, 3 / 6, 6),
+        ("count_above", {"threshold": 0.45}, 3.0, 6),
+        ("level_difference", {"factor": "k", "levels": [6, 1], "by": ["target"]}, -0.05, 2),
+        (
+            "level_difference",
+            {"factor": "k", "levels": [6, 1], "by": ["target"], "statistic": "positive"},
+            1.0,
+            2,
+        ),
+    ],
+)
+def test_computations_on_a_unit_table(
+    compute: str, extra: dict[str, Any], value: float, n: int
+) -> None:
+    ours = ours_for(
+        entry({"compute": compute, "experiment": "e", "measure": "y", **extra}), evidence(GRID)
+    )
+    assert ours.value == pytest.approx(value)
+    assert ours.n_units == n and ours.missing is None
+
+
+def test_replicate_difference_reads_rows_per_seed() -> None:
+    rows = []
+    for seed, (same, crosses) in enumerate([(0.3, (0.1, 0.2)), (0.1, (0.2, 0.2))]):
+        rows.append({**unit(same, same_body=True), "replicate": seed})
+        rows += [{**unit(c, same_body=False), "replicate": seed} for c in crosses]
+    spec = {
+        "compute": "replicate_difference",
+        "experiment": "e",
+        "measure": "y",
+        "factor": "same_body",
+        "levels": [True, False],
+    }
+    # seed 0: 0.3 - 0.15 = +0.15; seed 1: 0.1 - 0.2 = -0.1
+    assert ours_for(entry(spec), evidence(GRID, rows=rows)).value == pytest.approx(0.025)
+    counted = ours_for(entry({**spec, "statistic": "positive"}), evidence(GRID, rows=rows))
+    assert (counted.value, counted.text) == (1.0, "1 of 2 positive")
+
+
+def test_no_data_or_no_claim_is_not_run_with_the_reason() -> None:
+    none = ours_for(entry({"compute": "mean", "experiment": "e", "measure": "y"}), evidence([]))
+    assert (none.ran, none.missing) == (False, "no rows of e in the data")
+    claim = ours_for(entry({"claim": "absent", "field": "estimate"}), evidence(GRID))
+    assert (claim.ran, claim.missing) == (False, "claim absent is not in the claim file")
+    static = ours_for(entry({"not_run": "issue 14"}), evidence(GRID))
+    assert (static.ran, static.missing) == (False, "issue 14")
+
+
+# ---- values from verdicts ----------------------------------------------------------------
+
+
+VERDICT = {
+    "verdict": "fail",
+    "reason": "r",
+    "estimate": -0.1,
+    "ci": [-0.3, 0.1],
+    "n_units": 42,
+    "metric": {"name": "spearman", "value": 0.2},
+    "baselines": [{"name": "target_prior", "value": 0.3, "gap": -0.1, "gap_ci": [-0.4, 0.2]}],
+    "tests": {
+        "t": {"statistic": 2.5, "p": 0.03},
+        "per": [{"ratio": 0.5}, {"ratio": 2.0}, {"ratio": 1.6}, {"ratio": None}],
+    },
+}
+
+
+@pytest.mark.parametrize(
+    ("spec", "value", "ci", "n"),
+    [
+        ({"field": "estimate"}, -0.1, (-0.3, 0.1), 42),
+        ({"field": "metric"}, 0.2, None, 42),
+        ({"field": "baseline", "name": "target_prior"}, 0.3, None, 42),
+        ({"field": "gap", "name": "target_prior"}, -0.1, (-0.4, 0.2), 42),
+        ({"field": "test", "path": ["t", "statistic"]}, 2.5, None, 42),
+        ({"field": "list", "path": ["per"], "key": "ratio", "statistic": "median"}, 1.6, None, 3),
+        ({"field": "list", "path": ["per"], "key": "ratio", "threshold": 1.5}, 2.0, None, 3),
+        ({"field": "mean_of", "path": ["per"], "key": "ratio"}, 4.1 / 3, None, 3),
+    ],
+)
+def test_verdict_fields(spec: dict[str, Any], value: float, ci: Any, n: int) -> None:
+    ours = ours_for(entry({"claim": "c", **spec}), evidence(GRID, {"c": VERDICT}))
+    assert ours.value == pytest.approx(value)
+    assert ours.ci == ci and ours.n_units == n and ours.verdict == "fail"
+
+
+def test_several_claims_and_a_refusal() -> None:
+    wide = {**VERDICT, "ci": [-0.5, 0.5]}
+    answers = {"a": wide, "b": VERDICT, "r": {"refused": "needs a unit_exception"}}
+    ratio = ours_for(
+        entry({"claims": ["a", "b"], "field": "ci_width_ratio"}), evidence(GRID, answers)
+    )
+    assert ratio.value == pytest.approx(1.0 / 0.4)
+    spans = ours_for(
+        entry({"claims": ["a", "b"], "field": "max_abs_estimate"}), evidence(GRID, answers)
+    )
+    assert (spans.value, spans.text) == (0.1, "2 of 2 intervals contain 0")
+    refused = ours_for(entry({"claim": "r", "field": "verdict"}), evidence(GRID, answers))
+    assert (refused.verdict, refused.text, refused.missing) == (
+        "refused",
+        "needs a unit_exception",
+        None,
+    )
+    no_value = ours_for(entry({"claim": "r", "field": "estimate"}), evidence(GRID, answers))
+    assert no_value.value is None and no_value.missing == "refused"
+    inconclusive = {"verdict": "inconclusive", "reason": "4 levels", "estimate": None}
+    gone = ours_for(entry({"claim": "i", "field": "estimate"}), evidence(GRID, {"i": inconclusive}))
+    assert gone.ran and gone.missing == "inconclusive: 4 levels"
+
+
+# ---- the agree rule ----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("rule", "paper", "ours", "outcome"),
+    [
+        ({"value": "in_interval"}, Paper(value=0.05), Ours(value=0.0, ci=(-0.1, 0.1)), AGREE),
+        ({"value": "in_interval"}, Paper(value=0.15), Ours(value=0.0, ci=(-0.1, 0.1)), DIFFERS),
+        ({"value": "within", "tolerance": 0.05}, Paper(value=0.30), Ours(value=0.26), AGREE),
+        ({"value": "within", "tolerance": 0.05}, Paper(value=0.30), Ours(value=0.24), DIFFERS),
+        ({"value": "within", "rel_tolerance": 0.25}, Paper(value=400.0), Ours(value=490.0), AGREE),
+        (
+            {"value": "within", "rel_tolerance": 0.25},
+            Paper(value=400.0),
+            Ours(value=510.0),
+            DIFFERS,
+        ),
+        (
+            {"value": "in_interval_or_within", "tolerance": 0.05},
+            Paper(value=0.3),
+            Ours(value=0.0, ci=(-0.1, 0.1)),
+            DIFFERS,
+        ),
+        (
+            {"value": "in_interval_or_within", "tolerance": 0.05},
+            Paper(value=0.3),
+            Ours(value=0.26, ci=(0.2, 0.29)),
+            AGREE,
+        ),
+        ({"value": "equal"}, Paper(value=4.0), Ours(value=4.0), AGREE),
+        ({"value": "equal"}, Paper(value=4.0), Ours(value=3.0), DIFFERS),
+        ({"value": "same_side", "threshold": 0.05}, Paper(value=0.0006), Ours(value=0.01), AGREE),
+        ({"value": "same_side", "threshold": 0.05}, Paper(value=0.0006), Ours(value=0.2), DIFFERS),
+        ({"verdict": "same"}, Paper(verdict="fail"), Ours(verdict="fail"), AGREE),
+        ({"verdict": "same"}, Paper(verdict="refused"), Ours(verdict="fail"), DIFFERS),
+        ({"n": "equal"}, Paper(n=42), Ours(value=1.0, n_units=42), AGREE),
+        ({"n": "equal"}, Paper(n=42), Ours(value=1.0, n_units=126), DIFFERS),
+        ({"interval": "zero_same"}, Paper(ci=(-0.7, 0.02)), Ours(value=0.0, ci=(-0.6, 0.3)), AGREE),
+        (
+            {"interval": "zero_same"},
+            Paper(ci=(-0.7, -0.1)),
+            Ours(value=0.0, ci=(-0.6, 0.3)),
+            DIFFERS,
+        ),
+        ({"ours_above": 1.0}, Paper(), Ours(value=1.9), AGREE),
+        ({"ours_above": 1.0}, Paper(), Ours(value=0.9), DIFFERS),
+        ({"ours_below": 0.0}, Paper(), Ours(value=0.01), DIFFERS),
+        (
+            {"value": "within", "tolerance": 0.05},
+            Paper(value=0.3),
+            Ours(missing="refused"),
+            DIFFERS,
+        ),
+        ({"verdict": "same"}, Paper(verdict="fail"), Ours(missing="issue 14", ran=False), NOT_RUN),
+    ],
+)
+def test_agreement(rule: dict[str, Any], paper: Paper, ours: Ours, outcome: str) -> None:
+    assert agreement(rule, paper, ours)[0] == outcome
+
+
+def test_agreement_needs_every_condition_and_says_which_failed() -> None:
+    rule = {"verdict": "same", "value": "in_interval", "n": "equal"}
+    outcome, failed = agreement(
+        rule,
+        Paper(value=0.5, n=42, verdict="fail"),
+        Ours(value=0.0, ci=(-0.1, 0.1), n_units=42, verdict="fail"),
+    )
+    assert (outcome, failed) == (DIFFERS, "the paper's value is outside our interval")
+    assert rule_text(rule) == "same verdict, paper in our CI, same n"
+
+
+# ---- the values file and the Markdown ----------------------------------------------------
+
+
+def test_the_shipped_values_file_loads_and_names_each_table_and_section() -> None:
+    sections = load_values(VALUES_FILE)
+    titles = " ".join(s.title for s in sections)
+    for part in ("Table 2.", "Table 3.", "Table 4.", *(f"Section 4.{i}." for i in range(1, 8))):
+        assert part in titles
+    table4 = next(s for s in sections if s.title.startswith("Table 4."))
+    assert [e.ref for e in table4.entries] == [f"Table 4 row {i}" for i in range(1, 7)]
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (
+            "sections: [{title: T, entries: [{ref: r, label: l, paper: {}, ours: {claim: c}, agree: {close: 1}}]}]",
+            "agree: unknown rules ['close']",
+        ),
+        (
+            "sections: [{title: T, entries: [{ref: r, label: l, paper: {}, ours: {compute: mode}, agree: {}}]}]",
+            "unknown computation 'mode'",
+        ),
+        (
+            "sections: [{title: T, entries: [{ref: r, label: l, paper: {}, ours: {}, agree: {}}]}]",
+            "ours needs claim, claims, compute or not_run",
+        ),
+        (
+            "sections: [{title: T, entries: [{label: l}]}]",
+            "missing ['agree', 'ours', 'paper', 'ref']",
+        ),
+    ],
+)
+def test_a_malformed_values_file_is_one_line(tmp_path: Path, text: str, message: str) -> None:
+    path = tmp_path / "values.yaml"
+    path.write_text(text)
+    with pytest.raises(CommandError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        load_values(path)
+
+
+def test_markdown_is_deterministic_and_says_why_an_entry_differs() -> None:
+    sections = (
+        Section(
+            "Table 9. A table",
+            "a note",
+            (
+                Entry(
+                    "T9 row 1",
+                    "a gap",
+                    Paper(value=-0.383, ci=(-0.698, -0.123), n=42, verdict="fail"),
+                    {"claim": "c", "field": "estimate"},
+                    {"verdict": "same", "value": "in_interval"},
+                    "our bodies differ",
+                    3,
+                ),
+                Entry(
+                    "T9 row 2", "later", Paper(value=0.354), {"not_run": "issue 14"}, {}, None, 3
+                ),
+            ),
+        ),
+    )
+    claims = {"c": {"name": "c", "experiment": "e", "expect": "fail"}}
+    ev = Evidence(claims, {"c": VERDICT}, {"e": GRID}, {})
+    text = build_report(sections, ev, source="test")
+    assert text == build_report(sections, ev, source="test")
+    assert (
+        "| T9 row 1: a gap | -0.383, [-0.698, -0.123], n = 42, fail | -0.100, [-0.300, 0.100], "
+        "n = 42 | fail | differs (same verdict, paper in our CI) | the paper's value is outside "
+        "our interval; our bodies differ |"
+    ) in text
+    assert "| T9 row 2: later | 0.354 | — | — | not run | issue 14 |" in text
+    assert "**0 agree, 1 differ, 1 not run.**" in text
+    assert "| c | e | fail | fail | -0.100 [-0.300, 0.100] | 42 | r |" in text
+
+
+def test_url_and_data_exclude_each_other(tmp_path: Path) -> None:
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "gate_service.cli",
+            "report",
+            "--data",
+            "data",
+            "--url",
+            "http://127.0.0.1:1",
+            "--out",
+            str(tmp_path / "r.md"),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=120,
+    )
+    assert done.returncode == 2
+    assert done.stderr.strip() == "gate: error: --url and --data exclude each other"
+
+
+# ---- the committed report ----------------------------------------------------------------
+
+
+@pytest.mark.slow  # posts every claim of paper.yaml at 10,000 draws: about a minute on 2 cores
+@pytest.mark.usefixtures("menagerie_root")
+def test_committed_report_regenerates_from_the_committed_data(tmp_path: Path) -> None:
+    out = tmp_path / "reproduction.md"
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "gate_service.cli",
+            "report",
+            "--data",
+            str(REPO / "data"),
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=900,
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert out.read_text(encoding="utf-8") == COMMITTED.read_text(encoding="utf-8"), (
+        "docs/reproduction.md differs from what the committed data give: run "
+        "`gate report --data data/` and commit docs/reproduction.md"
+    )
