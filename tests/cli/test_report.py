@@ -3,13 +3,17 @@ and the descriptive computations, verdict fields and agree rules on hand-compute
 
 from __future__ import annotations
 
+import csv
+import re
 import subprocess
 import sys
 from pathlib import Path
 from typing import Any
 
 import pytest
+import yaml
 
+from gate_service.cli.demo import load_data
 from gate_service.cli.errors import CommandError
 from gate_service.cli.report import VALUES_FILE, Evidence, Ours, build_report, load_values
 from gate_service.cli.report.agree import AGREE, DIFFERS, NOT_RUN, agreement, rule_text
@@ -20,7 +24,9 @@ from gate_service.cli.report.sources import (
     select,
 )
 from gate_service.cli.report.values import Entry, Paper, Section
+from producers.client import GateClient
 from tests.utils.paths import REPO
+from tests.utils.server import LiveServer
 
 COMMITTED = REPO / "docs" / "reproduction.md"
 
@@ -403,3 +409,116 @@ def test_committed_report_regenerates_from_the_committed_data(tmp_path: Path) ->
         "docs/reproduction.md differs from what the committed data give: run "
         "`gate report --data data/` and commit docs/reproduction.md"
     )
+
+
+# ---- against a running service (--url) ----------------------------------------------------
+
+
+@pytest.fixture
+def db_url(sqlite_url: str) -> str:
+    return sqlite_url
+
+
+def test_report_from_a_running_service(live_server: LiveServer, tmp_path: Path) -> None:
+    """--url: claims posted to the service, unit tables read from it; an experiment the
+    service does not know is not run, a refused claim is shown refused with its reason."""
+    with GateClient(live_server.url) as client:
+        load_data(client, REPO / "data")
+    law = {
+        "name": "law",
+        "kind": "association",
+        "experiment": "embodiment.pairwise.v1",
+        "outcome": "transfer_gain",
+        "x": {"covariate": "distance"},
+        "metric": "spearman",
+        "direction": "negative",
+        "bootstrap": {"scheme": "crossed", "keys": ["source", "target"]},
+        "n_boot": 500,
+        "seed": 0,
+        "expect": "fail",
+    }
+    refused = {**law, "name": "seeds", "unit": ["source", "target", "seed"], "expect": "refused"}
+    claims = tmp_path / "claims.yaml"
+    claims.write_text(yaml.safe_dump({"claims": [law, refused]}))
+    values = tmp_path / "values.yaml"
+    values.write_text(
+        yaml.safe_dump(
+            {
+                "sections": [
+                    {
+                        "title": "Section 9. Test",
+                        "entries": [
+                            {
+                                "ref": "9",
+                                "label": "law",
+                                "paper": {"value": 0.039, "verdict": "fail"},
+                                "ours": {"claim": "law", "field": "estimate"},
+                                "agree": {"verdict": "same"},
+                            },
+                            {
+                                "ref": "9",
+                                "label": "arms' gain",
+                                "paper": {"value": 0.39},
+                                "ours": {
+                                    "compute": "mean",
+                                    "experiment": "embodiment.loo.v1",
+                                    "measure": "transfer_gain",
+                                    "where": {"target_class": "arm"},
+                                },
+                                "agree": {"value": "within", "tolerance": 0.05},
+                            },
+                            {
+                                "ref": "9",
+                                "label": "unknown",
+                                "paper": {"value": 1.0},
+                                "ours": {
+                                    "compute": "mean",
+                                    "experiment": "nowhere.v1",
+                                    "measure": "y",
+                                },
+                                "agree": {},
+                            },
+                        ],
+                    }
+                ]
+            }
+        )
+    )
+    out = tmp_path / "report.md"
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "gate_service.cli",
+            "report",
+            "--url",
+            live_server.url,
+            "--claims",
+            str(claims),
+            "--values",
+            str(values),
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    text = out.read_text(encoding="utf-8")
+    # the arms' mean seed-mean transfer gain, straight from the CSV
+    gains: dict[str, list[float]] = {}
+    with (REPO / "data" / "embodiment.loo.v1.csv").open() as f:
+        for row in csv.DictReader(f):
+            if row["target_class"] == "arm":
+                gains.setdefault(row["target"], []).append(float(row["transfer_gain"]))
+    arms = sum(sum(g) / len(g) for g in gains.values()) / len(gains)
+    assert f"| 9: arms' gain | 0.39 | {arms:.3f}, n = 14 | — |" in text
+    assert re.search(
+        r"\| 9: law \| 0\.039, fail \| -?0\.\d{3}, \[-?0\.\d{3}, -?0\.\d{3}\], "
+        r"n = 812 \| fail \| agree \(same verdict\) \|",
+        text,
+    )
+    assert "| 9: unknown | 1 | — | — | not run | no rows of nowhere.v1 in the data |" in text
+    assert "| seeds | embodiment.pairwise.v1 | refused | refused | — | — | unit_exception:" in text

@@ -169,7 +169,7 @@ sections:
       - ref: "4.1 para 1"
         label: the same interval from an independent bootstrap implementation
         paper: {ci: [-0.685, -0.115]}
-        ours: {not_run: "the gate has one bootstrap implementation; its weights are checked against direct resampling in tests/stats, not re-run as a second report"}
+        ours: {not_run: "no second bootstrap implementation is run for this report (the gate's own is checked against scipy.stats.bootstrap and against directly expanded resamples in tests/stats)"}
         agree: {}
       - ref: "4.1 para 2"
         label: gap, target-cluster bootstrap, 95% CI
@@ -354,38 +354,38 @@ sections:
   - title: "Section 4.6. The assay detects transfer when it is there (the same-body control)"
     note: "embodiment.samebody.v1: ur5e, ur10e, panda, all nine ordered pairs including X -> X, ten seeds (90 rows), n_adapt 5. Same- and cross-body means are over the collapsed [source, target] units; the per-morphology differences are X -> X minus the mean of the two other arms into X."
     entries:
-      - {ref: "4.6", label: "same-body (X -> X) mean transfer gain", paper: {value: 0.121}, ours: {compute: mean, experiment: embodiment.samebody.v1, measure: transfer_gain, where: {same_body: true}}, agree: {value: within, tolerance: 0.05}, why_differs: "reach substrate (gravity and contacts off)"}
-      - {ref: "4.6", label: "cross-body mean transfer gain", paper: {value: 0.054}, ours: {compute: mean, experiment: embodiment.samebody.v1, measure: transfer_gain, where: {same_body: false}}, agree: {value: within, tolerance: 0.05}, why_differs: "reach substrate (gravity and contacts off)"}
+      - {ref: "4.6", label: "same-body (X -> X) mean transfer gain", paper: {value: 0.121}, ours: {compute: mean, experiment: embodiment.samebody.v1, measure: transfer_gain, where: {same_body: true}}, agree: {value: within, tolerance: 0.05}, why_differs: "at n_adapt 5 our reach policies sit at the floor whether or not the source is the same body (in the committed data mean success after transfer 0.023 and from scratch 0.015 for both), so the control cannot show a same-body bonus on this substrate (gravity and contacts off)"}
+      - {ref: "4.6", label: "cross-body mean transfer gain", paper: {value: 0.054}, ours: {compute: mean, experiment: embodiment.samebody.v1, measure: transfer_gain, where: {same_body: false}}, agree: {value: within, tolerance: 0.05}, why_differs: "at n_adapt 5 our reach policies sit at the floor whether or not the source is the same body (in the committed data mean success after transfer 0.023 and from scratch 0.015 for both), so the control cannot show a same-body bonus on this substrate (gravity and contacts off)"}
       - ref: "4.6"
         label: "per-seed paired difference (same minus cross), 95% CI, ten seeds as units (disclosed exception)"
         paper: {value: 0.067, n: 10, verdict: pass}
         ours: {claim: samebody-per-seed, field: estimate}
         agree: {verdict: same, value: in_interval_or_within, tolerance: 0.05, n: equal}
-        why_differs: "reach substrate (gravity and contacts off)"
+        why_differs: "at n_adapt 5 our reach policies sit at the floor whether or not the source is the same body (in the committed data mean success after transfer 0.023 and from scratch 0.015 for both), so the control cannot show a same-body bonus on this substrate (gravity and contacts off)"
       - ref: "4.6"
         label: "per-seed paired t statistic (df 9)"
         paper: {value: 5.12}
         digits: 2
         ours: {claim: samebody-per-seed, field: test, path: [t, statistic]}
         agree: {value: same_side, threshold: 2.262}
-        why_differs: "reach substrate: a smaller or noisier same-body advantage"
+        why_differs: "at n_adapt 5 our reach policies sit at the floor whether or not the source is the same body (in the committed data mean success after transfer 0.023 and from scratch 0.015 for both), so the control cannot show a same-body bonus on this substrate (gravity and contacts off)"
       - ref: "4.6"
         label: "per-seed paired t test p"
         paper: {value: 0.0006}
         digits: 4
         ours: {claim: samebody-per-seed, field: test, path: [t, p]}
         agree: {value: same_side, threshold: 0.05}
-        why_differs: "reach substrate: a smaller or noisier same-body advantage"
+        why_differs: "at n_adapt 5 our reach policies sit at the floor whether or not the source is the same body (in the committed data mean success after transfer 0.023 and from scratch 0.015 for both), so the control cannot show a same-body bonus on this substrate (gravity and contacts off)"
       - ref: "4.6"
         label: "seeds whose same-body mean gain exceeds their cross-body mean gain"
         paper: {value: 10, n: 10, text: "all ten seeds positive"}
         ours: {compute: replicate_difference, experiment: embodiment.samebody.v1, measure: transfer_gain, factor: same_body, levels: [true, false], statistic: positive}
         agree: {value: equal}
-        why_differs: "reach substrate: a smaller or noisier same-body advantage"
-      - {ref: "4.6", label: "per-morphology difference, ur5e", paper: {value: 0.011}, ours: {compute: level_difference, experiment: embodiment.samebody.v1, measure: transfer_gain, factor: same_body, levels: [true, false], by: [target], where: {target: ur5e}}, agree: {value: within, tolerance: 0.05}, why_differs: "reach substrate; ten seeds of 50 evaluation episodes"}
-      - {ref: "4.6", label: "per-morphology difference, ur10e", paper: {value: 0.072}, ours: {compute: level_difference, experiment: embodiment.samebody.v1, measure: transfer_gain, factor: same_body, levels: [true, false], by: [target], where: {target: ur10e}}, agree: {value: within, tolerance: 0.05}, why_differs: "reach substrate; ten seeds of 50 evaluation episodes"}
-      - {ref: "4.6", label: "per-morphology difference, panda", paper: {value: 0.119}, ours: {compute: level_difference, experiment: embodiment.samebody.v1, measure: transfer_gain, factor: same_body, levels: [true, false], by: [target], where: {target: panda}}, agree: {value: within, tolerance: 0.05}, why_differs: "reach substrate; ten seeds of 50 evaluation episodes"}
-      - {ref: "4.6", label: "per-morphology differences that are positive", paper: {value: 3, n: 3, text: "three of three"}, ours: {compute: level_difference, experiment: embodiment.samebody.v1, measure: transfer_gain, factor: same_body, levels: [true, false], by: [target], statistic: positive}, agree: {value: equal}, why_differs: "reach substrate; ten seeds of 50 evaluation episodes"}
+        why_differs: "at n_adapt 5 our reach policies sit at the floor whether or not the source is the same body (in the committed data mean success after transfer 0.023 and from scratch 0.015 for both), so the control cannot show a same-body bonus on this substrate (gravity and contacts off)"
+      - {ref: "4.6", label: "per-morphology difference, ur5e", paper: {value: 0.011}, ours: {compute: level_difference, experiment: embodiment.samebody.v1, measure: transfer_gain, factor: same_body, levels: [true, false], by: [target], where: {target: ur5e}}, agree: {value: within, tolerance: 0.05}, why_differs: "at n_adapt 5 our reach policies sit at the floor whether or not the source is the same body (in the committed data mean success after transfer 0.023 and from scratch 0.015 for both), so the control cannot show a same-body bonus on this substrate (gravity and contacts off)"}
+      - {ref: "4.6", label: "per-morphology difference, ur10e", paper: {value: 0.072}, ours: {compute: level_difference, experiment: embodiment.samebody.v1, measure: transfer_gain, factor: same_body, levels: [true, false], by: [target], where: {target: ur10e}}, agree: {value: within, tolerance: 0.05}, why_differs: "at n_adapt 5 our reach policies sit at the floor whether or not the source is the same body (in the committed data mean success after transfer 0.023 and from scratch 0.015 for both), so the control cannot show a same-body bonus on this substrate (gravity and contacts off)"}
+      - {ref: "4.6", label: "per-morphology difference, panda", paper: {value: 0.119}, ours: {compute: level_difference, experiment: embodiment.samebody.v1, measure: transfer_gain, factor: same_body, levels: [true, false], by: [target], where: {target: panda}}, agree: {value: within, tolerance: 0.05}, why_differs: "at n_adapt 5 our reach policies sit at the floor whether or not the source is the same body (in the committed data mean success after transfer 0.023 and from scratch 0.015 for both), so the control cannot show a same-body bonus on this substrate (gravity and contacts off)"}
+      - {ref: "4.6", label: "per-morphology differences that are positive", paper: {value: 3, n: 3, text: "three of three"}, ours: {compute: level_difference, experiment: embodiment.samebody.v1, measure: transfer_gain, factor: same_body, levels: [true, false], by: [target], statistic: positive}, agree: {value: equal}, why_differs: "at n_adapt 5 our reach policies sit at the floor whether or not the source is the same body (in the committed data mean success after transfer 0.023 and from scratch 0.015 for both), so the control cannot show a same-body bonus on this substrate (gravity and contacts off)"}
       - ref: "4.6"
         label: "the morphology-level contrast at n = 3 cannot pass (paper: p >= 0.16; ours: the exact sign-flip p)"
         paper: {value: 0.16, n: 3, verdict: fail}
