@@ -20,7 +20,7 @@ from tests.utils.server import LiveServer
 
 DATA = REPO / "data"
 #: every claim of claims/paper.yaml (a refused one counts: its refusal is expected)
-EXPECTED_CLAIMS = 18
+EXPECTED_CLAIMS = 20
 
 
 @pytest.fixture
@@ -35,9 +35,11 @@ def test_committed_data_give_the_expected_verdicts(live_server: LiveServer, tmp_
         pairwise = client.units("embodiment.pairwise.v1")
         loo = client.units("embodiment.loo.v1")
         campaign = client.units("embodiment.campaign.v1")
+        samebody = client.units("embodiment.samebody.v1")
     assert pairwise["n_units"] == 812
     assert loo["n_units"] == 29 and loo["n_rows"] == 87
     assert campaign["n_units"] == 42 and campaign["n_rows"] == 126
+    assert samebody["n_units"] == 9 and samebody["n_rows"] == 90
     report = tmp_path / "report.xml"
     done = subprocess.run(
         [sys.executable, "-m", "gate_service.cli", "check", str(CLAIMS_FILE),
@@ -70,6 +72,15 @@ def test_committed_data_give_the_expected_verdicts(live_server: LiveServer, tmp_
     assert seeds["unit_exception"] and seeds["unit"] == ["source", "target", "seed"]
     assert seeds["ci"][1] - seeds["ci"][0] < pairs["ci"][1] - pairs["ci"][0]
     assert shared["bootstrap"]["scheme"] == "shared" and shared["n_clusters"] == 7
+    with GateClient(live_server.url) as client:
+        per_seed = client.get("/claims/samebody-per-seed/verdicts", "history")[0]
+        per_body = client.get("/claims/samebody-per-morphology/verdicts", "history")[0]
+    # the disclosed exception is on the verdict; at n = 3 the reason says why it cannot pass
+    assert per_seed["n_units"] == 10 and per_seed["unit_exception"]
+    assert per_seed["tests"]["sign_flip"]["exact"] is True and "t" in per_seed["tests"]
+    assert per_body["n_units"] == 3
+    assert per_body["tests"]["sign_flip"]["min_attainable_p"] == 0.25
+    assert "no contrast of 3 pairs can pass" in per_body["reason"]
     with GateClient(live_server.url) as client:
         residual = client.get("/claims/pairwise-residual-distance/verdicts", "history")[0]
         best = client.get("/claims/within-arm-best-of-nine/verdicts", "history")[0]

@@ -211,3 +211,36 @@ claims:
     direction: positive
     bootstrap: {scheme: crossed, keys: [source, target]}
     expect: fail
+
+  # ---- 4.6 the same-body control on embodiment.samebody.v1 (ur5e, ur10e, panda, all nine
+  # ordered pairs with X -> X, ten seeds, n_adapt 5). The control asks whether the assay
+  # detects an exact body match, not whether the body matters across targets, so neither
+  # claim takes the default morphology_varies guard.
+  - name: samebody-per-seed
+    hypothesis: transferring a source back to its own body gains more than transferring it to another arm, per training seed (paper 4.6; the seed as unit is the paper's disclosed exception)
+    kind: contrast
+    experiment: embodiment.samebody.v1
+    outcome: transfer_gain
+    factor: same_body
+    levels: [true, false]
+    paired_by: [seed]
+    unit: [source, target, seed]
+    unit_exception: "assay sensitivity on a fixed three-arm suite (paper 4.6): each training seed's mean same-body gain paired with its mean cross-body gain; the seed, not the body, is the unit, a disclosed exception scoped to the control"
+    direction: greater
+    requires: []
+    bootstrap: {scheme: iid, keys: []}
+    # the paper's +0.067 (all ten seeds positive) is not reproduced: on the committed
+    # rows same-body and cross-body gains have the same mean (+0.008)
+    expect: fail
+  - name: samebody-per-morphology
+    hypothesis: the same contrast on the independent units, one difference per target body (X -> X against the two other arms into X), n = 3 (paper 4.6); no sign-flip test at n = 3 can reach p < 0.05
+    kind: contrast
+    experiment: embodiment.samebody.v1
+    outcome: transfer_gain
+    factor: same_body
+    levels: [true, false]
+    paired_by: [target]
+    direction: greater
+    requires: []
+    bootstrap: {scheme: iid, keys: []}
+    expect: fail
