@@ -10,7 +10,7 @@ Public API (what the service calls):
   where the data contradict the spec (unequal budgets of a volume-controlled
   contrast, unknown entities, a label that varies within the claim's unit).
 
-One module per kind (beats_baseline, association, contrast, flatness,
+One module per kind (beats_baseline, association, best_of, contrast, flatness,
 overdispersion, variance_components), each with its `validate` and
 `evaluate`, listed once in `registry.KINDS`. Shared: checks (the
 registration checks of the common fields), frame (units as arrays),

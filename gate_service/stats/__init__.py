@@ -4,8 +4,8 @@ Bootstrap draws are integer weight matrices (`weights`), weighted
 statistics evaluate every draw of a chunk at once (`weighted`, `ranks`),
 one engine bootstraps any weight statistic (`bootstrap`) with percentile or
 BCa intervals (`intervals`); tests of hypotheses (`significance`,
-`overdispersion`, `variance`, `homogeneity`) and power (`power`) complete
-it. Nothing here imports anything beyond numpy and scipy.
+`overdispersion`, `variance`, `homogeneity`), power (`power`) and the
+two-way additive residuals of a crossed design (`residuals`) complete it. Nothing here imports anything beyond numpy and scipy.
 """
 
 from .bootstrap import (
