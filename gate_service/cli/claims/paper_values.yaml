@@ -323,6 +323,11 @@ sections:
         paper: {verdict: refused, text: "volume confounds diversity (the paper's point; the gate refuses)"}
         ours: {claim: diversity-without-volume-control-refused, field: verdict}
         agree: {verdict: same}
+      - ref: "4.4 para 2"
+        label: "the guard: volume control declared on the uncontrolled rows, whose budgets grow with k (20 against 120 episodes)"
+        paper: {verdict: refused, text: "not in the paper; the gate refuses an unequal budget"}
+        ours: {claim: diversity-uncontrolled-budget-refused, field: verdict}
+        agree: {verdict: same}
       - ref: "4.4 para 3"
         label: "breadth minus depth is never positive (the largest of T = 30, 60, 120)"
         paper: {value: -0.010}
@@ -352,45 +357,50 @@ sections:
       - {ref: "4.5", label: "the 36 pair-seed rows give an interval excluding 0; the 12 pairs do not", paper: {n: 36, text: "excludes 0 on rows, not on pairs"}, ours: {not_run: "issue 14 (section 4.5)"}, agree: {}}
 
   - title: "Section 4.6. The assay detects transfer when it is there (the same-body control)"
-    note: "embodiment.samebody.v1: ur5e, ur10e, panda, all nine ordered pairs including X -> X, ten seeds (90 rows), n_adapt 5. Same- and cross-body means are over the collapsed [source, target] units; the per-morphology differences are X -> X minus the mean of the two other arms into X."
+    note: "embodiment.samebody.v1: ur5e, ur10e, panda, all nine ordered pairs including X -> X, ten seeds (90 rows), n_adapt 5. Same- and cross-body means are over the collapsed [source, target] units; the per-morphology differences are X -> X minus the mean of the two other arms into X. Why ours differ: at n_adapt 5 our reach policies sit at the floor whether or not the source is the same body (in the committed data mean success after transfer 0.023 and from scratch 0.015 for both), so the control cannot show a same-body bonus on this substrate (gravity and contacts off)."
     entries:
-      - {ref: "4.6", label: "same-body (X -> X) mean transfer gain", paper: {value: 0.121}, ours: {compute: mean, experiment: embodiment.samebody.v1, measure: transfer_gain, where: {same_body: true}}, agree: {value: within, tolerance: 0.05}, why_differs: "at n_adapt 5 our reach policies sit at the floor whether or not the source is the same body (in the committed data mean success after transfer 0.023 and from scratch 0.015 for both), so the control cannot show a same-body bonus on this substrate (gravity and contacts off)"}
-      - {ref: "4.6", label: "cross-body mean transfer gain", paper: {value: 0.054}, ours: {compute: mean, experiment: embodiment.samebody.v1, measure: transfer_gain, where: {same_body: false}}, agree: {value: within, tolerance: 0.05}, why_differs: "at n_adapt 5 our reach policies sit at the floor whether or not the source is the same body (in the committed data mean success after transfer 0.023 and from scratch 0.015 for both), so the control cannot show a same-body bonus on this substrate (gravity and contacts off)"}
+      - {ref: "4.6", label: "same-body (X -> X) mean transfer gain", paper: {value: 0.121}, ours: {compute: mean, experiment: embodiment.samebody.v1, measure: transfer_gain, where: {same_body: true}}, agree: {value: within, tolerance: 0.05}, why_differs: "the control sits at the floor at n_adapt 5 on our substrate (see the note above)"}
+      - {ref: "4.6", label: "cross-body mean transfer gain", paper: {value: 0.054}, ours: {compute: mean, experiment: embodiment.samebody.v1, measure: transfer_gain, where: {same_body: false}}, agree: {value: within, tolerance: 0.05}, why_differs: "the control sits at the floor at n_adapt 5 on our substrate (see the note above)"}
       - ref: "4.6"
         label: "per-seed paired difference (same minus cross), 95% CI, ten seeds as units (disclosed exception)"
         paper: {value: 0.067, n: 10, verdict: pass}
         ours: {claim: samebody-per-seed, field: estimate}
         agree: {verdict: same, value: in_interval_or_within, tolerance: 0.05, n: equal}
-        why_differs: "at n_adapt 5 our reach policies sit at the floor whether or not the source is the same body (in the committed data mean success after transfer 0.023 and from scratch 0.015 for both), so the control cannot show a same-body bonus on this substrate (gravity and contacts off)"
+        why_differs: "the control sits at the floor at n_adapt 5 on our substrate (see the note above)"
       - ref: "4.6"
         label: "per-seed paired t statistic (df 9)"
         paper: {value: 5.12}
         digits: 2
         ours: {claim: samebody-per-seed, field: test, path: [t, statistic]}
         agree: {value: same_side, threshold: 2.262}
-        why_differs: "at n_adapt 5 our reach policies sit at the floor whether or not the source is the same body (in the committed data mean success after transfer 0.023 and from scratch 0.015 for both), so the control cannot show a same-body bonus on this substrate (gravity and contacts off)"
+        why_differs: "the control sits at the floor at n_adapt 5 on our substrate (see the note above)"
       - ref: "4.6"
         label: "per-seed paired t test p"
         paper: {value: 0.0006}
         digits: 4
         ours: {claim: samebody-per-seed, field: test, path: [t, p]}
         agree: {value: same_side, threshold: 0.05}
-        why_differs: "at n_adapt 5 our reach policies sit at the floor whether or not the source is the same body (in the committed data mean success after transfer 0.023 and from scratch 0.015 for both), so the control cannot show a same-body bonus on this substrate (gravity and contacts off)"
+        why_differs: "the control sits at the floor at n_adapt 5 on our substrate (see the note above)"
       - ref: "4.6"
         label: "seeds whose same-body mean gain exceeds their cross-body mean gain"
         paper: {value: 10, n: 10, text: "all ten seeds positive"}
         ours: {compute: replicate_difference, experiment: embodiment.samebody.v1, measure: transfer_gain, factor: same_body, levels: [true, false], statistic: positive}
         agree: {value: equal}
-        why_differs: "at n_adapt 5 our reach policies sit at the floor whether or not the source is the same body (in the committed data mean success after transfer 0.023 and from scratch 0.015 for both), so the control cannot show a same-body bonus on this substrate (gravity and contacts off)"
-      - {ref: "4.6", label: "per-morphology difference, ur5e", paper: {value: 0.011}, ours: {compute: level_difference, experiment: embodiment.samebody.v1, measure: transfer_gain, factor: same_body, levels: [true, false], by: [target], where: {target: ur5e}}, agree: {value: within, tolerance: 0.05}, why_differs: "at n_adapt 5 our reach policies sit at the floor whether or not the source is the same body (in the committed data mean success after transfer 0.023 and from scratch 0.015 for both), so the control cannot show a same-body bonus on this substrate (gravity and contacts off)"}
-      - {ref: "4.6", label: "per-morphology difference, ur10e", paper: {value: 0.072}, ours: {compute: level_difference, experiment: embodiment.samebody.v1, measure: transfer_gain, factor: same_body, levels: [true, false], by: [target], where: {target: ur10e}}, agree: {value: within, tolerance: 0.05}, why_differs: "at n_adapt 5 our reach policies sit at the floor whether or not the source is the same body (in the committed data mean success after transfer 0.023 and from scratch 0.015 for both), so the control cannot show a same-body bonus on this substrate (gravity and contacts off)"}
-      - {ref: "4.6", label: "per-morphology difference, panda", paper: {value: 0.119}, ours: {compute: level_difference, experiment: embodiment.samebody.v1, measure: transfer_gain, factor: same_body, levels: [true, false], by: [target], where: {target: panda}}, agree: {value: within, tolerance: 0.05}, why_differs: "at n_adapt 5 our reach policies sit at the floor whether or not the source is the same body (in the committed data mean success after transfer 0.023 and from scratch 0.015 for both), so the control cannot show a same-body bonus on this substrate (gravity and contacts off)"}
-      - {ref: "4.6", label: "per-morphology differences that are positive", paper: {value: 3, n: 3, text: "three of three"}, ours: {compute: level_difference, experiment: embodiment.samebody.v1, measure: transfer_gain, factor: same_body, levels: [true, false], by: [target], statistic: positive}, agree: {value: equal}, why_differs: "at n_adapt 5 our reach policies sit at the floor whether or not the source is the same body (in the committed data mean success after transfer 0.023 and from scratch 0.015 for both), so the control cannot show a same-body bonus on this substrate (gravity and contacts off)"}
+        why_differs: "the control sits at the floor at n_adapt 5 on our substrate (see the note above)"
+      - {ref: "4.6", label: "per-morphology difference, ur5e", paper: {value: 0.011}, ours: {compute: level_difference, experiment: embodiment.samebody.v1, measure: transfer_gain, factor: same_body, levels: [true, false], by: [target], where: {target: ur5e}}, agree: {value: within, tolerance: 0.05}, why_differs: "the control sits at the floor at n_adapt 5 on our substrate (see the note above)"}
+      - {ref: "4.6", label: "per-morphology difference, ur10e", paper: {value: 0.072}, ours: {compute: level_difference, experiment: embodiment.samebody.v1, measure: transfer_gain, factor: same_body, levels: [true, false], by: [target], where: {target: ur10e}}, agree: {value: within, tolerance: 0.05}, why_differs: "the control sits at the floor at n_adapt 5 on our substrate (see the note above)"}
+      - {ref: "4.6", label: "per-morphology difference, panda", paper: {value: 0.119}, ours: {compute: level_difference, experiment: embodiment.samebody.v1, measure: transfer_gain, factor: same_body, levels: [true, false], by: [target], where: {target: panda}}, agree: {value: within, tolerance: 0.05}, why_differs: "the control sits at the floor at n_adapt 5 on our substrate (see the note above)"}
+      - {ref: "4.6", label: "per-morphology differences that are positive", paper: {value: 3, n: 3, text: "three of three"}, ours: {compute: level_difference, experiment: embodiment.samebody.v1, measure: transfer_gain, factor: same_body, levels: [true, false], by: [target], statistic: positive}, agree: {value: equal}, why_differs: "the control sits at the floor at n_adapt 5 on our substrate (see the note above)"}
       - ref: "4.6"
-        label: "the morphology-level contrast at n = 3 cannot pass (paper: p >= 0.16; ours: the exact sign-flip p)"
+        label: "the morphology-level contrast at n = 3: paired t test p (the paper's 0.16 is a t test: its three differences give t = 2.15 at df 2)"
         paper: {value: 0.16, n: 3, verdict: fail}
-        ours: {claim: samebody-per-morphology, field: test, path: [sign_flip, p]}
+        ours: {claim: samebody-per-morphology, field: test, path: [t, p]}
         agree: {verdict: same, value: same_side, threshold: 0.05, n: equal}
+      - ref: "4.6"
+        label: "the morphology-level contrast cannot pass at n = 3: the smallest attainable exact sign-flip p"
+        paper: {n: 3, text: "not stated; 2 / 2^3 = 0.25 two-sided"}
+        ours: {claim: samebody-per-morphology, field: test, path: [sign_flip, min_attainable_p]}
+        agree: {ours_above: 0.05}
 
   - title: "Section 4.7. An equivariant graph policy does not rescue distance (issue 14)"
     note: "Not run in issue 11: the equivariant message-passing policy is issue 14. Signs restored where the sentence gives them (the per-seed correlations are read as negative except the explicit +0.16)."
