@@ -4,6 +4,7 @@ and the descriptive computations, verdict fields and agree rules on hand-compute
 from __future__ import annotations
 
 import csv
+import os
 import re
 import subprocess
 import sys
@@ -358,27 +359,41 @@ def test_markdown_is_deterministic_and_says_why_an_entry_differs() -> None:
     assert "| c | e | fail | fail | -0.100 [-0.300, 0.100] | 42 | r |" in text
 
 
-def test_url_and_data_exclude_each_other(tmp_path: Path) -> None:
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--data", "data", "--url", "http://127.0.0.1:1"], "--url and --data exclude each other"),
+        (["--data", "{tmp}/none"], "--data {tmp}/none: no such directory"),
+        (
+            ["--data", "data", "--out", "{tmp}/no/r.md"],
+            "--out {tmp}/no/r.md: no such directory {tmp}/no",
+        ),
+        ([], "no service URL: pass --url or set GATE_URL"),
+        (["--values", "{tmp}/none.yaml"], "{tmp}/none.yaml"),
+    ],
+)
+def test_a_user_mistake_is_one_line(tmp_path: Path, args: list[str], message: str) -> None:
+    env = {k: v for k, v in os.environ.items() if k != "GATE_URL"}
+    out = ["--out", str(tmp_path / "r.md")] if "--out" not in args else []
     done = subprocess.run(
         [
             sys.executable,
             "-m",
             "gate_service.cli",
             "report",
-            "--data",
-            "data",
-            "--url",
-            "http://127.0.0.1:1",
-            "--out",
-            str(tmp_path / "r.md"),
+            *out,
+            *(a.replace("{tmp}", str(tmp_path)) for a in args),
         ],
         capture_output=True,
         text=True,
         cwd=REPO,
+        env=env,
         timeout=120,
     )
-    assert done.returncode == 2
-    assert done.stderr.strip() == "gate: error: --url and --data exclude each other"
+    assert done.returncode == 2, done.stderr
+    (line,) = done.stderr.strip().splitlines()
+    assert line.startswith("gate: error: ") and message.replace("{tmp}", str(tmp_path)) in line
+    assert not (tmp_path / "r.md").exists()
 
 
 # ---- the committed report ----------------------------------------------------------------
