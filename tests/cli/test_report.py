@@ -284,6 +284,74 @@ def test_agreement_needs_every_condition_and_says_which_failed() -> None:
     assert rule_text(rule) == "same verdict, paper in our CI, same n"
 
 
+# ---- the shipped entries on a table of the agreed diversity contract --------------------
+
+
+CLASSES = {
+    "ur5e": "arm",
+    "ur10e": "arm",
+    "panda": "arm",
+    "go2": "quadruped",
+    "anymal_c": "quadruped",
+    "spot": "quadruped",
+    "g1": "humanoid",
+}
+
+
+def diversity_units() -> list[dict[str, Any]]:
+    """The collapsed units of embodiment.diversity.v1 as plan11.md agrees them."""
+    units = []
+    for i, (target, cls) in enumerate(CLASSES.items()):
+        cells = [("controlled", t, k, t // k) for t in (30, 60, 120) for k in (1, 3, 6)]
+        cells += [("uncontrolled", 20 * k, k, 20) for k in (1, 3, 6)]
+        for design, t, k, per_source in cells:
+            units.append(
+                {
+                    "unit": {
+                        "target": target,
+                        "design": design,
+                        "k": str(k),
+                        "episodes_per_source": str(per_source),
+                    },
+                    "measures": {"success_fewshot": 0.1 * i + 0.01 * k + 0.001 * t},
+                    "covariates": {"target_class": cls, "t": float(t)},
+                }
+            )
+    return units
+
+
+def test_every_diversity_computation_of_the_shipped_file_finds_its_units() -> None:
+    ev = Evidence({}, {}, {"embodiment.diversity.v1": diversity_units()}, {})
+    computed = [
+        e
+        for s in load_values(VALUES_FILE)
+        for e in s.entries
+        if e.ours.get("experiment") == "embodiment.diversity.v1"
+    ]
+    assert len(computed) >= 20
+    for e in computed:
+        ours = ours_for(e, ev)
+        assert ours.value is not None and ours.missing is None, (e.label, ours)
+    by_label = {f"{e.ref}: {e.label}": ours_for(e, ev) for e in computed}
+    # a Table 3 cell averages the seven bodies; y = 0.1 i + 0.01 k + 0.001 t
+    cell = by_label["Table 3 T = 30: k = 3, mean few-shot success"]
+    assert cell.n_units == 7 and cell.value == pytest.approx(0.3 + 0.03 + 0.03)
+    # every (k = 6) - (k = 1) difference is 0.05 here, per body, per class, over T
+    arms = by_label[
+        "4.4 para 3: arms, budget-matched breadth minus depth, mean over the arms and T = 30, 60, 120"
+    ]
+    assert arms.n_units == 9 and arms.value == pytest.approx(0.05)
+    uncontrolled = by_label[
+        "4.4 para 3: uncontrolled curve, k = 6 - k = 1, mean over the seven held-out bodies"
+    ]
+    # uncontrolled totals grow with k too: 0.05 + 0.001 * (120 - 20)
+    assert uncontrolled.n_units == 7 and uncontrolled.value == pytest.approx(0.15)
+    rho = by_label[
+        next(label for label in by_label if label.startswith("4.4 para 2: mean Spearman of k"))
+    ]
+    assert rho.value == pytest.approx(1.0)
+
+
 # ---- the values file and the Markdown ----------------------------------------------------
 
 
