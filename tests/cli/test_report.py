@@ -155,7 +155,7 @@ def test_no_data_or_no_claim_is_not_run_with_the_reason() -> None:
 # ---- values from verdicts ----------------------------------------------------------------
 
 
-VERDICT = {
+VERDICT: dict[str, Any] = {
     "verdict": "fail",
     "reason": "r",
     "estimate": -0.1,
@@ -190,8 +190,12 @@ def test_verdict_fields(spec: dict[str, Any], value: float, ci: Any, n: int) -> 
 
 
 def test_several_claims_and_a_refusal() -> None:
-    wide = {**VERDICT, "ci": [-0.5, 0.5]}
-    answers = {"a": wide, "b": VERDICT, "r": {"refused": "needs a unit_exception"}}
+    wide: dict[str, Any] = {**VERDICT, "ci": [-0.5, 0.5]}
+    answers: dict[str, dict[str, Any]] = {
+        "a": wide,
+        "b": VERDICT,
+        "r": {"refused": "needs a unit_exception"},
+    }
     ratio = ours_for(
         entry({"claims": ["a", "b"], "field": "ci_width_ratio"}), evidence(GRID, answers)
     )
