@@ -6,10 +6,11 @@ from __future__ import annotations
 import itertools
 import json
 from collections import Counter, defaultdict
+from pathlib import Path
 
 import pytest
 
-from producers.embodiment import plans
+from producers.embodiment import plans, transfer
 from producers.embodiment.experiments import PAPER_BODIES, diversity
 from producers.embodiment.producer import (
     CAMPAIGN,
@@ -203,3 +204,23 @@ def test_rows_validate_against_the_specs() -> None:
     assert set(row.measures) == set(spec.measures)
     assert set(row.covariates) == set(spec.covariates)
     assert row.covariates == {"target_class": "quadruped", "t": 120.0}
+
+
+def test_phase_log_sums_each_workers_last_line(tmp_path: Path) -> None:
+    log = tmp_path / "phases.jsonl"
+    lines = [
+        {"pid": 1, "experiment": CAMPAIGN, "seconds": 2.0, "phases": {"source": 1.0}},
+        {"pid": 2, "experiment": CAMPAIGN, "seconds": 3.0, "phases": {"source": 2.5}},
+        {"pid": 1, "experiment": SAMEBODY, "seconds": 4.0, "phases": {"source": 1.5, "demos": 1}},
+    ]
+    log.write_text("".join(json.dumps(line) + "\n" for line in lines))
+    summary = plans.summarise_phase_log(log)
+    assert summary["workers"] == 2
+    assert summary["phases_s"] == {"demos": 1.0, "source": 4.0}  # 1.5 (pid 1) + 2.5 (pid 2)
+    assert summary["items"][CAMPAIGN] == {"n": 2, "sum_s": 5.0, "max_s": 3.0}
+
+
+@pytest.mark.parametrize("count", [0, -3, 2.5, True])
+def test_loo_item_refuses_a_bad_demonstration_count(count: object) -> None:
+    with pytest.raises(ValueError, match="demos_per_source: must be a positive integer"):
+        transfer.loo_item("ur5e", 0, FULL, {}, sources=["panda"], demos_per_source=count)  # type: ignore[arg-type]

@@ -3,9 +3,11 @@ against a real server (real MuJoCo, tiny budgets), and the rows land under their
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -15,7 +17,7 @@ import pytest
 from gate_service.db.engine import Database
 from gate_service.db.migrate import upgrade
 from producers.embodiment.experiments import diversity
-from producers.embodiment.producer import CAMPAIGN, DIVERSITY, SAMEBODY
+from producers.embodiment.producer import CAMPAIGN, DIVERSITY, PHASE_LOG_ENV, SAMEBODY
 from tests.utils.paths import REPO
 from tests.utils.server import start_server
 
@@ -25,14 +27,14 @@ def _models_from_menagerie_root(menagerie_root: Path | None) -> None:
     """The ``gate produce`` children inherit MENAGERIE_ROOT from this process."""
 
 
-def produce(url: str, plan: str) -> None:
+def produce(url: str, plan: str, phase_log: Path) -> None:
     done = subprocess.run(
         [sys.executable, "-m", "gate_service.cli", "produce", "embodiment", "--plan", plan]
         + ["--url", url, "--quiet", "--workers", "2"],
         capture_output=True,
         text=True,
         cwd=REPO,
-        env=dict(os.environ),
+        env={**os.environ, PHASE_LOG_ENV: str(phase_log)},
         timeout=600,
     )
     assert done.returncode == 0, done.stderr
@@ -55,8 +57,10 @@ def smoke_rows(tmp_path_factory: pytest.TempPathFactory) -> dict[str, list[dict[
     upgrade(database.engine)
     database.dispose()
     with start_server(database.url, folder / "server.log") as server:
-        produce(server.url, "paper-smoke")
-        return {name: rows(server.url, name) for name in (CAMPAIGN, SAMEBODY, DIVERSITY)}
+        produce(server.url, "paper-smoke", folder / "phases.jsonl")
+        found = {name: rows(server.url, name) for name in (CAMPAIGN, SAMEBODY, DIVERSITY)}
+    found["phase_log"] = [json.loads(line) for line in (folder / "phases.jsonl").open()]
+    return found
 
 
 @pytest.mark.slow
@@ -127,3 +131,14 @@ def test_diversity_rows_land_under_their_keys(smoke_rows: dict[str, list[dict[st
         twin = got[target, "controlled", "3", "2"], got[target, "uncontrolled", "3", "2"]
         assert twin[0]["measures"] == twin[1]["measures"]
     assert diversity.sources("ur5e", 0, 3)[:1] == diversity.sources("ur5e", 0, 1)
+
+
+@pytest.mark.slow
+def test_every_worker_logs_its_phases(smoke_rows: dict[str, list[dict[str, Any]]]) -> None:
+    """EMBODIMENT_PHASE_LOG: one line per item (16 with the 2 expert rows), by worker."""
+    log = smoke_rows["phase_log"]
+    counts = Counter(line["experiment"] for line in log)
+    assert counts == {"embodiment.expert.v1": 2, CAMPAIGN: 2, SAMEBODY: 4, DIVERSITY: 8}
+    assert 1 <= len({line["pid"] for line in log}) <= 2
+    last = log[-1]["phases"]
+    assert last["evaluate"] > 0 and last["jit_compile"] > 0
