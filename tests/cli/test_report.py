@@ -423,7 +423,7 @@ def test_markdown_is_deterministic_and_says_why_an_entry_differs() -> None:
     assert text == build_report(sections, ev, source="test")
     assert (
         "| T9 row 1: a gap | -0.383, [-0.698, -0.123], n = 42, fail | -0.100, [-0.300, 0.100], "
-        "n = 42 | fail | differs (same verdict, paper in our CI) | the paper's value is outside "
+        "n = 42 | fail | differs (rule: same verdict, paper in our CI) | the paper's value is outside "
         "our interval; our bodies differ |"
     ) in text
     assert "| T9 row 2: later | 0.354 | — | — | not run | issue 14 |" in text
@@ -604,7 +604,7 @@ def test_report_from_a_running_service(live_server: LiveServer, tmp_path: Path) 
     assert f"| 9: arms' gain | 0.39 | {arms:.3f}, n = 14 | — |" in text
     assert re.search(
         r"\| 9: law \| 0\.039, fail \| -?0\.\d{3}, \[-?0\.\d{3}, -?0\.\d{3}\], "
-        r"n = 812 \| fail \| agree \(same verdict\) \|",
+        r"n = 812 \| fail \| agree \(rule: same verdict\) \|",
         text,
     )
     assert "| 9: unknown | 1 | — | — | not run | no rows of nowhere.v1 in the data |" in text

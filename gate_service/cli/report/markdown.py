@@ -91,7 +91,7 @@ def _row(entry: Entry, evidence: Evidence) -> tuple[list[str], str]:
         paper_cell(entry.paper),
         ours_cell(ours, entry.digits),
         verdict_cell(ours),
-        f"{outcome} ({rule_text(entry.agree)})" if outcome != NOT_RUN else outcome,
+        f"{outcome} (rule: {rule_text(entry.agree)})" if outcome != NOT_RUN else outcome,
         why,
     ]
     return [_cell(c) for c in cells], outcome
