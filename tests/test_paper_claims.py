@@ -20,7 +20,7 @@ from tests.utils.server import LiveServer
 
 DATA = REPO / "data"
 #: every claim of claims/paper.yaml (a refused one counts: its refusal is expected)
-EXPECTED_CLAIMS = 20
+EXPECTED_CLAIMS = 26
 
 
 @pytest.fixture
@@ -36,10 +36,12 @@ def test_committed_data_give_the_expected_verdicts(live_server: LiveServer, tmp_
         loo = client.units("embodiment.loo.v1")
         campaign = client.units("embodiment.campaign.v1")
         samebody = client.units("embodiment.samebody.v1")
+        diversity = client.units("embodiment.diversity.v1")
     assert pairwise["n_units"] == 812
     assert loo["n_units"] == 29 and loo["n_rows"] == 87
     assert campaign["n_units"] == 42 and campaign["n_rows"] == 126
     assert samebody["n_units"] == 9 and samebody["n_rows"] == 90
+    assert diversity["n_units"] == 84 and diversity["n_rows"] == 210
     report = tmp_path / "report.xml"
     done = subprocess.run(
         [sys.executable, "-m", "gate_service.cli", "check", str(CLAIMS_FILE),
@@ -72,6 +74,13 @@ def test_committed_data_give_the_expected_verdicts(live_server: LiveServer, tmp_
     assert seeds["unit_exception"] and seeds["unit"] == ["source", "target", "seed"]
     assert seeds["ci"][1] - seeds["ci"][0] < pairs["ci"][1] - pairs["ci"][0]
     assert shared["bootstrap"]["scheme"] == "shared" and shared["n_clusters"] == 7
+    with GateClient(live_server.url) as client:
+        fixed = client.get("/claims/diversity-at-fixed-volume/verdicts", "history")[0]
+        flat = client.get("/claims/uncontrolled-curve-flatness/verdicts", "history")[0]
+    # k = 6 against k = 1 at T = 60 over the seven held-out bodies, budgets checked equal
+    assert fixed["n_units"] == 7 and fixed["tests"]["volume_control"]["budget"] == "total_episodes"
+    assert flat["n_units"] == 7 and flat["tests"]["flatness"]["n_curves"] == 7
+    assert flat["tests"]["flatness"]["allowance"] == pytest.approx(0.3333)
     with GateClient(live_server.url) as client:
         per_seed = client.get("/claims/samebody-per-seed/verdicts", "history")[0]
         per_body = client.get("/claims/samebody-per-morphology/verdicts", "history")[0]

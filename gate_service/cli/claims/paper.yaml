@@ -212,6 +212,86 @@ claims:
     bootstrap: {scheme: crossed, keys: [source, target]}
     expect: fail
 
+  # ---- 4.4 diversity at fixed volume (Table 4 row 4, Table 3) on embodiment.diversity.v1:
+  # seven held-out bodies; controlled rows split a total source budget t over k sources,
+  # uncontrolled rows give each of k sources a fixed 20 episodes
+  - name: diversity-at-fixed-volume
+    hypothesis: at a fixed total source budget of 60 episodes, six source bodies (10 each) give better few-shot success on a held-out body than one (60), paired by held-out body (paper 4.4, Table 4 row 4 and Table 3's T = 60 row)
+    kind: contrast
+    experiment: embodiment.diversity.v1
+    outcome: success_fewshot
+    factor: k
+    levels: [6, 1]
+    paired_by: [target]
+    where: {design: controlled, t: 60}
+    direction: greater
+    volume_control: {budget: total_episodes}
+    bootstrap: {scheme: iid, keys: []}
+    expect: fail
+  - name: breadth-minus-depth-t30
+    hypothesis: at a total source budget of 30 episodes, six sources beat one (paper 4.4, Table 3's T = 30 row)
+    kind: contrast
+    experiment: embodiment.diversity.v1
+    outcome: success_fewshot
+    factor: k
+    levels: [6, 1]
+    paired_by: [target]
+    where: {design: controlled, t: 30}
+    direction: greater
+    volume_control: {budget: total_episodes}
+    bootstrap: {scheme: iid, keys: []}
+    expect: fail
+  - name: breadth-minus-depth-t120
+    hypothesis: at a total source budget of 120 episodes, six sources beat one (paper 4.4, Table 3's T = 120 row)
+    kind: contrast
+    experiment: embodiment.diversity.v1
+    outcome: success_fewshot
+    factor: k
+    levels: [6, 1]
+    paired_by: [target]
+    where: {design: controlled, t: 120}
+    direction: greater
+    volume_control: {budget: total_episodes}
+    bootstrap: {scheme: iid, keys: []}
+    expect: fail
+  - name: uncontrolled-curve-flatness
+    hypothesis: few-shot success rises with the number of source bodies k when each source brings 20 episodes, a scaling law rather than a ceiling (paper 4.4, Table 4 row 5; flat range 0.06, allowance one third)
+    kind: flatness
+    experiment: embodiment.diversity.v1
+    outcome: success_fewshot
+    x: k
+    curve_by: target
+    where: {design: uncontrolled}
+    flat_range: 0.06
+    allowance: 0.3333
+    bootstrap: {scheme: iid, keys: []}
+    expect: fail
+  - name: diversity-without-volume-control-refused
+    hypothesis: six sources beat one on the uncontrolled rows, with no volume control declared; the gate must refuse it as volume-confounded (paper 4.4)
+    kind: contrast
+    experiment: embodiment.diversity.v1
+    outcome: success_fewshot
+    factor: k
+    levels: [6, 1]
+    paired_by: [target]
+    where: {design: uncontrolled}
+    direction: greater
+    bootstrap: {scheme: iid, keys: []}
+    expect: refused
+  - name: diversity-uncontrolled-budget-refused
+    hypothesis: the same contrast declaring volume control on the uncontrolled rows, whose budgets grow with k; the gate must refuse it on these data (120 against 20 episodes)
+    kind: contrast
+    experiment: embodiment.diversity.v1
+    outcome: success_fewshot
+    factor: k
+    levels: [6, 1]
+    paired_by: [target]
+    where: {design: uncontrolled}
+    direction: greater
+    volume_control: {budget: total_episodes}
+    bootstrap: {scheme: iid, keys: []}
+    expect: refused
+
   # ---- 4.6 the same-body control on embodiment.samebody.v1 (ur5e, ur10e, panda, all nine
   # ordered pairs with X -> X, ten seeds, n_adapt 5). The control asks whether the assay
   # detects an exact body match, not whether the body matters across targets, so neither
