@@ -58,7 +58,7 @@ class MetricValue(WireModel):
 class BootstrapReport(WireModel):
     """The resampling the interval was computed with."""
 
-    scheme: Scheme = Field(description="iid | cluster | crossed | stratified")
+    scheme: Scheme = Field(description="iid | cluster | crossed | stratified | shared")
     keys: tuple[str, ...] = Field(description="the keys the scheme resamples by")
     n_boot: int = Field(description="number of bootstrap draws")
     seed: int = Field(description="seed of the draws")

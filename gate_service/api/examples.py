@@ -44,6 +44,25 @@ _CLAIMS: tuple[tuple[str, str, dict[str, Any]], ...] = (
         },
     ),
     (
+        "best_of",
+        "the best of several model predictors, its selection accounted for (Bonferroni)",
+        {
+            "name": "within-arm-best-of-three",
+            "kind": "best_of",
+            "experiment": "embodiment.loo.v1",
+            "outcome": "transfer_gain",
+            "where": {"target_class": "arm"},
+            "candidates": [
+                {"label": "ridge-all13", "model": "ridge", "features": "target"},
+                {"label": "knn-all13", "model": "knn", "features": "target"},
+                {"label": "rf-all13", "model": "random_forest", "features": "target"},
+            ],
+            "metric": "spearman",
+            "direction": "positive",
+            "bootstrap": {"scheme": "iid", "keys": []},
+        },
+    ),
+    (
         "contrast_levels",
         "contrast of two levels of a factor: six sources vs one at a fixed episode budget",
         {

@@ -102,7 +102,7 @@ def pass_region(spec: ClaimSpec | None) -> tuple[Region, ...]:
     if kind == "beats_baseline":
         margin = float(getattr(spec, "margin", 0.0))
         return ((margin, INF),)
-    if kind in ("association", "contrast"):
+    if kind in ("association", "contrast", "best_of"):
         direction = getattr(spec, "direction", "nonzero")
         if direction in ("positive", "greater"):
             return ((0.0, INF),)

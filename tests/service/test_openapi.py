@@ -7,7 +7,7 @@ from __future__ import annotations
 import re
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, get_args
 
 import pytest
 from fastapi import Depends, FastAPI, Query
@@ -182,14 +182,10 @@ def test_every_request_body_has_an_example(document: dict[str, Any]) -> None:
         assert _examples(body, document), where
     claims = bodies["post", "/claims"]["content"]["application/json"]["examples"]
     kinds = {example["value"]["kind"] for example in claims.values()}
-    assert kinds == {
-        "beats_baseline",
-        "association",
-        "contrast",
-        "flatness",
-        "overdispersion",
-        "variance_components",
-    }
+    # every kind of the ClaimSpec union has a worked example
+    union = get_args(get_args(ClaimSpec)[0])
+    assert kinds == {get_args(m.model_fields["kind"].annotation)[0] for m in union}
+    assert "best_of" in kinds
 
 
 def test_the_examples_are_valid_bodies(document: dict[str, Any]) -> None:
@@ -203,7 +199,7 @@ def test_the_examples_are_valid_bodies(document: dict[str, Any]) -> None:
         examples = _examples(document["paths"][path][method]["requestBody"], document)
         for example in examples:
             adapter.validate_python(example)
-    assert len(CLAIM_EXAMPLES) == 7
+    assert len(CLAIM_EXAMPLES) == 8
 
 
 def test_the_examples_run_end_to_end(client: TestClient) -> None:

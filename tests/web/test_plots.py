@@ -113,6 +113,9 @@ def test_pass_regions_follow_each_kinds_rule() -> None:
     assert pass_region(negative) == ((-INF, 0.0),)
     both = _spec(kind="association", x={"covariate": "d"}, direction="nonzero")
     assert pass_region(both) == ((-INF, 0.0), (0.0, INF))
+    candidates = [{"model": "ridge", "features": "target"}, {"model": "knn", "features": "target"}]
+    best = _spec(kind="best_of", outcome="y", candidates=candidates, direction="negative")
+    assert pass_region(best) == ((-INF, 0.0),)
     described = _spec(kind="variance_components", factors=["a", "b"])
     assert pass_region(described) == ()
     assert pass_region(None) == ()
