@@ -21,9 +21,9 @@ import time
 import mujoco
 import numpy as np
 
-from producers.embodiment import backend_mujoco
-from producers.embodiment.expert import plan
-from producers.embodiment.task import make_task, sample_goals
+from producers.embodiment.sim import backend_mujoco
+from producers.embodiment.tasks.reach.expert import plan
+from producers.embodiment.tasks.reach.task import make_task, sample_goals
 
 BODIES = ("ur5e", "go2", "unitree_h1")  # an arm, a quadruped, a humanoid
 N_EPISODES, MJX_BATCH, REPEATS, SEED = 50, 4096, 3, 0
@@ -72,7 +72,7 @@ def mjx_rows() -> list[str]:
         return [
             f"MJX: skipped, no GPU (JAX's default device is {device.platform}: {device.device_kind})."
         ]
-    from producers.embodiment.backend_mjx import MjxRunner
+    from producers.embodiment.sim.backend_mjx import MjxRunner
 
     rows = [
         f"MJX on {device.device_kind}, batch {MJX_BATCH}:",

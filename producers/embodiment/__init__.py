@@ -1,10 +1,16 @@
 """The embodiment producer: the paper's 29-body benchmark in MuJoCo / MJX.
 
-Simulation modules: ``robots`` (the suite and model loading), ``features``
-(the 13 morphology features), ``welding``/``task_model``/``task`` (the reach
-task, one definition for every body), ``expert`` (the DLS-IK demonstrator),
-``backend_mujoco``/``backend_mjx`` (the two backends) and ``episodes`` (what
-the producer calls).
+Sub-packages, each importing only those before it (``tests/test_architecture.py``):
+
+- ``sim``: the bodies (``robots``, ``features``), their task models (``welding``,
+  ``task_model``) and the two backends (``backend_mujoco``, ``backend_mjx``);
+- ``tasks``: the reach task, its expert and episodes (``tasks.reach``);
+- ``policies``: the frozen-core behaviour-cloning policy and its training and transfer;
+- ``experiments``: the paper's experiments, one module each, computing an item's
+  measures;
+
+with ``producer`` (the producer protocol) and ``plans`` (plans as data,
+``plans/*.json``) on top.
 """
 
 from .producer import EmbodimentProducer

@@ -42,7 +42,7 @@ from typing import Any
 from producers.embodiment import transfer
 from producers.embodiment.experiments import campaign, diversity, samebody
 from producers.embodiment.experiments.diversity import Grid as DiversityGrid
-from producers.embodiment.robots import ROBOT_NAMES, get_robot
+from producers.embodiment.sim.robots import ROBOT_NAMES, get_robot
 from producers.embodiment.transfer import BUDGETS, Budget
 
 PLANS_DIR = Path(__file__).resolve().parent / "plans"
@@ -228,7 +228,7 @@ def run_item(item: PlanItem, features: Mapping[str, Any] | None = None) -> dict[
 
 def suite_features() -> dict[str, Any]:
     """Robot -> z-scored 13-vector over the 29 bodies, from ``features.py``."""
-    from producers.embodiment import features
+    from producers.embodiment.sim import features
 
     table = features.feature_table(ROBOT_NAMES)
     z = features.fit_normalisation(table).apply(table)

@@ -27,8 +27,8 @@ from schemas import Entity, ExperimentSpec, ResultRow
 
 from ..base import UnknownPlan, WorkItem
 from .experiments import campaign, diversity, samebody
-from .features import FEATURE_NAMES, feature_table, fit_normalisation
-from .robots import ROBOT_NAMES, ROBOTS, get_robot
+from .sim.features import FEATURE_NAMES, feature_table, fit_normalisation
+from .sim.robots import ROBOT_NAMES, ROBOTS, get_robot
 
 VERSION = "0.1.0"
 KIND = "morphology"
@@ -160,7 +160,7 @@ class EmbodimentProducer:
         target's sources and the pool it draws from). A pair's row (pairwise, campaign,
         same-body) does not depend on the plan's other bodies, nor a diversity row on the
         plan's other targets or cells, so a larger plan at the same budget extends them."""
-        from .task import TASK_VERSION
+        from .tasks.reach.task import TASK_VERSION
 
         loaded = _load(plan)
         common = {"task": TASK_VERSION, "version": VERSION}
@@ -243,7 +243,7 @@ class EmbodimentProducer:
 
     @staticmethod
     def _expert(item: WorkItem) -> tuple[dict[str, Any], dict[str, Any]]:
-        from .episodes import run_expert_episodes
+        from .tasks.reach.episodes import run_expert_episodes
 
         robot = item.unit["robot"]
         stats = run_expert_episodes(robot, int(item.params["n_episodes"]), item.seed)

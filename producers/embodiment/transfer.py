@@ -32,12 +32,12 @@ from typing import Any
 import jax
 import numpy as np
 
-from producers.embodiment import episodes
 from producers.embodiment import policy as pol
-from producers.embodiment.expert import Expert, plan
-from producers.embodiment.robots import ROBOT_NAMES, get_robot
-from producers.embodiment.rollout import ObservationPolicy, SimState
-from producers.embodiment.task import make_task, sample_goals
+from producers.embodiment.sim.robots import ROBOT_NAMES, get_robot
+from producers.embodiment.sim.rollout import ObservationPolicy, SimState
+from producers.embodiment.tasks.reach import episodes
+from producers.embodiment.tasks.reach.expert import Expert, plan
+from producers.embodiment.tasks.reach.task import make_task, sample_goals
 
 Params = pol.Params
 

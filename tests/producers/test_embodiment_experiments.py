@@ -18,7 +18,7 @@ from producers.embodiment.producer import (
     SAMEBODY,
     EmbodimentProducer,
 )
-from producers.embodiment.robots import ROBOT_NAMES, get_robot
+from producers.embodiment.sim.robots import ROBOT_NAMES, get_robot
 from producers.embodiment.transfer import FULL, Budget
 from schemas import ResultRow
 

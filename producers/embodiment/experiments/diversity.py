@@ -43,7 +43,7 @@ import numpy as np
 from schemas import ExperimentSpec
 
 from .. import transfer
-from ..robots import ROBOT_NAMES, get_robot
+from ..sim.robots import ROBOT_NAMES, get_robot
 from . import KIND, SUCCESS, Triple
 
 NAME = "embodiment.diversity.v1"

@@ -31,7 +31,7 @@ def menagerie(menagerie_root: Path | None) -> None:
     """Skip when models cannot be had: no local copy and no download."""
     if menagerie_root is not None:
         return
-    from producers.embodiment.robots import load_model
+    from producers.embodiment.sim.robots import load_model
 
     try:
         load_model("ur5e")

@@ -18,11 +18,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from producers.embodiment import backend_mujoco
-from producers.embodiment.backend_mjx import MjxRunner
-from producers.embodiment.expert import plan
-from producers.embodiment.rollout import Replay
-from producers.embodiment.task import ReachTask, action_to_ctrl, make_task, sample_goals
+from producers.embodiment.sim import backend_mujoco
+from producers.embodiment.sim.backend_mjx import MjxRunner
+from producers.embodiment.sim.rollout import Replay
+from producers.embodiment.tasks.reach.expert import plan
+from producers.embodiment.tasks.reach.task import ReachTask, action_to_ctrl, make_task, sample_goals
 
 if not os.environ.get("MENAGERIE_ROOT"):
     pytest.importorskip("jax")  # with the variable set (CI) a missing JAX fails instead

@@ -3,11 +3,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from producers.embodiment.episodes import demonstrations, evaluate_policy, run_expert_episodes
-from producers.embodiment.expert import ExpertConfig, solve_ik
-from producers.embodiment.robots import ROBOT_NAMES
-from producers.embodiment.task import make_task, sample_goals
-from producers.embodiment.task_model import effector_positions
+from producers.embodiment.sim.robots import ROBOT_NAMES
+from producers.embodiment.sim.task_model import effector_positions
+from producers.embodiment.tasks.reach.episodes import (
+    demonstrations,
+    evaluate_policy,
+    run_expert_episodes,
+)
+from producers.embodiment.tasks.reach.expert import ExpertConfig, solve_ik
+from producers.embodiment.tasks.reach.task import make_task, sample_goals
 
 pytestmark = [pytest.mark.mujoco, pytest.mark.usefixtures("menagerie")]
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.spatial.distance import pdist, squareform
 
-from producers.embodiment.features import (
+from producers.embodiment.sim.features import (
     FEATURE_NAMES,
     Normalisation,
     chain_depth,
@@ -16,7 +16,7 @@ from producers.embodiment.features import (
     morphology_features,
     sensor_modalities,
 )
-from producers.embodiment.robots import BASE_TYPES, ROBOTS, load_model
+from producers.embodiment.sim.robots import BASE_TYPES, ROBOTS, load_model
 
 pytestmark = [pytest.mark.mujoco, pytest.mark.usefixtures("menagerie")]
 

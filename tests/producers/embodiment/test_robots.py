@@ -9,7 +9,7 @@ import mujoco
 import mujoco_menagerie
 import pytest
 
-from producers.embodiment.robots import (
+from producers.embodiment.sim.robots import (
     ROBOT_NAMES,
     ROBOTS,
     UnknownRobot,
@@ -17,7 +17,7 @@ from producers.embodiment.robots import (
     load_model,
     load_spec,
 )
-from producers.embodiment.welding import effector_point
+from producers.embodiment.sim.welding import effector_point
 
 
 def test_suite_is_paper_table_1() -> None:

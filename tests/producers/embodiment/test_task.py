@@ -4,10 +4,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from producers.embodiment import backend_mujoco
-from producers.embodiment.robots import ROBOTS, load_model
-from producers.embodiment.rollout import Replay
-from producers.embodiment.task import (
+from producers.embodiment.sim import backend_mujoco
+from producers.embodiment.sim.robots import ROBOTS, load_model
+from producers.embodiment.sim.rollout import Replay
+from producers.embodiment.sim.task_model import build_task_model
+from producers.embodiment.sim.welding import EFFECTOR_SITE
+from producers.embodiment.tasks.reach.task import (
     ReachConfig,
     action_to_ctrl,
     home_effector,
@@ -16,8 +18,6 @@ from producers.embodiment.task import (
     sample_goals,
     target_to_action,
 )
-from producers.embodiment.task_model import build_task_model
-from producers.embodiment.welding import EFFECTOR_SITE
 
 
 @pytest.mark.parametrize(

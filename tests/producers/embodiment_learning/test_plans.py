@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from producers.embodiment import plans
-from producers.embodiment.robots import ROBOT_NAMES, get_robot
+from producers.embodiment.sim.robots import ROBOT_NAMES, get_robot
 from producers.embodiment.transfer import FULL, SMOKE, Budget
 
 SMOKE_BODIES = ("robotstudio_so101", "ufactory_lite6", "spot", "unitree_h1")

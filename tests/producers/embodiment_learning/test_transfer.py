@@ -8,9 +8,10 @@ import jax
 import numpy as np
 import pytest
 
-from producers.embodiment import episodes, expert, transfer
 from producers.embodiment import policy as pol
-from producers.embodiment.task import make_task
+from producers.embodiment import transfer
+from producers.embodiment.tasks.reach import episodes, expert
+from producers.embodiment.tasks.reach.task import make_task
 from producers.embodiment.transfer import Budget
 
 pytestmark = pytest.mark.mujoco

@@ -15,7 +15,7 @@ import pytest
 
 from producers.embodiment import EmbodimentProducer
 from producers.embodiment.producer import EXPERT, LOO, PAIRWISE
-from producers.embodiment.robots import ROBOT_NAMES
+from producers.embodiment.sim.robots import ROBOT_NAMES
 from tests.utils.paths import REPO
 from tests.utils.server import LiveServer, wait_until
 

@@ -16,11 +16,11 @@ from typing import Literal
 
 import numpy as np
 
-from producers.embodiment import backend_mujoco
-from producers.embodiment.expert import ExpertConfig, plan
-from producers.embodiment.robots import get_robot
-from producers.embodiment.rollout import Controller, ObservationPolicy, Rollout
-from producers.embodiment.task import Array, ReachConfig, ReachTask, make_task, sample_goals
+from producers.embodiment.sim import backend_mujoco
+from producers.embodiment.sim.robots import get_robot
+from producers.embodiment.sim.rollout import Array, Controller, ObservationPolicy, Rollout
+from producers.embodiment.tasks.reach.expert import ExpertConfig, plan
+from producers.embodiment.tasks.reach.task import ReachConfig, ReachTask, make_task, sample_goals
 
 Backend = Literal["mujoco", "mjx"]
 BACKENDS: tuple[Backend, ...] = ("mujoco", "mjx")
@@ -65,7 +65,7 @@ def _check(robot: str, n: int, seed: int, backend: str) -> None:
 
 @functools.lru_cache(maxsize=8)
 def _mjx_runner(task: ReachTask):  # -> backend_mjx.MjxRunner; cached to reuse compilations
-    from producers.embodiment.backend_mjx import MjxRunner
+    from producers.embodiment.sim.backend_mjx import MjxRunner
 
     return MjxRunner(task)
 

@@ -15,7 +15,7 @@ Normalisation is the z-score over the 29 bodies (population standard
 deviation; a constant column becomes 0), and morphology distance is the
 Euclidean distance between z-scored vectors.
 
-Run ``python -m producers.embodiment.features --markdown`` for the table.
+Run ``python -m producers.embodiment.sim.features --markdown`` for the table.
 """
 
 from __future__ import annotations
@@ -28,8 +28,8 @@ import mujoco
 import numpy as np
 from scipy.spatial import ConvexHull
 
-from producers.embodiment.robots import BASE_TYPES, ROBOTS, Robot, get_robot, load_model
-from producers.embodiment.task_model import (
+from producers.embodiment.sim.robots import BASE_TYPES, ROBOTS, Robot, get_robot, load_model
+from producers.embodiment.sim.task_model import (
     TaskModel,
     build_task_model,
     chain_configurations,

@@ -39,8 +39,8 @@ from types import ModuleType
 import mujoco
 import numpy as np
 
-from producers.embodiment.rollout import SimState
-from producers.embodiment.task import Array, ReachTask, target_to_action
+from producers.embodiment.sim.rollout import Array, SimState, pytree_controller
+from producers.embodiment.tasks.reach.task import ReachTask, target_to_action
 
 
 @dataclass(frozen=True)
@@ -146,6 +146,7 @@ def solve_ik(
     return IkSolution(q=q, residual=residual, converged=residual < stop)
 
 
+@pytree_controller(data_fields=("q_goal", "velocity_gain"), meta_fields=("task", "max_step"))
 @dataclass(frozen=True, eq=False)
 class Expert:
     """Tracks planned chain configurations: a backend controller.

@@ -30,20 +30,18 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass
 from types import ModuleType
-from typing import Any
 
 import mujoco
 import numpy as np
 
-from producers.embodiment.robots import Robot, get_robot
-from producers.embodiment.task_model import (
+from producers.embodiment.sim.robots import Robot, get_robot
+from producers.embodiment.sim.rollout import Array
+from producers.embodiment.sim.task_model import (
     TaskModel,
     build_task_model,
     chain_configurations,
     effector_positions,
 )
-
-Array = Any  # numpy.ndarray or jax.Array
 
 #: The version of the task's definition, recorded in every experiment's protocol: bump it
 #: whenever a change here (goals, horizon, tolerance, observation) changes the rows, so
@@ -112,6 +110,22 @@ class ReachTask:
     def home_ctrl(self) -> np.ndarray:
         return action_to_ctrl(self, self.body.home_action[None], np)[0]
 
+    @property
+    def horizon(self) -> int:
+        return self.config.horizon
+
+    # The backends' side of the task (``sim.rollout.Task``): the module functions below.
+    def observe(
+        self, qpos: Array, qvel: Array, effector: Array, goal: Array, xp: ModuleType = np
+    ) -> Array:
+        return observe(self, qpos, qvel, effector, goal, xp)
+
+    def action_to_ctrl(self, action: Array, xp: ModuleType = np) -> Array:
+        return action_to_ctrl(self, action, xp)
+
+    def is_success(self, final_distance: Array) -> Array:
+        return is_success(self, final_distance)
+
 
 @functools.cache
 def _make_task(name: str, config: ReachConfig) -> ReachTask:
@@ -161,11 +175,6 @@ def target_to_action(task: ReachTask, target: Array, xp: ModuleType = np) -> Arr
     """Inverse of ``action_to_ctrl`` before scaling: targets ``(B, nu)`` to actions."""
     b = task.body
     return xp.clip(2.0 * (target - b.target_low) / (b.target_high - b.target_low) - 1.0, -1.0, 1.0)
-
-
-def effector_distance(effector: Array, goal: Array, xp: ModuleType = np) -> Array:
-    """Euclidean distance ``(B,)`` between ``effector`` and ``goal`` ``(B, 3)``."""
-    return xp.sqrt(xp.sum((effector - goal) ** 2, axis=-1))
 
 
 def is_success(task: ReachTask, final_distance: Array) -> Array:

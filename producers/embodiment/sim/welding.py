@@ -25,7 +25,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from producers.embodiment.robots import Robot, load_model, load_spec
+from producers.embodiment.sim.robots import Robot, load_model, load_spec
 
 EFFECTOR_SITE = "gate_effector"
 PD_FREQUENCY_HZ = 5.0

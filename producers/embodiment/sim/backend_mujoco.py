@@ -11,20 +11,19 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from producers.embodiment.rollout import Controller, Rollout, SimState
-from producers.embodiment.task import (
-    ReachTask,
-    action_to_ctrl,
+from producers.embodiment.sim.rollout import (
+    Controller,
+    Rollout,
+    SimState,
+    Task,
     effector_distance,
-    is_success,
-    observe,
 )
 
 
 class MujocoBatch:
     """``B`` episodes of one task, reset to home and stepped together."""
 
-    def __init__(self, task: ReachTask, goals: np.ndarray) -> None:
+    def __init__(self, task: Task, goals: np.ndarray) -> None:
         goals = np.asarray(goals, dtype=float)
         if goals.ndim != 2 or goals.shape[1] != 3:
             raise ValueError(f"goals: expected shape (B, 3), got {goals.shape}")
@@ -51,7 +50,7 @@ class MujocoBatch:
 
     def step(self, actions: np.ndarray) -> None:
         """Apply normalised ``actions (B, nu)`` for one control step."""
-        ctrl = action_to_ctrl(self.task, np.asarray(actions, dtype=float))
+        ctrl = self.task.action_to_ctrl(np.asarray(actions, dtype=float))
         m, nstep = self.task.model, self.task.n_substeps
         for d, c in zip(self.datas, ctrl, strict=True):
             d.ctrl[:] = c
@@ -60,10 +59,10 @@ class MujocoBatch:
 
 
 def run(
-    task: ReachTask, goals: np.ndarray, controller: Controller, *, horizon: int | None = None
+    task: Task, goals: np.ndarray, controller: Controller, *, horizon: int | None = None
 ) -> Rollout:
     """Run ``B = len(goals)`` episodes of ``horizon`` control steps under ``controller``."""
-    steps = task.config.horizon if horizon is None else horizon
+    steps = task.horizon if horizon is None else horizon
     batch = MujocoBatch(task, goals)
     b = len(batch.goals)
     obs_log = np.empty((b, steps, task.obs_dim))
@@ -76,7 +75,7 @@ def run(
         dist_log[:, t] = effector_distance(state.effector, state.goal)
         if t == steps:
             break
-        obs = observe(task, state.qpos, state.qvel, state.effector, state.goal)
+        obs = task.observe(state.qpos, state.qvel, state.effector, state.goal)
         actions = np.asarray(controller(obs, state, np), dtype=float)
         obs_log[:, t], act_log[:, t] = obs, actions
         batch.step(actions)
@@ -86,5 +85,5 @@ def run(
         actions=act_log,
         qpos=qpos_log,
         distances=dist_log,
-        success=np.asarray(is_success(task, dist_log[:, -1])),
+        success=np.asarray(task.is_success(dist_log[:, -1])),
     )

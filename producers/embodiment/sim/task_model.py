@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from producers.embodiment import welding
-from producers.embodiment.robots import Robot, get_robot
+from producers.embodiment.sim import welding
+from producers.embodiment.sim.robots import Robot, get_robot
 
 MAX_OMEGA_DT = 1.0  # the stiffest servo mode is resolved in at least ~6 steps per period
 

@@ -13,38 +13,35 @@ from typing import Any
 
 import numpy as np
 
-from producers.embodiment.expert import Expert
-from producers.embodiment.rollout import Controller, ObservationPolicy, Replay, Rollout, SimState
-from producers.embodiment.task import (
-    ReachTask,
-    action_to_ctrl,
+from producers.embodiment.sim.rollout import (
+    PYTREE_CONTROLLERS,
+    Controller,
+    Rollout,
+    SimState,
+    Task,
     effector_distance,
-    is_success,
-    observe,
 )
 
-_REGISTERED = False
+_REGISTERED: set[type] = set()
 
 
 def _register_controllers() -> None:
-    """Make the built-in controllers pytrees, so one compiled rollout serves many plans."""
-    global _REGISTERED
-    if _REGISTERED:
-        return
+    """Make the controllers of ``PYTREE_CONTROLLERS`` pytrees (each once, whenever its
+    module was imported), so one compiled rollout serves many plans."""
     import jax
 
-    jax.tree_util.register_dataclass(
-        Expert, data_fields=["q_goal", "velocity_gain"], meta_fields=["task", "max_step"]
-    )
-    jax.tree_util.register_dataclass(Replay, data_fields=["actions"], meta_fields=[])
-    jax.tree_util.register_dataclass(ObservationPolicy, data_fields=[], meta_fields=["fn"])
-    _REGISTERED = True
+    for cls, (data_fields, meta_fields) in list(PYTREE_CONTROLLERS.items()):
+        if cls not in _REGISTERED:
+            jax.tree_util.register_dataclass(
+                cls, data_fields=list(data_fields), meta_fields=list(meta_fields)
+            )
+            _REGISTERED.add(cls)
 
 
 class MjxRunner:
     """Runs batches of one task's episodes on the default JAX device."""
 
-    def __init__(self, task: ReachTask) -> None:
+    def __init__(self, task: Task) -> None:
         import jax
         from mujoco import mjx
 
@@ -60,10 +57,11 @@ class MjxRunner:
         """Like ``backend_mujoco.run``: ``B = len(goals)`` episodes under ``controller``."""
         import jax
 
+        _register_controllers()
         goals = np.asarray(goals, dtype=float)
         if goals.ndim != 2 or goals.shape[1] != 3:
             raise ValueError(f"goals: expected shape (B, 3), got {goals.shape}")
-        steps = self.task.config.horizon if horizon is None else horizon
+        steps = self.task.horizon if horizon is None else horizon
         treedef = jax.tree_util.tree_structure(controller)
         key = (steps, treedef)
         if key not in self._compiled:
@@ -76,7 +74,7 @@ class MjxRunner:
             actions=np.asarray(act, dtype=float),
             qpos=np.asarray(qpos, dtype=float),
             distances=dist,
-            success=np.asarray(is_success(self.task, dist[:, -1])),
+            success=np.asarray(self.task.is_success(dist[:, -1])),
         )
 
     def _rollout_fn(self, steps: int):
@@ -107,10 +105,10 @@ class MjxRunner:
 
             def control_step(d, t):
                 eff = jax.vmap(effector)(d)
-                obs = observe(task, d.qpos, d.qvel, eff, goals, jnp)
+                obs = task.observe(d.qpos, d.qvel, eff, goals, jnp)
                 act = controller(obs, SimState(t, d.qpos, d.qvel, eff, goals), jnp)
                 dist = effector_distance(eff, goals, jnp)
-                d_next = jax.vmap(physics)(d, action_to_ctrl(task, act, jnp))
+                d_next = jax.vmap(physics)(d, task.action_to_ctrl(act, jnp))
                 return d_next, (obs, act, d.qpos, dist)
 
             last, (obs, act, qpos, dist) = jax.lax.scan(control_step, data, jnp.arange(steps))
