@@ -39,11 +39,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from producers.embodiment import transfer
-from producers.embodiment.experiments import campaign, diversity, samebody
+from producers.embodiment.experiments import campaign, diversity, loo, pairwise, samebody
 from producers.embodiment.experiments.diversity import Grid as DiversityGrid
+from producers.embodiment.policies import transfer
+from producers.embodiment.policies.transfer import BUDGETS, Budget
 from producers.embodiment.sim.robots import ROBOT_NAMES, get_robot
-from producers.embodiment.transfer import BUDGETS, Budget
 
 PLANS_DIR = Path(__file__).resolve().parent / "plans"
 EXPERIMENTS: tuple[str, ...] = ("pairwise", "loo", "campaign", "samebody", "diversity")
@@ -208,11 +208,11 @@ def run_item(item: PlanItem, features: Mapping[str, Any] | None = None) -> dict[
     and ``diversity``."""
     budget = Budget.from_dict(item.params.get("budget", {}))
     if item.experiment == "pairwise":
-        return transfer.pairwise_item(item.unit["source"], item.unit["target"], item.seed, budget)
+        return pairwise.pairwise_item(item.unit["source"], item.unit["target"], item.seed, budget)
     if item.experiment == "loo":
         if features is None:
             raise ValueError("features: a loo item needs the morphology features")
-        return transfer.loo_item(
+        return loo.loo_item(
             item.unit["target"], item.seed, budget, features, sources=item.params.get("sources")
         )
     if item.experiment == "campaign":

@@ -308,7 +308,7 @@ class EmbodimentProducer:
 
 
 def _log_phases(path: Path, item: WorkItem, seconds: float) -> None:
-    from .transfer import phase_times
+    from .policies.transfer import phase_times
 
     line = {
         "pid": os.getpid(),

@@ -10,8 +10,9 @@ from pathlib import Path
 
 import pytest
 
-from producers.embodiment import plans, transfer
-from producers.embodiment.experiments import PAPER_BODIES, diversity
+from producers.embodiment import plans
+from producers.embodiment.experiments import PAPER_BODIES, diversity, loo
+from producers.embodiment.policies.transfer import FULL, Budget
 from producers.embodiment.producer import (
     CAMPAIGN,
     DIVERSITY,
@@ -19,7 +20,6 @@ from producers.embodiment.producer import (
     EmbodimentProducer,
 )
 from producers.embodiment.sim.robots import ROBOT_NAMES, get_robot
-from producers.embodiment.transfer import FULL, Budget
 from schemas import ResultRow
 
 SAMEBODY_BODIES = ("ur5e", "ur10e", "panda")
@@ -223,4 +223,4 @@ def test_phase_log_sums_each_workers_last_line(tmp_path: Path) -> None:
 @pytest.mark.parametrize("count", [0, -3, 2.5, True])
 def test_loo_item_refuses_a_bad_demonstration_count(count: object) -> None:
     with pytest.raises(ValueError, match="demos_per_source: must be a positive integer"):
-        transfer.loo_item("ur5e", 0, FULL, {}, sources=["panda"], demos_per_source=count)  # type: ignore[arg-type]
+        loo.loo_item("ur5e", 0, FULL, {}, sources=["panda"], demos_per_source=count)  # type: ignore[arg-type]

@@ -1,5 +1,8 @@
-"""The embodiment producer's paper experiments beyond the 812 pairs and leave-one-out.
+"""Experiments: the paper's experiments, one module each, built from ``policies``.
 
+- ``pairwise``: ``embodiment.pairwise.v1``, frozen-core transfer over ordered pairs
+  (paper §4.3; the 812-pair suite).
+- ``loo``: ``embodiment.loo.v1``, the leave-one-morphology-out oracle (paper §4.2).
 - ``campaign``: ``embodiment.campaign.v1``, the seven-body campaign of paper §4.1
   (42 ordered pairs x 3 seeds, the pairwise protocol).
 - ``diversity``: ``embodiment.diversity.v1``, the §4.4 grid (total source budget T split
@@ -7,10 +10,15 @@
 - ``samebody``: ``embodiment.samebody.v1``, the §4.6 same-body control (X -> X among
   the cross-body pairs of three arms, n_adapt 5, ten seeds).
 
-Each module holds its experiment's spec, the work items of its plan section (as
+``pairwise`` and ``loo`` hold the function that computes an item's measures; the
+pairwise and leave-one-out specs are in ``producer.py``. The three later modules each
+hold their experiment's spec, the work items of its plan section (as
 ``(unit, seed, params)`` triples that ``plans.py`` wraps) and the function that computes
-an item's measures with the machinery of ``transfer.py``. Every random draw is keyed by
-``(purpose, body, seed)`` there, so a rerun gives the same rows.
+an item's measures (with ``pairwise`` or ``loo``). Every random draw is keyed by
+``(purpose, body, seed)`` in ``policies.transfer``, so a rerun gives the same rows.
+
+Layering: sim <- tasks <- policies <- experiments <- producer/plans; modules here import
+``sim``, ``tasks`` and ``policies`` and nothing above them.
 """
 
 from __future__ import annotations

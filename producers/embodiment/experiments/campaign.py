@@ -1,7 +1,7 @@
 """``embodiment.campaign.v1``: the seven-body campaign of paper §4.1.
 
 All 42 ordered pairs of ``PAPER_BODIES`` at three seeds (126 rows, 42 units), each row
-exactly a pairwise row (``transfer.pairwise_item``: frozen-core transfer against
+exactly a pairwise row (``pairwise.pairwise_item``: frozen-core transfer against
 scratch, budget ``full``). A row depends only on its pair, seed and budget, never on the
 other bodies of the plan, so the seed-0 rows equal the 812-pair rows of the same pairs.
 """
@@ -14,8 +14,8 @@ from typing import Any
 
 from schemas import ExperimentSpec
 
-from .. import transfer
-from . import KIND, SUCCESS, Triple
+from ..policies import transfer
+from . import KIND, SUCCESS, Triple, pairwise
 
 NAME = "embodiment.campaign.v1"
 
@@ -54,4 +54,4 @@ def items(bodies: Sequence[str], seeds: Sequence[int], budget: dict[str, Any]) -
 
 
 def measures(unit: dict[str, str], seed: int, budget: transfer.Budget) -> dict[str, float | int]:
-    return transfer.pairwise_item(unit["source"], unit["target"], seed, budget)
+    return pairwise.pairwise_item(unit["source"], unit["target"], seed, budget)

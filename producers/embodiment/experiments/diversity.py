@@ -3,7 +3,7 @@
 A held-out target body is few-shot adapted (``n_adapt`` 20 demonstrations, the core
 frozen) on top of a conditioned core pretrained on k source bodies with
 ``episodes_per_source`` demonstrations each (the leave-one-out machinery,
-``transfer.loo_item`` with ``sources`` and ``demos_per_source``), and compared with
+``loo.loo_item`` with ``sources`` and ``demos_per_source``), and compared with
 the conditioned architecture trained from scratch on the same 20 demonstrations.
 
 Designs (one unit per ``(target, design, k, episodes_per_source)``, seeds replicate):
@@ -42,9 +42,9 @@ import numpy as np
 
 from schemas import ExperimentSpec
 
-from .. import transfer
+from ..policies import transfer
 from ..sim.robots import ROBOT_NAMES, get_robot
-from . import KIND, SUCCESS, Triple
+from . import KIND, SUCCESS, Triple, loo
 
 NAME = "embodiment.diversity.v1"
 CONTROLLED, UNCONTROLLED = "controlled", "uncontrolled"
@@ -219,7 +219,7 @@ def measures(
     expected = sources(unit["target"], seed, k)
     if tuple(chosen) != expected:
         raise ValueError(f"sources: {list(chosen)} are not the rule's first {k}: {list(expected)}")
-    out = transfer.loo_item(
+    out = loo.loo_item(
         unit["target"], seed, budget, features, sources=expected, demos_per_source=per_source
     )
     return {**out, "total_episodes": k * per_source}

@@ -16,8 +16,8 @@ from typing import Any
 
 from schemas import ExperimentSpec
 
-from .. import transfer
-from . import KIND, SUCCESS, Triple
+from ..policies import transfer
+from . import KIND, SUCCESS, Triple, pairwise
 
 NAME = "embodiment.samebody.v1"
 BODIES: tuple[str, ...] = ("ur5e", "ur10e", "panda")
@@ -56,4 +56,4 @@ def items(bodies: Sequence[str], seeds: Sequence[int], budget: dict[str, Any]) -
 
 
 def measures(unit: dict[str, str], seed: int, budget: transfer.Budget) -> dict[str, float | int]:
-    return transfer.pairwise_item(unit["source"], unit["target"], seed, budget)
+    return pairwise.pairwise_item(unit["source"], unit["target"], seed, budget)

@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 
 from producers.embodiment import plans
+from producers.embodiment.policies.transfer import FULL, SMOKE, Budget
 from producers.embodiment.sim.robots import ROBOT_NAMES, get_robot
-from producers.embodiment.transfer import FULL, SMOKE, Budget
 
 SMOKE_BODIES = ("robotstudio_so101", "ufactory_lite6", "spot", "unitree_h1")
 

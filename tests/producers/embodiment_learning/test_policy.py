@@ -7,7 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from producers.embodiment import policy as pol
+from producers.embodiment.policies import frozen_core as pol
 
 CONFIG = pol.PolicyConfig(hidden=32, embedding_dim=8, trunk_depth=2)
 TRAIN = pol.TrainConfig(steps=200, batch_size=64, learning_rate=3e-3)

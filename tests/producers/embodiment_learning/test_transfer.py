@@ -8,11 +8,12 @@ import jax
 import numpy as np
 import pytest
 
-from producers.embodiment import policy as pol
-from producers.embodiment import transfer
+from producers.embodiment.experiments import loo, pairwise
+from producers.embodiment.policies import frozen_core as pol
+from producers.embodiment.policies import transfer
+from producers.embodiment.policies.transfer import Budget
 from producers.embodiment.tasks.reach import episodes, expert
 from producers.embodiment.tasks.reach.task import make_task
-from producers.embodiment.transfer import Budget
 
 pytestmark = pytest.mark.mujoco
 
@@ -75,8 +76,8 @@ def test_transfer_and_scratch_are_scored_on_the_same_goals(monkeypatch: pytest.M
         return real(params, target, goals, **kw)
 
     monkeypatch.setattr(transfer, "evaluate", spy)
-    first = transfer.pairwise_item(ARM, OTHER_ARM, 0, TINY)
-    second = transfer.pairwise_item(QUADRUPED, OTHER_ARM, 0, TINY)
+    first = pairwise.pairwise_item(ARM, OTHER_ARM, 0, TINY)
+    second = pairwise.pairwise_item(QUADRUPED, OTHER_ARM, 0, TINY)
     assert len(seen) == 3  # transfer from ARM, scratch (once), transfer from QUADRUPED
     expected = transfer.evaluation_goals(OTHER_ARM, 0, TINY.n_eval)
     assert expected.shape == (TINY.n_eval, 3)
@@ -91,9 +92,9 @@ def test_transfer_and_scratch_are_scored_on_the_same_goals(monkeypatch: pytest.M
 
 def test_the_same_item_twice_gives_the_same_dict() -> None:
     transfer.clear_caches()
-    first = transfer.pairwise_item(QUADRUPED, ARM, 3, TINY)
+    first = pairwise.pairwise_item(QUADRUPED, ARM, 3, TINY)
     transfer.clear_caches()
-    assert transfer.pairwise_item(QUADRUPED, ARM, 3, TINY) == first
+    assert pairwise.pairwise_item(QUADRUPED, ARM, 3, TINY) == first
     assert set(first) == {"success_transfer", "success_scratch", "transfer_gain", "n_eval"}
 
 
@@ -103,17 +104,17 @@ def test_leave_one_out_item_is_deterministic() -> None:
     features = {b: np.linspace(-1, 1, pol.N_FEATURES) * (i + 1) for i, b in enumerate(bodies)}
     sources = [ARM, QUADRUPED]
     transfer.clear_caches()
-    first = transfer.loo_item(OTHER_ARM, 0, TINY, features, sources=sources)
+    first = loo.loo_item(OTHER_ARM, 0, TINY, features, sources=sources)
     transfer.clear_caches()
-    assert transfer.loo_item(OTHER_ARM, 0, TINY, features, sources=sources) == first
+    assert loo.loo_item(OTHER_ARM, 0, TINY, features, sources=sources) == first
     assert set(first) == {"success_fewshot", "success_scratch", "transfer_gain", "n_eval"}
     assert 0.0 <= first["success_fewshot"] <= 1.0
     with pytest.raises(ValueError, match="features: no vector for \\['spot'\\]"):
-        transfer.loo_item(
+        loo.loo_item(
             OTHER_ARM, 0, TINY, {ARM: features[ARM], OTHER_ARM: features[ARM]}, sources=sources
         )
     with pytest.raises(ValueError, match="sources: need at least one body other than"):
-        transfer.loo_item(OTHER_ARM, 0, TINY, features, sources=[OTHER_ARM])
+        loo.loo_item(OTHER_ARM, 0, TINY, features, sources=[OTHER_ARM])
 
 
 def test_budget_validation() -> None:

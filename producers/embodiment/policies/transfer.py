@@ -1,4 +1,4 @@
-"""Source training, frozen-core transfer, scratch, evaluation, and the two experiment items.
+"""Source training, frozen-core transfer, scratch, multi-source pretraining, evaluation.
 
 * ``train_source(robot, seed, budget)``: every part of a fresh actor is cloned
   from ``budget.n_source`` expert demonstrations of the source body.
@@ -9,8 +9,12 @@
   trained on the *same* demonstrations, with the same fresh encoder/head init
   and the same minibatch sequence as ``transfer``: the pair differs only in
   the core.
+* ``pretrain_conditioned(sources, seed, ...)``: the conditioned core of the
+  leave-one-out experiment, one encoder/head per source and one shared core.
 * ``evaluate(params, target, goals)``: closed-loop success over a batch of
   episodes on the MuJoCo C backend, one jitted policy call per control step.
+
+The experiments that combine these arms into rows are in ``experiments/``.
 
 Every draw is keyed by ``(purpose, body, seed)`` through ``_seed``, never by
 the other body of a pair: the target's adaptation demonstrations, its
@@ -32,8 +36,8 @@ from typing import Any
 import jax
 import numpy as np
 
-from producers.embodiment import policy as pol
-from producers.embodiment.sim.robots import ROBOT_NAMES, get_robot
+from producers.embodiment.policies import frozen_core as pol
+from producers.embodiment.sim.robots import get_robot
 from producers.embodiment.sim.rollout import ObservationPolicy, SimState
 from producers.embodiment.tasks.reach import episodes
 from producers.embodiment.tasks.reach.expert import Expert, plan
@@ -144,7 +148,7 @@ def clear_caches() -> None:
         evaluation_goals,
         train_source,
         scratch,
-        _scratch_success,
+        scratch_success,
     ):
         cached.cache_clear()
 
@@ -162,7 +166,7 @@ def _key(purpose: str, robot: str, seed: int) -> jax.Array:
     return jax.random.key(_seed(purpose, robot, seed))
 
 
-def _check_seed(seed: int) -> None:
+def check_seed(seed: int) -> None:
     if not isinstance(seed, int | np.integer) or isinstance(seed, bool) or seed < 0:
         raise ValueError(f"seed: must be a non-negative integer, got {seed!r}")
 
@@ -248,7 +252,7 @@ def _fresh_target_body(target: str, seed: int, budget: Budget) -> Params:
     return pol.init_body(_key("target-body", target, seed), budget.policy())
 
 
-def _check_features(features: Any) -> np.ndarray:
+def check_features(features: Any) -> np.ndarray:
     f = np.asarray(features, dtype=np.float32)
     if f.shape != (pol.N_FEATURES,) or not np.all(np.isfinite(f)):
         raise ValueError(f"features: expected {pol.N_FEATURES} finite numbers, got shape {f.shape}")
@@ -262,7 +266,7 @@ def _check_features(features: Any) -> np.ndarray:
 def train_source(robot: str, seed: int, budget: Budget = FULL) -> Params:
     """An actor with every part cloned from ``budget.n_source`` demonstrations of ``robot``."""
     robot = get_robot(robot).name
-    _check_seed(seed)
+    check_seed(seed)
     data = demonstrations(robot, seed, budget.n_source, "source", budget.demo_noise)
     with _phase("source"):
         params = pol.init_params(_key("source-init", robot, seed), budget.policy())
@@ -312,7 +316,7 @@ def transfer(
     ``features`` (the target's 13-vector) is needed when the core is conditioned.
     """
     target = get_robot(target).name
-    _check_seed(seed)
+    check_seed(seed)
     n = budget.n_adapt if n_adapt is None else n_adapt
     initial = pol.combine(_fresh_target_body(target, seed, budget), source_params)
     return _adapt("transfer", initial, target, seed, n, budget, frozen=pol.CORE, features=features)
@@ -333,7 +337,7 @@ def scratch(
     the architecture is the conditioned one of the LOO experiment.
     """
     target = get_robot(target).name
-    _check_seed(seed)
+    check_seed(seed)
     n = budget.n_adapt if n_adapt is None else n_adapt
     config = budget.policy(conditioned=features is not None)
     core = pol.init_core(_key("scratch-core", target, seed), config)
@@ -357,7 +361,7 @@ def evaluate(params: Params, target: str, goals: np.ndarray, *, features: Any = 
 
 
 @functools.lru_cache(maxsize=64)
-def _scratch_success(
+def scratch_success(
     target: str, seed: int, budget: Budget, features: tuple[float, ...] | None
 ) -> float:
     """The scratch arm's score: one per (target, seed, budget, variant) and process."""
@@ -367,31 +371,7 @@ def _scratch_success(
     )
 
 
-# --- experiment items ------------------------------------------------------------------
-
-
-def pairwise_item(
-    source: str, target: str, seed: int, budget: Budget = FULL
-) -> dict[str, float | int]:
-    """One ordered pair of the 812-pair suite at one seed.
-
-    ``success_scratch`` is the target's own: identical for every source at a seed.
-    """
-    source, target = get_robot(source).name, get_robot(target).name
-    _check_seed(seed)
-    goals = evaluation_goals(target, seed, budget.n_eval)
-    moved = transfer(train_source(source, seed, budget), target, seed, budget=budget)
-    success_transfer = evaluate(moved, target, goals)
-    success_scratch = _scratch_success(target, seed, budget, None)
-    return {
-        "success_transfer": success_transfer,
-        "success_scratch": success_scratch,
-        "transfer_gain": success_transfer - success_scratch,
-        "n_eval": budget.n_eval,
-    }
-
-
-def _pretrain_conditioned(
+def pretrain_conditioned(
     sources: Sequence[str],
     seed: int,
     budget: Budget,
@@ -415,59 +395,6 @@ def _pretrain_conditioned(
             datasets,
             _key("loo-batches", heldout, seed),
             _train(budget, budget.loo_steps, budget.loo_batch_per_body),
-            features=np.stack([_check_features(features[s]) for s in sources]),
+            features=np.stack([check_features(features[s]) for s in sources]),
         )
         return jax.block_until_ready(out)
-
-
-def loo_item(
-    target: str,
-    seed: int,
-    budget: Budget,
-    features: Mapping[str, Any],
-    *,
-    sources: Sequence[str] | None = None,
-    demos_per_source: int | None = None,
-) -> dict[str, float | int]:
-    """Leave-one-morphology-out: pretrain the conditioned core on ``sources`` (default: the
-    other 28 bodies), adapt a fresh encoder/head on the held-out ``target`` with the core
-    frozen, and compare with the conditioned architecture trained from scratch on the same
-    ``n_adapt`` demonstrations. ``features`` maps each body to its normalised 13-vector.
-
-    ``demos_per_source`` (default ``budget.loo_demos_per_body``) is each source's
-    demonstration count (the diversity grid varies it); it leaves the budget, and so the
-    cached scratch arm of the target, unchanged.
-    """
-    if demos_per_source is not None and (
-        not isinstance(demos_per_source, int)
-        or isinstance(demos_per_source, bool)
-        or demos_per_source < 1
-    ):
-        raise ValueError(f"demos_per_source: must be a positive integer, got {demos_per_source!r}")
-    target = get_robot(target).name
-    _check_seed(seed)
-    pool = (
-        [s for s in ROBOT_NAMES if s != target]
-        if sources is None
-        else [get_robot(s).name for s in sources]
-    )
-    if target in pool or not pool:
-        raise ValueError(
-            f"sources: need at least one body other than the target {target!r}, got {pool}"
-        )
-    missing = sorted({target, *pool} - set(features))
-    if missing:
-        raise ValueError(f"features: no vector for {missing}")
-    f_target = _check_features(features[target])
-    goals = evaluation_goals(target, seed, budget.n_eval)
-    pretrained = _pretrain_conditioned(pool, seed, budget, features, target, demos_per_source)
-    core = {"trunk": pretrained["trunk"], "embedding": pretrained["embedding"]}
-    fewshot = transfer(core, target, seed, budget=budget, features=f_target)
-    success_fewshot = evaluate(fewshot, target, goals, features=f_target)
-    success_scratch = _scratch_success(target, seed, budget, tuple(f_target.tolist()))
-    return {
-        "success_fewshot": success_fewshot,
-        "success_scratch": success_scratch,
-        "transfer_gain": success_fewshot - success_scratch,
-        "n_eval": budget.n_eval,
-    }

@@ -1,0 +1,13 @@
+"""Policies: the networks that act on a task, and how they are trained and moved.
+
+- ``frozen_core``: the frozen-core behaviour-cloning policy of paper §3.2 (a
+  per-morphology encoder and head around a shared trunk and skill embedding), in JAX +
+  optax; it imports nothing else of ``producers.embodiment``. A graph policy goes
+  beside it.
+- ``transfer``: the arms built from it on the reach task: source training, frozen-core
+  transfer, scratch, conditioned multi-source pretraining and closed-loop evaluation,
+  every draw keyed by ``(purpose, body, seed)``, and the ``Budget`` of a campaign.
+
+Layering: sim <- tasks <- policies <- experiments <- producer/plans; modules here
+import ``sim`` and ``tasks`` and nothing above them.
+"""
