@@ -291,6 +291,56 @@ def test_package_boundaries(package: str, allowed: Callable[[str], bool], rule: 
     assert not violations, f"{rule}; violated by:\n" + "\n".join(f"  {v}" for v in violations)
 
 
+EMBODIMENT = "producers.embodiment"
+#: The embodiment producer's sub-packages, lowest first; its other modules (``producer``,
+#: ``plans``, the package itself) are the top. A module may import its own layer and
+#: those below it, never one above (the sub-packages' docstrings say the same).
+EMBODIMENT_LAYERS: tuple[str, ...] = ("sim", "tasks", "policies", "experiments")
+
+
+def embodiment_layer(module: str) -> int | None:
+    """The layer index of a module of the embodiment producer (the top is
+    ``len(EMBODIMENT_LAYERS)``), or None for a module outside it."""
+    if not in_package(module, EMBODIMENT):
+        return None
+    part = module[len(EMBODIMENT) + 1 :].split(".")[0]
+    if part in EMBODIMENT_LAYERS:
+        return EMBODIMENT_LAYERS.index(part)
+    return len(EMBODIMENT_LAYERS)
+
+
+def _at_or_below(layer: str) -> Callable[[str], bool]:
+    ceiling = EMBODIMENT_LAYERS.index(layer)
+
+    def allowed(target: str) -> bool:
+        found = embodiment_layer(target)
+        return found is None or found <= ceiling
+
+    return allowed
+
+
+#: (sub-package, what it may import, the rule in words): sim <- tasks <- policies <-
+#: experiments <- producer/plans.
+EMBODIMENT_BOUNDARIES: list[tuple[str, Callable[[str], bool], str]] = [
+    (
+        f"{EMBODIMENT}.{layer}",
+        _at_or_below(layer),
+        f"embodiment.{layer} imports only "
+        + (", ".join(EMBODIMENT_LAYERS[: i + 1]) + " of the embodiment producer"),
+    )
+    for i, layer in enumerate(EMBODIMENT_LAYERS)
+]
+
+
+@pytest.mark.parametrize(
+    ("package", "allowed", "rule"), EMBODIMENT_BOUNDARIES, ids=[b[0] for b in EMBODIMENT_BOUNDARIES]
+)
+def test_embodiment_layers(package: str, allowed: Callable[[str], bool], rule: str) -> None:
+    assert (ROOT / package.replace(".", "/") / "__init__.py").is_file(), f"{package}: missing"
+    violations = boundary_violations(collect_imports(ROOT, PACKAGES), package, allowed)
+    assert not violations, f"{rule}; violated by:\n" + "\n".join(f"  {v}" for v in violations)
+
+
 # --- the graph builder on a tiny tree ------------------------------------------------
 
 
@@ -408,3 +458,56 @@ def test_each_boundary_catches_its_violation(tmp_path: Path) -> None:
             "(gate_service/db/models.py:2: `from gate_service.api import app`)"
         ],
     }
+
+
+def test_each_embodiment_layer_catches_an_upward_import(tmp_path: Path) -> None:
+    _write(
+        tmp_path,
+        {
+            "producers/__init__.py": "",
+            "producers/base.py": "",
+            "producers/embodiment/__init__.py": "from .producer import P\n",
+            "producers/embodiment/producer.py": "from .experiments import loo\nfrom .. import base\n",
+            "producers/embodiment/plans.py": "from producers.embodiment.sim import robots\n",
+            "producers/embodiment/sim/__init__.py": "",
+            "producers/embodiment/sim/robots.py": "import numpy\n",
+            "producers/embodiment/sim/backend.py": (
+                "from typing import TYPE_CHECKING\nfrom . import robots\n"
+                "if TYPE_CHECKING:\n    from ..tasks.reach import task\n"
+            ),
+            "producers/embodiment/tasks/__init__.py": "",
+            "producers/embodiment/tasks/reach/__init__.py": "",
+            "producers/embodiment/tasks/reach/task.py": (
+                "from producers.embodiment.sim import backend\n"
+                "def f():\n    from producers.embodiment.policies import bc\n"
+            ),
+            "producers/embodiment/policies/__init__.py": "",
+            "producers/embodiment/policies/bc.py": "from ..tasks.reach import task\n",
+            "producers/embodiment/experiments/__init__.py": "",
+            "producers/embodiment/experiments/loo.py": (
+                "from ..policies import bc\nfrom producers.embodiment import plans\n"
+            ),
+        },
+    )
+    imports = collect_imports(tmp_path, ("producers",))
+    found = {
+        package: boundary_violations(imports, package, allowed)
+        for package, allowed, _ in EMBODIMENT_BOUNDARIES
+    }
+    assert found == {
+        "producers.embodiment.sim": [
+            "producers.embodiment.sim.backend imports producers.embodiment.tasks.reach.task "
+            "(producers/embodiment/sim/backend.py:4: `from ..tasks.reach import task`)"
+        ],
+        "producers.embodiment.tasks": [
+            "producers.embodiment.tasks.reach.task imports producers.embodiment.policies.bc "
+            "(producers/embodiment/tasks/reach/task.py:3: "
+            "`from producers.embodiment.policies import bc`)"
+        ],
+        "producers.embodiment.policies": [],
+        "producers.embodiment.experiments": [
+            "producers.embodiment.experiments.loo imports producers.embodiment.plans "
+            "(producers/embodiment/experiments/loo.py:2: `from producers.embodiment import plans`)"
+        ],
+    }
+    assert [embodiment_layer(m) for m in ("producers.embodiment", "producers.base")] == [4, None]
