@@ -227,7 +227,7 @@ def run_item(item: PlanItem, features: Mapping[str, Any] | None = None) -> dict[
 
 
 def suite_features() -> dict[str, Any]:
-    """Robot -> z-scored 13-vector over the 29 bodies, from ``features.py``."""
+    """Robot -> z-scored 13-vector over the 29 bodies, from ``sim/features.py``."""
     from producers.embodiment.sim import features
 
     table = features.feature_table(ROBOT_NAMES)

@@ -59,6 +59,28 @@ def build_wheel(tmp: Path) -> Path:
     return wheel
 
 
+def test_wheel_holds_every_embodiment_module_and_plan(tmp_path: Path) -> None:
+    """The producer's sub-packages (sim, tasks, policies, experiments) and its plan files
+    ship: the wheel holds exactly the checkout's modules and ``plans/*.json``."""
+    import zipfile
+
+    package = REPO / "producers" / "embodiment"
+    wanted = {
+        str(path.relative_to(REPO))
+        for pattern in ("**/*.py", "plans/*.json")
+        for path in package.glob(pattern)
+        if "__pycache__" not in path.parts
+    }
+    assert any(name.startswith("producers/embodiment/sim/") for name in wanted)
+    with zipfile.ZipFile(build_wheel(tmp_path)) as wheel:
+        shipped = {
+            name
+            for name in wheel.namelist()
+            if name.startswith("producers/embodiment/") and name.endswith((".py", ".json"))
+        }
+    assert shipped == wanted
+
+
 @pytest.mark.slow
 @pytest.mark.usefixtures("menagerie_root")  # the demo child loads robot models
 def test_demo_runs_from_a_wheel_install_outside_the_checkout(tmp_path: Path) -> None:
