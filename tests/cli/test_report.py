@@ -471,7 +471,9 @@ def test_a_user_mistake_is_one_line(tmp_path: Path, args: list[str], message: st
 # ---- the committed report ----------------------------------------------------------------
 
 
-@pytest.mark.slow  # posts every claim of paper.yaml at 10,000 draws: about a minute on 2 cores
+# slow: it posts all 26 claims of paper.yaml at 10,000 draws, on both cores (the claim
+# pool's two workers): 24 s on an idle 2-core machine (load 1.8), 69 s beside other work
+@pytest.mark.slow
 @pytest.mark.usefixtures("menagerie_root")
 def test_committed_report_regenerates_from_the_committed_data(tmp_path: Path) -> None:
     out = tmp_path / "reproduction.md"
