@@ -27,7 +27,9 @@ C = TypeVar("C", bound=type)
 PYTREE_CONTROLLERS: dict[type, tuple[tuple[str, ...], tuple[str, ...]]] = {}
 
 
-def pytree_controller(*, data_fields: tuple[str, ...], meta_fields: tuple[str, ...]):
+def pytree_controller(
+    *, data_fields: tuple[str, ...], meta_fields: tuple[str, ...]
+) -> Callable[[C], C]:
     """Class decorator: the MJX backend registers the class as a pytree dataclass (so one
     compiled rollout serves every instance); the CPU path never imports JAX for it."""
 
