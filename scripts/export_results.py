@@ -19,14 +19,7 @@ from pathlib import Path
 
 import httpx
 
-EXPERIMENTS = (
-    "embodiment.expert.v1",
-    "embodiment.pairwise.v1",
-    "embodiment.loo.v1",
-    "embodiment.campaign.v1",
-    "embodiment.diversity.v1",
-    "embodiment.samebody.v1",
-)
+from gate_service.cli.demo import EXPERIMENTS  # the files gate demo --data loads back
 
 
 def main() -> None:

@@ -26,14 +26,14 @@ import numpy as np
 from schemas import Entity, ExperimentSpec, ResultRow
 
 from ..base import UnknownPlan, WorkItem
-from .experiments import campaign, diversity, samebody
+from .experiments import campaign, diversity, pairwise, samebody
 from .sim.features import FEATURE_NAMES, feature_table, fit_normalisation
 from .sim.robots import ROBOT_NAMES, ROBOTS, get_robot
 
 VERSION = "0.1.0"
 KIND = "morphology"
 EXPERT = "embodiment.expert.v1"
-PAIRWISE = "embodiment.pairwise.v1"
+PAIRWISE = pairwise.NAME
 LOO = "embodiment.loo.v1"
 CAMPAIGN, DIVERSITY, SAMEBODY = campaign.NAME, diversity.NAME, samebody.NAME
 _SUCCESS = {"type": "proportion", "trials": "n_eval"}
@@ -59,27 +59,7 @@ EXPERIMENTS = (
             "entities": {"robot": KIND},
         }
     ),
-    ExperimentSpec.model_validate(
-        {
-            "name": PAIRWISE,
-            "description": "frozen-core BC transfer over ordered cross-morphology pairs",
-            "unit_keys": ["source", "target"],
-            "replicate_key": "seed",
-            "measures": {
-                "success_transfer": _SUCCESS,
-                "success_scratch": _SUCCESS,
-                "transfer_gain": {"type": "real"},
-                "n_eval": {"type": "count"},
-            },
-            "covariates": {
-                "distance": "real",
-                "class_match": "bool",
-                "source_class": "category",
-                "target_class": "category",
-            },
-            "entities": {"source": KIND, "target": KIND},
-        }
-    ),
+    pairwise.SPEC,
     ExperimentSpec.model_validate(
         {
             "name": LOO,

@@ -10,8 +10,10 @@
 - ``samebody``: ``embodiment.samebody.v1``, the §4.6 same-body control (X -> X among
   the cross-body pairs of three arms, n_adapt 5, ten seeds).
 
-``pairwise`` and ``loo`` hold the function that computes an item's measures; the
-pairwise and leave-one-out specs are in ``producer.py``. The three later modules each
+``pairwise`` and ``loo`` hold the function that computes an item's measures;
+``pairwise.pair_spec`` builds the spec of every experiment over ordered pairs (the 812
+pairs, the campaign, the same-body control); the leave-one-out spec is in
+``producer.py``. The three later modules each
 hold their experiment's spec, the work items of its plan section (as
 ``(unit, seed, params)`` triples that ``plans.py`` wraps) and the function that computes
 an item's measures (with ``pairwise`` or ``loo``). Every random draw is keyed by

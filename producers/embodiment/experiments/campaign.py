@@ -12,34 +12,15 @@ import itertools
 from collections.abc import Sequence
 from typing import Any
 
-from schemas import ExperimentSpec
-
 from ..policies import transfer
-from . import KIND, SUCCESS, Triple, pairwise
+from . import Triple, pairwise
 
 NAME = "embodiment.campaign.v1"
 
-SPEC = ExperimentSpec.model_validate(
-    {
-        "name": NAME,
-        "description": "seven-body campaign (paper 4.1): frozen-core BC transfer over the 42 "
-        "ordered pairs of seven bodies, three seeds each",
-        "unit_keys": ["source", "target"],
-        "replicate_key": "seed",
-        "measures": {
-            "success_transfer": SUCCESS,
-            "success_scratch": SUCCESS,
-            "transfer_gain": {"type": "real"},
-            "n_eval": {"type": "count"},
-        },
-        "covariates": {
-            "distance": "real",
-            "class_match": "bool",
-            "source_class": "category",
-            "target_class": "category",
-        },
-        "entities": {"source": KIND, "target": KIND},
-    }
+SPEC = pairwise.pair_spec(
+    NAME,
+    "seven-body campaign (paper 4.1): frozen-core BC transfer over the 42 ordered pairs of "
+    "seven bodies, three seeds each",
 )
 
 

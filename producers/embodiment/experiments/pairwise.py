@@ -9,8 +9,47 @@ control (§4.6) compute their rows with the same function.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any
+
+from schemas import ExperimentSpec
+
 from ..policies import transfer
 from ..sim.robots import get_robot
+from . import KIND, SUCCESS
+
+NAME = "embodiment.pairwise.v1"
+COVARIATES: dict[str, str] = {
+    "distance": "real",
+    "class_match": "bool",
+    "source_class": "category",
+    "target_class": "category",
+}
+
+
+def pair_spec(
+    name: str, description: str, covariates: Mapping[str, str] = COVARIATES
+) -> ExperimentSpec:
+    """An experiment over ordered (source, target) pairs with a seed replicate and the
+    pairwise measures (the 812 pairs, the campaign, the same-body control)."""
+    spec: dict[str, Any] = {
+        "name": name,
+        "description": description,
+        "unit_keys": ["source", "target"],
+        "replicate_key": "seed",
+        "measures": {
+            "success_transfer": SUCCESS,
+            "success_scratch": SUCCESS,
+            "transfer_gain": {"type": "real"},
+            "n_eval": {"type": "count"},
+        },
+        "covariates": dict(covariates),
+        "entities": {"source": KIND, "target": KIND},
+    }
+    return ExperimentSpec.model_validate(spec)
+
+
+SPEC = pair_spec(NAME, "frozen-core BC transfer over ordered cross-morphology pairs")
 
 
 def pairwise_item(

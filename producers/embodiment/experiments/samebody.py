@@ -14,35 +14,22 @@ import itertools
 from collections.abc import Sequence
 from typing import Any
 
-from schemas import ExperimentSpec
-
 from ..policies import transfer
-from . import KIND, SUCCESS, Triple, pairwise
+from . import Triple, pairwise
 
 NAME = "embodiment.samebody.v1"
 BODIES: tuple[str, ...] = ("ur5e", "ur10e", "panda")
 
-SPEC = ExperimentSpec.model_validate(
+SPEC = pairwise.pair_spec(
+    NAME,
+    "same-body control (paper 4.6): frozen-core transfer X -> X beside the cross-body "
+    "pairs of three arms, n_adapt 5, ten seeds",
     {
-        "name": NAME,
-        "description": "same-body control (paper 4.6): frozen-core transfer X -> X beside the "
-        "cross-body pairs of three arms, n_adapt 5, ten seeds",
-        "unit_keys": ["source", "target"],
-        "replicate_key": "seed",
-        "measures": {
-            "success_transfer": SUCCESS,
-            "success_scratch": SUCCESS,
-            "transfer_gain": {"type": "real"},
-            "n_eval": {"type": "count"},
-        },
-        "covariates": {
-            "same_body": "bool",
-            "distance": "real",
-            "source_class": "category",
-            "target_class": "category",
-        },
-        "entities": {"source": KIND, "target": KIND},
-    }
+        "same_body": "bool",
+        "distance": "real",
+        "source_class": "category",
+        "target_class": "category",
+    },
 )
 
 
