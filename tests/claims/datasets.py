@@ -133,3 +133,28 @@ def oracle(n_bodies: int = 24, *, seeds: int = 3, noise: float = 0.05) -> ClaimD
         }
     }
     return from_rows(ORACLE, rows, entities)
+
+
+CROSSED = {"scheme": "crossed", "keys": ["source", "target"]}
+
+
+def distance_law(**fields: Any) -> ClaimBase:
+    """The pairwise distance law (negative Spearman, crossed bootstrap, 1,000 draws) on
+    the synthetic pairwise experiment; ``fields`` override."""
+    base: dict[str, Any] = dict(
+        kind="association",
+        experiment=PAIRWISE,
+        outcome="transfer_gain",
+        x={"covariate": "distance"},
+        direction="negative",
+        n_boot=1000,
+        bootstrap=CROSSED,
+    )
+    return claim(**{**base, **fields})
+
+
+def distance_world(slope: float, **config: Any) -> ClaimData:
+    """Eight bodies, two seeds, a distance slope and pair interactions of sd 0.2."""
+    return pairwise(
+        PairwiseConfig(n_bodies=8, seeds=2, distance_slope=slope, interaction_sd=0.2, **config)
+    )

@@ -7,35 +7,12 @@ import pytest
 from scipy import stats
 
 from gate_service.claims import ClaimData, evaluate_claim
-from producers.synthetic import PAIRWISE
-from producers.synthetic.models import PairwiseConfig
-from tests.claims.datasets import claim, pairwise
-
-CROSSED = {"scheme": "crossed", "keys": ["source", "target"]}
-
-
-def _law(**fields):
-    base = dict(
-        kind="association",
-        experiment=PAIRWISE,
-        outcome="transfer_gain",
-        x={"covariate": "distance"},
-        direction="negative",
-        n_boot=1000,
-        bootstrap=CROSSED,
-    )
-    return claim(**{**base, **fields})
-
-
-def _world(slope: float, **config):
-    return pairwise(
-        PairwiseConfig(n_bodies=8, seeds=2, distance_slope=slope, interaction_sd=0.2, **config)
-    )
+from tests.claims.datasets import CROSSED, distance_law, distance_world
 
 
 def test_planted_negative_law_passes() -> None:
-    data = _world(-0.8)
-    evaluation = evaluate_claim(_law(), data)
+    data = distance_world(-0.8)
+    evaluation = evaluate_claim(distance_law(), data)
     assert evaluation.verdict == "pass", evaluation.reason
     assert (evaluation.n_units, evaluation.n_rows, evaluation.n_clusters) == (56, 112, 8)
     assert evaluation.ci is not None and evaluation.ci[1] < 0
@@ -48,27 +25,29 @@ def test_planted_negative_law_passes() -> None:
     # power for the crossed design: on Fisher's z scale, from the bootstrap standard error
     assert evaluation.power is not None and evaluation.power.mde is not None
     se, r = evaluation.tests["bootstrap"]["standard_error"], evaluation.estimate
+    assert r is not None
     assert evaluation.power.mde == pytest.approx(np.tanh(2.8015852 * se / (1 - r * r)), abs=1e-6)
     assert evaluation.power.mde > np.tanh(2.8015852 / np.sqrt(53))  # the iid Pearson formula
 
 
 @pytest.mark.parametrize("dataset_seed", [0, 1, 2])
 def test_null_law_fails(dataset_seed: int) -> None:
-    evaluation = evaluate_claim(_law(), _world(0.0, dataset_seed=dataset_seed))
+    evaluation = evaluate_claim(distance_law(), distance_world(0.0, dataset_seed=dataset_seed))
     assert evaluation.verdict == "fail", evaluation.reason
     assert evaluation.ci is not None and evaluation.ci[0] < 0 < evaluation.ci[1]
 
 
 def test_direction_matters() -> None:
-    data = _world(-0.8)
-    assert evaluate_claim(_law(direction="positive"), data).verdict == "fail"
-    assert evaluate_claim(_law(direction="nonzero"), data).verdict == "pass"
+    data = distance_world(-0.8)
+    assert evaluate_claim(distance_law(direction="positive"), data).verdict == "fail"
+    assert evaluate_claim(distance_law(direction="nonzero"), data).verdict == "pass"
 
 
 def test_pearson_and_measure_x() -> None:
-    data = _world(-0.8)
+    data = distance_world(-0.8)
     evaluation = evaluate_claim(
-        _law(metric="pearson", x={"measure": "success_transfer"}, direction="positive"), data
+        distance_law(metric="pearson", x={"measure": "success_transfer"}, direction="positive"),
+        data,
     )
     x = [u.measures["success_transfer"] for u in data.table.units]
     y = [u.measures["transfer_gain"] for u in data.table.units]
@@ -76,8 +55,8 @@ def test_pearson_and_measure_x() -> None:
 
 
 def test_constant_outcome_is_inconclusive_not_nan() -> None:
-    data = _world(-0.8)
-    evaluation = evaluate_claim(_law(outcome="n_eval"), data)
+    data = distance_world(-0.8)
+    evaluation = evaluate_claim(distance_law(outcome="n_eval"), data)
     assert evaluation.verdict == "inconclusive"
     assert "n_eval is constant over the 56 units" in evaluation.reason
     assert evaluation.estimate is None and evaluation.ci is None
@@ -85,15 +64,19 @@ def test_constant_outcome_is_inconclusive_not_nan() -> None:
 
 def test_too_few_units_is_inconclusive_with_the_count_needed() -> None:
     evaluation = evaluate_claim(
-        _law(bootstrap={"scheme": "iid"}, where={"source": "b00", "target": ["b01", "b02", "b03"]}),
-        _world(-0.8),
+        distance_law(
+            bootstrap={"scheme": "iid"}, where={"source": "b00", "target": ["b01", "b02", "b03"]}
+        ),
+        distance_world(-0.8),
     )
     assert evaluation.verdict == "inconclusive"
     assert evaluation.reason == "3 independent units: a correlation needs at least 5"
 
 
 def test_too_few_clusters_is_inconclusive_with_the_count_needed() -> None:
-    evaluation = evaluate_claim(_law(where={"target": ["b01", "b02", "b03", "b04"]}), _world(-0.8))
+    evaluation = evaluate_claim(
+        distance_law(where={"target": ["b01", "b02", "b03", "b04"]}), distance_world(-0.8)
+    )
     assert evaluation.verdict == "inconclusive"
     assert evaluation.reason == (
         "4 levels of 'target': a crossed bootstrap needs at least 5 clusters per key"
@@ -102,7 +85,8 @@ def test_too_few_clusters_is_inconclusive_with_the_count_needed() -> None:
 
 def test_stratified_scheme_reports_strata() -> None:
     evaluation = evaluate_claim(
-        _law(bootstrap={"scheme": "stratified", "keys": ["target_class"]}), _world(-0.8)
+        distance_law(bootstrap={"scheme": "stratified", "keys": ["target_class"]}),
+        distance_world(-0.8),
     )
     assert evaluation.verdict == "pass"
     assert evaluation.n_clusters == 3
@@ -110,28 +94,32 @@ def test_stratified_scheme_reports_strata() -> None:
 
 
 def test_bca_interval() -> None:
-    evaluation = evaluate_claim(_law(bootstrap={**CROSSED, "interval": "bca"}), _world(-0.8))
+    evaluation = evaluate_claim(
+        distance_law(bootstrap={**CROSSED, "interval": "bca"}), distance_world(-0.8)
+    )
     assert evaluation.verdict == "pass"
     assert evaluation.bootstrap is not None and evaluation.bootstrap.interval == "bca"
 
 
 def test_seeds_counted_as_units_need_and_report_the_exception() -> None:
-    data = _world(-0.8)
+    data = distance_world(-0.8)
     evaluation = evaluate_claim(
-        _law(unit=["source", "target", "seed"], unit_exception="pseudo-replication on purpose"),
+        distance_law(
+            unit=["source", "target", "seed"], unit_exception="pseudo-replication on purpose"
+        ),
         data,
     )
     assert (evaluation.n_units, evaluation.n_rows) == (112, 112)
     assert evaluation.unit == ("source", "target", "seed")
     assert evaluation.unit_exception == "pseudo-replication on purpose"
-    collapsed = evaluate_claim(_law(), data)
+    collapsed = evaluate_claim(distance_law(), data)
     assert collapsed.unit == ("source", "target") and collapsed.unit_exception is None
 
 
 def test_one_way_cluster_on_a_crossed_design_warns_and_reports_the_wider_interval() -> None:
-    data = _world(-0.8)
+    data = distance_world(-0.8)
     by_target = {"scheme": "cluster", "keys": ["target"]}
-    evaluation = evaluate_claim(_law(bootstrap=by_target), data)
+    evaluation = evaluate_claim(distance_law(bootstrap=by_target), data)
     assert evaluation.bootstrap is not None
     assert evaluation.bootstrap.interval == "cluster_t_and_crossed"
     assert len(evaluation.warnings) == 1
@@ -151,18 +139,20 @@ def test_one_way_cluster_on_a_crossed_design_warns_and_reports_the_wider_interva
         max(entry["cluster_t"]["p"], entry["crossed"]["p_boot"])
     )
     # the crossed half is the crossed scheme's own interval, from the claim's seed
-    own = _law(bootstrap={"scheme": "crossed", "keys": ["target", "source"]})
+    own = distance_law(bootstrap={"scheme": "crossed", "keys": ["target", "source"]})
     assert tuple(crossed) == pytest.approx(evaluate_claim(own, data).ci, rel=1e-12)
 
 
 def test_cluster_on_nested_units_is_the_cluster_t_interval_without_a_warning() -> None:
     # one source per target: the source key recurs in no second cluster, nothing is crossed
-    data = _world(-0.8)
+    data = distance_world(-0.8)
     pairs = [(f"b{i:02d}", f"b{(i + 1) % 8:02d}") for i in range(8)]
     kept = [u for u in data.table.units if (u.unit["source"], u.unit["target"]) in pairs]
     table = data.table.model_copy(update={"units": kept, "n_units": len(kept)})
     nested = ClaimData(experiment=data.experiment, table=table, rows=data.rows)
-    evaluation = evaluate_claim(_law(bootstrap={"scheme": "cluster", "keys": ["target"]}), nested)
+    evaluation = evaluate_claim(
+        distance_law(bootstrap={"scheme": "cluster", "keys": ["target"]}), nested
+    )
     assert evaluation.bootstrap is not None and evaluation.bootstrap.interval == "cluster_t"
     assert evaluation.warnings == ()
     entry = evaluation.tests["bootstrap"]
@@ -172,8 +162,8 @@ def test_cluster_on_nested_units_is_the_cluster_t_interval_without_a_warning() -
 
 
 def test_crossed_and_iid_schemes_keep_the_bootstrap_interval() -> None:
-    evaluation = evaluate_claim(_law(), _world(-0.8))
+    evaluation = evaluate_claim(distance_law(), distance_world(-0.8))
     assert evaluation.bootstrap is not None and evaluation.bootstrap.interval == "percentile"
     assert evaluation.warnings == ()
-    iid = evaluate_claim(_law(bootstrap={"scheme": "iid"}), _world(-0.8))
+    iid = evaluate_claim(distance_law(bootstrap={"scheme": "iid"}), distance_world(-0.8))
     assert iid.bootstrap is not None and iid.bootstrap.interval == "percentile"

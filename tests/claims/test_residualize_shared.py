@@ -12,29 +12,9 @@ from gate_service.claims import ClaimRefused, evaluate_claim, validate_against_e
 from gate_service.stats import draw_weights, make_scheme, weighted_spearman
 from producers.synthetic import PAIRWISE
 from producers.synthetic.models import PairwiseConfig
-from tests.claims.datasets import SPECS, claim, pairwise
+from tests.claims.datasets import SPECS, distance_law, distance_world, pairwise
 
 SHARED = {"scheme": "shared", "keys": ["source", "target"]}
-CROSSED = {"scheme": "crossed", "keys": ["source", "target"]}
-
-
-def _law(**fields):
-    base = dict(
-        kind="association",
-        experiment=PAIRWISE,
-        outcome="transfer_gain",
-        x={"covariate": "distance"},
-        direction="negative",
-        n_boot=1000,
-        bootstrap=CROSSED,
-    )
-    return claim(**{**base, **fields})
-
-
-def _world(slope: float, **config):
-    return pairwise(
-        PairwiseConfig(n_bodies=8, seeds=2, distance_slope=slope, interaction_sd=0.2, **config)
-    )
 
 
 def _columns(data):
@@ -50,8 +30,8 @@ def _columns(data):
 
 
 def test_residualized_estimate_is_spearman_with_statsmodels_residuals() -> None:
-    data = _world(-0.8)
-    evaluation = evaluate_claim(_law(residualize=["target", "source"]), data)
+    data = distance_world(-0.8)
+    evaluation = evaluate_claim(distance_law(residualize=["target", "source"]), data)
     frame = _columns(data)
     residual = smf.ols("y ~ C(target) + C(source)", data=frame).fit().resid
     expected = stats.spearmanr(frame["distance"], residual).statistic
@@ -67,19 +47,19 @@ def test_residualized_estimate_is_spearman_with_statsmodels_residuals() -> None:
 def test_a_target_level_x_has_zero_pearson_with_the_residual() -> None:
     # the residual is orthogonal to the target indicators, so any x constant within a
     # target (its scratch success) has Pearson exactly 0 with it, however strong raw
-    data = _world(0.0, target_sd=1.0)
+    data = distance_world(0.0, target_sd=1.0)
     fields = dict(x={"measure": "success_scratch"}, direction="nonzero", metric="pearson")
-    raw = evaluate_claim(_law(**fields), data)
-    resid = evaluate_claim(_law(**fields, residualize=["target", "source"]), data)
-    assert abs(raw.estimate) > 0.1
+    raw = evaluate_claim(distance_law(**fields), data)
+    resid = evaluate_claim(distance_law(**fields, residualize=["target", "source"]), data)
+    assert raw.estimate is not None and abs(raw.estimate) > 0.1
     assert resid.estimate == pytest.approx(0.0, abs=1e-10)
     assert resid.verdict == "fail", resid.reason
 
 
 def test_residuals_are_held_fixed_under_the_bootstrap() -> None:
     # the bootstrap distribution is the weighted Spearman of x with the fixed residuals
-    data = _world(-0.8)
-    spec = _law(residualize=["target", "source"], n_boot=200, bootstrap=SHARED)
+    data = distance_world(-0.8)
+    spec = distance_law(residualize=["target", "source"], n_boot=200, bootstrap=SHARED)
     evaluation = evaluate_claim(spec, data)
     frame = _columns(data)
     residual = smf.ols("y ~ C(target) + C(source)", data=frame).fit().resid.to_numpy()
@@ -87,7 +67,10 @@ def test_residuals_are_held_fixed_under_the_bootstrap() -> None:
     code = {b: i for i, b in enumerate(bodies)}
     scheme = make_scheme(
         "shared",
-        [np.array([code[s] for s in frame["source"]]), np.array([code[t] for t in frame["target"]])],
+        [
+            np.array([code[s] for s in frame["source"]]),
+            np.array([code[t] for t in frame["target"]]),
+        ],
     )
     weights = draw_weights(scheme, n_boot=200, rng=np.random.default_rng(0))
     draws = weighted_spearman(frame["distance"].to_numpy(), residual, weights).values
@@ -96,20 +79,20 @@ def test_residuals_are_held_fixed_under_the_bootstrap() -> None:
 
 
 def test_shared_scheme_on_an_association() -> None:
-    data = _world(-0.8)
-    evaluation = evaluate_claim(_law(bootstrap=SHARED), data)
+    data = distance_world(-0.8)
+    evaluation = evaluate_claim(distance_law(bootstrap=SHARED), data)
     assert evaluation.verdict == "pass", evaluation.reason
     assert evaluation.n_clusters == 8  # the bodies, shared by source and target
     assert evaluation.bootstrap is not None and evaluation.bootstrap.scheme == "shared"
-    again = evaluate_claim(_law(bootstrap=SHARED), data)
+    again = evaluate_claim(distance_law(bootstrap=SHARED), data)
     assert again.ci == evaluation.ci  # deterministic
-    crossed = evaluate_claim(_law(), data)
+    crossed = evaluate_claim(distance_law(), data)
     assert crossed.ci != evaluation.ci
 
 
 def test_shared_with_too_few_levels_is_inconclusive() -> None:
     data = pairwise(PairwiseConfig(n_bodies=4, seeds=1, distance_slope=-0.8))
-    evaluation = evaluate_claim(_law(bootstrap=SHARED), data)
+    evaluation = evaluate_claim(distance_law(bootstrap=SHARED), data)
     assert evaluation.verdict == "inconclusive"
     assert "4 levels shared by 'source' and 'target'" in evaluation.reason
 
@@ -124,9 +107,11 @@ def test_shared_with_too_few_levels_is_inconclusive() -> None:
 )
 def test_residualize_refusals(residualize: list[str], message: str) -> None:
     with pytest.raises(ClaimRefused, match=message):
-        validate_against_experiment(_law(residualize=residualize), SPECS[PAIRWISE])
+        validate_against_experiment(distance_law(residualize=residualize), SPECS[PAIRWISE])
 
 
 def test_shared_needs_two_keys() -> None:
-    with pytest.raises(ValueError, match=r"scheme 'shared' needs exactly 2 key\(s\), got \['source'\]"):
-        _law(bootstrap={"scheme": "shared", "keys": ["source"]})
+    with pytest.raises(
+        ValueError, match=r"scheme 'shared' needs exactly 2 key\(s\), got \['source'\]"
+    ):
+        distance_law(bootstrap={"scheme": "shared", "keys": ["source"]})
