@@ -9,7 +9,8 @@ module: ``smoke``, ``full``) or given by path::
       "bodies": ["robotstudio_so101", ...] | "all",
       "experiments": {"pairwise": {"seeds": [0]}, "loo": {"seeds": [0]},
                       "campaign": {"seeds": [0, 1, 2]}, "samebody": {"seeds": [0, ...]},
-                      "diversity": {"controlled": {...}, "uncontrolled": {...}}},
+                      "diversity": {"controlled": {...}, "uncontrolled": {...}},
+                      "locomotion": {"seeds": [0, 1, 2]}},
       "budget": "smoke" | {"base": "smoke", "n_eval": 20, ...}
     }
 
@@ -17,7 +18,9 @@ module: ``smoke``, ``full``) or given by path::
 distinct bodies and seed, one ``loo`` item per body and seed (its sources: the
 plan's other bodies); ``campaign`` as ``pairwise`` (paper §4.1), ``samebody`` every
 ordered pair including X -> X (§4.6), ``diversity`` one item per target body, seed and
-grid cell (§4.4; the section's format in ``experiments/diversity.py``). Each item's
+grid cell (§4.4; the section's format in ``experiments/diversity.py``), ``locomotion`` as
+``pairwise`` on the locomotion task (§4.5; its bodies must be quadrupeds the task is
+defined for, ``experiments.locomotion.BODIES``). Each item's
 ``params`` is JSON and carries everything ``run_item`` needs besides the morphology
 features. The registered plans ``campaign``, ``diversity`` and ``samebody`` each hold
 one of the three at the paper's size; ``paper-smoke`` all three at a tiny budget (tests).
@@ -39,14 +42,28 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from producers.embodiment.experiments import campaign, diversity, loo, pairwise, samebody
+from producers.embodiment.experiments import (
+    campaign,
+    diversity,
+    locomotion,
+    loo,
+    pairwise,
+    samebody,
+)
 from producers.embodiment.experiments.diversity import Grid as DiversityGrid
 from producers.embodiment.policies import transfer
 from producers.embodiment.policies.transfer import BUDGETS, Budget
 from producers.embodiment.sim.robots import ROBOT_NAMES, get_robot
 
 PLANS_DIR = Path(__file__).resolve().parent / "plans"
-EXPERIMENTS: tuple[str, ...] = ("pairwise", "loo", "campaign", "samebody", "diversity")
+EXPERIMENTS: tuple[str, ...] = (
+    "pairwise",
+    "loo",
+    "campaign",
+    "samebody",
+    "diversity",
+    "locomotion",
+)
 _NEEDS_FEATURES = ("loo", "diversity")
 _PLAN_FIELDS = {"name", "description", "bodies", "experiments", "budget"}
 
@@ -66,6 +83,7 @@ class Plan:
     campaign_seeds: tuple[int, ...] = ()
     samebody_seeds: tuple[int, ...] = ()
     diversity: DiversityGrid | None = None
+    locomotion_seeds: tuple[int, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -109,8 +127,15 @@ def parse_plan(data: Mapping[str, Any], *, default_name: str = "plan") -> Plan:
         raise PlanError(f"experiments: expected an object with keys among {EXPERIMENTS}")
     bodies = _bodies(data.get("bodies", "all"))
     seeds = {name: _seeds(name, spec) for name, spec in experiments.items() if name != "diversity"}
-    if any(seeds.get(n) for n in ("pairwise", "loo", "campaign")) and len(bodies) < 2:
+    paired = ("pairwise", "loo", "campaign", "locomotion")
+    if any(seeds.get(n) for n in paired) and len(bodies) < 2:
         raise PlanError(f"bodies: pairs and leave-one-out need at least 2 bodies, got {bodies}")
+    if seeds.get("locomotion") and not set(bodies) <= set(locomotion.BODIES):
+        others = sorted(set(bodies) - set(locomotion.BODIES))
+        raise PlanError(
+            f"bodies: the locomotion task is defined for {list(locomotion.BODIES)} only, "
+            f"not {others}"
+        )
     grid = None
     if "diversity" in experiments:
         try:
@@ -127,6 +152,7 @@ def parse_plan(data: Mapping[str, Any], *, default_name: str = "plan") -> Plan:
         campaign_seeds=seeds.get("campaign", ()),
         samebody_seeds=seeds.get("samebody", ()),
         diversity=grid,
+        locomotion_seeds=seeds.get("locomotion", ()),
     )
 
 
@@ -174,7 +200,7 @@ def _budget(value: Any) -> Budget:
 
 def plan_items(plan: Plan) -> list[PlanItem]:
     """The plan's work, pairwise first (by seed, source, target), then leave-one-out, then
-    campaign, same-body and diversity (each in its module's order).
+    campaign, same-body, diversity and locomotion (each in its module's order).
 
     Consecutive pairwise items share a source, so a worker handed a run of them
     trains that source once (``transfer.train_source`` is cached per process).
@@ -199,6 +225,8 @@ def plan_items(plan: Plan) -> list[PlanItem]:
     triples += [("samebody", t) for t in samebody.items(plan.bodies, plan.samebody_seeds, budget)]
     if plan.diversity is not None:
         triples += [("diversity", t) for t in diversity.items(plan.bodies, plan.diversity, budget)]
+    loco = locomotion.items(plan.bodies, plan.locomotion_seeds, budget)
+    triples += [("locomotion", t) for t in loco]
     items += [PlanItem(name, unit, seed, params) for name, (unit, seed, params) in triples]
     return items
 
@@ -219,6 +247,8 @@ def run_item(item: PlanItem, features: Mapping[str, Any] | None = None) -> dict[
         return campaign.measures(item.unit, item.seed, budget)
     if item.experiment == "samebody":
         return samebody.measures(item.unit, item.seed, budget)
+    if item.experiment == "locomotion":
+        return locomotion.measures(item.unit, item.seed, budget)
     if item.experiment == "diversity":
         if features is None:
             raise ValueError("features: a diversity item needs the morphology features")

@@ -9,6 +9,8 @@ Experiments:
 - ``embodiment.campaign.v1``, ``embodiment.diversity.v1``, ``embodiment.samebody.v1``:
   the seven-body campaign (§4.1), the diversity grid (§4.4) and the same-body control
   (§4.6), specified in ``experiments/``.
+- ``embodiment.locomotion.v1`` and ``embodiment.locomotion_expert.v1``: frozen-core
+  transfer on the quadrupeds' locomotion task (§4.5) and that task's expert per body.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ import numpy as np
 from schemas import Entity, ExperimentSpec, ResultRow
 
 from ..base import UnknownPlan, WorkItem
-from .experiments import campaign, diversity, pairwise, samebody
+from .experiments import campaign, diversity, locomotion, pairwise, samebody
 from .sim.features import FEATURE_NAMES, feature_table, fit_normalisation
 from .sim.robots import ROBOT_NAMES, ROBOTS, get_robot
 
@@ -36,6 +38,7 @@ EXPERT = "embodiment.expert.v1"
 PAIRWISE = pairwise.NAME
 LOO = "embodiment.loo.v1"
 CAMPAIGN, DIVERSITY, SAMEBODY = campaign.NAME, diversity.NAME, samebody.NAME
+LOCOMOTION, LOCOMOTION_EXPERT = locomotion.NAME, locomotion.EXPERT_NAME
 _SUCCESS = {"type": "proportion", "trials": "n_eval"}
 PHASE_LOG_ENV = "EMBODIMENT_PHASE_LOG"
 """When set to a file path, every worker appends one JSON line per item it finishes: its
@@ -80,6 +83,8 @@ EXPERIMENTS = (
     campaign.SPEC,
     diversity.SPEC,
     samebody.SPEC,
+    locomotion.SPEC,
+    locomotion.EXPERT_SPEC,
 )
 
 
@@ -157,6 +162,12 @@ class EmbodimentProducer:
             out[CAMPAIGN] = {**common, "budget": loaded.budget.to_dict()}
         if loaded.samebody_seeds:
             out[SAMEBODY] = {**common, "budget": loaded.budget.to_dict()}
+        if loaded.locomotion_seeds:
+            from .tasks.family import family
+
+            moving = {"task": family(locomotion.TASK).version, "version": VERSION}
+            out[LOCOMOTION] = {**moving, "budget": loaded.budget.to_dict()}
+            out[LOCOMOTION_EXPERT] = {**moving, "n_episodes": loaded.budget.n_eval}
         if loaded.diversity is not None:
             out[DIVERSITY] = {
                 **common,
@@ -185,7 +196,13 @@ class EmbodimentProducer:
             "campaign": CAMPAIGN,
             "samebody": SAMEBODY,
             "diversity": DIVERSITY,
+            "locomotion": LOCOMOTION,
         }
+        if loaded.locomotion_seeds:
+            items += [
+                WorkItem(LOCOMOTION_EXPERT, {"robot": body}, 0, 0, {"n_episodes": n_eval})
+                for body in loaded.bodies
+            ]
         items += [
             WorkItem(experiment[p.experiment], dict(p.unit), p.seed, p.seed, dict(p.params))
             for p in plans.plan_items(loaded)
@@ -213,6 +230,10 @@ class EmbodimentProducer:
             measures, covariates = self._samebody(item)
         elif item.experiment == DIVERSITY:
             measures, covariates = self._diversity(item)
+        elif item.experiment == LOCOMOTION:
+            measures, covariates = self._pairwise(item, "locomotion")
+        elif item.experiment == LOCOMOTION_EXPERT:
+            measures, covariates = self._locomotion_expert(item)
         else:
             raise ValueError(f"embodiment cannot run items of {item.experiment!r}")
         return [
@@ -234,6 +255,22 @@ class EmbodimentProducer:
                 "n_eval": n,
                 "mean_final_distance": float(stats.mean_final_distance),
                 "tolerance": float(stats.tolerance),
+            },
+            {"robot_class": get_robot(robot).robot_class},
+        )
+
+    @staticmethod
+    def _locomotion_expert(item: WorkItem) -> tuple[dict[str, Any], dict[str, Any]]:
+        from .tasks.locomotion.episodes import run_expert_episodes
+
+        robot, n = item.unit["robot"], int(item.params["n_episodes"])
+        stats = run_expert_episodes(robot, n, item.seed)
+        return (
+            {
+                "success": float(stats.success_rate),
+                "n_eval": n,
+                "mean_final_distance": float(stats.mean_final_distance),
+                "success_radius": float(stats.tolerance),
             },
             {"robot_class": get_robot(robot).robot_class},
         )

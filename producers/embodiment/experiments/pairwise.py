@@ -53,20 +53,24 @@ SPEC = pair_spec(NAME, "frozen-core BC transfer over ordered cross-morphology pa
 
 
 def pairwise_item(
-    source: str, target: str, seed: int, budget: transfer.Budget = transfer.FULL
+    source: str,
+    target: str,
+    seed: int,
+    budget: transfer.Budget = transfer.FULL,
+    task: str = "reach",
 ) -> dict[str, float | int]:
-    """One ordered pair of the 812-pair suite at one seed.
+    """One ordered pair of the 812-pair suite at one seed (on ``task``, a
+    ``tasks.family`` name: the locomotion experiment runs the very same arms).
 
     ``success_scratch`` is the target's own: identical for every source at a seed.
     """
     source, target = get_robot(source).name, get_robot(target).name
     transfer.check_seed(seed)
-    goals = transfer.evaluation_goals(target, seed, budget.n_eval)
-    moved = transfer.transfer(
-        transfer.train_source(source, seed, budget), target, seed, budget=budget
-    )
-    success_transfer = transfer.evaluate(moved, target, goals)
-    success_scratch = transfer.scratch_success(target, seed, budget, None)
+    goals = transfer.evaluation_goals(target, seed, budget.n_eval, task)
+    source_params = transfer.train_source(source, seed, budget, task)
+    moved = transfer.transfer(source_params, target, seed, budget=budget, task=task)
+    success_transfer = transfer.evaluate(moved, target, goals, task=task)
+    success_scratch = transfer.scratch_success(target, seed, budget, None, task)
     return {
         "success_transfer": success_transfer,
         "success_scratch": success_scratch,

@@ -20,6 +20,12 @@ Every draw is keyed by ``(purpose, body, seed)`` through ``_seed``, never by
 the other body of a pair: the target's adaptation demonstrations, its
 evaluation goals and its fresh encoder/head are the same for all 28 sources,
 and scratch is computed once per (target, seed, budget) per process.
+
+Every arm takes ``task`` (a ``tasks.family`` name, default ``"reach"``): the same
+policy code trains and evaluates on the reach task of every experiment so far and on
+the quadrupeds' locomotion task (paper §4.5); only the task differs. A non-reach
+family's draws are keyed by its own purposes (``TaskFamily.purpose``), so the reach
+rows are exactly what they were.
 """
 
 from __future__ import annotations
@@ -38,10 +44,8 @@ import numpy as np
 
 from producers.embodiment.policies import frozen_core as pol
 from producers.embodiment.sim.robots import get_robot
-from producers.embodiment.sim.rollout import ObservationPolicy, SimState
-from producers.embodiment.tasks.reach import episodes
-from producers.embodiment.tasks.reach.expert import Expert, plan
-from producers.embodiment.tasks.reach.task import make_task, sample_goals
+from producers.embodiment.sim.rollout import Controller, ObservationPolicy, SimState
+from producers.embodiment.tasks.family import family
 
 Params = pol.Params
 
@@ -177,7 +181,7 @@ LAYOUT_STD_FLOOR = 0.1
 
 
 @functools.cache
-def layout_of(robot: str) -> pol.Layout:
+def layout_of(robot: str, task: str = "reach") -> pol.Layout:
     """The body's padded layout, a property of the body alone.
 
     Each effector-chain actuator skips from its joint's position; observations
@@ -185,14 +189,16 @@ def layout_of(robot: str) -> pol.Layout:
     ``LAYOUT_EPISODES`` expert episodes drawn with a fixed seed, so every arm of
     every experiment on this body sees the same encoder input.
     """
-    task = make_task(robot)
-    b = task.body
-    pairs = [(int(b.actuator_joint[c]), int(b.joint_actuators[c])) for c in b.chain]
+    fam = family(task)
+    env = fam.make_task(robot)
+    pairs = fam.skip_pairs(env)
     with _phase("demos"):
-        ref = episodes.demonstrations(robot, LAYOUT_EPISODES, _seed("layout", robot, LAYOUT_SEED))
-    obs = ref.observations.reshape(-1, task.obs_dim)
+        rng = np.random.default_rng(_seed(fam.purpose("layout"), robot, LAYOUT_SEED))
+        goals = fam.sample_goals(env, rng, LAYOUT_EPISODES)
+        ref = fam.run(env, goals, fam.plan(env, goals))
+    obs = ref.observations.reshape(-1, env.obs_dim)
     scale = 1.0 / np.maximum(obs.std(axis=0), LAYOUT_STD_FLOOR)
-    return pol.make_layout(task.obs_dim, task.action_dim, pairs, obs.mean(axis=0), scale)
+    return pol.make_layout(env.obs_dim, env.action_dim, pairs, obs.mean(axis=0), scale)
 
 
 @dataclass(eq=False)
@@ -204,7 +210,7 @@ class _Perturbed:
     expert action (DART, Laskey et al. 2017) shows the policy how to come back.
     """
 
-    expert: Expert
+    expert: Controller
     chain_actuators: np.ndarray
     sigma: float
     rng: np.random.Generator
@@ -220,24 +226,30 @@ class _Perturbed:
 
 
 @functools.lru_cache(maxsize=256)
-def demonstrations(robot: str, seed: int, n: int, role: str, noise: float) -> pol.Dataset:
+def demonstrations(
+    robot: str, seed: int, n: int, role: str, noise: float, task: str = "reach"
+) -> pol.Dataset:
     """``n`` expert episodes of ``robot`` executed with ``noise`` and labelled with the clean
     expert action; ``role`` ("source", "adapt") keys the goals and the noise."""
-    task, layout = make_task(robot), layout_of(robot)
-    goal_seq, noise_seq = np.random.SeedSequence(_seed(f"{role}-demos", robot, seed)).spawn(2)
+    fam = family(task)
+    env, layout = fam.make_task(robot), layout_of(robot, task)
+    words = _seed(fam.purpose(f"{role}-demos"), robot, seed)
+    goal_seq, noise_seq = np.random.SeedSequence(words).spawn(2)
     with _phase("demos"):
-        goals = sample_goals(task, np.random.default_rng(goal_seq), n)
-        chain = task.body.joint_actuators[task.body.chain]
-        controller = _Perturbed(plan(task, goals), chain, noise, np.random.default_rng(noise_seq))
-        rollout = episodes.run_controller(task, goals, controller)
+        goals = fam.sample_goals(env, np.random.default_rng(goal_seq), n)
+        shaken = fam.noise_actuators(env)
+        expert = fam.plan(env, goals)
+        controller = _Perturbed(expert, shaken, noise, np.random.default_rng(noise_seq))
+        rollout = fam.run(env, goals, controller)
         labels = np.stack(controller.clean, axis=1)
         return pol.make_dataset(rollout.observations, labels, layout)
 
 
 @functools.lru_cache(maxsize=256)
-def evaluation_goals(target: str, seed: int, n_eval: int) -> np.ndarray:
+def evaluation_goals(target: str, seed: int, n_eval: int, task: str = "reach") -> np.ndarray:
     """``(n_eval, 3)`` goals keyed by ``(target, seed)`` only: the same for every policy."""
-    goals = episodes.evaluation_goals(target, n_eval, _seed("eval-goals", target, seed))
+    fam = family(task)
+    goals = fam.evaluation_goals(target, n_eval, _seed(fam.purpose("eval-goals"), target, seed))
     goals.setflags(write=False)
     return goals
 
@@ -246,10 +258,10 @@ def _train(budget: Budget, steps: int, batch_size: int | None = None) -> pol.Tra
     return pol.TrainConfig(steps, batch_size or budget.batch_size, budget.learning_rate)
 
 
-def _fresh_target_body(target: str, seed: int, budget: Budget) -> Params:
+def _fresh_target_body(target: str, seed: int, budget: Budget, task: str = "reach") -> Params:
     # Shared by transfer, scratch and the LOO few-shot arms (the shapes do not depend on
     # conditioning), so paired arms start from the same encoder and head.
-    return pol.init_body(_key("target-body", target, seed), budget.policy())
+    return pol.init_body(_key(family(task).purpose("target-body"), target, seed), budget.policy())
 
 
 def check_features(features: Any) -> np.ndarray:
@@ -263,16 +275,16 @@ def check_features(features: Any) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=64)
-def train_source(robot: str, seed: int, budget: Budget = FULL) -> Params:
+def train_source(robot: str, seed: int, budget: Budget = FULL, task: str = "reach") -> Params:
     """An actor with every part cloned from ``budget.n_source`` demonstrations of ``robot``."""
     robot = get_robot(robot).name
     check_seed(seed)
-    data = demonstrations(robot, seed, budget.n_source, "source", budget.demo_noise)
+    fam = family(task)
+    data = demonstrations(robot, seed, budget.n_source, "source", budget.demo_noise, task)
     with _phase("source"):
-        params = pol.init_params(_key("source-init", robot, seed), budget.policy())
-        out, _ = pol.behaviour_clone(
-            params, data, _key("source-batches", robot, seed), _train(budget, budget.source_steps)
-        )
+        params = pol.init_params(_key(fam.purpose("source-init"), robot, seed), budget.policy())
+        batches = _key(fam.purpose("source-batches"), robot, seed)
+        out, _ = pol.behaviour_clone(params, data, batches, _train(budget, budget.source_steps))
         return jax.block_until_ready(out)
 
 
@@ -286,14 +298,15 @@ def _adapt(
     *,
     frozen: frozenset[str],
     features: Any = None,
+    task: str = "reach",
 ) -> Params:
     """Clone ``initial`` on the target's adaptation demonstrations (the same for every arm)."""
-    data = demonstrations(target, seed, n_adapt, "adapt", budget.demo_noise)
+    data = demonstrations(target, seed, n_adapt, "adapt", budget.demo_noise, task)
     with _phase(phase):
         out, _ = pol.behaviour_clone(
             initial,
             data,
-            _key("adapt-batches", target, seed),
+            _key(family(task).purpose("adapt-batches"), target, seed),
             _train(budget, budget.adapt_steps),
             frozen=frozen,
             features=features,
@@ -309,6 +322,7 @@ def transfer(
     *,
     budget: Budget = FULL,
     features: Any = None,
+    task: str = "reach",
 ) -> Params:
     """The source's trunk + embedding, frozen, under a fresh target encoder + head
     cloned from ``n_adapt`` (default ``budget.n_adapt``) target demonstrations.
@@ -318,8 +332,10 @@ def transfer(
     target = get_robot(target).name
     check_seed(seed)
     n = budget.n_adapt if n_adapt is None else n_adapt
-    initial = pol.combine(_fresh_target_body(target, seed, budget), source_params)
-    return _adapt("transfer", initial, target, seed, n, budget, frozen=pol.CORE, features=features)
+    initial = pol.combine(_fresh_target_body(target, seed, budget, task), source_params)
+    return _adapt(
+        "transfer", initial, target, seed, n, budget, frozen=pol.CORE, features=features, task=task
+    )
 
 
 @functools.lru_cache(maxsize=64)
@@ -330,6 +346,7 @@ def scratch(
     *,
     budget: Budget = FULL,
     features: tuple[float, ...] | None = None,
+    task: str = "reach",
 ) -> Params:
     """The same architecture from random init, every part cloned from the same demonstrations.
 
@@ -340,35 +357,49 @@ def scratch(
     check_seed(seed)
     n = budget.n_adapt if n_adapt is None else n_adapt
     config = budget.policy(conditioned=features is not None)
-    core = pol.init_core(_key("scratch-core", target, seed), config)
-    initial = pol.combine(_fresh_target_body(target, seed, budget), core)
+    core = pol.init_core(_key(family(task).purpose("scratch-core"), target, seed), config)
+    initial = pol.combine(_fresh_target_body(target, seed, budget, task), core)
     return _adapt(
-        "scratch", initial, target, seed, n, budget, frozen=frozenset(), features=features
+        "scratch",
+        initial,
+        target,
+        seed,
+        n,
+        budget,
+        frozen=frozenset(),
+        features=features,
+        task=task,
     )
 
 
-def evaluate(params: Params, target: str, goals: np.ndarray, *, features: Any = None) -> float:
+def evaluate(
+    params: Params, target: str, goals: np.ndarray, *, features: Any = None, task: str = "reach"
+) -> float:
     """Closed-loop success rate of ``params`` on ``target`` over ``goals (n_eval, 3)``.
 
     All episodes run as one MuJoCo batch; the policy is called once per control step.
     """
     target = get_robot(target).name
-    task, layout = make_task(target), layout_of(target)
+    fam = family(task)
+    env, layout = fam.make_task(target), layout_of(target, task)
     with _phase("evaluate"):
         fn = pol.policy_fn(params, layout, features)
-        rollout = episodes.run_controller(task, goals, ObservationPolicy(fn))
+        rollout = fam.run(env, goals, ObservationPolicy(fn))
         return float(np.mean(rollout.success))
 
 
 @functools.lru_cache(maxsize=64)
 def scratch_success(
-    target: str, seed: int, budget: Budget, features: tuple[float, ...] | None
+    target: str,
+    seed: int,
+    budget: Budget,
+    features: tuple[float, ...] | None,
+    task: str = "reach",
 ) -> float:
-    """The scratch arm's score: one per (target, seed, budget, variant) and process."""
-    params = scratch(target, seed, budget=budget, features=features)
-    return evaluate(
-        params, target, evaluation_goals(target, seed, budget.n_eval), features=features
-    )
+    """The scratch arm's score: one per (target, seed, budget, variant, task) and process."""
+    params = scratch(target, seed, budget=budget, features=features, task=task)
+    goals = evaluation_goals(target, seed, budget.n_eval, task)
+    return evaluate(params, target, goals, features=features, task=task)
 
 
 def pretrain_conditioned(

@@ -20,6 +20,8 @@ def test_registered_plans() -> None:
         "campaign",
         "diversity",
         "full",
+        "locomotion",
+        "locomotion-smoke",
         "paper-smoke",
         "samebody",
         "smoke",
@@ -88,7 +90,11 @@ def test_a_plan_file_with_a_budget_override(tmp_path: Path) -> None:
         ({"bodies": ["panda", "nao"]}, "bodies: robot: 'nao' is not one of"),
         ({"bodies": ["panda", "panda"]}, "bodies: listed twice"),
         ({"bodies": ["panda"], "experiments": {"loo": {"seeds": [0]}}}, "at least 2 bodies"),
-        ({"experiments": {"locomotion": {"seeds": [0]}}}, "experiments: expected an object"),
+        ({"experiments": {"swimming": {"seeds": [0]}}}, "experiments: expected an object"),
+        (
+            {"bodies": ["go2", "panda"], "experiments": {"locomotion": {"seeds": [0]}}},
+            "bodies: the locomotion task is defined for .* not \\['panda'\\]",
+        ),
         ({"experiments": {"diversity": {"seeds": [0]}}}, "experiments.diversity: expected"),
         ({"experiments": {"pairwise": {"seeds": [-1]}}}, "seeds: expected non-negative ints"),
         ({"budget": "huge"}, "budget: 'huge' is not one of"),
@@ -104,3 +110,18 @@ def test_bad_plans_name_the_field(data: dict, message: str) -> None:
 def test_unknown_plan_name() -> None:
     with pytest.raises(plans.PlanError, match="plan 'nope': not one of"):
         plans.load_plan("nope")
+
+
+def test_the_locomotion_plan_is_the_twelve_ordered_quadruped_pairs_at_three_seeds() -> None:
+    plan = plans.load_plan("locomotion")
+    assert plan.budget == plans.BUDGETS["full"]
+    items = plans.plan_items(plan)
+    assert {i.experiment for i in items} == {"locomotion"}
+    pairs = {(i.unit["source"], i.unit["target"], i.seed) for i in items}
+    assert len(items) == len(pairs) == 36
+    bodies = {"go2", "unitree_a1", "unitree_go1", "anymal_c"}
+    assert {s for s, _, _ in pairs} == {t for _, t, _ in pairs} == bodies
+    assert all(s != t for s, t, _ in pairs)
+    assert {seed for _, _, seed in pairs} == {0, 1, 2}
+    # by seed, then source: consecutive items share a source (cached training)
+    assert [i.seed for i in items] == sorted(i.seed for i in items)

@@ -1,0 +1,97 @@
+"""A task family: what the policy code needs of a task, so the same arms run on any task.
+
+``policies.transfer`` trains, moves and evaluates the frozen-core policy through a
+``TaskFamily``: the task of a body, its goals, its expert, which observation column
+holds the joint position each actuator commands (the policy's skip connection), which
+actuators the DART perturbation of the demonstrations shakes, and a batch runner on the
+MuJoCo backend. ``family("reach")`` is the reach task of every experiment so far;
+``family("locomotion")`` the quadrupeds' locomote-to-target task (paper §4.5).
+
+Every random draw of the policy code is keyed by a purpose string; ``purpose`` prefixes
+it with the family's name for every family but reach, so the reach rows stay exactly
+what they were and a locomotion draw never coincides with a reach one.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from producers.embodiment.sim import backend_mujoco
+from producers.embodiment.sim.rollout import Controller, Rollout
+
+FAMILIES: tuple[str, ...] = ("reach", "locomotion")
+
+
+@dataclass(frozen=True, eq=False)
+class TaskFamily:
+    name: str
+    version: str  # the task definition's version, recorded in each experiment's protocol
+    make_task: Callable[[str], Any]  # robot name -> the body's task (``sim.rollout.Task``)
+    sample_goals: Callable[[Any, np.random.Generator, int], np.ndarray]  # (n, 3)
+    plan: Callable[[Any, np.ndarray], Controller]  # the expert for a batch of goals
+    skip_pairs: Callable[[Any], Sequence[tuple[int, int]]]  # (obs column, actuator)
+    noise_actuators: Callable[[Any], np.ndarray]  # actuator indices the DART noise shakes
+    evaluation_goals: Callable[[str, int, int], np.ndarray]  # (robot, n, seed) -> (n, 3)
+
+    def run(self, task: Any, goals: np.ndarray, controller: Controller) -> Rollout:
+        """One batch of episodes on the MuJoCo backend."""
+        return backend_mujoco.run(task, goals, controller)
+
+    def purpose(self, purpose: str) -> str:
+        """The seed purpose ``purpose`` of this family (reach's unprefixed, see above)."""
+        return purpose if self.name == "reach" else f"{self.name}/{purpose}"
+
+
+def _reach() -> TaskFamily:
+    from producers.embodiment.tasks.reach import episodes, expert
+    from producers.embodiment.tasks.reach import task as reach
+
+    def skip_pairs(task: Any) -> list[tuple[int, int]]:
+        # Each effector-chain actuator skips from its joint's normalised position.
+        b = task.body
+        return [(int(b.actuator_joint[c]), int(b.joint_actuators[c])) for c in b.chain]
+
+    def noise_actuators(task: Any) -> np.ndarray:
+        return np.asarray(task.body.joint_actuators[task.body.chain])
+
+    return TaskFamily(
+        name="reach",
+        version=reach.TASK_VERSION,
+        make_task=reach.make_task,
+        sample_goals=reach.sample_goals,
+        plan=expert.plan,
+        skip_pairs=skip_pairs,
+        noise_actuators=noise_actuators,
+        evaluation_goals=lambda robot, n, seed: episodes.evaluation_goals(robot, n, seed),
+    )
+
+
+def _locomotion() -> TaskFamily:
+    from producers.embodiment.tasks.locomotion import episodes, expert
+    from producers.embodiment.tasks.locomotion import task as loco
+
+    return TaskFamily(
+        name="locomotion",
+        version=loco.TASK_VERSION,
+        make_task=loco.make_task,
+        sample_goals=loco.sample_goals,
+        plan=expert.plan,
+        skip_pairs=loco.skip_pairs,
+        noise_actuators=lambda task: np.arange(task.action_dim),
+        evaluation_goals=lambda robot, n, seed: episodes.evaluation_goals(robot, n, seed),
+    )
+
+
+@functools.cache
+def family(name: str) -> TaskFamily:
+    """The task family ``name`` (one of ``FAMILIES``), built once per process."""
+    if name == "reach":
+        return _reach()
+    if name == "locomotion":
+        return _locomotion()
+    raise ValueError(f"task: {name!r} is not one of {FAMILIES}")
