@@ -26,12 +26,13 @@ value and the chunk size, validated once when the options are made.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import spearman
 from .intervals import INTERVAL_METHODS, Interval, IntervalMethod, _bca, _percentile
 from .validation import (
     FloatArray,
@@ -45,6 +46,7 @@ from .validation import (
 )
 from .weighted import (
     CORRELATION_KINDS,
+    CorrelationStatistic,
     _correlations,
     correlation_difference_statistic,
     correlation_statistic,
@@ -57,6 +59,7 @@ from .weights import (
     _check_scheme,
     _iter_chunks,
     _iter_jackknife,
+    _iter_unit_major,
     chunk_rows,
 )
 
@@ -220,10 +223,21 @@ def bootstrap_statistic(
 
     estimate = float(_evaluate(statistic, np.ones((1, scheme.n_units)))[0])
     distribution = np.empty(n_boot, dtype=np.float64)
-    start = 0
-    for chunk in _iter_chunks(scheme, n_boot, rng, rows):
-        distribution[start : start + chunk.shape[0]] = _evaluate(statistic, chunk)
-        start += chunk.shape[0]
+    if isinstance(statistic, CorrelationStatistic) and statistic.kind == "spearman":
+        start = 0
+        for values in _spearman_draws(statistic, scheme, n_boot, rng, options.chunk_size):
+            width = values[0].shape[0]
+            window = distribution[start : start + width]
+            if len(values) == 1:
+                window[...] = values[0]
+            else:
+                np.subtract(values[0], values[1], out=window)
+            start += width
+    else:
+        start = 0
+        for chunk in _iter_chunks(scheme, n_boot, rng, rows):
+            distribution[start : start + chunk.shape[0]] = _evaluate(statistic, chunk)
+            start += chunk.shape[0]
 
     jackknife: FloatArray | None = None
     if options.method == "bca":
@@ -231,6 +245,26 @@ def bootstrap_statistic(
             [_evaluate(statistic, left_out) for left_out in _iter_jackknife(scheme, rows)]
         )
     return _summarise(estimate, distribution, jackknife, options, scheme.kind)
+
+
+def _spearman_draws(
+    statistic: CorrelationStatistic,
+    scheme: ResamplingScheme,
+    n_boot: int,
+    rng: np.random.Generator,
+    chunk_size: int | None,
+) -> Iterator[list[FloatArray]]:
+    """Per chunk, corr(predictor_k, y) for each predictor: the Spearman fast path.
+
+    The draws come unit-major in the statistic's row order (the outcome's
+    sort order), into buffers reused across chunks; the values equal the
+    statistic called on `_iter_chunks`' chunks exactly (integer weights).
+    """
+    plan = statistic._plan
+    workspace = spearman.Workspace()
+    rows = chunk_rows(chunk_size, scheme.n_units, rank=True)
+    for weights in _iter_unit_major(scheme, n_boot, rng, rows, plan.unit_order):
+        yield spearman.correlations(plan, weights, workspace)
 
 
 def _summarise(
@@ -421,9 +455,21 @@ def bootstrap_correlation_gaps(
     estimates = gaps(np.ones((1, n)))[:, 0]
     distributions = np.empty((m, options.n_boot), dtype=np.float64)
     start = 0
-    for weights in _iter_chunks(scheme, options.n_boot, options.rng, chunk):
-        distributions[:, start : start + weights.shape[0]] = gaps(weights)
-        start += weights.shape[0]
+    if checked_kind == "spearman":
+        for correlations in _spearman_draws(
+            statistic, scheme, options.n_boot, options.rng, options.chunk_size
+        ):
+            width = correlations[0].shape[0]
+            window = distributions[:, start : start + width]
+            for row, other in enumerate(correlations[1:]):
+                np.subtract(correlations[0], other, out=window[row])
+            if zero:
+                window[-1] = correlations[0]
+            start += width
+    else:
+        for weights in _iter_chunks(scheme, options.n_boot, options.rng, chunk):
+            distributions[:, start : start + weights.shape[0]] = gaps(weights)
+            start += weights.shape[0]
     jackknife: FloatArray | None = None
     if options.method == "bca":
         jackknife = np.concatenate(

@@ -124,18 +124,21 @@ def cumulative_rows(matrix: FloatArray) -> FloatArray:
     return result
 
 
-def cumulative_in_order(matrix: FloatArray, order: IntArray) -> FloatArray:
+def cumulative_in_order(
+    matrix: FloatArray, order: IntArray, *, out: FloatArray | None = None
+) -> FloatArray:
     """Cumulative sums of the rows of an (m, b) array taken in `order`, left in row order.
 
     result[order[k]] = matrix[order[0]] + ... + matrix[order[k]]: the weight
     at or below each unit in the sort order, without gathering the weights
-    into sorted order first.
+    into sorted order first. `out`, an (m, b) float array not overlapping
+    `matrix`, receives the result when given (a bootstrap reuses one
+    across chunks).
     """
+    result = np.empty_like(matrix) if out is None else out
     if matrix.shape[1] < _LOOP_MIN_WIDTH:
-        result = np.empty_like(matrix)
         result[order] = np.cumsum(np.take(matrix, order, axis=0), axis=0)
         return result
-    result = np.empty_like(matrix)
     source, target = list(matrix), list(result)
     first = int(order[0])
     result[first] = matrix[first]

@@ -29,7 +29,6 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import pearson, spearman
-from .ranks import build_tie_structure
 from .validation import (
     BoolArray,
     FloatArray,
@@ -119,7 +118,7 @@ class CorrelationStatistic:
     predictors: tuple[FloatArray, ...]
     outcome: FloatArray
     kind: CorrelationKind
-    _pairs: tuple[spearman.SpearmanPair, ...]
+    _plan: spearman.SpearmanPlan
 
     @property
     def n_units(self) -> int:
@@ -136,9 +135,8 @@ class CorrelationStatistic:
         return values[0] - values[1]
 
     def _spearman(self, matrix: FloatArray) -> list[FloatArray]:
-        chunk = spearman.spearman_chunk(matrix)
-        outcome = spearman.prepare_outcome(self._pairs[0].outcome, chunk)
-        return [spearman.correlate(pair, outcome, chunk) for pair in self._pairs]
+        """(n, b) unit-major weights in unit order -> one (b,) array per predictor."""
+        return spearman.correlations(self._plan, spearman.rows_in_plan_order(self._plan, matrix))
 
     def _pearson(self, matrix: FloatArray) -> list[FloatArray]:
         total = matrix.sum(axis=0)
@@ -152,13 +150,11 @@ class CorrelationStatistic:
 def _correlations(
     predictors: tuple[FloatArray, ...], outcome: FloatArray, kind: str
 ) -> CorrelationStatistic:
-    outcome_ties = build_tie_structure(outcome)
-    pairs = tuple(spearman.spearman_pair(predictor, outcome_ties) for predictor in predictors)
     return CorrelationStatistic(
         predictors=tuple(read_only(predictor) for predictor in predictors),
         outcome=read_only(outcome),
         kind=kind,  # type: ignore[arg-type]
-        _pairs=pairs,
+        _plan=spearman.spearman_plan(predictors, outcome),
     )
 
 

@@ -48,6 +48,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .validation import (
+    FloatArray,
     IntArray,
     as_level_codes,
     check_choice,
@@ -60,6 +61,10 @@ SchemeKind = Literal["iid", "cluster", "crossed", "stratified", "shared"]
 SCHEME_KINDS: tuple[str, ...] = ("iid", "cluster", "crossed", "stratified", "shared")
 MAX_CHUNK_ROWS = 1000
 CHUNK_ELEMENTS = 1_000_000
+# the rank statistics' chunks: three float64 (n, b) arrays at once stay near
+# the 4 MB of L2 cache per core (their values never depend on the chunk size)
+RANK_CHUNK_ELEMENTS = 400_000
+RANK_MIN_CHUNK_ROWS = 256
 _KEY_COUNT = {"iid": 0, "cluster": 1, "crossed": 2, "stratified": 1, "shared": 2}
 
 
@@ -229,6 +234,62 @@ def _draw_chunk(scheme: ResamplingScheme, b: int, rng: np.random.Generator) -> I
     return np.take(counts, scheme._unit_column, axis=1)
 
 
+def _iter_unit_major(
+    scheme: ResamplingScheme,
+    n_boot: int,
+    rng: np.random.Generator,
+    chunk_size: int,
+    unit_order: IntArray,
+) -> Iterator[FloatArray]:
+    """The draws of `_iter_chunks`, transposed: float64 (n, b) with row k = unit unit_order[k].
+
+    The same generator calls in the same order, so the same seed gives the
+    same weights as `_iter_chunks` (chunk j here is chunk j there, taken
+    as ``chunk[:, unit_order].T``). Counting with the category as the major
+    index gives the unit-major layout without a transposing copy. Each
+    yielded array is overwritten by the next: one buffer serves all chunks.
+    """
+    high = scheme._slot_high
+    n_slots = high if isinstance(high, int) else high.shape[0]
+    n_categories = scheme._n_categories
+    buffer = np.empty(scheme.n_units * min(chunk_size, n_boot), dtype=np.float64)
+    index = np.empty(min(chunk_size, n_boot) * n_slots, dtype=np.int64)
+    # count category c of draw r at c * b + r, i.e. a (C, b) table of counts;
+    # for iid the category is the unit, so its row is folded into that index
+    row_of_unit = np.empty(scheme.n_units, dtype=np.int64)
+    row_of_unit[unit_order] = np.arange(scheme.n_units, dtype=np.int64)
+    for start in range(0, n_boot, chunk_size):
+        b = min(chunk_size, n_boot - start)
+        picks = rng.integers(0, high, size=(b, n_slots))
+        flat = index[: b * n_slots].reshape(b, n_slots)
+        if scheme.kind == "iid":
+            np.take(row_of_unit * b, picks, out=flat, mode="clip")
+        else:
+            if scheme._slot_offset is not None:
+                picks += scheme._slot_offset
+            np.multiply(picks, b, out=flat)
+        flat += np.arange(b, dtype=np.int64)[:, np.newaxis]
+        counts = np.bincount(flat.ravel(), minlength=n_categories * b).reshape(n_categories, b)
+        weights = buffer[: scheme.n_units * b].reshape(scheme.n_units, b)
+        if scheme.kind == "iid":
+            np.copyto(weights, counts)
+        elif scheme.kind == "cluster":
+            np.copyto(weights, np.take(counts, scheme.codes[0][unit_order], axis=0))
+        elif scheme.kind in ("crossed", "shared"):
+            second = scheme.codes[1][unit_order]
+            if scheme.kind == "crossed":
+                second = second + scheme.n_levels[0]
+            np.multiply(
+                np.take(counts, scheme.codes[0][unit_order], axis=0),
+                np.take(counts, second, axis=0),
+                out=weights,
+            )
+        else:
+            assert scheme._unit_column is not None
+            np.copyto(weights, np.take(counts, scheme._unit_column[unit_order], axis=0))
+        yield weights
+
+
 def iter_weight_chunks(
     scheme: ResamplingScheme,
     *,
@@ -297,13 +358,19 @@ def _iter_jackknife(scheme: ResamplingScheme, chunk_size: int) -> Iterator[IntAr
         yield (~left_out).astype(np.int64)
 
 
-def chunk_rows(chunk_size: int | None, n_units: int) -> int:
+def chunk_rows(chunk_size: int | None, n_units: int, *, rank: bool = False) -> int:
     """Rows per chunk: `chunk_size`, or by default min(1000, max(64, 1e6 // n)).
 
     The default keeps one float64 chunk near 8 MB (cache-friendly; larger
     chunks measured slower) while leaving enough rows to vectorise over.
+    With ``rank=True`` (the Spearman path, whose values are exact for any
+    chunk size) the default is min(1000, max(256, 4e5 // n)): smaller
+    chunks keep its working arrays in cache, and 256 rows keep its loops
+    over units vectorised.
     """
     if chunk_size is None:
+        if rank:
+            return min(MAX_CHUNK_ROWS, max(RANK_MIN_CHUNK_ROWS, RANK_CHUNK_ELEMENTS // n_units))
         return min(MAX_CHUNK_ROWS, max(64, CHUNK_ELEMENTS // n_units))
     return check_int(chunk_size, "chunk_size", minimum=1)
 

@@ -21,6 +21,7 @@ from gate_service.stats import (
     weighted_spearman,
 )
 from gate_service.stats.bootstrap import bootstrap_correlation_gaps
+from gate_service.stats.weighted import correlation_difference_statistic
 
 
 def _spearman_rows(x: np.ndarray, y: np.ndarray, axis: int = -1) -> np.ndarray:
@@ -441,3 +442,42 @@ def test_correlation_gaps_errors() -> None:
     for call, message in cases:
         with pytest.raises(ValueError, match=message):
             call()
+
+
+@pytest.mark.parametrize("scheme_kind", ["iid", "cluster", "crossed", "stratified", "shared"])
+@pytest.mark.parametrize("ties", ["none", "predictors", "outcome", "both"])
+def test_spearman_fast_path_equals_the_generic_engine_exactly(scheme_kind: str, ties: str) -> None:
+    # the engine draws Spearman's chunks unit-major in the outcome's order into
+    # reused buffers; a plain callable goes through the per-chunk path instead.
+    # Integer weights make both exact, so they agree to the last bit.
+    rng = np.random.default_rng(21)
+    source = np.repeat(np.arange(8), 7)
+    target = np.tile(np.arange(7), 8) + 1
+    n = source.shape[0]
+    keys = {
+        "iid": [],
+        "cluster": [source],
+        "crossed": [source, target],
+        "stratified": [target],
+        "shared": [source, target],
+    }[scheme_kind]
+    scheme = make_scheme(scheme_kind, keys, n=n)
+    a, b, y = rng.normal(size=n), rng.normal(size=n), rng.normal(size=n)
+    if ties in ("predictors", "both"):
+        a, b = np.round(a * 2), rng.integers(0, 3, n).astype(float)
+    if ties in ("outcome", "both"):
+        y = rng.binomial(6, 0.4, n) / 6.0
+
+    def options(chunk_size: int | None) -> BootstrapOptions:
+        return BootstrapOptions(rng=np.random.default_rng(22), n_boot=700, chunk_size=chunk_size)
+
+    statistic = correlation_difference_statistic(a, b, y)
+    generic = bootstrap_statistic(lambda w: statistic(w), scheme, options=options(300))
+    for chunk_size in (None, 1, 256, 700):
+        fast = bootstrap_correlation_difference(a, b, y, scheme, options=options(chunk_size))
+        np.testing.assert_array_equal(fast.distribution, generic.distribution)
+        assert fast.ci == generic.ci and fast.estimate == generic.estimate
+    gaps = bootstrap_correlation_gaps(
+        a, b[np.newaxis, :], y, scheme, zero=True, options=options(None)
+    )
+    np.testing.assert_array_equal(gaps.distributions[0], generic.distribution)

@@ -13,6 +13,7 @@ from gate_service.stats import (
     iter_weight_chunks,
     make_scheme,
 )
+from gate_service.stats.weights import _iter_unit_major
 
 FAST = settings(max_examples=50, deadline=None, database=None)
 seeds = st.integers(0, 2**32 - 1)
@@ -243,3 +244,33 @@ def test_iterator_argument_errors() -> None:
         iter_weight_chunks("iid", n_boot=5, rng=rng)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="scheme must be a ResamplingScheme"):
         iter_jackknife_chunks(None)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("kind", ["iid", "cluster", "crossed", "stratified", "shared"])
+def test_unit_major_draws_are_the_chunks_transposed_in_the_given_row_order(kind: str) -> None:
+    # the Spearman fast path counts straight into (n, b) in its own row order;
+    # it must be the public draws, draw for draw, for every scheme
+    rng = np.random.default_rng(0)
+    first = rng.integers(0, 5, 30)
+    first[:5] = np.arange(5)
+    second = rng.integers(0, 4, 30)
+    second[:4] = np.arange(4)
+    keys = {
+        "iid": [],
+        "cluster": [first],
+        "crossed": [first, second],
+        "stratified": [first],
+        "shared": [first, second],
+    }[kind]
+    scheme = make_scheme(kind, keys, n=30)
+    unit_order = rng.permutation(30).astype(np.int64)
+    reference = draw_weights(scheme, n_boot=103, rng=np.random.default_rng(5))
+    for chunk_size in (1, 7, 103, 500):
+        chunks = [
+            chunk.copy()  # each chunk reuses one buffer
+            for chunk in _iter_unit_major(
+                scheme, 103, np.random.default_rng(5), chunk_size, unit_order
+            )
+        ]
+        assert all(chunk.dtype == np.float64 and chunk.shape[0] == 30 for chunk in chunks)
+        np.testing.assert_array_equal(np.concatenate(chunks, axis=1), reference[:, unit_order].T)
