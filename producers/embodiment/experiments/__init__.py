@@ -9,6 +9,8 @@
   across k source bodies, volume-controlled, and the uncontrolled curve beside it).
 - ``samebody``: ``embodiment.samebody.v1``, the §4.6 same-body control (X -> X among
   the cross-body pairs of three arms, n_adapt 5, ten seeds).
+- ``graphpolicy``: ``embodiment.graphpolicy.v1``, the §4.7 graph policy cloned on 12
+  fixed-base arms and run zero-shot on the 13th (leave one arm out, three seeds).
 
 ``pairwise`` and ``loo`` hold the function that computes an item's measures;
 ``pairwise.pair_spec`` builds the spec of every experiment over ordered pairs (the 812

@@ -2,8 +2,10 @@
 
 - ``frozen_core``: the frozen-core behaviour-cloning policy of paper §3.2 (a
   per-morphology encoder and head around a shared trunk and skill embedding), in JAX +
-  optax; it imports nothing else of ``producers.embodiment``. A graph policy goes
-  beside it.
+  optax; it imports nothing else of ``producers.embodiment``.
+- ``graph``: the morphology-equivariant message-passing policy of paper §4.7 over each
+  arm's kinematic tree (one weight set for every body), its behaviour cloning on a
+  batch mixing bodies, and its closed-loop evaluation on the reach task.
 - ``transfer``: the arms built from it on the reach task: source training, frozen-core
   transfer, scratch, conditioned multi-source pretraining and closed-loop evaluation,
   every draw keyed by ``(purpose, body, seed)``, and the ``Budget`` of a campaign.
