@@ -33,6 +33,11 @@ Architectural choices, all fixed here:
   ``hidden`` (the decoder's last layer linear, initialised small). Nothing reads a node's
   index, so renumbering the nodes (with the parent indices relabelled) permutes the
   outputs the same way.
+* **Sizes** (``GraphConfig``): ``hidden`` 32, 3 rounds, ``N_NODES`` 8 (the longest arm
+  chain, 7 joints, plus the effector). A step's cost is about 30k multiply-adds per node
+  and sample, so one core runs ~60 steps a second on a 12-arm batch of 32 samples each;
+  width 64 cost four times as much. Giving each joint also the sine and cosine of its
+  displacement did not lower the loss in a probe, so the state stays three numbers.
 * **Output.** ``action_i = position_i + tanh(decoder_i)`` on each actuated node: the same
   position skip as ``frozen_core`` (the observation's normalised joint position is in the
   action's units), so "hold" is ``decoder = 0``; clipped to [-1, 1] when acting.
@@ -43,8 +48,9 @@ Architectural choices, all fixed here:
   body, and a training batch mixes 12.
 * **Behaviour cloning.** Masked mean squared error to the expert's clean normalised
   actions on the actuated nodes, averaged per body then over bodies; Adam with a
-  cosine-decayed step size on per-body minibatches drawn with replacement, under
-  ``jax.jit`` and ``lax.scan``. Deterministic given the key.
+  cosine-decayed step size (peak 1e-2: at the frozen-core's 3e-3 this network underfits
+  in the same steps) on per-body minibatches drawn with replacement, under ``jax.jit``
+  and ``lax.scan``. Deterministic given the key.
 """
 
 from __future__ import annotations
