@@ -10,7 +10,7 @@ module: ``smoke``, ``full``) or given by path::
       "experiments": {"pairwise": {"seeds": [0]}, "loo": {"seeds": [0]},
                       "campaign": {"seeds": [0, 1, 2]}, "samebody": {"seeds": [0, ...]},
                       "diversity": {"controlled": {...}, "uncontrolled": {...}},
-                      "locomotion": {"seeds": [0, 1, 2]}},
+                      "locomotion": {"seeds": [0, 1, 2]}, "graphpolicy": {"seeds": [0, 1, 2]}},
       "budget": "smoke" | {"base": "smoke", "n_eval": 20, ...}
     }
 
@@ -20,7 +20,9 @@ plan's other bodies); ``campaign`` as ``pairwise`` (paper §4.1), ``samebody`` e
 ordered pair including X -> X (§4.6), ``diversity`` one item per target body, seed and
 grid cell (§4.4; the section's format in ``experiments/diversity.py``), ``locomotion`` as
 ``pairwise`` on the locomotion task (§4.5; its bodies must be quadrupeds the task is
-defined for, ``experiments.locomotion.BODIES``). Each item's
+defined for, ``experiments.locomotion.BODIES``), ``graphpolicy`` one item per held-out arm
+and seed, its training arms the plan's other bodies (§4.7; its bodies must be fixed-base
+arms, ``experiments.graphpolicy.ARMS``). Each item's
 ``params`` is JSON and carries everything ``run_item`` needs besides the morphology
 features. The registered plans ``campaign``, ``diversity`` and ``samebody`` each hold
 one of the three at the paper's size; ``paper-smoke`` all three at a tiny budget (tests).
@@ -45,6 +47,7 @@ from typing import Any
 from producers.embodiment.experiments import (
     campaign,
     diversity,
+    graphpolicy,
     locomotion,
     loo,
     pairwise,
@@ -63,6 +66,7 @@ EXPERIMENTS: tuple[str, ...] = (
     "samebody",
     "diversity",
     "locomotion",
+    "graphpolicy",
 )
 _NEEDS_FEATURES = ("loo", "diversity")
 _PLAN_FIELDS = {"name", "description", "bodies", "experiments", "budget"}
@@ -84,6 +88,7 @@ class Plan:
     samebody_seeds: tuple[int, ...] = ()
     diversity: DiversityGrid | None = None
     locomotion_seeds: tuple[int, ...] = ()
+    graphpolicy_seeds: tuple[int, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -127,7 +132,7 @@ def parse_plan(data: Mapping[str, Any], *, default_name: str = "plan") -> Plan:
         raise PlanError(f"experiments: expected an object with keys among {EXPERIMENTS}")
     bodies = _bodies(data.get("bodies", "all"))
     seeds = {name: _seeds(name, spec) for name, spec in experiments.items() if name != "diversity"}
-    paired = ("pairwise", "loo", "campaign", "locomotion")
+    paired = ("pairwise", "loo", "campaign", "locomotion", "graphpolicy")
     if any(seeds.get(n) for n in paired) and len(bodies) < 2:
         raise PlanError(f"bodies: pairs and leave-one-out need at least 2 bodies, got {bodies}")
     if seeds.get("locomotion") and not set(bodies) <= set(locomotion.BODIES):
@@ -135,6 +140,12 @@ def parse_plan(data: Mapping[str, Any], *, default_name: str = "plan") -> Plan:
         raise PlanError(
             f"bodies: the locomotion task is defined for {list(locomotion.BODIES)} only, "
             f"not {others}"
+        )
+    if seeds.get("graphpolicy") and not set(bodies) <= set(graphpolicy.ARMS):
+        others = sorted(set(bodies) - set(graphpolicy.ARMS))
+        raise PlanError(
+            f"bodies: the graph policy experiment is over the fixed-base arms "
+            f"{list(graphpolicy.ARMS)} only, not {others}"
         )
     grid = None
     if "diversity" in experiments:
@@ -153,6 +164,7 @@ def parse_plan(data: Mapping[str, Any], *, default_name: str = "plan") -> Plan:
         samebody_seeds=seeds.get("samebody", ()),
         diversity=grid,
         locomotion_seeds=seeds.get("locomotion", ()),
+        graphpolicy_seeds=seeds.get("graphpolicy", ()),
     )
 
 
@@ -200,7 +212,8 @@ def _budget(value: Any) -> Budget:
 
 def plan_items(plan: Plan) -> list[PlanItem]:
     """The plan's work, pairwise first (by seed, source, target), then leave-one-out, then
-    campaign, same-body, diversity and locomotion (each in its module's order).
+    campaign, same-body, diversity, locomotion and the graph policy (each in its module's
+    order).
 
     Consecutive pairwise items share a source, so a worker handed a run of them
     trains that source once (``transfer.train_source`` is cached per process).
@@ -227,6 +240,9 @@ def plan_items(plan: Plan) -> list[PlanItem]:
         triples += [("diversity", t) for t in diversity.items(plan.bodies, plan.diversity, budget)]
     loco = locomotion.items(plan.bodies, plan.locomotion_seeds, budget)
     triples += [("locomotion", t) for t in loco]
+    if plan.graphpolicy_seeds:
+        graph = graphpolicy.items(plan.bodies, plan.graphpolicy_seeds, budget)
+        triples += [("graphpolicy", t) for t in graph]
     items += [PlanItem(name, unit, seed, params) for name, (unit, seed, params) in triples]
     return items
 
@@ -249,6 +265,8 @@ def run_item(item: PlanItem, features: Mapping[str, Any] | None = None) -> dict[
         return samebody.measures(item.unit, item.seed, budget)
     if item.experiment == "locomotion":
         return locomotion.measures(item.unit, item.seed, budget)
+    if item.experiment == "graphpolicy":
+        return graphpolicy.measures(item.unit, item.seed, budget, item.params["sources"])
     if item.experiment == "diversity":
         if features is None:
             raise ValueError("features: a diversity item needs the morphology features")

@@ -11,6 +11,8 @@ Experiments:
   (§4.6), specified in ``experiments/``.
 - ``embodiment.locomotion.v1`` and ``embodiment.locomotion_expert.v1``: frozen-core
   transfer on the quadrupeds' locomotion task (§4.5) and that task's expert per body.
+- ``embodiment.graphpolicy.v1``: the equivariant graph policy's zero-shot success on each
+  held-out fixed-base arm (§4.7).
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ import numpy as np
 from schemas import Entity, ExperimentSpec, ResultRow
 
 from ..base import UnknownPlan, WorkItem
-from .experiments import campaign, diversity, locomotion, pairwise, samebody
+from .experiments import campaign, diversity, graphpolicy, locomotion, pairwise, samebody
 from .sim.features import FEATURE_NAMES, feature_table, fit_normalisation
 from .sim.robots import ROBOT_NAMES, ROBOTS, get_robot
 
@@ -39,6 +41,7 @@ PAIRWISE = pairwise.NAME
 LOO = "embodiment.loo.v1"
 CAMPAIGN, DIVERSITY, SAMEBODY = campaign.NAME, diversity.NAME, samebody.NAME
 LOCOMOTION, LOCOMOTION_EXPERT = locomotion.NAME, locomotion.EXPERT_NAME
+GRAPHPOLICY = graphpolicy.NAME
 _SUCCESS = {"type": "proportion", "trials": "n_eval"}
 PHASE_LOG_ENV = "EMBODIMENT_PHASE_LOG"
 """When set to a file path, every worker appends one JSON line per item it finishes: its
@@ -85,6 +88,7 @@ EXPERIMENTS = (
     samebody.SPEC,
     locomotion.SPEC,
     locomotion.EXPERT_SPEC,
+    graphpolicy.SPEC,
 )
 
 
@@ -168,6 +172,13 @@ class EmbodimentProducer:
             moving = {"task": family(locomotion.TASK).version, "version": VERSION}
             out[LOCOMOTION] = {**moving, "budget": loaded.budget.to_dict()}
             out[LOCOMOTION_EXPERT] = {**moving, "n_episodes": loaded.budget.n_eval}
+        if loaded.graphpolicy_seeds:
+            out[GRAPHPOLICY] = {
+                **common,
+                "budget": loaded.budget.to_dict(),
+                "bodies": sorted(loaded.bodies),
+                "policy": dict(graphpolicy.protocol()),
+            }
         if loaded.diversity is not None:
             out[DIVERSITY] = {
                 **common,
@@ -197,6 +208,7 @@ class EmbodimentProducer:
             "samebody": SAMEBODY,
             "diversity": DIVERSITY,
             "locomotion": LOCOMOTION,
+            "graphpolicy": GRAPHPOLICY,
         }
         if loaded.locomotion_seeds:
             items += [
@@ -234,6 +246,8 @@ class EmbodimentProducer:
             measures, covariates = self._pairwise(item, "locomotion")
         elif item.experiment == LOCOMOTION_EXPERT:
             measures, covariates = self._locomotion_expert(item)
+        elif item.experiment == GRAPHPOLICY:
+            measures, covariates = self._graphpolicy(item)
         else:
             raise ValueError(f"embodiment cannot run items of {item.experiment!r}")
         return [
@@ -258,6 +272,17 @@ class EmbodimentProducer:
             },
             {"robot_class": get_robot(robot).robot_class},
         )
+
+    @staticmethod
+    def _graphpolicy(item: WorkItem) -> tuple[dict[str, Any], dict[str, Any]]:
+        from . import plans
+
+        sources = list(item.params["sources"])
+        measures = plans.run_item(
+            plans.PlanItem("graphpolicy", dict(item.unit), item.seed, dict(item.params))
+        )
+        features = {robot: normalised(robot) for robot in [item.unit["heldout"], *sources]}
+        return dict(measures), graphpolicy.covariates(item.unit, sources, features)
 
     @staticmethod
     def _locomotion_expert(item: WorkItem) -> tuple[dict[str, Any], dict[str, Any]]:

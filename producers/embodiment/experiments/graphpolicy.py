@@ -32,6 +32,7 @@ pairwise experiment's distance), and ``target_class``.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -104,6 +105,16 @@ def items(bodies: Sequence[str], seeds: Sequence[int], budget: dict[str, Any]) -
         for seed in seeds
         for h in arms
     ]
+
+
+def protocol() -> dict[str, Any]:
+    """What besides the budget fixes this experiment's rows: the network's sizes and the
+    training schedule (recorded in the experiment's protocol, so a change never mixes rows)."""
+    return {
+        "graph": dataclasses.asdict(CONFIG),
+        "steps_fraction": STEPS_FRACTION,
+        "learning_rate": LEARNING_RATE,
+    }
 
 
 def train_config(budget: transfer.Budget) -> graph.TrainConfig:

@@ -20,6 +20,8 @@ def test_registered_plans() -> None:
         "campaign",
         "diversity",
         "full",
+        "graphpolicy",
+        "graphpolicy-smoke",
         "locomotion",
         "locomotion-smoke",
         "paper-smoke",
@@ -95,6 +97,10 @@ def test_a_plan_file_with_a_budget_override(tmp_path: Path) -> None:
             {"bodies": ["go2", "panda"], "experiments": {"locomotion": {"seeds": [0]}}},
             "bodies: the locomotion task is defined for .* not \\['panda'\\]",
         ),
+        (
+            {"bodies": ["panda", "go2"], "experiments": {"graphpolicy": {"seeds": [0]}}},
+            "bodies: the graph policy experiment is over the fixed-base arms .* not \\['go2'\\]",
+        ),
         ({"experiments": {"diversity": {"seeds": [0]}}}, "experiments.diversity: expected"),
         ({"experiments": {"pairwise": {"seeds": [-1]}}}, "seeds: expected non-negative ints"),
         ({"budget": "huge"}, "budget: 'huge' is not one of"),
@@ -125,3 +131,14 @@ def test_the_locomotion_plan_is_the_twelve_ordered_quadruped_pairs_at_three_seed
     assert {seed for _, _, seed in pairs} == {0, 1, 2}
     # by seed, then source: consecutive items share a source (cached training)
     assert [i.seed for i in items] == sorted(i.seed for i in items)
+
+
+def test_the_graphpolicy_plan_holds_each_of_the_13_fixed_base_arms_out_at_three_seeds() -> None:
+    plan = plans.load_plan("graphpolicy")
+    items = plans.plan_items(plan)
+    assert {i.experiment for i in items} == {"graphpolicy"}
+    arms = {get_robot(b).name for b in ROBOT_NAMES if get_robot(b).robot_class == "arm"}
+    assert set(plan.bodies) == arms - {"stanford_tidybot"}
+    assert len(items) == 39 and len({(i.unit["heldout"], i.seed) for i in items}) == 39
+    for item in items:
+        assert sorted(item.params["sources"]) == sorted(set(plan.bodies) - {item.unit["heldout"]})
