@@ -19,7 +19,7 @@ from producers.embodiment.sim.rollout import (
     Rollout,
     SimState,
     Task,
-    effector_distance,
+    outcome,
 )
 
 _REGISTERED: set[type] = set()
@@ -67,14 +67,16 @@ class MjxRunner:
         if key not in self._compiled:
             self._compiled[key] = jax.jit(self._rollout_fn(steps))
         obs, act, qpos, dist = jax.device_get(self._compiled[key](goals, controller))
-        dist = np.asarray(dist, dtype=float)
+        dist, qpos = np.asarray(dist, dtype=float), np.asarray(qpos, dtype=float)
+        success, fell = outcome(self.task, qpos, dist)
         return Rollout(
             goals=goals.astype(float),
             observations=np.asarray(obs, dtype=float),
             actions=np.asarray(act, dtype=float),
-            qpos=np.asarray(qpos, dtype=float),
+            qpos=qpos,
             distances=dist,
-            success=np.asarray(self.task.is_success(dist[:, -1])),
+            success=success,
+            fell=fell,
         )
 
     def _rollout_fn(self, steps: int):
@@ -105,14 +107,14 @@ class MjxRunner:
 
             def control_step(d, t):
                 eff = jax.vmap(effector)(d)
-                obs = task.observe(d.qpos, d.qvel, eff, goals, jnp)
+                obs = task.observe(d.qpos, d.qvel, eff, goals, jnp, t=t)
                 act = controller(obs, SimState(t, d.qpos, d.qvel, eff, goals), jnp)
-                dist = effector_distance(eff, goals, jnp)
+                dist = task.distance(eff, goals, jnp)
                 d_next = jax.vmap(physics)(d, task.action_to_ctrl(act, jnp))
                 return d_next, (obs, act, d.qpos, dist)
 
             last, (obs, act, qpos, dist) = jax.lax.scan(control_step, data, jnp.arange(steps))
-            final = effector_distance(jax.vmap(effector)(last), goals, jnp)
+            final = task.distance(jax.vmap(effector)(last), goals, jnp)
             # scan stacks time first; Rollout wants (B, T, ...).
             return (
                 jnp.swapaxes(obs, 0, 1),

@@ -16,7 +16,7 @@ from producers.embodiment.sim.rollout import (
     Rollout,
     SimState,
     Task,
-    effector_distance,
+    outcome,
 )
 
 
@@ -39,8 +39,8 @@ class MujocoBatch:
     def state(self) -> SimState:
         """Positions, velocities and effector of every episode."""
         m, site = self.task.model, self.task.body.effector_site
-        b, n = len(self.datas), m.nv
-        qpos, qvel = np.empty((b, n)), np.empty((b, n))
+        b = len(self.datas)
+        qpos, qvel = np.empty((b, m.nq)), np.empty((b, m.nv))
         effector = np.empty((b, 3))
         for i, d in enumerate(self.datas):
             # mj_step leaves site_xpos at the pre-integration pose: recompute.
@@ -67,23 +67,25 @@ def run(
     b = len(batch.goals)
     obs_log = np.empty((b, steps, task.obs_dim))
     act_log = np.empty((b, steps, task.action_dim))
-    qpos_log = np.empty((b, steps + 1, task.body.n))
+    qpos_log = np.empty((b, steps + 1, task.model.nq))
     dist_log = np.empty((b, steps + 1))
     for t in range(steps + 1):
         state = batch.state()
         qpos_log[:, t] = state.qpos
-        dist_log[:, t] = effector_distance(state.effector, state.goal)
+        dist_log[:, t] = task.distance(state.effector, state.goal)
         if t == steps:
             break
-        obs = task.observe(state.qpos, state.qvel, state.effector, state.goal)
+        obs = task.observe(state.qpos, state.qvel, state.effector, state.goal, t=t)
         actions = np.asarray(controller(obs, state, np), dtype=float)
         obs_log[:, t], act_log[:, t] = obs, actions
         batch.step(actions)
+    success, fell = outcome(task, qpos_log, dist_log)
     return Rollout(
         goals=batch.goals,
         observations=obs_log,
         actions=act_log,
         qpos=qpos_log,
         distances=dist_log,
-        success=np.asarray(task.is_success(dist_log[:, -1])),
+        success=success,
+        fell=fell,
     )

@@ -1,8 +1,13 @@
 """What a backend needs of a task, hands a controller, and returns for an episode batch.
 
 A backend knows no task module: it runs any object with the ``Task`` protocol's
-attributes and methods (the reach task's ``ReachTask`` is one), so a second task
-needs no change here.
+attributes and methods (the reach task's ``ReachTask`` and the locomotion task's
+``LocomotionTask`` are two), so a further task needs no change here.
+
+A model may have a floating base, so ``nq`` (qpos columns) and ``nv`` (qvel columns)
+can differ: the backends log ``qpos`` with ``nq`` columns. Success is decided from the
+final effector-goal distance and whether the episode ever ``fell`` (a state the task
+names with ``fallen``; a reach never falls).
 """
 
 from __future__ import annotations
@@ -16,8 +21,6 @@ import numpy as np
 
 if TYPE_CHECKING:
     import mujoco
-
-    from producers.embodiment.sim.task_model import TaskModel
 
 Array = Any  # numpy.ndarray or jax.Array
 C = TypeVar("C", bound=type)
@@ -40,6 +43,15 @@ def pytree_controller(
     return record
 
 
+class TaskBody(Protocol):
+    """What the backends read of a task's body: its start pose and effector point."""
+
+    @property
+    def home_qpos(self) -> np.ndarray: ...  # (nq,) the pose an episode starts in
+    @property
+    def effector_site(self) -> int: ...  # the site whose position is the effector
+
+
 class Task(Protocol):
     """What both backends read of a task: its model, rates, sizes and array functions.
 
@@ -48,7 +60,7 @@ class Task(Protocol):
     """
 
     @property
-    def body(self) -> TaskModel: ...  # the model, its home pose and effector site
+    def body(self) -> TaskBody: ...  # the model's home pose and effector site
     @property
     def model(self) -> mujoco.MjModel: ...
     @property
@@ -63,12 +75,25 @@ class Task(Protocol):
     def home_ctrl(self) -> np.ndarray: ...  # (nu,) the ctrl that holds the home pose
 
     def observe(
-        self, qpos: Array, qvel: Array, effector: Array, goal: Array, xp: ModuleType = np
-    ) -> Array: ...  # (B, obs_dim)
+        self,
+        qpos: Array,
+        qvel: Array,
+        effector: Array,
+        goal: Array,
+        xp: ModuleType = np,
+        *,
+        t: Any = 0,
+    ) -> Array: ...  # (B, obs_dim); t: the control step (a gait clock reads it)
 
     def action_to_ctrl(self, action: Array, xp: ModuleType = np) -> Array: ...  # (B, nu)
 
-    def is_success(self, final_distance: Array) -> Array: ...  # (B,) bool
+    def distance(
+        self, effector: Array, goal: Array, xp: ModuleType = np
+    ) -> Array: ...  # (B,) what success measures: effector-goal distance
+
+    def fallen(self, qpos: Array, xp: ModuleType = np) -> Array: ...  # (..., nq) -> (...) bool
+
+    def is_success(self, final_distance: Array, fell: Array) -> Array: ...  # (B,) bool
 
 
 def effector_distance(effector: Array, goal: Array, xp: ModuleType = np) -> Array:
@@ -76,13 +101,20 @@ def effector_distance(effector: Array, goal: Array, xp: ModuleType = np) -> Arra
     return xp.sqrt(xp.sum((effector - goal) ** 2, axis=-1))
 
 
+def outcome(task: Task, qpos: np.ndarray, distances: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(success, fell)``, each ``(B,)`` bool, of logged ``qpos (B, T + 1, nq)`` and
+    ``distances (B, T + 1)``: both backends decide an episode by this one function."""
+    fell = np.asarray(np.asarray(task.fallen(qpos, np), dtype=bool).any(axis=1))
+    return np.asarray(task.is_success(distances[:, -1], fell), dtype=bool), fell
+
+
 @dataclass(frozen=True)
 class SimState:
     """The batch's state at a control step; every array has a leading ``B``."""
 
     t: Any  # control step index (an int, or a traced scalar under JAX)
-    qpos: Array  # (B, n)
-    qvel: Array  # (B, n)
+    qpos: Array  # (B, nq)
+    qvel: Array  # (B, nv)
     effector: Array  # (B, 3)
     goal: Array  # (B, 3)
 
@@ -124,15 +156,17 @@ class Rollout:
 
     ``observations[:, t]`` is what the controller saw before sending
     ``actions[:, t]``; ``distances[:, t]`` is the effector-goal distance at that
-    moment and ``distances[:, T]`` the final one; ``qpos[:, t]`` likewise.
+    moment and ``distances[:, T]`` the final one; ``qpos[:, t]`` likewise;
+    ``fell[b]`` whether episode ``b`` was in a fallen state at any logged step.
     """
 
     goals: np.ndarray  # (B, 3)
     observations: np.ndarray  # (B, T, obs_dim)
     actions: np.ndarray  # (B, T, nu)
-    qpos: np.ndarray  # (B, T + 1, n)
+    qpos: np.ndarray  # (B, T + 1, nq)
     distances: np.ndarray  # (B, T + 1)
     success: np.ndarray  # (B,) bool
+    fell: np.ndarray  # (B,) bool
 
     @property
     def final_distance(self) -> np.ndarray:

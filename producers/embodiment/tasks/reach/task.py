@@ -30,12 +30,13 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass
 from types import ModuleType
+from typing import Any
 
 import mujoco
 import numpy as np
 
 from producers.embodiment.sim.robots import Robot, get_robot
-from producers.embodiment.sim.rollout import Array
+from producers.embodiment.sim.rollout import Array, effector_distance
 from producers.embodiment.sim.task_model import (
     TaskModel,
     build_task_model,
@@ -116,14 +117,27 @@ class ReachTask:
 
     # The backends' side of the task (``sim.rollout.Task``): the module functions below.
     def observe(
-        self, qpos: Array, qvel: Array, effector: Array, goal: Array, xp: ModuleType = np
+        self,
+        qpos: Array,
+        qvel: Array,
+        effector: Array,
+        goal: Array,
+        xp: ModuleType = np,
+        *,
+        t: Any = 0,  # a reach has no clock
     ) -> Array:
         return observe(self, qpos, qvel, effector, goal, xp)
 
     def action_to_ctrl(self, action: Array, xp: ModuleType = np) -> Array:
         return action_to_ctrl(self, action, xp)
 
-    def is_success(self, final_distance: Array) -> Array:
+    def distance(self, effector: Array, goal: Array, xp: ModuleType = np) -> Array:
+        return effector_distance(effector, goal, xp)
+
+    def fallen(self, qpos: Array, xp: ModuleType = np) -> Array:
+        return xp.zeros(qpos.shape[:-1], dtype=bool)  # a welded base never falls
+
+    def is_success(self, final_distance: Array, fell: Array) -> Array:
         return is_success(self, final_distance)
 
 

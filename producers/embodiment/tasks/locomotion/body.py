@@ -1,0 +1,170 @@
+"""A quadruped's locomotion model: its Menagerie scene (floor, gravity, contacts) and legs.
+
+``build_body`` compiles the robot's own ``scene`` entry (its floor, its keyframe, its
+upstream collision geometry, timestep and integrator), adds a site ``gate_base`` at the
+floating base's origin (the task's "effector": success measures where the base is),
+and records each leg's actuators and every actuated joint's commandable range.
+
+The PD layer. go2's Menagerie actuators are torque motors (gain 1, ctrl in N m); the
+other three bodies have position servos (kp = 100 N m / rad). So that an action is a
+joint position target through each robot's own actuators for all four, go2's motors
+are rewritten as ``tau = kp (q* - q) - kd qdot``, clipped to the motor's own torque
+range (``forcerange`` = its ctrlrange: +-23.7 N m hip and thigh, +-45.43 N m calf),
+with ``kp = PD_KP``, ``kd = PD_KD``: the gains of the Menagerie's own Unitree servos
+(a1, go1: kp 100, no actuator damping, the joint's own damping 2 N m s / rad doing
+that work). It is written as a MuJoCo position actuator, so it is evaluated at every
+physics substep (2 ms), by MuJoCo C and by MJX alike, never held over a 20 ms control
+period: with leg inertias of ~0.05 kg m^2 a kp = 100 loop has ``omega ~ 45 rad/s``,
+``omega T ~ 0.9`` at the control period, where a torque held constant for T lags by
+most of a radian of phase and rings; at the substep it is 0.09, as a motor driver
+(kHz) would run it.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from producers.embodiment.sim import welding
+from producers.embodiment.sim.robots import Robot, get_robot
+
+BASE_SITE = "gate_base"
+SCENE_ENTRY = "scene"  # every quadruped's Menagerie scene: the robot on a flat floor
+PD_KP = 100.0  # N m / rad, go2's PD layer (module docstring)
+PD_KD = 0.0  # N m s / rad on top of the joint's own damping
+
+
+@dataclass(frozen=True, eq=False)
+class LocomotionBody:
+    """A quadruped on the floor. ``k = nu = 12`` actuators, each driving one hinge.
+
+    Legs are ordered front-left, front-right, hind-left, hind-right in the base frame
+    (x forward, y left), each leg's actuators from the base outwards (hip abduction,
+    hip flexion, knee).
+    """
+
+    robot: Robot
+    model: mujoco.MjModel
+    home_qpos: np.ndarray  # (nq,) the standing pose: base position, quaternion, joints
+    standing_height: float  # base height of home_qpos, metres
+    joint_qpos: np.ndarray  # (nu,) qpos address of the joint each actuator drives
+    joint_dof: np.ndarray  # (nu,) its dof address
+    low: np.ndarray  # (nu,) commandable range of that joint: action -1
+    high: np.ndarray  # (nu,) action +1
+    ctrl_scale: np.ndarray  # (nu,) ctrl = ctrl_scale * joint target
+    legs: np.ndarray  # (4, 3) actuator ids, rows FL, FR, HL, HR
+    effector_site: int  # the base site
+    base_body: int
+
+    @property
+    def nu(self) -> int:
+        return int(self.model.nu)
+
+
+def _scene_spec(robot: Robot) -> mujoco.MjSpec:
+    import mujoco_menagerie
+
+    return mujoco_menagerie.get(robot.registry).spec(SCENE_ENTRY)
+
+
+def _motors_to_pd(spec: mujoco.MjSpec, model: mujoco.MjModel) -> None:
+    for a in range(model.nu):
+        if not welding.is_motor(model, a):
+            continue
+        act = spec.actuators[a]
+        torque = float(np.abs(model.actuator_ctrlrange[a]).max() * model.actuator_gainprm[a, 0])
+        act.gaintype = mujoco.mjtGain.mjGAIN_FIXED
+        act.biastype = mujoco.mjtBias.mjBIAS_AFFINE
+        act.gainprm[:3] = [PD_KP, 0.0, 0.0]
+        act.biasprm[:3] = [0.0, -PD_KP, -PD_KD]
+        act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+        act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        act.forcerange = [-torque, torque]
+
+
+def _legs(model: mujoco.MjModel, data: mujoco.MjData, base: int, joint_of: np.ndarray):
+    """(4, 3) actuator ids by leg (FL, FR, HL, HR), each from the base outwards."""
+    by_root: dict[int, list[int]] = {}
+    for a, j in enumerate(joint_of):
+        b = int(model.jnt_bodyid[j])
+        while int(model.body_parentid[b]) != base:
+            b = int(model.body_parentid[b])
+        by_root.setdefault(b, []).append(a)
+    if len(by_root) != 4 or any(len(v) != 3 for v in by_root.values()):
+        raise ValueError("expected four legs of three actuated joints each")
+    rot = data.xmat[base].reshape(3, 3)
+    order = {}
+    for root, acts in by_root.items():
+        x, y, _ = rot.T @ (data.xpos[root] - data.xpos[base])
+        order[(0 if x > 0 else 2) + (0 if y > 0 else 1)] = sorted(
+            acts, key=lambda a: _depth(model, int(model.jnt_bodyid[joint_of[a]]))
+        )
+    if sorted(order) != [0, 1, 2, 3]:
+        raise ValueError("legs do not sit one per quadrant of the base")
+    return np.array([order[i] for i in range(4)], int)
+
+
+def _depth(model: mujoco.MjModel, body: int) -> int:
+    depth = 0
+    while body > 0:
+        body, depth = int(model.body_parentid[body]), depth + 1
+    return depth
+
+
+@functools.cache
+def _build(name: str, window: float) -> LocomotionBody:
+    robot = get_robot(name)
+    if robot.robot_class != "quadruped":
+        raise ValueError(f"robot: {name!r} is not a quadruped")
+    spec = _scene_spec(robot)
+    first = spec.compile()
+    home = welding.home_qpos_of(first)
+    free = [j for j in range(first.njnt) if first.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
+    if len(free) != 1:
+        raise ValueError(f"{name}: expected one free joint, found {len(free)}")
+    base = int(first.jnt_bodyid[free[0]])
+    _motors_to_pd(spec, first)
+    spec.body(first.body(base).name).add_site(name=BASE_SITE, size=[0.01, 0.01, 0.01])
+    model = spec.compile()
+    joint_of = model.actuator_trnid[:, 0].copy()
+    if (model.actuator_trntype != mujoco.mjtTrn.mjTRN_JOINT).any():
+        raise ValueError(f"{name}: every actuator must drive a joint")
+    qadr, dadr = model.jnt_qposadr[joint_of], model.jnt_dofadr[joint_of]
+    scale = np.empty(model.nu)
+    low, high = np.empty(model.nu), np.empty(model.nu)
+    for a, j in enumerate(joint_of):
+        s = welding.servo_scale(model, a)
+        if s is None:
+            raise ValueError(f"{name}: actuator {model.actuator(a).name!r} is not a servo")
+        lo, hi = model.jnt_range[j] if model.jnt_limited[j] else (-np.inf, np.inf)
+        if model.actuator_ctrllimited[a]:
+            c_lo, c_hi = sorted(model.actuator_ctrlrange[a] / s)
+            lo, hi = max(lo, c_lo), min(hi, c_hi)
+        q = home[qadr[a]]
+        low[a], high[a], scale[a] = max(lo, q - window), min(hi, q + window), s
+    data = mujoco.MjData(model)
+    data.qpos[:] = home
+    mujoco.mj_kinematics(model, data)
+    return LocomotionBody(
+        robot=robot,
+        model=model,
+        home_qpos=home,
+        standing_height=float(home[2]),
+        joint_qpos=np.asarray(qadr, int),
+        joint_dof=np.asarray(dadr, int),
+        low=low,
+        high=high,
+        ctrl_scale=scale,
+        legs=_legs(model, data, base, joint_of),
+        effector_site=model.site(BASE_SITE).id,
+        base_body=base,
+    )
+
+
+def build_body(robot: Robot | str, window: float) -> LocomotionBody:
+    """The locomotion model of ``robot``, built once per process (treat as read-only);
+    ``window`` (rad) bounds each joint's commandable range around the standing pose."""
+    return _build(get_robot(robot).name, float(window))
