@@ -6,11 +6,12 @@ import json
 import uuid
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 from itertools import repeat
 from operator import itemgetter
-from typing import Any
+from typing import Any, cast
 
-from sqlalchemy import select
+from sqlalchemy import Table, insert, select
 from sqlalchemy.exc import IntegrityError, OperationalError
 from sqlalchemy.orm import Session
 
@@ -28,7 +29,7 @@ from ..ingest import (
 from ..units import collapse
 from . import experiments
 from .engine import begin_write
-from .models import IngestBatchRow, ResultRecord
+from .models import ExperimentRow, IngestBatchRow, ResultRecord
 from .store_util import utcnow
 
 MAX_RACE_RETRIES = 5
@@ -151,6 +152,26 @@ def _new_rows(
     return new, duplicates
 
 
+_BATCHES = cast(Table, IngestBatchRow.__table__)
+
+
+@lru_cache(maxsize=256)
+def _parsed_spec(text: str) -> ExperimentSpec:
+    """An experiment's spec from its stored JSON (parsed once per text; specs never change)."""
+    return ExperimentSpec.model_validate_json(text)
+
+
+def _experiment(session: Session, name: str) -> tuple[int, ExperimentSpec]:
+    """(id, spec) of a registered experiment, or NotFound as `experiments.require` says it."""
+    found = session.execute(
+        select(ExperimentRow.id, ExperimentRow.spec).where(ExperimentRow.name == name)
+    ).one_or_none()
+    if found is None:
+        experiments.require(session, name)  # raises its NotFound
+        raise AssertionError("unreachable")
+    return found.id, _parsed_spec(found.spec)
+
+
 def _write(
     session: Session,
     spec: ExperimentSpec,
@@ -174,25 +195,35 @@ def _write(
         }
     for producer, (rows, mine) in groups.items():
         name, version, run_id = producer if producer is not None else (None, None, None)
-        record = IngestBatchRow(
-            experiment_id=experiment_id,
-            request_id=request_id,
-            producer_name=name,
-            producer_version=version,
-            run_id=run_id,
-            n_rows=len(rows),
-            inserted=len(mine),
-            duplicates=len(rows) - len(mine),
-            received_at=now,
-        )
-        session.add(record)
-        session.flush()
-        _insert_results(session, experiment_id, record.id, mine)
-    refs: set[tuple[str, str]] = set()
+        # a Core insert: the ORM's unit of work cost more than the statement for one row
+        record_id = session.execute(
+            insert(_BATCHES).returning(_BATCHES.c.id),
+            {
+                "experiment_id": experiment_id,
+                "request_id": request_id,
+                "producer_name": name,
+                "producer_version": version,
+                "run_id": run_id,
+                "n_rows": len(rows),
+                "inserted": len(mine),
+                "duplicates": len(rows) - len(mine),
+                "received_at": now,
+            },
+        ).scalar_one()
+        _insert_results(session, experiment_id, record_id, mine)
+    units = list(map(_UNIT_VALUES, new))
+    refs: list[tuple[str, str]] = []
+    for kind, names in sorted(_entity_names(spec, units).items()):
+        refs.extend(zip(repeat(kind), sorted(names)))
+    _insert_refs(session, experiment_id, refs)
+
+
+def _entity_names(spec: ExperimentSpec, units: list[tuple[str, ...]]) -> dict[str, set[str]]:
+    """The entity names the units reference, per entity kind (one set per key: C-speed)."""
+    names: dict[str, set[str]] = {}
     for key, kind in spec.entities.items():
-        values = map(itemgetter(spec.unit_keys.index(key)), map(_UNIT_VALUES, new))
-        refs.update(zip(repeat(kind), values))
-    _insert_refs(session, experiment_id, sorted(refs))
+        names.setdefault(kind, set()).update(map(itemgetter(spec.unit_keys.index(key)), units))
+    return names
 
 
 #: CanonicalRow fields by position, for C-speed ``map`` over a batch's rows
@@ -254,7 +285,7 @@ def ingest(
     for attempt in range(MAX_RACE_RETRIES):
         begin_write(session)
         try:
-            row, spec = experiments.require(session, experiment)
+            experiment_id, spec = _experiment(session, experiment)
             try:
                 batch = prepare_batch(spec, body)
             except BatchRejected as exc:
@@ -264,8 +295,8 @@ def ingest(
                     ) from exc
                 raise Invalid(exc.errors) from exc
             unique, in_batch = _in_batch_duplicates(spec, batch.rows)
-            new, stored = _new_rows(session, spec, row.id, unique)
-            _write(session, spec, row.id, batch, new)
+            new, stored = _new_rows(session, spec, experiment_id, unique)
+            _write(session, spec, experiment_id, batch, new)
             if dry_run:  # every check ran, the insert included; keep nothing
                 session.rollback()
             else:

@@ -4,7 +4,7 @@ import logging
 from collections.abc import Iterator
 from typing import Annotated, Literal
 
-from fastapi import APIRouter, HTTPException, Query, Request
+from fastapi import APIRouter, Header, HTTPException, Query, Request
 from fastapi.responses import StreamingResponse
 from starlette.concurrency import run_in_threadpool
 
@@ -13,10 +13,11 @@ from schemas.responses import ResultsPage, StoredKey, StoredKeys, StoredResult
 
 from ...db import experiments, results
 from ..csv_export import ExportFailed, csv_chunks
-from ..deps import ProducerRole, ReadRole, SessionDep
+from ..deps import ReadRole, SessionDep, authorise, request_token
 from ..docs import raw_json_body
 from ..errors_doc import errors
 from ..query import Cursor
+from ..security import open_mode_allowed
 
 log = logging.getLogger(__name__)
 
@@ -31,7 +32,6 @@ router = APIRouter(
 
 @router.post(
     "/results",
-    dependencies=[ProducerRole],
     # the store parses the raw bytes itself; the body is still documented as a ResultBatch
     openapi_extra=raw_json_body(ResultBatch),
     responses=errors(
@@ -47,7 +47,6 @@ router = APIRouter(
 async def post_results(
     name: str,
     request: Request,
-    session: SessionDep,
     dry_run: Annotated[
         bool,
         Query(
@@ -55,6 +54,7 @@ async def post_results(
             "stored rows) and answer the counts it would give, but store nothing"
         ),
     ] = False,
+    authorization: Annotated[str | None, Header()] = None,
 ) -> IngestResponse:
     """Ingest a batch (≤ 10,000 rows) in one transaction: all rows land or none.
 
@@ -63,8 +63,22 @@ async def post_results(
     batch of a file this way before posting any).
     """
     body = await request.body()
-    # The raw bytes go to the store, which parses them once against the experiment.
-    return await run_in_threadpool(results.ingest, session, name, body, dry_run=dry_run)
+    database = request.app.state.database
+    token = request_token(request, authorization)
+    open_allowed = open_mode_allowed(request.app.state.settings)
+
+    def admit_and_ingest() -> IngestResponse:
+        # The role check (ProducerRole's, in a session of its own), the store's session and
+        # the ingest itself in one worker-thread call: as dependencies they were four
+        # hand-offs between the event loop and the thread pool per batch, each waiting for
+        # a core on a busy machine.
+        with database.session() as session:
+            authorise(session, token, "producer", open_allowed=open_allowed)
+        with database.session() as session:
+            # The raw bytes go to the store, which parses them once against the experiment.
+            return results.ingest(session, name, body, dry_run=dry_run)
+
+    return await run_in_threadpool(admit_and_ingest)
 
 
 def _csv_response(session: SessionDep, name: str, raw: bool) -> StreamingResponse:
