@@ -35,6 +35,9 @@ EXPERIMENTS = (
     "embodiment.campaign.v1",
     "embodiment.diversity.v1",
     "embodiment.samebody.v1",
+    "embodiment.locomotion.v1",
+    "embodiment.locomotion_expert.v1",
+    "embodiment.graphpolicy.v1",
 )
 
 

@@ -143,6 +143,20 @@ def test_replicate_difference_reads_rows_per_seed() -> None:
     assert (counted.value, counted.text) == (1.0, "1 of 2 positive")
 
 
+def test_a_computation_with_rows_reads_the_stored_rows_of_one_replicate() -> None:
+    rows = [{**unit(y, target=t), "replicate": seed} for seed, t, y in (
+        (0, "a", 0.2), (0, "b", 0.0), (1, "a", 0.4), (1, "b", 0.1), (2, "a", 0.9)
+    )]
+    spec = {"compute": "mean", "experiment": "e", "measure": "y", "rows": True}
+    at_seed_1 = ours_for(entry({**spec, "where": {"replicate": 1}}), evidence(GRID, rows=rows))
+    assert (at_seed_1.value, at_seed_1.n_units) == (pytest.approx(0.25), 2)
+    everywhere = ours_for(entry(spec), evidence(GRID, rows=rows))
+    assert (everywhere.value, everywhere.n_units) == (pytest.approx(0.32), 5)
+    # without rows: the unit table (GRID's six units), where no unit has a replicate
+    units_only = ours_for(entry({k: v for k, v in spec.items() if k != "rows"}), evidence(GRID))
+    assert units_only.n_units == 6
+
+
 def test_no_data_or_no_claim_is_not_run_with_the_reason() -> None:
     none = ours_for(entry({"compute": "mean", "experiment": "e", "measure": "y"}), evidence([]))
     assert (none.ran, none.missing) == (False, "no rows of e in the data")
@@ -162,6 +176,7 @@ VERDICT: dict[str, Any] = {
     "ci": [-0.3, 0.1],
     "n_units": 42,
     "metric": {"name": "spearman", "value": 0.2},
+    "power": {"mde": 0.672, "note": "minimum detectable correlation"},
     "baselines": [{"name": "target_prior", "value": 0.3, "gap": -0.1, "gap_ci": [-0.4, 0.2]}],
     "tests": {
         "t": {"statistic": 2.5, "p": 0.03},
@@ -175,6 +190,7 @@ VERDICT: dict[str, Any] = {
     [
         ({"field": "estimate"}, -0.1, (-0.3, 0.1), 42),
         ({"field": "metric"}, 0.2, None, 42),
+        ({"field": "power"}, 0.672, None, 42),
         ({"field": "baseline", "name": "target_prior"}, 0.3, None, 42),
         ({"field": "gap", "name": "target_prior"}, -0.1, (-0.4, 0.2), 42),
         ({"field": "test", "path": ["t", "statistic"]}, 2.5, None, 42),

@@ -1,4 +1,4 @@
-# The paper's claims (sections 4.1-4.4 and 4.6) on the embodiment producer's data.
+# The paper's claims (sections 4.1-4.4, 4.6 and 4.7) on the embodiment producer's data.
 #   gate check gate_service/cli/claims/paper.yaml --url $GATE_URL
 #   (gate demo posts it by default; it ships in the package so a wheel install has it)
 # Each `expect` is what the committed full data in data/ give (see data/README.md);
@@ -323,4 +323,118 @@ claims:
     direction: greater
     requires: []
     bootstrap: {scheme: iid, keys: []}
+    expect: fail
+
+  # ---- 4.7 the equivariant graph policy on embodiment.graphpolicy.v1: one message-passing
+  # weight set cloned on 12 of the 13 fixed-base arms, zero-shot on the 13th, three seeds.
+  # The morphology_varies guard asks that zero-shot success differ across the held-out arms.
+  # The paper's per-seed analysis: each seed's 13 arms are the units (the seed is fixed by
+  # `where`, so one row per arm), a non-default unit stated as such. On the committed rows
+  # distance does grade zero-shot success (unlike the paper's): the policy succeeds zero-shot
+  # only on arms whose near twins trained (panda, franka_fr3, franka_fr3_v2, ur5e).
+  - name: graph-zero-shot-mean-distance-seed0
+    hypothesis: held-out arms closer to the training arms get more zero-shot success from the graph policy (negative Spearman of mean distance to the 12 training arms and zero-shot success, training seed 0, 13 arms; paper 4.7, Figure 3d)
+    kind: association
+    experiment: embodiment.graphpolicy.v1
+    outcome: success_zero_shot
+    x: {covariate: mean_distance}
+    metric: spearman
+    direction: negative
+    bootstrap: {scheme: iid, keys: []}
+    where: {seed: 0}
+    unit: [heldout, seed]
+    unit_exception: "the paper's per-seed analysis (4.7): `where` keeps one training seed, so each unit is one held-out arm (13 independent arms), not a seed"
+    requires_measure: success_zero_shot
+    expect: pass
+  - name: graph-zero-shot-mean-distance-seed1
+    hypothesis: held-out arms closer to the training arms get more zero-shot success from the graph policy (negative Spearman of mean distance to the 12 training arms and zero-shot success, training seed 1, 13 arms; paper 4.7, Figure 3d)
+    kind: association
+    experiment: embodiment.graphpolicy.v1
+    outcome: success_zero_shot
+    x: {covariate: mean_distance}
+    metric: spearman
+    direction: negative
+    bootstrap: {scheme: iid, keys: []}
+    where: {seed: 1}
+    unit: [heldout, seed]
+    unit_exception: "the paper's per-seed analysis (4.7): `where` keeps one training seed, so each unit is one held-out arm (13 independent arms), not a seed"
+    requires_measure: success_zero_shot
+    expect: pass
+  - name: graph-zero-shot-mean-distance-seed2
+    hypothesis: held-out arms closer to the training arms get more zero-shot success from the graph policy (negative Spearman of mean distance to the 12 training arms and zero-shot success, training seed 2, 13 arms; paper 4.7, Figure 3d)
+    kind: association
+    experiment: embodiment.graphpolicy.v1
+    outcome: success_zero_shot
+    x: {covariate: mean_distance}
+    metric: spearman
+    direction: negative
+    bootstrap: {scheme: iid, keys: []}
+    where: {seed: 2}
+    unit: [heldout, seed]
+    unit_exception: "the paper's per-seed analysis (4.7): `where` keeps one training seed, so each unit is one held-out arm (13 independent arms), not a seed"
+    requires_measure: success_zero_shot
+    expect: pass
+  - name: graph-zero-shot-mean-distance
+    hypothesis: the same over the three-seed mean per held-out arm (13 independent units; paper 4.7)
+    kind: association
+    experiment: embodiment.graphpolicy.v1
+    outcome: success_zero_shot
+    x: {covariate: mean_distance}
+    metric: spearman
+    direction: negative
+    bootstrap: {scheme: iid, keys: []}
+    requires_measure: success_zero_shot
+    expect: pass
+  - name: graph-zero-shot-nn-distance-seed0
+    hypothesis: held-out arms closer to the training arms get more zero-shot success from the graph policy (negative Spearman of distance to the nearest training arm and zero-shot success, training seed 0, 13 arms; paper 4.7, Figure 3d)
+    kind: association
+    experiment: embodiment.graphpolicy.v1
+    outcome: success_zero_shot
+    x: {covariate: nn_distance}
+    metric: spearman
+    direction: negative
+    bootstrap: {scheme: iid, keys: []}
+    where: {seed: 0}
+    unit: [heldout, seed]
+    unit_exception: "the paper's per-seed analysis (4.7): `where` keeps one training seed, so each unit is one held-out arm (13 independent arms), not a seed"
+    requires_measure: success_zero_shot
+    expect: fail
+  - name: graph-zero-shot-nn-distance-seed1
+    hypothesis: held-out arms closer to the training arms get more zero-shot success from the graph policy (negative Spearman of distance to the nearest training arm and zero-shot success, training seed 1, 13 arms; paper 4.7, Figure 3d)
+    kind: association
+    experiment: embodiment.graphpolicy.v1
+    outcome: success_zero_shot
+    x: {covariate: nn_distance}
+    metric: spearman
+    direction: negative
+    bootstrap: {scheme: iid, keys: []}
+    where: {seed: 1}
+    unit: [heldout, seed]
+    unit_exception: "the paper's per-seed analysis (4.7): `where` keeps one training seed, so each unit is one held-out arm (13 independent arms), not a seed"
+    requires_measure: success_zero_shot
+    expect: pass
+  - name: graph-zero-shot-nn-distance-seed2
+    hypothesis: held-out arms closer to the training arms get more zero-shot success from the graph policy (negative Spearman of distance to the nearest training arm and zero-shot success, training seed 2, 13 arms; paper 4.7, Figure 3d)
+    kind: association
+    experiment: embodiment.graphpolicy.v1
+    outcome: success_zero_shot
+    x: {covariate: nn_distance}
+    metric: spearman
+    direction: negative
+    bootstrap: {scheme: iid, keys: []}
+    where: {seed: 2}
+    unit: [heldout, seed]
+    unit_exception: "the paper's per-seed analysis (4.7): `where` keeps one training seed, so each unit is one held-out arm (13 independent arms), not a seed"
+    requires_measure: success_zero_shot
+    expect: pass
+  - name: graph-zero-shot-nn-distance
+    hypothesis: the same over the three-seed mean per held-out arm (13 independent units; paper 4.7)
+    kind: association
+    experiment: embodiment.graphpolicy.v1
+    outcome: success_zero_shot
+    x: {covariate: nn_distance}
+    metric: spearman
+    direction: negative
+    bootstrap: {scheme: iid, keys: []}
+    requires_measure: success_zero_shot
     expect: fail

@@ -26,7 +26,8 @@ Where ours comes from (an entry's ``ours``, `.sources`):
   (per group of ``by``, the mean at ``levels[0]`` minus the mean at ``levels[1]`` of
   ``factor``; then their mean, or with ``statistic: positive`` how many are positive),
   ``mean_spearman`` (per group, Spearman of ``x`` and the measure; then their mean);
-  ``replicate_difference`` reads the stored rows instead, per replicate (seed).
+  ``replicate_difference`` reads the stored rows instead, per replicate (seed), as does any
+  computation with ``rows: true`` (e.g. a mean at one seed, ``where: {replicate: 0}``).
 - ``not_run``: a stated reason (e.g. section 4.5, which is issue 14).
 
 Whether ours agrees with the paper's is `.agree.agreement` under the entry's own rule; the
@@ -81,7 +82,7 @@ def gather(
         for entry in section.entries:
             if "compute" in entry.ours:
                 experiments.add(str(entry.ours["experiment"]))
-                if entry.ours["compute"] == "replicate_difference":
+                if entry.ours["compute"] == "replicate_difference" or entry.ours.get("rows"):
                     row_experiments.add(str(entry.ours["experiment"]))
     units: dict[str, list[Mapping[str, Any]]] = {}
     for name in sorted(experiments):

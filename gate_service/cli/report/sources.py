@@ -194,6 +194,9 @@ def _from_verdict(spec: Mapping[str, Any], answer: Mapping[str, Any]) -> Ours:
     if field == "metric":
         value = (answer.get("metric") or {}).get("value")
         return _checked(Ours(value=value, verdict=verdict, n_units=n), answer)
+    if field == "power":  # the design's minimum detectable effect (80% power)
+        value = (answer.get("power") or {}).get("mde")
+        return _checked(Ours(value=value, verdict=verdict, n_units=n), answer)
     if field in ("baseline", "gap"):
         found = [b for b in answer.get("baselines") or () if b["name"] == spec["name"]]
         if not found:
@@ -274,7 +277,9 @@ def ours_for(entry: Entry, evidence: Evidence) -> Ours:
         return Ours(missing=str(spec["not_run"]), ran=False)
     if "compute" in spec:
         experiment = spec["experiment"]
-        source = evidence.rows if spec["compute"] == "replicate_difference" else evidence.units
+        # ``rows: true`` computes over the stored rows (one per replicate), e.g. per seed
+        by_row = spec["compute"] == "replicate_difference" or spec.get("rows") is True
+        source = evidence.rows if by_row else evidence.units
         table = source.get(experiment) or ()
         if not table:
             return Ours(missing=f"no rows of {experiment} in the data", ran=False)
