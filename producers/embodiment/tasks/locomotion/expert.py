@@ -25,7 +25,9 @@ the other half at the commanded speed; ``k_v`` places the feet against the base'
 velocity error (a Raibert-style term) and ``k_att`` lengthens the legs on the side the
 base tips towards (``g`` the gravity vector in the base frame, ``x_leg, y_leg`` the
 foot's stance position). Joint targets are ``q_nom + J^-1 dp`` per leg, blended from
-the standing pose over the first ``ramp`` seconds. Every term reads the current state,
+the standing pose over the first ``ramp`` seconds. Within ``stop + stop_band`` of the
+target the stride, turn and lift fade linearly to zero at ``stop``, and the body stands
+on its stance (trotting in place drifts off the target again). Every term reads the current state,
 so the expert corrects the perturbations of DART noise rather than replaying a
 trajectory; it has no randomness. Per-body parameters live in ``gaits.json``, written
 by ``python -m producers.embodiment.tasks.locomotion.search`` (docs/locomotion.md).
@@ -68,12 +70,14 @@ class GaitParams:
     w_max: float = 0.8  # rad/s: the largest turn rate
     knee_bend: float = 0.0  # rad: the stance bends hip flexion by this, the knee by twice
     ramp: float = 0.4  # s from the standing pose to the gait
+    stop: float = 0.1  # m: inside this distance of the target the feet stand still
+    stop_band: float = 0.1  # m over which the gait fades out before ``stop``
 
     def __post_init__(self) -> None:
         for f in fields(self):
             if not np.isfinite(getattr(self, f.name)):
                 raise ValueError(f"{f.name}: must be finite, got {getattr(self, f.name)}")
-        for name in ("v_max", "settle", "ramp"):
+        for name in ("v_max", "settle", "ramp", "stop_band"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name}: must be positive, got {getattr(self, name)}")
 
@@ -190,15 +194,18 @@ def trot_action(
     g = gravity_in_base(quat, xp)
     # Turn so that the target lies ahead or behind, whichever is nearer.
     heading = xp.arctan2(d[:, 1] * xp.sign(d[:, 0] + 1e-9), xp.abs(d[:, 0]))
-    w = xp.clip(p.k_yaw * heading, -p.w_max, p.w_max)[:, None, None]  # (B, 1, 1)
+    # Near the target the gait fades out and the body stands: trotting in place drifts.
+    gait = xp.clip((dist - p.stop) / p.stop_band, 0.0, 1.0)  # (B, 1)
+    w = (xp.clip(p.k_yaw * heading, -p.w_max, p.w_max)[:, None] * gait)[:, :, None]
     feet = xp.asarray(expert.stance[:, :2])  # (4, 2)
     turn = xp.stack([-feet[:, 1], feet[:, 0]], axis=-1)[None] * w  # omega x r, (B, 4, 2)
     phase = clock(task, t, xp) + xp.asarray(PHASE_OFFSETS)  # (4,)
-    stride = (v_cmd[:, None, :] + turn) / (2.0 * task.config.clock_hz)  # (B, 4, 2)
+    stride = (gait * v_cmd)[:, None, :] + turn
+    stride = stride / (2.0 * task.config.clock_hz)  # (B, 4, 2)
     swing = -0.5 * xp.cos(phase)[None, :, None] * stride
     place = p.k_v * (v_base - v_cmd)[:, None, :]
     tilt = g[:, None, 0] * expert.stance[None, :, 0] + g[:, None, 1] * expert.stance[None, :, 1]
-    lift = p.lift * xp.maximum(xp.sin(phase), 0.0)[None, :] - p.k_att * tilt  # (B, 4)
+    lift = p.lift * gait * xp.maximum(xp.sin(phase), 0.0)[None, :] - p.k_att * tilt  # (B, 4)
     dp = xp.concatenate([swing + place, lift[:, :, None]], axis=-1)  # (B, 4, 3)
     dq = xp.einsum("lij,blj->bli", xp.asarray(expert.inverse), dp)  # (B, 4, 3)
     q = xp.zeros((qpos.shape[0], b.nu)) + xp.asarray(expert.q_nom)
