@@ -264,7 +264,7 @@ def _spearman_draws(
     workspace = spearman.Workspace()
     rows = chunk_rows(chunk_size, scheme.n_units, rank=True)
     for weights in _iter_unit_major(scheme, n_boot, rng, rows, plan.unit_order):
-        yield spearman.correlations(plan, weights, workspace)
+        yield spearman.correlations(plan, weights, workspace, integer_weights=True)
 
 
 def _summarise(

@@ -48,6 +48,11 @@ _DEGENERATE_TOLERANCE = 1e-12
 # outcome groups up to this many are scaled by a loop of row-block products;
 # beyond it one repeat of the group ranks is cheaper than the loop's calls
 _GROUP_LOOP_MAX = 64
+# With integer weights and every draw's total N below this, each cumulative
+# weight (<= N), each product w_i C_i and each per-group sum of them (<= N^2)
+# is an integer below 2^24, exact in float32: the cumulative sums and the
+# per-group sums then run on half the bytes and give the same integers.
+_NARROW_TOTAL = 4096
 
 
 @dataclass(frozen=True, eq=False)
@@ -101,15 +106,16 @@ class Workspace:
     """
 
     def __init__(self) -> None:
-        self._arrays: dict[str, FloatArray] = {}
+        self._arrays: dict[tuple[str, str], np.ndarray] = {}
 
-    def get(self, name: str, shape: tuple[int, int]) -> FloatArray:
-        """A C-contiguous float64 array of `shape` (contents undefined)."""
+    def get(self, name: str, shape: tuple[int, int], dtype: type = np.float64) -> FloatArray:
+        """A C-contiguous array of `shape` and `dtype` (contents undefined)."""
         size = shape[0] * shape[1]
-        flat = self._arrays.get(name)
+        key = (name, np.dtype(dtype).str)
+        flat = self._arrays.get(key)
         if flat is None or flat.shape[0] < size:
-            flat = np.empty(size, dtype=np.float64)
-            self._arrays[name] = flat
+            flat = np.empty(size, dtype=dtype)
+            self._arrays[key] = flat
         return flat[:size].reshape(shape)
 
 
@@ -130,25 +136,37 @@ def _gathered(matrix: FloatArray, order: IntArray, workspace: Workspace, name: s
 
 
 def _segment_dots(
-    first: FloatArray, second: FloatArray, plan: SpearmanPlan, space: Workspace, name: str
+    first: FloatArray,
+    second: FloatArray,
+    plan: SpearmanPlan,
+    space: Workspace,
+    name: str,
+    dtype: type = np.float64,
 ) -> FloatArray:
     """sum_{i in g} first_i second_i per outcome tie group g: (n, b) twice -> (G, b)."""
     outcome = plan.outcome
     if outcome.n_groups <= _GROUP_LOOP_MAX:
-        out = space.get(name, (outcome.n_groups, first.shape[1]))
+        out = space.get(name, (outcome.n_groups, first.shape[1]), dtype)
         for group, (start, stop) in enumerate(plan.outcome_bounds):
             np.einsum("ij,ij->j", first[start:stop], second[start:stop], out=out[group])
         return out
-    product = np.multiply(first, second, out=space.get(name + ".product", first.shape))
+    product = np.multiply(first, second, out=space.get(name + ".product", first.shape, dtype))
     return np.add.reduceat(product, outcome.group_starts, axis=0)
 
 
 def correlations(
-    plan: SpearmanPlan, weights: FloatArray, workspace: Workspace | None = None
+    plan: SpearmanPlan,
+    weights: FloatArray,
+    workspace: Workspace | None = None,
+    *,
+    integer_weights: bool = False,
 ) -> list[FloatArray]:
     """corr(predictor_k, outcome) per draw: (n, b) weights in plan order -> k arrays (b,).
 
-    NaN where either variable is degenerate in that draw.
+    NaN where either variable is degenerate in that draw. ``integer_weights``
+    (the bootstrap's draws) allows the float32 cumulative sums when every
+    draw's total is below 4096 (exact, see `_NARROW_TOTAL`); the values are
+    the same either way.
 
     Notation: e = the outcome's d, constant over an outcome tie group g
     (E_g), with group weight T_g. The numerator is sum_i w_i d_i e_i - the
@@ -185,6 +203,10 @@ def correlations(
         weighted_square = np.einsum("ij,ij,ij->j", w, w, doubled)  # sum_i w_i^2 e_i
     outcome_squares, outcome_degenerate = _sum_of_squares(total, outcome_cubes)
     scores: FloatArray | None = None  # z = w e unit by unit, for predictors with ties
+    narrow: FloatArray | None = None  # w as float32, for the cumulative sums (exact)
+    if integer_weights and total.max(initial=0.0) < _NARROW_TOTAL:
+        narrow = space.get("narrow", w.shape, np.float32)
+        np.copyto(narrow, w)
 
     values: list[FloatArray] = []
     for ties in plan.predictors:
@@ -203,11 +225,22 @@ def correlations(
             cross = np.einsum("ij,ij->j", ranks, grouped)
             cubes = _cubes(predictor_totals)
         else:
-            cumulative = cumulative_in_order(w, ties.order, out=space.get("cumulative", w.shape))
-            if outcome.has_ties:
+            if narrow is not None and outcome.has_ties:
+                cumulative = cumulative_in_order(
+                    narrow, ties.order, out=space.get("cumulative", w.shape, np.float32)
+                )
+                below = _segment_dots(narrow, cumulative, plan, space, "below", np.float32)
+                cross = np.einsum("ij,ij->j", doubled, below.astype(np.float64))
+            elif outcome.has_ties:
+                cumulative = cumulative_in_order(
+                    w, ties.order, out=space.get("cumulative", w.shape)
+                )
                 below = _segment_dots(w, cumulative, plan, space, "below")  # S, (G, b)
                 cross = np.einsum("ij,ij->j", doubled, below)
             else:
+                cumulative = cumulative_in_order(
+                    w, ties.order, out=space.get("cumulative", w.shape)
+                )
                 cross = np.einsum("ij,ij,ij->j", doubled, w, cumulative)
             cross *= 2.0
             cross -= weighted_square

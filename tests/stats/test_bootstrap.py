@@ -481,3 +481,21 @@ def test_spearman_fast_path_equals_the_generic_engine_exactly(scheme_kind: str, 
         a, b[np.newaxis, :], y, scheme, zero=True, options=options(None)
     )
     np.testing.assert_array_equal(gaps.distributions[0], generic.distribution)
+
+
+def test_spearman_fast_path_over_4096_draws_of_weight_equals_the_generic_engine() -> None:
+    # a draw of total weight >= 4096 leaves the float32 sums (exact only below it) for
+    # float64; both must give the generic path's values exactly
+    rng = np.random.default_rng(23)
+    n = 4100
+    a, b = rng.normal(size=n), rng.normal(size=n)
+    y = rng.binomial(10, 0.5, n) / 10.0
+    scheme = make_scheme("iid", n=n)
+    statistic = correlation_difference_statistic(a, b, y)
+
+    def options() -> BootstrapOptions:
+        return BootstrapOptions(rng=np.random.default_rng(24), n_boot=40)
+
+    generic = bootstrap_statistic(lambda w: statistic(w), scheme, options=options())
+    fast = bootstrap_correlation_difference(a, b, y, scheme, options=options())
+    np.testing.assert_array_equal(fast.distribution, generic.distribution)
