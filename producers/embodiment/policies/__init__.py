@@ -6,9 +6,10 @@
 - ``graph``: the morphology-equivariant message-passing policy of paper §4.7 over each
   arm's kinematic tree (one weight set for every body), its behaviour cloning on a
   batch mixing bodies, and its closed-loop evaluation on the reach task.
-- ``transfer``: the arms built from it on the reach task: source training, frozen-core
-  transfer, scratch, conditioned multi-source pretraining and closed-loop evaluation,
-  every draw keyed by ``(purpose, body, seed)``, and the ``Budget`` of a campaign.
+- ``transfer``: the arms built from it on a task family (reach by default, or
+  locomotion: ``tasks.family``): source training, frozen-core transfer, scratch,
+  conditioned multi-source pretraining (reach) and closed-loop evaluation, every draw
+  keyed by ``(purpose, body, seed)``, and the ``Budget`` of a campaign.
 
 Layering: sim <- tasks <- policies <- experiments <- producer/plans; modules here
 import ``sim`` and ``tasks`` and nothing above them.

@@ -2,7 +2,14 @@
 
 - ``reach``: the fixed-base reach task for all 29 bodies (``reach.task``), its DLS-IK
   expert (``reach.expert``) and the episode, demonstration and evaluation functions
-  (``reach.episodes``). A second task (locomotion) goes beside it as its own sub-package.
+  (``reach.episodes``).
+- ``locomotion``: the quadrupeds' locomote-to-target task of paper §4.5 (floating base,
+  floor, contacts; ``locomotion.task``, go2's PD layer in ``locomotion.body``), its trot
+  expert (``locomotion.expert``, parameters from ``locomotion.search`` in
+  ``gaits.json``) and the same episode functions (``locomotion.episodes``);
+  ``docs/locomotion.md``.
+- ``family``: what the policy code needs of a task (its goals, expert, skip pairs, the
+  actuators DART shakes), so ``policies.transfer`` runs the same arms on either task.
 
 Each task satisfies ``sim.rollout.Task``, so both backends run it unchanged. Layering:
 sim <- tasks <- policies <- experiments <- producer/plans; modules here import ``sim``

@@ -125,3 +125,24 @@ def test_budget_validation() -> None:
     with pytest.raises(ValueError, match="budget: unknown fields \\['steps'\\]"):
         Budget.from_dict({"steps": 3})
     assert Budget.from_dict(TINY.to_dict()) == TINY
+
+
+def test_task_families_key_their_draws_apart_and_leave_reach_unprefixed() -> None:
+    from producers.embodiment.tasks.family import FAMILIES, family
+
+    assert FAMILIES == ("reach", "locomotion")
+    # reach's purposes are the ones every committed row was drawn with
+    assert family("reach").purpose("source-demos") == "source-demos"
+    assert family("locomotion").purpose("source-demos") == "locomotion/source-demos"
+    assert family("reach").version == "reach.v1"
+    assert family("locomotion").version == "locomotion.v1"
+    with pytest.raises(ValueError, match="task: 'swim' is not one of"):
+        family("swim")
+
+
+def test_locomotion_goals_are_keyed_by_the_family_and_lie_on_the_floor() -> None:
+    reach = transfer.evaluation_goals("go2", 0, 4)
+    walk = transfer.evaluation_goals("go2", 0, 4, "locomotion")
+    assert walk.shape == (4, 3) and not np.array_equal(walk, reach)
+    assert np.array_equal(walk, transfer.evaluation_goals("go2", 0, 4, "locomotion"))
+    assert np.allclose(walk[:, 2], walk[0, 2])  # one height: the targets are on the floor
