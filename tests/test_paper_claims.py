@@ -20,7 +20,7 @@ from tests.utils.server import LiveServer
 
 DATA = REPO / "data"
 #: every claim of claims/paper.yaml (a refused one counts: its refusal is expected)
-EXPECTED_CLAIMS = 34
+EXPECTED_CLAIMS = 38
 
 
 @pytest.fixture
@@ -38,12 +38,14 @@ def test_committed_data_give_the_expected_verdicts(live_server: LiveServer, tmp_
         samebody = client.units("embodiment.samebody.v1")
         diversity = client.units("embodiment.diversity.v1")
         graph = client.units("embodiment.graphpolicy.v1")
+        locomotion = client.units("embodiment.locomotion.v1")
     assert pairwise["n_units"] == 812
     assert loo["n_units"] == 29 and loo["n_rows"] == 87
     assert campaign["n_units"] == 42 and campaign["n_rows"] == 126
     assert samebody["n_units"] == 9 and samebody["n_rows"] == 90
     assert diversity["n_units"] == 84 and diversity["n_rows"] == 210
     assert graph["n_units"] == 13 and graph["n_rows"] == 39
+    assert locomotion["n_units"] == 12 and locomotion["n_rows"] == 36
     report = tmp_path / "report.xml"
     done = subprocess.run(
         [sys.executable, "-m", "gate_service.cli", "check", str(CLAIMS_FILE),

@@ -1,4 +1,4 @@
-# The paper's claims (sections 4.1-4.4, 4.6 and 4.7) on the embodiment producer's data.
+# The paper's claims (sections 4.1-4.7) on the embodiment producer's data.
 #   gate check gate_service/cli/claims/paper.yaml --url $GATE_URL
 #   (gate demo posts it by default; it ships in the package so a wheel install has it)
 # Each `expect` is what the committed full data in data/ give (see data/README.md);
@@ -324,6 +324,54 @@ claims:
     requires: []
     bootstrap: {scheme: iid, keys: []}
     expect: fail
+
+  # ---- 4.5 locomotion (Table 4 row 6) on embodiment.locomotion.v1: the 12 ordered pairs
+  # of go2, unitree_a1, unitree_go1 and anymal_c on the locomote-to-target task, three
+  # seeds each; the default morphology_varies guard asks that scratch success differ
+  # across the four targets (the body demonstrably matters on this task: on the committed
+  # rows scratch success is 1.00 on go2, unitree_a1 and unitree_go1 and 0.33 on anymal_c).
+  # The 12 pairs' interval spans 0; the 36 pair-seed rows' excludes it (the paper's
+  # independent-units demonstration, reproduced).
+  - name: locomotion-distance-law
+    hypothesis: on a task where the body matters, morphologically closer quadruped pairs transfer better (negative Spearman of distance and transfer gain over the 12 collapsed pairs, pairs resampled; paper 4.5, Table 4 row 6)
+    kind: association
+    experiment: embodiment.locomotion.v1
+    outcome: transfer_gain
+    x: {covariate: distance}
+    metric: spearman
+    direction: negative
+    bootstrap: {scheme: iid, keys: []}
+    expect: fail
+  - name: locomotion-transfer-gain-variance
+    hypothesis: whether pair-level signal in transfer gain exceeds seed noise (variance components over 12 pairs x 3 seeds, the one-way F test; paper 4.5's F(11, 24))
+    kind: variance_components
+    experiment: embodiment.locomotion.v1
+    outcome: transfer_gain
+    factors: [target, source]
+    expect: descriptive
+  - name: locomotion-distance-law-seeds-as-units
+    hypothesis: the same association over the 36 pair-seed rows counted as independent units (paper 4.5, the independent-units demonstration; compare its interval with locomotion-distance-law's)
+    kind: association
+    experiment: embodiment.locomotion.v1
+    outcome: transfer_gain
+    x: {covariate: distance}
+    metric: spearman
+    direction: negative
+    bootstrap: {scheme: iid, keys: []}
+    unit: [source, target, seed]
+    unit_exception: "the independent-units demonstration of paper 4.5: the three seeds of a pair share its source and target, so these 36 rows are not independent; evaluated only to show the (wrongly) narrower interval beside the 12-pair one"
+    expect: pass
+  - name: locomotion-seeds-as-units-refused
+    hypothesis: the same association on the 36 pair-seed rows without a stated exception, which the gate must refuse (paper 4.5, the independent-units rule)
+    kind: association
+    experiment: embodiment.locomotion.v1
+    outcome: transfer_gain
+    x: {covariate: distance}
+    metric: spearman
+    direction: negative
+    bootstrap: {scheme: iid, keys: []}
+    unit: [source, target, seed]
+    expect: refused
 
   # ---- 4.7 the equivariant graph policy on embodiment.graphpolicy.v1: one message-passing
   # weight set cloned on 12 of the 13 fixed-base arms, zero-shot on the 13th, three seeds.

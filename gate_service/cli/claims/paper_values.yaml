@@ -14,7 +14,7 @@
 #                  {claims: [A, B], field: ...} several verdicts at once
 #                  {compute: ..., experiment: E, ...} a descriptive computation on E's
 #                                               unit table (report/sources.py)
-#                  {not_run: REASON}           not in this issue's scope (4.5, 4.7: issue 14)
+#                  {not_run: REASON}           not run here, with the reason
 #   agree        the rule for "agree"; every condition stated must hold:
 #                  verdict: same               our verdict is the paper's
 #                  value: in_interval          the paper's value lies inside our 95% interval
@@ -143,7 +143,7 @@ sections:
       - ref: Table 4 row 6
         label: distance predicts locomotion transfer (section 4.5)
         paper: {value: 0.354, ci: [-0.31, 0.82], n: 12, verdict: fail}
-        ours: {not_run: "section 4.5 (the MJX locomotion task) is issue 14, not this issue's scope"}
+        ours: {claim: locomotion-distance-law, field: estimate}
         agree: {verdict: same, n: equal}
 
   - title: "Section 4.1. Morphology distance does not beat the trivial target prior (the seven-body campaign)"
@@ -346,17 +346,20 @@ sections:
       - {ref: "4.4 para 4", label: "pre-registered confirmation, primary Delta (n = 8 paired seeds, p = 0.19)", paper: {value: -0.069}, ours: {not_run: "the companion study is not part of this project (not in issue 11)"}, agree: {}}
       - {ref: "4.4 para 4", label: "mean-reward secondaries, full range (p = 0.032) and extrapolation (+0.287, p = 0.0075)", paper: {value: 0.244}, ours: {not_run: "the companion study is not part of this project (not in issue 11)"}, agree: {}}
 
-  - title: "Section 4.5. A morphology-dependent locomotion task (issue 14)"
-    note: "Not run in issue 11: the MJX locomote-to-target task is issue 14. Listed so that every named number of the paper appears here."
+  - title: "Section 4.5. A morphology-dependent locomotion task confirms the pattern"
+    note: "embodiment.locomotion.v1: frozen-core transfer on the locomote-to-target task (docs/locomotion.md; MuJoCo C on CPU, the MJX backend checked against it), all 12 ordered pairs of go2, unitree_a1, unitree_go1 and anymal_c, three seeds each (36 rows, 12 units), the 812-pair suite's budget and policy code. From-scratch success per body: the mean over its three sources' units (one scratch run per target and seed)."
     entries:
-      - {ref: "4.5", label: "from-scratch success, go2", paper: {value: 0.19}, ours: {not_run: "issue 14 (section 4.5)"}, agree: {}}
-      - {ref: "4.5", label: "from-scratch success, a1", paper: {value: 0.26}, ours: {not_run: "issue 14 (section 4.5)"}, agree: {}}
-      - {ref: "4.5", label: "from-scratch success, go1", paper: {value: 0.43}, ours: {not_run: "issue 14 (section 4.5)"}, agree: {}}
-      - {ref: "4.5", label: "from-scratch success, anymal_c", paper: {value: 0.83}, ours: {not_run: "issue 14 (section 4.5)"}, agree: {}}
-      - {ref: "4.5", label: "distance against transfer gain, Spearman rho, 12 pairs", paper: {value: 0.354, ci: [-0.311, 0.818], n: 12, verdict: fail}, ours: {not_run: "issue 14 (section 4.5)"}, agree: {}}
-      - {ref: "4.5", label: "variance components F(11, 24) (p = 0.145)", paper: {value: 1.66}, ours: {not_run: "issue 14 (section 4.5)"}, agree: {}}
-      - {ref: "4.5", label: "minimum detectable |rho| at n = 12, 80% power", paper: {value: 0.73}, ours: {not_run: "issue 14 (section 4.5)"}, agree: {}}
-      - {ref: "4.5", label: "the 36 pair-seed rows give an interval excluding 0; the 12 pairs do not", paper: {n: 36, text: "excludes 0 on rows, not on pairs"}, ours: {not_run: "issue 14 (section 4.5)"}, agree: {}}
+      - {ref: "4.5", label: "from-scratch success, go2", paper: {value: 0.19}, ours: {compute: mean, experiment: embodiment.locomotion.v1, measure: success_scratch, where: {target: go2}}, agree: {value: within, tolerance: 0.05}, why_differs: "behaviour cloning from 30 demonstrations of our trot expert walks the three Unitree bodies to every target (scratch 1.00 at every seed); anymal_c, whose expert slips and falls (0.88), clones worst (0.33); the paper's task and demonstrator are not specified enough to copy, and we did not tune ours towards its numbers"}
+      - {ref: "4.5", label: "from-scratch success, a1", paper: {value: 0.26}, ours: {compute: mean, experiment: embodiment.locomotion.v1, measure: success_scratch, where: {target: unitree_a1}}, agree: {value: within, tolerance: 0.05}, why_differs: "behaviour cloning from 30 demonstrations of our trot expert walks the three Unitree bodies to every target (scratch 1.00 at every seed); anymal_c, whose expert slips and falls (0.88), clones worst (0.33); the paper's task and demonstrator are not specified enough to copy, and we did not tune ours towards its numbers"}
+      - {ref: "4.5", label: "from-scratch success, go1", paper: {value: 0.43}, ours: {compute: mean, experiment: embodiment.locomotion.v1, measure: success_scratch, where: {target: unitree_go1}}, agree: {value: within, tolerance: 0.05}, why_differs: "behaviour cloning from 30 demonstrations of our trot expert walks the three Unitree bodies to every target (scratch 1.00 at every seed); anymal_c, whose expert slips and falls (0.88), clones worst (0.33); the paper's task and demonstrator are not specified enough to copy, and we did not tune ours towards its numbers"}
+      - {ref: "4.5", label: "from-scratch success, anymal_c", paper: {value: 0.83}, ours: {compute: mean, experiment: embodiment.locomotion.v1, measure: success_scratch, where: {target: anymal_c}}, agree: {value: within, tolerance: 0.05}, why_differs: "behaviour cloning from 30 demonstrations of our trot expert walks the three Unitree bodies to every target (scratch 1.00 at every seed); anymal_c, whose expert slips and falls (0.88), clones worst (0.33); the paper's task and demonstrator are not specified enough to copy, and we did not tune ours towards its numbers"}
+      - {ref: "4.5, Figure 3a", label: "distance against transfer gain, Spearman rho, 12 pairs", paper: {value: 0.354, ci: [-0.311, 0.818], n: 12, verdict: fail}, ours: {claim: locomotion-distance-law, field: estimate}, agree: {verdict: same, value: in_interval, n: equal}, why_differs: "transfer gain is 0 at the ceiling into the three Unitree bodies and negative into anymal_c (-0.10 to -0.34) and from anymal_c into go2 (down to -0.64); anymal_c is far from the others, so our estimate leans negative (-0.36) where the paper's leans positive"}
+      - {ref: "4.5", label: "variance components over 12 pairs x 3 seeds, F(11, 24)", paper: {value: 1.66}, ours: {claim: locomotion-transfer-gain-variance, field: test, path: [anova, F]}, agree: {value: within, tolerance: 0.5}, why_differs: "the pairs into anymal_c and from anymal_c into go2 lose at every seed while the Unitree targets sit at the ceiling: pair-level signal is large against seed noise on our data"}
+      - {ref: "4.5", label: "variance components, p of the F test", paper: {value: 0.145}, ours: {claim: locomotion-transfer-gain-variance, field: test, path: [anova, p]}, agree: {value: same_side, threshold: 0.05}, why_differs: "the pairs into anymal_c and from anymal_c into go2 lose at every seed while the Unitree targets sit at the ceiling: pair-level signal is large against seed noise on our data"}
+      - {ref: "4.5", label: "minimum detectable |rho| at n = 12, 80% power", paper: {value: 0.73, n: 12}, ours: {claim: locomotion-distance-law, field: power}, agree: {value: within, tolerance: 0.05}, why_differs: "our minimum detectable effect comes from the bootstrap standard error of our estimate (0.256 at r = -0.36); the paper's 0.73 is the iid Fisher-z value at n = 12"}
+      - {ref: "4.5", label: "the same association over the 36 pair-seed rows (under a stated unit_exception): the paper's interval excludes 0", paper: {n: 36, text: "excludes 0"}, ours: {claim: locomotion-distance-law-seeds-as-units, field: estimate}, agree: {n: equal}}
+      - {ref: "4.5", label: "pair-seed rows as units without a stated exception (the independent-units rule; the gate refuses)", paper: {verdict: refused}, ours: {claim: locomotion-seeds-as-units-refused, field: verdict}, agree: {verdict: same}}
+      - {ref: "4.5", label: "collapsing to the 12 pairs widens the interval (width ratio, 12 pairs over 36 rows)", paper: {text: "wider: excludes 0 on rows, not on pairs"}, ours: {claims: [locomotion-distance-law, locomotion-distance-law-seeds-as-units], field: ci_width_ratio}, agree: {ours_above: 1.0}}
 
   - title: "Section 4.6. The assay detects transfer when it is there (the same-body control)"
     note: "embodiment.samebody.v1: ur5e, ur10e, panda, all nine ordered pairs including X -> X, ten seeds (90 rows), n_adapt 5. Same- and cross-body means are over the collapsed [source, target] units; the per-morphology differences are X -> X minus the mean of the two other arms into X. Why ours differ: at n_adapt 5 our reach policies sit at the floor whether or not the source is the same body (in the committed data mean success after transfer 0.023 and from scratch 0.015 for both), so the control cannot show a same-body bonus on this substrate (gravity and contacts off)."
