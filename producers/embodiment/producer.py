@@ -245,7 +245,7 @@ class EmbodimentProducer:
         elif item.experiment == LOCOMOTION:
             measures, covariates = self._pairwise(item, "locomotion")
         elif item.experiment == LOCOMOTION_EXPERT:
-            measures, covariates = self._locomotion_expert(item)
+            measures, covariates = self._expert(item, "locomotion")
         elif item.experiment == GRAPHPOLICY:
             measures, covariates = self._graphpolicy(item)
         else:
@@ -257,18 +257,22 @@ class EmbodimentProducer:
         ]
 
     @staticmethod
-    def _expert(item: WorkItem) -> tuple[dict[str, Any], dict[str, Any]]:
-        from .tasks.reach.episodes import run_expert_episodes
+    def _expert(item: WorkItem, task: str = "reach") -> tuple[dict[str, Any], dict[str, Any]]:
+        """The expert's episodes on one body: the reach task's (``embodiment.expert.v1``,
+        its radius as ``tolerance``) or the locomotion task's (``success_radius``)."""
+        from .tasks.locomotion import episodes as walking
+        from .tasks.reach import episodes as reaching
 
-        robot = item.unit["robot"]
-        stats = run_expert_episodes(robot, int(item.params["n_episodes"]), item.seed)
-        n = int(item.params["n_episodes"])
+        robot, n = item.unit["robot"], int(item.params["n_episodes"])
+        runs = reaching.run_expert_episodes if task == "reach" else walking.run_expert_episodes
+        stats = runs(robot, n, item.seed)
+        radius = "tolerance" if task == "reach" else "success_radius"
         return (
             {
                 "success": float(stats.success_rate),
                 "n_eval": n,
                 "mean_final_distance": float(stats.mean_final_distance),
-                "tolerance": float(stats.tolerance),
+                radius: float(stats.tolerance),
             },
             {"robot_class": get_robot(robot).robot_class},
         )
@@ -283,22 +287,6 @@ class EmbodimentProducer:
         )
         features = {robot: normalised(robot) for robot in [item.unit["heldout"], *sources]}
         return dict(measures), graphpolicy.covariates(item.unit, sources, features)
-
-    @staticmethod
-    def _locomotion_expert(item: WorkItem) -> tuple[dict[str, Any], dict[str, Any]]:
-        from .tasks.locomotion.episodes import run_expert_episodes
-
-        robot, n = item.unit["robot"], int(item.params["n_episodes"])
-        stats = run_expert_episodes(robot, n, item.seed)
-        return (
-            {
-                "success": float(stats.success_rate),
-                "n_eval": n,
-                "mean_final_distance": float(stats.mean_final_distance),
-                "success_radius": float(stats.tolerance),
-            },
-            {"robot_class": get_robot(robot).robot_class},
-        )
 
     @staticmethod
     def _pairwise(item: WorkItem, kind: str = "pairwise") -> tuple[dict[str, Any], dict[str, Any]]:

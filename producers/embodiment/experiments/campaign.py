@@ -8,7 +8,6 @@ other bodies of the plan, so the seed-0 rows equal the 812-pair rows of the same
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Sequence
 from typing import Any
 
@@ -25,13 +24,8 @@ SPEC = pairwise.pair_spec(
 
 
 def items(bodies: Sequence[str], seeds: Sequence[int], budget: dict[str, Any]) -> list[Triple]:
-    """Every ordered pair of distinct bodies at every seed, by seed, source, target
-    (consecutive items share a source, whose training is cached per process)."""
-    return [
-        ({"source": s, "target": t}, seed, {"budget": budget})
-        for seed in seeds
-        for s, t in itertools.permutations(bodies, 2)
-    ]
+    """Every ordered pair of distinct bodies at every seed (``pairwise.ordered_pair_items``)."""
+    return pairwise.ordered_pair_items(bodies, seeds, budget)
 
 
 def measures(unit: dict[str, str], seed: int, budget: transfer.Budget) -> dict[str, float | int]:

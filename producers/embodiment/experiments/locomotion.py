@@ -16,7 +16,6 @@ rows carry the scratch success per body the paper reports.
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Sequence
 from typing import Any
 
@@ -56,13 +55,8 @@ EXPERT_SPEC = ExperimentSpec.model_validate(
 
 
 def items(bodies: Sequence[str], seeds: Sequence[int], budget: dict[str, Any]) -> list[Triple]:
-    """Every ordered pair of distinct bodies at every seed, by seed, source, target
-    (consecutive items share a source, whose training is cached per process)."""
-    return [
-        ({"source": s, "target": t}, seed, {"budget": budget})
-        for seed in seeds
-        for s, t in itertools.permutations(bodies, 2)
-    ]
+    """Every ordered pair of distinct bodies at every seed (``pairwise.ordered_pair_items``)."""
+    return pairwise.ordered_pair_items(bodies, seeds, budget)
 
 
 def measures(unit: dict[str, str], seed: int, budget: transfer.Budget) -> dict[str, float | int]:

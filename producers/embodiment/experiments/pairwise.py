@@ -9,14 +9,15 @@ control (§4.6) compute their rows with the same function.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import itertools
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from schemas import ExperimentSpec
 
 from ..policies import transfer
 from ..sim.robots import get_robot
-from . import KIND, SUCCESS
+from . import KIND, SUCCESS, Triple
 
 NAME = "embodiment.pairwise.v1"
 COVARIATES: dict[str, str] = {
@@ -50,6 +51,19 @@ def pair_spec(
 
 
 SPEC = pair_spec(NAME, "frozen-core BC transfer over ordered cross-morphology pairs")
+
+
+def ordered_pair_items(
+    bodies: Sequence[str], seeds: Sequence[int], budget: dict[str, Any]
+) -> list[Triple]:
+    """Every ordered pair of distinct bodies at every seed, by seed, source, target
+    (consecutive items share a source, whose training is cached per process): the work
+    of the campaign and of the locomotion experiment."""
+    return [
+        ({"source": s, "target": t}, seed, {"budget": budget})
+        for seed in seeds
+        for s, t in itertools.permutations(bodies, 2)
+    ]
 
 
 def pairwise_item(

@@ -8,7 +8,8 @@
   contact-free task model, and the constants derived from it.
 - ``rollout``: the ``Task`` protocol a backend runs, the controller protocol and the
   ``Rollout`` a batch returns; ``backend_mujoco`` (MuJoCo C, the CPU default) and
-  ``backend_mjx`` (MJX under ``vmap`` and ``lax.scan``, for GPUs).
+  ``backend_mjx`` (MJX under ``vmap`` and ``lax.scan``, for GPUs); ``episodes``: what
+  every task's episode functions share (backend choice, checks, the two summaries).
 
 Layering (``tests/test_architecture.py``): sim <- tasks <- policies <- experiments <-
 producer/plans. Modules here import nothing else of ``producers.embodiment``.

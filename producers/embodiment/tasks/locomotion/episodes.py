@@ -13,17 +13,23 @@ the same episodes under MJX.
 from __future__ import annotations
 
 import argparse
-import functools
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 
-from producers.embodiment.sim import backend_mujoco
+from producers.embodiment.sim.episodes import (
+    BACKENDS,
+    Backend,
+    Demonstrations,
+    EpisodeStats,
+    check_request,
+    demonstrations_of,
+    run_controller,
+    summarise,
+)
 from producers.embodiment.sim.robots import get_robot
-from producers.embodiment.sim.rollout import Array, Controller, ObservationPolicy, Rollout
+from producers.embodiment.sim.rollout import Array, ObservationPolicy, Rollout
 from producers.embodiment.tasks.locomotion.expert import GaitParams, plan
 from producers.embodiment.tasks.locomotion.task import (
     QUADRUPEDS,
@@ -33,63 +39,23 @@ from producers.embodiment.tasks.locomotion.task import (
     sample_goals,
 )
 
-Backend = Literal["mujoco", "mjx"]
-BACKENDS: tuple[Backend, ...] = ("mujoco", "mjx")
-
-
-@dataclass(frozen=True)
-class EpisodeStats:
-    """Summary of ``n_episodes`` episodes of one body."""
-
-    robot: str
-    backend: Backend
-    n_episodes: int
-    success_rate: float
-    mean_final_distance: float  # metres, horizontal
-    tolerance: float  # success radius, metres
-    env_steps: int  # control steps simulated, n_episodes * horizon
-    physics_steps: int  # env_steps * n_substeps
-    wall_time: float  # seconds, including MJX compilation on a first call
-    fall_rate: float = 0.0  # fraction of episodes that fell
-
-
-@dataclass(frozen=True)
-class Demonstrations:
-    """Expert trajectories: ``n`` episodes of ``T`` control steps."""
-
-    robot: str
-    observations: np.ndarray  # (n, T, obs_dim)
-    actions: np.ndarray  # (n, T, nu), normalised to [-1, 1]
-    goals: np.ndarray  # (n, 3)
-    success: np.ndarray  # (n,) bool
-    final_distance: np.ndarray  # (n,) metres
+__all__ = [
+    "BACKENDS",
+    "Backend",
+    "Demonstrations",
+    "EpisodeStats",
+    "demonstrations",
+    "evaluate_policy",
+    "evaluation_goals",
+    "run_controller",
+    "run_expert_episodes",
+]
 
 
 def _check(robot: str, n: int, seed: int, backend: str) -> None:
     if get_robot(robot).name not in QUADRUPEDS:
         raise ValueError(f"robot: {robot!r} is not one of the locomotion bodies {QUADRUPEDS}")
-    if n < 1:
-        raise ValueError(f"n_episodes: must be at least 1, got {n}")
-    if not isinstance(seed, int | np.integer) or seed < 0:
-        raise ValueError(f"seed: must be a non-negative integer, got {seed!r}")
-    if backend not in BACKENDS:
-        raise ValueError(f"backend: must be one of {BACKENDS}, got {backend!r}")
-
-
-@functools.lru_cache(maxsize=8)
-def _mjx_runner(task: LocomotionTask):  # -> backend_mjx.MjxRunner; reuses compilations
-    from producers.embodiment.sim.backend_mjx import MjxRunner
-
-    return MjxRunner(task)
-
-
-def run_controller(
-    task: LocomotionTask, goals: np.ndarray, controller: Controller, backend: Backend = "mujoco"
-) -> Rollout:
-    """One batch of episodes on the chosen backend."""
-    if backend == "mjx":
-        return _mjx_runner(task).run(goals, controller)
-    return backend_mujoco.run(task, goals, controller)
+    check_request(n, seed, backend)
 
 
 def evaluation_goals(
@@ -100,19 +66,7 @@ def evaluation_goals(
 
 
 def _stats(task: LocomotionTask, rollout: Rollout, backend: Backend, wall: float) -> EpisodeStats:
-    env_steps = rollout.n_episodes * rollout.horizon
-    return EpisodeStats(
-        robot=task.robot.name,
-        backend=backend,
-        n_episodes=rollout.n_episodes,
-        success_rate=float(rollout.success.mean()),
-        mean_final_distance=float(rollout.final_distance.mean()),
-        tolerance=task.config.success_radius,
-        env_steps=env_steps,
-        physics_steps=env_steps * task.n_substeps,
-        wall_time=wall,
-        fall_rate=float(rollout.fell.mean()),
-    )
+    return summarise(task.robot.name, task, rollout, backend, wall, task.config.success_radius)
 
 
 def run_expert_episodes(
@@ -147,14 +101,7 @@ def demonstrations(
     task = make_task(robot_name, config)
     goals = sample_goals(task, np.random.default_rng(seed), n)
     rollout = run_controller(task, goals, plan(task, goals, expert_config), backend)
-    return Demonstrations(
-        robot=task.robot.name,
-        observations=rollout.observations,
-        actions=rollout.actions,
-        goals=rollout.goals,
-        success=rollout.success,
-        final_distance=rollout.final_distance,
-    )
+    return demonstrations_of(task.robot.name, rollout)
 
 
 def evaluate_policy(

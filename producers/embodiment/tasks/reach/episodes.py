@@ -8,75 +8,42 @@ restarts from ``ExpertConfig.seed``. The MuJoCo backend is the default; pass
 
 from __future__ import annotations
 
-import functools
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 
-from producers.embodiment.sim import backend_mujoco
+from producers.embodiment.sim.episodes import (
+    BACKENDS,
+    Backend,
+    Demonstrations,
+    EpisodeStats,
+    check_request,
+    demonstrations_of,
+    run_controller,
+    summarise,
+)
 from producers.embodiment.sim.robots import get_robot
-from producers.embodiment.sim.rollout import Array, Controller, ObservationPolicy, Rollout
+from producers.embodiment.sim.rollout import Array, ObservationPolicy, Rollout
 from producers.embodiment.tasks.reach.expert import ExpertConfig, plan
 from producers.embodiment.tasks.reach.task import ReachConfig, ReachTask, make_task, sample_goals
 
-Backend = Literal["mujoco", "mjx"]
-BACKENDS: tuple[Backend, ...] = ("mujoco", "mjx")
-
-
-@dataclass(frozen=True)
-class EpisodeStats:
-    """Summary of ``n_episodes`` episodes of one body."""
-
-    robot: str
-    backend: Backend
-    n_episodes: int
-    success_rate: float
-    mean_final_distance: float  # metres
-    tolerance: float  # success radius, metres
-    env_steps: int  # control steps simulated, n_episodes * horizon
-    physics_steps: int  # env_steps * n_substeps
-    wall_time: float  # seconds, including MJX compilation on a first call
-
-
-@dataclass(frozen=True)
-class Demonstrations:
-    """Expert trajectories: ``n`` episodes of ``T`` control steps."""
-
-    robot: str
-    observations: np.ndarray  # (n, T, obs_dim)
-    actions: np.ndarray  # (n, T, nu), normalised to [-1, 1]
-    goals: np.ndarray  # (n, 3)
-    success: np.ndarray  # (n,) bool
-    final_distance: np.ndarray  # (n,) metres
+__all__ = [
+    "BACKENDS",
+    "Backend",
+    "Demonstrations",
+    "EpisodeStats",
+    "demonstrations",
+    "evaluate_policy",
+    "evaluation_goals",
+    "run_controller",
+    "run_expert_episodes",
+]
 
 
 def _check(robot: str, n: int, seed: int, backend: str) -> None:
     get_robot(robot)
-    if n < 1:
-        raise ValueError(f"n_episodes: must be at least 1, got {n}")
-    if not isinstance(seed, int | np.integer) or seed < 0:
-        raise ValueError(f"seed: must be a non-negative integer, got {seed!r}")
-    if backend not in BACKENDS:
-        raise ValueError(f"backend: must be one of {BACKENDS}, got {backend!r}")
-
-
-@functools.lru_cache(maxsize=8)
-def _mjx_runner(task: ReachTask):  # -> backend_mjx.MjxRunner; cached to reuse compilations
-    from producers.embodiment.sim.backend_mjx import MjxRunner
-
-    return MjxRunner(task)
-
-
-def run_controller(
-    task: ReachTask, goals: np.ndarray, controller: Controller, backend: Backend = "mujoco"
-) -> Rollout:
-    """One batch of episodes on the chosen backend."""
-    if backend == "mjx":
-        return _mjx_runner(task).run(goals, controller)
-    return backend_mujoco.run(task, goals, controller)
+    check_request(n, seed, backend)
 
 
 def evaluation_goals(
@@ -87,18 +54,7 @@ def evaluation_goals(
 
 
 def _stats(task: ReachTask, rollout: Rollout, backend: Backend, wall: float) -> EpisodeStats:
-    env_steps = rollout.n_episodes * rollout.horizon
-    return EpisodeStats(
-        robot=task.robot.name,
-        backend=backend,
-        n_episodes=rollout.n_episodes,
-        success_rate=float(rollout.success.mean()),
-        mean_final_distance=float(rollout.final_distance.mean()),
-        tolerance=task.tolerance_m,
-        env_steps=env_steps,
-        physics_steps=env_steps * task.n_substeps,
-        wall_time=wall,
-    )
+    return summarise(task.robot.name, task, rollout, backend, wall, task.tolerance_m)
 
 
 def run_expert_episodes(
@@ -137,14 +93,7 @@ def demonstrations(
     rollout = run_controller(
         task, goals, plan(task, goals, expert_config or ExpertConfig()), backend
     )
-    return Demonstrations(
-        robot=task.robot.name,
-        observations=rollout.observations,
-        actions=rollout.actions,
-        goals=rollout.goals,
-        success=rollout.success,
-        final_distance=rollout.final_distance,
-    )
+    return demonstrations_of(task.robot.name, rollout)
 
 
 def evaluate_policy(
