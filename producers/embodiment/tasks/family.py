@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from producers.embodiment.sim import backend_mujoco
+from producers.embodiment.sim.episodes import run_controller
 from producers.embodiment.sim.rollout import Controller, Rollout
 
 FAMILIES: tuple[str, ...] = ("reach", "locomotion")
@@ -40,7 +40,7 @@ class TaskFamily:
 
     def run(self, task: Any, goals: np.ndarray, controller: Controller) -> Rollout:
         """One batch of episodes on the MuJoCo backend."""
-        return backend_mujoco.run(task, goals, controller)
+        return run_controller(task, goals, controller)
 
     def purpose(self, purpose: str) -> str:
         """The seed purpose ``purpose`` of this family (reach's unprefixed, see above)."""
@@ -67,7 +67,7 @@ def _reach() -> TaskFamily:
         plan=expert.plan,
         skip_pairs=skip_pairs,
         noise_actuators=noise_actuators,
-        evaluation_goals=lambda robot, n, seed: episodes.evaluation_goals(robot, n, seed),
+        evaluation_goals=episodes.evaluation_goals,
     )
 
 
@@ -83,7 +83,7 @@ def _locomotion() -> TaskFamily:
         plan=expert.plan,
         skip_pairs=loco.skip_pairs,
         noise_actuators=lambda task: np.arange(task.action_dim),
-        evaluation_goals=lambda robot, n, seed: episodes.evaluation_goals(robot, n, seed),
+        evaluation_goals=episodes.evaluation_goals,
     )
 
 
