@@ -45,8 +45,13 @@ def declared_query(dependant: Dependant) -> frozenset[str]:
     return frozenset(names)
 
 
-def reject_unknown_query(request: Request) -> None:
-    """422 when the request carries a query parameter its route does not declare."""
+async def reject_unknown_query(request: Request) -> None:
+    """422 when the request carries a query parameter its route does not declare.
+
+    ``async`` although it awaits nothing: FastAPI runs a plain ``def`` dependency in the
+    thread pool, and this one, on every request of every route, was a hand-off to a
+    worker thread and back for a few dictionary lookups.
+    """
     route = request.scope.get("route")
     if not isinstance(route, APIRoute) or not request.query_params:
         return
