@@ -5,6 +5,7 @@ body over the size limit (before it is buffered), 422 to a JSON body nested deep
 from __future__ import annotations
 
 import json
+import re
 from typing import Any
 
 from starlette.exceptions import HTTPException
@@ -97,6 +98,21 @@ def _is_json(scope: Scope) -> bool:
     return True
 
 
+#: Routes whose handler runs the same checks on the raw body itself, so the guard passes
+#: them by: ``POST /experiments/{name}/results`` hands its bytes to the store, whose
+#: compiled decoder accepts nothing `json_body_errors` refuses (it refuses invalid UTF-8
+#: and lone surrogates, its fixed schema bounds the depth, a 20-digit literal sends the
+#: batch the slow way) and whose slow way runs `json_body_errors` first
+#: (``gate_service.ingest.batch.prepare_batch``). A batch is the largest body the service
+#: takes and scanning it here cost as much as a tenth of its ingest.
+SELF_GUARDED = (("POST", re.compile(r"/experiments/[^/]+/results")),)
+
+
+def _self_guarded(scope: Scope) -> bool:
+    method, path = scope["method"], scope["path"]
+    return any(method == m and pattern.fullmatch(path) for m, pattern in SELF_GUARDED)
+
+
 class JsonBodyGuardMiddleware:
     """Answers 422 to a JSON body that is nested deeper than ``max_depth``, holds a string
     UTF-8 cannot encode (a lone surrogate) or an integer beyond 64 bits, before any route
@@ -112,7 +128,12 @@ class JsonBodyGuardMiddleware:
         self.max_depth = max_depth
 
     async def __call__(self, scope: Scope, receive: Any, send: Any) -> None:
-        if scope["type"] != "http" or scope["method"] not in _BODY_METHODS or not _is_json(scope):
+        if (
+            scope["type"] != "http"
+            or scope["method"] not in _BODY_METHODS
+            or not _is_json(scope)
+            or _self_guarded(scope)
+        ):
             await self.app(scope, receive, send)
             return
         chunks: list[bytes] = []

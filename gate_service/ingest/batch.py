@@ -74,7 +74,8 @@ def prepare_batch(spec: ExperimentSpec, body: bytes | str | ResultBatch) -> Prep
             batch = body
         else:
             # what the models cannot see (lone surrogates, integers beyond 64 bits, depth),
-            # located; the service's body guard already ran it on every HTTP body
+            # located: the service's body guard leaves POST /results to this check
+            # (``gate_service.api.limits.SELF_GUARDED``), so it must run before any parse
             guarded = json_body_errors(body)
             if guarded:
                 raise BatchRejected(guarded)

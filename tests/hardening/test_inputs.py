@@ -21,7 +21,7 @@ from sqlalchemy.engine import make_url
 from gate_service.api.query import MAX_CURSOR
 from gate_service.db.engine import Database
 from gate_service.db.migrate import upgrade
-from schemas.jsonbody import MAX_JSON_DEPTH
+from schemas.jsonbody import MAX_JSON_DEPTH, json_body_errors
 from tests.utils.factories import PAIRWISE, row
 from tests.utils.server import start_server
 
@@ -239,17 +239,39 @@ def test_the_depth_limit_is_exact(api: httpx.Client) -> None:
         ("POST", "/experiments"),
         ("POST", "/claims"),
         ("PUT", "/entities/deep/body"),
-        ("POST", f"/experiments/{PAIRWISE['name']}/results"),
+        ("POST", "/experiments/{experiment}/results"),
     ],
 )
 @pytest.mark.parametrize("shape", ["arrays", "objects"])
 def test_a_body_nested_1000_deep_is_a_422_naming_the_limit(
-    api: httpx.Client, method: str, path: str, shape: str
+    api: httpx.Client, experiment: str, method: str, path: str, shape: str
 ) -> None:
     body = "[" * 1000 + "]" * 1000 if shape == "arrays" else '{"a":' * 1000 + "1" + "}" * 1000
-    answer = _send(api, method, path, body)
+    answer = _send(api, method, path.format(experiment=experiment), body)
     assert answer.status_code == 422, answer.text
     assert f"deeper than {MAX_JSON_DEPTH} levels" in answer.json()["detail"][0]["msg"]
+
+
+@pytest.mark.parametrize(
+    "body",
+    [
+        "[" * 1000 + "]" * 1000,
+        '{"rows": [' + '{"a":' * 100 + "1" + "}" * 100 + "]}",
+        '{"rows": [{"unit": {"source": "\\ud800", "target": "t"}}]}',
+        '{"rows": [{"measures": {"transfer_gain": ' + "9" * 400 + "}}]}",
+        '{"rows": [{"unit": {"source": "\\ud800"}, "measures": {"n_eval": ' + "1" * 30 + "}}]}",
+    ],
+    ids=["deep-arrays", "deep-row", "surrogate", "long-integer", "both"],
+)
+def test_the_results_route_guards_its_body_exactly_as_the_middleware_does(
+    api: httpx.Client, experiment: str, body: str
+) -> None:
+    """POST /results is passed by the body guard (``limits.SELF_GUARDED``): the store runs
+    the same checks, so the answer is the guard's own 422, error for error."""
+    answer = _send(api, "POST", f"/experiments/{experiment}/results", body)
+    assert answer.status_code == 422, answer.text
+    assert answer.json()["detail"] == json_body_errors(body.encode())
+    assert api.get(f"/experiments/{experiment}/results").json()["rows"] == []
 
 
 # -- numbers ------------------------------------------------------------------------------
