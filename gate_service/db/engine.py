@@ -55,7 +55,14 @@ def make_engine(url: str, *, busy_timeout_ms: int = 60_000, max_connections: int
     if parsed.get_backend_name() == "sqlite":
         engine = create_engine(
             url,
-            connect_args={"timeout": busy_timeout_ms / 1000, "check_same_thread": False},
+            connect_args={
+                "timeout": busy_timeout_ms / 1000,
+                "check_same_thread": False,
+                # prepared statements kept per connection (pysqlite's default is 128): the
+                # ingest's multi-row inserts are a few large statements each costing more
+                # to prepare than to run (``db.results._values_sql``), and must stay cached
+                "cached_statements": 512,
+            },
             **sizes,
         )
         _sqlite_events(engine, busy_timeout_ms)

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import json
 import uuid
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
-from itertools import repeat
+from itertools import chain, repeat
 from operator import itemgetter
 from typing import Any, cast
 
-from sqlalchemy import Table, insert, select
+from sqlalchemy import Connection, Dialect, Table, select
 from sqlalchemy.exc import IntegrityError, OperationalError
 from sqlalchemy.orm import Session
 
@@ -29,7 +29,7 @@ from ..ingest import (
 from ..units import collapse
 from . import experiments
 from .engine import begin_write
-from .models import ExperimentRow, IngestBatchRow, ResultRecord
+from .models import IngestBatchRow, ResultRecord
 from .store_util import utcnow
 
 MAX_RACE_RETRIES = 5
@@ -92,7 +92,7 @@ def _stored_for_units(
     every batch size and needs no IN list (a JSON text, not a PostgreSQL array: psycopg
     writes arrays element by element in Python, json.dumps in C).
     """
-    keys = sorted(set(unit_keys))
+    keys = list(set(unit_keys))  # the order of an IN list does not matter
     connection = session.connection()
     if connection.dialect.name == "postgresql":
         sql = (
@@ -162,14 +162,19 @@ def _parsed_spec(text: str) -> ExperimentSpec:
 
 
 def _experiment(session: Session, name: str) -> tuple[int, ExperimentSpec]:
-    """(id, spec) of a registered experiment, or NotFound as `experiments.require` says it."""
-    found = session.execute(
-        select(ExperimentRow.id, ExperimentRow.spec).where(ExperimentRow.name == name)
-    ).one_or_none()
+    """(id, spec) of a registered experiment, or NotFound as `experiments.require` says it.
+
+    A plain DBAPI query, once per batch: the ORM select cost ten times the lookup.
+    """
+    connection = session.connection()
+    mark = "%s" if connection.dialect.name == "postgresql" else "?"
+    found = connection.exec_driver_sql(
+        f"SELECT id, spec FROM experiments WHERE name = {mark}", (name,)
+    ).first()
     if found is None:
         experiments.require(session, name)  # raises its NotFound
         raise AssertionError("unreachable")
-    return found.id, _parsed_spec(found.spec)
+    return found[0], _parsed_spec(found[1])
 
 
 def _write(
@@ -195,27 +200,42 @@ def _write(
         }
     for producer, (rows, mine) in groups.items():
         name, version, run_id = producer if producer is not None else (None, None, None)
-        # a Core insert: the ORM's unit of work cost more than the statement for one row
-        record_id = session.execute(
-            insert(_BATCHES).returning(_BATCHES.c.id),
-            {
-                "experiment_id": experiment_id,
-                "request_id": request_id,
-                "producer_name": name,
-                "producer_version": version,
-                "run_id": run_id,
-                "n_rows": len(rows),
-                "inserted": len(mine),
-                "duplicates": len(rows) - len(mine),
-                "received_at": now,
-            },
-        ).scalar_one()
+        record = (experiment_id, request_id, name, version, run_id, len(rows), len(mine))
+        record_id = _record_batch(session, (*record, len(rows) - len(mine), now))
         _insert_results(session, experiment_id, record_id, mine)
     units = list(map(_UNIT_VALUES, new))
     refs: list[tuple[str, str]] = []
     for kind, names in sorted(_entity_names(spec, units).items()):
         refs.extend(zip(repeat(kind), sorted(names)))
     _insert_refs(session, experiment_id, refs)
+
+
+_RECORD_COLUMNS = (
+    "experiment_id, request_id, producer_name, producer_version, run_id, n_rows, inserted, "
+    "duplicates, received_at"
+)
+
+
+@lru_cache(maxsize=8)
+def _received_at(dialect: Dialect) -> Callable[[Any], Any]:
+    """How the ORM writes ``received_at`` on this dialect (SQLite: its DATETIME text)."""
+    process = _BATCHES.c.received_at.type.bind_processor(dialect)
+    return process if process is not None else (lambda value: value)
+
+
+def _record_batch(session: Session, values: tuple[Any, ...]) -> int:
+    """Insert one provenance record and return its id: a plain DBAPI statement (a Core
+    insert cost more than the statement for one row), its timestamp written as the ORM
+    writes it, so records read back alike whichever path stored them."""
+    connection = session.connection()
+    mark = "%s" if connection.dialect.name == "postgresql" else "?"
+    marks = ", ".join([mark] * len(values))
+    *head, received_at = values
+    sql = f"INSERT INTO ingest_batches ({_RECORD_COLUMNS}) VALUES ({marks}) RETURNING id"
+    found = connection.exec_driver_sql(
+        sql, (*head, _received_at(connection.dialect)(received_at))
+    )
+    return int(found.scalar_one())
 
 
 def _entity_names(spec: ExperimentSpec, units: list[tuple[str, ...]]) -> dict[str, set[str]]:
@@ -236,27 +256,24 @@ _UNIT_VALUES = itemgetter(4)
 def _insert_results(
     session: Session, experiment_id: int, batch_id: int, rows: Sequence[CanonicalRow]
 ) -> None:
-    """A plain DBAPI insert: the ORM/Core layer costs more than the insert itself here.
-
-    The two ids are the same for every row, so they are written into the statement
-    (integers we made, never client text) and each row binds only its four texts.
-    """
+    """A plain DBAPI insert: the ORM/Core layer costs more than the insert itself here."""
     if not rows:
         return
     connection = session.connection()
     head = (
         "INSERT INTO results (experiment_id, batch_id, unit_key, replicate, measures, covariates) "
     )
-    ids = f"{int(experiment_id)}, {int(batch_id)}"
     if connection.dialect.name == "postgresql":
         # one statement for the whole batch: the rows travel as one JSON array of arrays
-        # (json.dumps escapes every non-ASCII character, which PostgreSQL's ->> restores)
+        # (json.dumps escapes every non-ASCII character, which PostgreSQL's ->> restores);
+        # the two ids are integers we made, never client text, so they are written in
+        ids = f"{int(experiment_id)}, {int(batch_id)}"
         connection.exec_driver_sql(
             head + f"SELECT {ids}, r->>0, r->>1, r->>2, r->>3 FROM json_array_elements(%s::json) r",
             (json.dumps(list(map(_STORED, rows))),),
         )
     else:
-        connection.exec_driver_sql(head + f"VALUES ({ids}, ?, ?, ?, ?)", list(map(_STORED, rows)))
+        _sqlite_values(connection, head, (experiment_id, batch_id), list(map(_STORED, rows)))
 
 
 def _insert_refs(session: Session, experiment_id: int, refs: list[tuple[str, str]]) -> None:
@@ -269,8 +286,53 @@ def _insert_refs(session: Session, experiment_id: int, refs: list[tuple[str, str
         sql = f"SELECT {int(experiment_id)}, r->>0, r->>1 FROM json_array_elements(%s::json) r"
         connection.exec_driver_sql(head + sql + " ON CONFLICT DO NOTHING", (json.dumps(refs),))
     else:
-        sql = f"VALUES ({int(experiment_id)}, ?, ?) ON CONFLICT DO NOTHING"
-        connection.exec_driver_sql(head + sql, refs)
+        _sqlite_values(connection, head, (experiment_id,), refs, " ON CONFLICT DO NOTHING")
+
+
+#: The most rows one SQLite statement inserts; a batch goes as full chunks of it, then one
+#: chunk per binary digit of the rest (1,000 rows: 512 + 256 + 128 + 64 + 32 + 8), so a
+#: table needs at most 10 statement texts, all kept prepared (``cached_statements``).
+_CHUNK_ROWS = 512
+
+
+def _chunk_sizes(n: int) -> list[int]:
+    sizes = [_CHUNK_ROWS] * (n // _CHUNK_ROWS)
+    rest, bit = n % _CHUNK_ROWS, _CHUNK_ROWS >> 1
+    while rest:
+        if rest & bit:
+            sizes.append(bit)
+            rest -= bit
+        bit >>= 1
+    return sizes
+
+
+@lru_cache(maxsize=64)
+def _values_sql(head: str, n_fixed: int, width: int, size: int, tail: str) -> str:
+    """``head VALUES (...), (...) tail`` for ``size`` rows: the ``n_fixed`` values every row
+    shares are ``?1``..``?n_fixed`` in each row (bound once), then ``width`` of its own."""
+    shared = [f"?{i}" for i in range(1, n_fixed + 1)]
+    rows = (
+        "(" + ",".join(shared + [f"?{n_fixed + 1 + width * r + c}" for c in range(width)]) + ")"
+        for r in range(size)
+    )
+    return head + "VALUES " + ",".join(rows) + tail
+
+
+def _sqlite_values(
+    connection: Connection,
+    head: str,
+    shared: tuple[Any, ...],
+    rows: Sequence[tuple[Any, ...]],
+    tail: str = "",
+) -> None:
+    """Insert ``rows`` with multi-row VALUES statements: per row, executemany's bind-step-
+    reset round trip cost a third of the insert (one statement of 512 rows runs about 1.4×
+    faster than executemany of them)."""
+    width, start = len(rows[0]), 0
+    for size in _chunk_sizes(len(rows)):
+        sql = _values_sql(head, len(shared), width, size, tail)
+        connection.exec_driver_sql(sql, (*shared, *chain.from_iterable(rows[start : start + size])))
+        start += size
 
 
 def ingest(

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from datetime import UTC, datetime, timedelta
 from typing import Literal
 
-from sqlalchemy import exists, select, update
+from sqlalchemy import select, update
 from sqlalchemy.orm import Session
 
 from ..errors import Invalid, NotFound
@@ -155,4 +155,9 @@ def role_of(session: Session, token: str) -> str | None:
 
 
 def any_configured(session: Session) -> bool:
-    return bool(session.scalar(select(exists().where(ApiTokenRow.revoked_at.is_(None)))))
+    """Whether an active token exists (open mode is its negation): asked on every request
+    that names a role, so a plain DBAPI query rather than an ORM select."""
+    found = session.connection().exec_driver_sql(
+        "SELECT EXISTS (SELECT 1 FROM api_tokens WHERE revoked_at IS NULL)"
+    )
+    return bool(found.scalar())

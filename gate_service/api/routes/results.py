@@ -68,14 +68,15 @@ async def post_results(
     open_allowed = open_mode_allowed(request.app.state.settings)
 
     def admit_and_ingest() -> IngestResponse:
-        # The role check (ProducerRole's, in a session of its own), the store's session and
-        # the ingest itself in one worker-thread call: as dependencies they were four
-        # hand-offs between the event loop and the thread pool per batch, each waiting for
-        # a core on a busy machine.
+        # The role check (ProducerRole's), the store's session and the ingest itself in one
+        # worker-thread call and one session: as dependencies they were four hand-offs
+        # between the event loop and the thread pool per batch, each waiting for a core on
+        # a busy machine. The ingest begins its own write transaction (`begin_write` ends
+        # the check's read first).
         with database.session() as session:
             authorise(session, token, "producer", open_allowed=open_allowed)
-        with database.session() as session:
-            # The raw bytes go to the store, which parses them once against the experiment.
+            # The raw bytes go to the store, which parses them once against the experiment
+            # (and runs the body guard's checks itself: `limits.SELF_GUARDED`).
             return results.ingest(session, name, body, dry_run=dry_run)
 
     return await run_in_threadpool(admit_and_ingest)
