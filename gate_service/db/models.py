@@ -50,6 +50,8 @@ class EntityRefRow(Base):
     """Which entities an experiment's stored results name (for the 409-unless-forced rule)."""
 
     __tablename__ = "entity_refs"
+    # the key is all the table holds: one B-tree on SQLite, not rows plus an index (0006)
+    __table_args__ = {"sqlite_with_rowid": False}
 
     experiment_id: Mapped[int] = mapped_column(
         ForeignKey("experiments.id", ondelete="CASCADE"), primary_key=True
