@@ -58,12 +58,23 @@ _JSON_BOOL = ("false", "true")
 # gc=False: instances hold only strings, numbers and other such structs (no cycles), so the
 # collector need not track the ~5 objects a row decodes into (it cost about a third).
 class _Producer(msgspec.Struct, forbid_unknown_fields=True, gc=False):
-    name: Annotated[str, Meta(pattern=_NAME)]
+    # The name's pattern is checked once per distinct producer after decoding
+    # (`_names_valid`), not by msgspec once per row: a batch has one producer or a few,
+    # and the per-row regex cost a third of the decode.
+    name: Annotated[str, Meta(min_length=1, max_length=128)]
     version: Annotated[str, Meta(min_length=1, max_length=64)]
     run_id: Annotated[str, Meta(min_length=1, max_length=128)]
 
 
 _producer_key = attrgetter("name", "version", "run_id")
+_NAME_MATCH = re.compile(_NAME).match
+
+
+def _names_valid(producers: list[ProducerKey]) -> bool:
+    """Whether every producer's name matches NAME_PATTERN (each distinct one checked once)."""
+    return all(
+        key is None or _NAME_MATCH(key[0]) is not None for key in dict.fromkeys(producers)
+    )
 
 
 def _struct(name: str, fields: list[tuple[str, Any]]) -> Any:
@@ -206,6 +217,8 @@ class BatchDecoder:
             producers = [None if p is None else _producer_key(p) for p in producer_column]
         else:
             producers = list(map(_producer_key, producer_column))
+        if not _names_valid(producers):
+            return None
         return canonical, producers  # type: ignore[return-value]
 
     @staticmethod
