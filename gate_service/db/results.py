@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sqlite3
 import uuid
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -295,15 +296,26 @@ def _insert_refs(session: Session, experiment_id: int, refs: list[tuple[str, str
 _CHUNK_ROWS = 512
 
 
-def _chunk_sizes(n: int) -> list[int]:
-    sizes = [_CHUNK_ROWS] * (n // _CHUNK_ROWS)
-    rest, bit = n % _CHUNK_ROWS, _CHUNK_ROWS >> 1
+def _chunk_sizes(n: int, top: int = _CHUNK_ROWS) -> list[int]:
+    """Sizes summing to ``n``: full chunks of ``top`` (a power of two), then the rest's
+    binary digits, largest first."""
+    sizes = [top] * (n // top)
+    rest, bit = n % top, top >> 1
     while rest:
         if rest & bit:
             sizes.append(bit)
             rest -= bit
         bit >>= 1
     return sizes
+
+
+def _rows_per_statement(connection: Connection, n_shared: int, width: int) -> int:
+    """`_CHUNK_ROWS`, or the largest power of two below it whose parameters fit this
+    SQLite's limit (999 before SQLite 3.32, 32,766 since)."""
+    dbapi = connection.connection.dbapi_connection
+    limit = dbapi.getlimit(sqlite3.SQLITE_LIMIT_VARIABLE_NUMBER)  # type: ignore[union-attr]
+    most = max(1, min(_CHUNK_ROWS, (limit - n_shared) // width))
+    return int(1 << (most.bit_length() - 1))
 
 
 @lru_cache(maxsize=64)
@@ -329,7 +341,8 @@ def _sqlite_values(
     reset round trip cost a third of the insert (one statement of 512 rows runs about 1.4×
     faster than executemany of them)."""
     width, start = len(rows[0]), 0
-    for size in _chunk_sizes(len(rows)):
+    top = _rows_per_statement(connection, len(shared), width)
+    for size in _chunk_sizes(len(rows), top):
         sql = _values_sql(head, len(shared), width, size, tail)
         connection.exec_driver_sql(sql, (*shared, *chain.from_iterable(rows[start : start + size])))
         start += size
