@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import socket
 import threading
 import time
@@ -18,6 +19,22 @@ from .db.engine import Database
 from .db.migrate import current_revision, head_revision, upgrade
 from .errors import StartupRefused, Unmigrated
 from .settings import Settings
+
+#: The cyclic collector's thresholds in a ``gate serve`` process (CPython's are 700, 10, 10).
+#: A request allocates thousands of short-lived containers (an ingest batch of 1,000 rows
+#: about 7,000 tuples), which reference counting frees when it ends; at 700 CPython ran
+#: five young collections a batch and, every ~25 batches, a full collection of the whole
+#: heap (~190,000 objects, ~60 ms each): 3 ms a batch in all, a fifth of the ingest. At
+#: these a request under 10,000 live containers triggers nothing and a full collection is
+#: rare (100 batches: 300 ms of collection before, 60 ms after; benchmarks/ingest.py).
+#: Cyclic garbage is still collected, just in larger, rarer passes.
+SERVER_GC_THRESHOLDS = (10_000, 50, 100)
+
+
+def tune_gc() -> None:
+    """Set `SERVER_GC_THRESHOLDS` for this process (a serving process only: the library
+    and the in-process servers of ``gate demo`` and the tests leave their host's alone)."""
+    gc.set_threshold(*SERVER_GC_THRESHOLDS)
 
 
 def new_sqlite_file(url: str) -> Path | None:

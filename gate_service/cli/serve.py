@@ -14,7 +14,17 @@ from .connection import load_settings
 from .errors import CommandError
 
 #: The app factory each worker process of ``--workers N`` imports and calls.
-APP_FACTORY = "gate_service.api.app:create_app"
+APP_FACTORY = "gate_service.cli.serve:worker_app"
+
+
+def worker_app() -> Any:
+    """A worker process's app: the collector tuned as in a single-process ``gate serve``
+    (`gate_service.server.tune_gc`), then `create_app` from the environment."""
+    from ..api.app import create_app
+    from ..server import tune_gc
+
+    tune_gc()
+    return create_app()
 
 
 def _check_workers(workers: int, database_url: str) -> None:
@@ -55,7 +65,7 @@ def serve(args: argparse.Namespace) -> int:
 
     from ..api.app import create_app
     from ..api.security import server_log_config
-    from ..server import discard_sqlite_file, new_sqlite_file, socket_url
+    from ..server import discard_sqlite_file, new_sqlite_file, socket_url, tune_gc
 
     created = new_sqlite_file(load_settings().database_url)
     try:
@@ -84,6 +94,7 @@ def serve(args: argparse.Namespace) -> int:
                 log_level=args.log_level,
                 log_config=server_log_config(),
             )
+            tune_gc()
             uvicorn.Server(config).run(sockets=[sock])
         else:
             database.dispose()  # each worker opens its own pool
