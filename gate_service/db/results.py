@@ -59,7 +59,8 @@ def _describe(spec: ExperimentSpec, unit_key: str, replicate: str) -> dict[str, 
 def _in_batch_duplicates(
     spec: ExperimentSpec, rows: Sequence[CanonicalRow]
 ) -> tuple[list[CanonicalRow], int]:
-    if len(set(map(_KEY, rows))) == len(rows):  # the usual batch: every key once
+    # the usual batch: every unit once (strings only, no key tuples made), or every key once
+    if len(set(map(_UNIT_KEY, rows))) == len(rows) or len(set(map(_KEY, rows))) == len(rows):
         return list(rows), 0
     unique: dict[tuple[str, str], CanonicalRow] = {}
     duplicates = 0

@@ -34,9 +34,10 @@ class BatchRejected(ValueError):
 
 
 def _covariate_agreement(rows: Sequence[CanonicalRow]) -> list[RowError]:
-    # as many distinct (unit, covariates) pairs as distinct units: every unit agrees
-    pairs = set(map(itemgetter(0, 3), rows))  # (unit_key, covariates)
-    if len(pairs) == len(set(map(itemgetter(0), rows))):
+    # every unit once (the usual batch), or as many distinct (unit, covariates) pairs as
+    # distinct units: every unit agrees
+    units = len(set(map(itemgetter(0), rows)))
+    if units == len(rows) or len(set(map(itemgetter(0, 3), rows))) == units:
         return []
     errors = []
     first: dict[str, tuple[int, str]] = {}

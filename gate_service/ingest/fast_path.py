@@ -70,11 +70,14 @@ _producer_key = attrgetter("name", "version", "run_id")
 _NAME_MATCH = re.compile(_NAME).match
 
 
-def _names_valid(producers: list[ProducerKey]) -> bool:
-    """Whether every producer's name matches NAME_PATTERN (each distinct one checked once)."""
-    return all(
-        key is None or _NAME_MATCH(key[0]) is not None for key in dict.fromkeys(producers)
-    )
+def _names_valid(producers: list[Any]) -> bool:
+    """Whether every producer's name matches NAME_PATTERN (each distinct one checked once;
+    ``producers`` are the decoded structs, None for a row without one)."""
+    names = set(map(_producer_name, filter(None, producers)))
+    return all(_NAME_MATCH(name) is not None for name in names)
+
+
+_producer_name = attrgetter("name")
 
 
 def _struct(name: str, fields: list[tuple[str, Any]]) -> Any:
@@ -217,7 +220,7 @@ class BatchDecoder:
             producers = [None if p is None else _producer_key(p) for p in producer_column]
         else:
             producers = list(map(_producer_key, producer_column))
-        if not _names_valid(producers):
+        if not _names_valid(producer_column):
             return None
         return canonical, producers  # type: ignore[return-value]
 
