@@ -88,11 +88,12 @@ def _in_batch_duplicates(
 def _stored_for_units(
     session: Session, experiment_id: int, unit_keys: Sequence[str]
 ) -> list[tuple[str, str, str, str]]:
-    """Stored (unit_key, replicate, measures, covariates) of these units: one query a batch.
+    """Stored (unit_key, replicate, measures, covariates) of these units.
 
-    The keys travel as one parameter, a JSON array, so the statement is the same text for
-    every batch size and needs no IN list (a JSON text, not a PostgreSQL array: psycopg
-    writes arrays element by element in Python, json.dumps in C).
+    PostgreSQL: one query, the keys as one parameter, a JSON array (not a PostgreSQL
+    array: psycopg writes arrays element by element in Python, json.dumps in C). SQLite:
+    IN lists in the inserts' power-of-two chunks, each statement kept prepared (as fast
+    as json_each without writing and parsing the JSON).
     """
     keys = list(set(unit_keys))  # the order of an IN list does not matter
     connection = session.connection()
@@ -103,14 +104,25 @@ def _stored_for_units(
             "(SELECT json_array_elements_text(%s::json))"
         )
         found = connection.exec_driver_sql(sql, (experiment_id, json.dumps(keys)))
-    else:
-        sql = (
-            "SELECT unit_key, replicate, measures, covariates FROM results "
-            "WHERE experiment_id = ? AND unit_key IN (SELECT value FROM json_each(?))"
+        return [tuple(r) for r in found]  # type: ignore[misc]
+    stored: list[tuple[str, str, str, str]] = []
+    start = 0
+    for size in _chunk_sizes(len(keys), _rows_per_statement(connection, 1, 1)):
+        found = connection.exec_driver_sql(
+            _in_sql(size), (experiment_id, *keys[start : start + size])
         )
-        # unit keys are canonical JSON (ASCII), so the array needs no further care
-        found = connection.exec_driver_sql(sql, (experiment_id, json.dumps(keys)))
-    return [tuple(r) for r in found]  # type: ignore[misc]
+        stored.extend(tuple(r) for r in found)  # type: ignore[misc]
+        start += size
+    return stored
+
+
+@lru_cache(maxsize=16)
+def _in_sql(size: int) -> str:
+    marks = ",".join(f"?{i}" for i in range(2, size + 2))
+    return (
+        "SELECT unit_key, replicate, measures, covariates FROM results "
+        f"WHERE experiment_id = ?1 AND unit_key IN ({marks})"
+    )
 
 
 def _new_rows(
