@@ -25,6 +25,7 @@ import ipaddress
 import json
 import logging
 import re
+from functools import lru_cache
 from typing import Any
 from urllib.parse import urlsplit
 
@@ -51,6 +52,7 @@ SAME_ORIGIN_FETCH = frozenset({"same-origin", "none"})
 DEFAULT_PORTS = {"http": 80, "https": 443}
 
 
+@lru_cache(maxsize=256)  # asked on every request (the binding, the Host header)
 def is_loopback(host: str) -> bool:
     host = host.strip("[]")
     if host.lower() in LOOPBACK_NAMES:
