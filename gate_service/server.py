@@ -23,11 +23,12 @@ from .settings import Settings
 #: The cyclic collector's thresholds in a ``gate serve`` process (CPython's are 700, 10, 10).
 #: A request allocates thousands of short-lived containers (an ingest batch of 1,000 rows
 #: about 7,000 tuples), which reference counting frees when it ends; at 700 CPython ran
-#: five young collections a batch and, every ~25 batches, a full collection of the whole
-#: heap (~190,000 objects, ~60 ms each): 3 ms a batch in all, a fifth of the ingest. At
-#: these a request under 10,000 live containers triggers nothing and a full collection is
-#: rare (100 batches: 300 ms of collection before, 60 ms after; benchmarks/ingest.py).
-#: Cyclic garbage is still collected, just in larger, rarer passes.
+#: about one young collection a batch, traversing the batch's live rows, and every ~100
+#: batches a full collection of the whole heap (~190,000 objects). Measured in a
+#: ``gate serve`` process after warm-up, 100 batches of benchmarks/ingest.py's rows: 95
+#: young, 8 middle and 1 full collection, 110-207 ms in all (1-2 ms a batch) at 700, 10,
+#: 10; none at these (a request under 10,000 live containers triggers nothing). Cyclic
+#: garbage is still collected, in larger, rarer passes.
 SERVER_GC_THRESHOLDS = (10_000, 50, 100)
 
 
