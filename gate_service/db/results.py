@@ -13,7 +13,7 @@ from operator import itemgetter
 from typing import Any, cast
 
 from sqlalchemy import Connection, Dialect, Table, select
-from sqlalchemy.exc import IntegrityError, OperationalError
+from sqlalchemy.exc import DBAPIError, IntegrityError, OperationalError
 from sqlalchemy.orm import Session
 
 from schemas import MAX_BATCH_ROWS, ExperimentSpec, IngestResponse, ResultBatch, UnitTable
@@ -108,10 +108,8 @@ def _stored_for_units(
     stored: list[tuple[str, str, str, str]] = []
     start = 0
     for size in _chunk_sizes(len(keys), _rows_per_statement(connection, 1, 1)):
-        found = connection.exec_driver_sql(
-            _in_sql(size), (experiment_id, *keys[start : start + size])
-        )
-        stored.extend(tuple(r) for r in found)  # type: ignore[misc]
+        sql = _in_sql(size)
+        stored.extend(_sqlite_run(connection, sql, (experiment_id, *keys[start : start + size])))
         start += size
     return stored
 
@@ -357,8 +355,25 @@ def _sqlite_values(
     top = _rows_per_statement(connection, len(shared), width)
     for size in _chunk_sizes(len(rows), top):
         sql = _values_sql(head, len(shared), width, size, tail)
-        connection.exec_driver_sql(sql, (*shared, *chain.from_iterable(rows[start : start + size])))
+        _sqlite_run(connection, sql, (*shared, *chain.from_iterable(rows[start : start + size])))
         start += size
+
+
+def _sqlite_run(connection: Connection, sql: str, params: tuple[Any, ...]) -> list[Any]:
+    """Run one of the ingest's bulk statements on the sqlite3 connection under
+    ``connection``, in its open transaction, and return its rows.
+
+    SQLAlchemy's execution context per statement (~13 us, ~20 statements a batch) cost
+    more than binding a 512-row chunk; its errors are re-raised as SQLAlchemy's
+    (IntegrityError, OperationalError), with the statement shortened and no parameters.
+    """
+    dbapi = connection.connection.dbapi_connection
+    assert dbapi is not None
+    try:
+        return dbapi.execute(sql, params).fetchall()
+    except sqlite3.Error as exc:
+        shown = sql if len(sql) < 200 else f"{sql[:120]} ... ({len(params)} parameters)"
+        raise DBAPIError.instance(shown, None, exc, sqlite3.Error, hide_parameters=True) from exc
 
 
 def ingest(

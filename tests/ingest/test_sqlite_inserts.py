@@ -104,3 +104,25 @@ def test_statements_shrink_to_fit_the_parameter_limit(tmp_path: Path) -> None:
     finally:
         old.dispose()
         new.dispose()
+
+
+def test_a_failing_bulk_statement_raises_sqlalchemys_error(tmp_path: Path) -> None:
+    """The bulk statements run on the sqlite3 connection itself; their errors still reach
+    the ingest's retry logic as SQLAlchemy's IntegrityError, without the parameters."""
+    from sqlalchemy.exc import IntegrityError
+
+    from gate_service.db.results import _sqlite_values
+
+    database = _database(tmp_path / "gate.db", None)
+    try:
+        with database.engine.begin() as conn:
+            conn.exec_driver_sql(
+                "INSERT INTO experiments (id, name, spec, spec_hash, created_at) "
+                "VALUES (1, 'x', '{}', 'h', '2026-01-01')"
+            )
+            twice = [("m", "same-name"), ("m", "same-name")]
+            with pytest.raises(IntegrityError) as caught:
+                _sqlite_values(conn, "INSERT INTO entity_refs (experiment_id, kind, name) ", (1,), twice)
+            assert "UNIQUE" in str(caught.value) and "same-name" not in str(caught.value)
+    finally:
+        database.dispose()
