@@ -57,10 +57,11 @@ def _describe(spec: ExperimentSpec, unit_key: str, replicate: str) -> dict[str, 
 
 
 def _in_batch_duplicates(
-    spec: ExperimentSpec, rows: Sequence[CanonicalRow]
+    spec: ExperimentSpec, batch: PreparedBatch
 ) -> tuple[list[CanonicalRow], int]:
-    # the usual batch: every unit once (strings only, no key tuples made), or every key once
-    if len(set(map(_UNIT_KEY, rows))) == len(rows) or len(set(map(_KEY, rows))) == len(rows):
+    rows = batch.rows
+    # the usual batch: every unit once (no key tuples made), or every key once
+    if batch.units_distinct or len(set(map(_KEY, rows))) == len(rows):
         return list(rows), 0
     unique: dict[tuple[str, str], CanonicalRow] = {}
     duplicates = 0
@@ -173,15 +174,19 @@ def _parsed_spec(text: str) -> ExperimentSpec:
     return ExperimentSpec.model_validate_json(text)
 
 
+def _mark(connection: Connection) -> str:
+    """The DBAPI parameter placeholder for ``exec_driver_sql`` (psycopg ``%s``, sqlite3 ``?``)."""
+    return "%s" if connection.dialect.name == "postgresql" else "?"
+
+
 def _experiment(session: Session, name: str) -> tuple[int, ExperimentSpec]:
     """(id, spec) of a registered experiment, or NotFound as `experiments.require` says it.
 
     A plain DBAPI query, once per batch: the ORM select cost ten times the lookup.
     """
     connection = session.connection()
-    mark = "%s" if connection.dialect.name == "postgresql" else "?"
     found = connection.exec_driver_sql(
-        f"SELECT id, spec FROM experiments WHERE name = {mark}", (name,)
+        f"SELECT id, spec FROM experiments WHERE name = {_mark(connection)}", (name,)
     ).first()
     if found is None:
         experiments.require(session, name)  # raises its NotFound
@@ -240,8 +245,7 @@ def _record_batch(session: Session, values: tuple[Any, ...]) -> int:
     insert cost more than the statement for one row), its timestamp written as the ORM
     writes it, so records read back alike whichever path stored them."""
     connection = session.connection()
-    mark = "%s" if connection.dialect.name == "postgresql" else "?"
-    marks = ", ".join([mark] * len(values))
+    marks = ", ".join([_mark(connection)] * len(values))
     *head, received_at = values
     sql = f"INSERT INTO ingest_batches ({_RECORD_COLUMNS}) VALUES ({marks}) RETURNING id"
     found = connection.exec_driver_sql(
@@ -397,7 +401,7 @@ def ingest(
                         f"a batch holds at most {MAX_BATCH_ROWS} rows; split it"
                     ) from exc
                 raise Invalid(exc.errors) from exc
-            unique, in_batch = _in_batch_duplicates(spec, batch.rows)
+            unique, in_batch = _in_batch_duplicates(spec, batch)
             new, stored = _new_rows(session, spec, experiment_id, unique)
             _write(session, spec, experiment_id, batch, new)
             if dry_run:  # every check ran, the insert included; keep nothing

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from operator import itemgetter
 from typing import Any
 
@@ -23,6 +24,13 @@ class PreparedBatch:
     rows: list[CanonicalRow]
     producers: list[ProducerKey]
 
+    @cached_property
+    def units_distinct(self) -> bool:
+        """Whether every row names another unit (the usual batch): then no two rows share
+        a key, nor a unit whose covariates could disagree. Computed once, asked by the
+        covariate check here and the store's in-batch duplicate check."""
+        return len(set(map(itemgetter(0), self.rows))) == len(self.rows)
+
 
 class BatchRejected(ValueError):
     """A batch that fails the wire model or its experiment; ``errors`` are located details."""
@@ -33,11 +41,12 @@ class BatchRejected(ValueError):
         self.too_many_rows = too_many_rows
 
 
-def _covariate_agreement(rows: Sequence[CanonicalRow]) -> list[RowError]:
-    # every unit once (the usual batch), or as many distinct (unit, covariates) pairs as
-    # distinct units: every unit agrees
-    units = len(set(map(itemgetter(0), rows)))
-    if units == len(rows) or len(set(map(itemgetter(0, 3), rows))) == units:
+def _covariate_agreement(batch: PreparedBatch) -> list[RowError]:
+    if batch.units_distinct:
+        return []
+    # as many distinct (unit, covariates) pairs as distinct units: every unit agrees
+    rows = batch.rows
+    if len(set(map(itemgetter(0, 3), rows))) == len(set(map(itemgetter(0), rows))):
         return []
     errors = []
     first: dict[str, tuple[int, str]] = {}
@@ -96,7 +105,7 @@ def prepare_batch(spec: ExperimentSpec, body: bytes | str | ResultBatch) -> Prep
             for r in batch.rows
         ]
         prepared = PreparedBatch(canonical, producers)
-    errors = _covariate_agreement(prepared.rows)
+    errors = _covariate_agreement(prepared)
     if errors:
         raise BatchRejected(_body_errors(errors))
     return prepared

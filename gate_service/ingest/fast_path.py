@@ -67,6 +67,7 @@ class _Producer(msgspec.Struct, forbid_unknown_fields=True, gc=False):
 
 
 _producer_key = attrgetter("name", "version", "run_id")
+_producer_name = attrgetter("name")
 _NAME_MATCH = re.compile(_NAME).match
 
 
@@ -75,9 +76,6 @@ def _names_valid(producers: list[Any]) -> bool:
     ``producers`` are the decoded structs, None for a row without one)."""
     names = set(map(_producer_name, filter(None, producers)))
     return all(_NAME_MATCH(name) is not None for name in names)
-
-
-_producer_name = attrgetter("name")
 
 
 def _struct(name: str, fields: list[tuple[str, Any]]) -> Any:
