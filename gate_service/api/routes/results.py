@@ -1,12 +1,15 @@
 from __future__ import annotations
 
 import logging
+import re
 from collections.abc import Iterator
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Header, HTTPException, Query, Request
-from fastapi.responses import StreamingResponse
+from fastapi.responses import JSONResponse, StreamingResponse
 from starlette.concurrency import run_in_threadpool
+from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.types import Receive, Scope, Send
 
 from schemas import MAX_BATCH_ROWS, IngestResponse, ResultBatch, UnitTable
 from schemas.responses import ResultsPage, StoredKey, StoredKeys, StoredResult
@@ -62,24 +65,88 @@ async def post_results(
     ``dry_run=true`` checks and counts without storing (``gate import`` checks every
     batch of a file this way before posting any).
     """
-    body = await request.body()
-    database = request.app.state.database
-    token = request_token(request, authorization)
-    open_allowed = open_mode_allowed(request.app.state.settings)
+    return await _admit_and_ingest(
+        request.app, request_token(request, authorization), name, await request.body(), dry_run
+    )
+
+
+async def _admit_and_ingest(
+    app: Any, token: str | None, name: str, body: bytes, dry_run: bool
+) -> IngestResponse:
+    """The role check (ProducerRole's), the store's session and the ingest itself in one
+    worker-thread call and one session: as dependencies they were four hand-offs between
+    the event loop and the thread pool per batch, each waiting for a core on a busy
+    machine. The ingest begins its own write transaction (`begin_write` ends the check's
+    read first). The raw bytes go to the store, which parses them once against the
+    experiment (and runs the body guard's checks itself: `limits.SELF_GUARDED`)."""
+    database = app.state.database
+    open_allowed = open_mode_allowed(app.state.settings)
 
     def admit_and_ingest() -> IngestResponse:
-        # The role check (ProducerRole's), the store's session and the ingest itself in one
-        # worker-thread call and one session: as dependencies they were four hand-offs
-        # between the event loop and the thread pool per batch, each waiting for a core on
-        # a busy machine. The ingest begins its own write transaction (`begin_write` ends
-        # the check's read first).
         with database.session() as session:
             authorise(session, token, "producer", open_allowed=open_allowed)
-            # The raw bytes go to the store, which parses them once against the experiment
-            # (and runs the body guard's checks itself: `limits.SELF_GUARDED`).
             return results.ingest(session, name, body, dry_run=dry_run)
 
     return await run_in_threadpool(admit_and_ingest)
+
+
+#: The one request the fast path serves: a query-less POST of a batch (the path as the
+#: route's, ``{name}`` one segment; uvicorn gives the path percent-decoded, as the router
+#: sees it).
+_FAST_PATH = re.compile(r"/experiments/(?P<name>[^/]+)/results")
+
+
+class ResultsFastPath:
+    """``POST /experiments/{name}/results`` with no query string, served without FastAPI's
+    routing and dependency resolution (a producer's every batch; they cost about a
+    millisecond a batch, a tenth of its ingest).
+
+    It sits inside every middleware (security, body limit, body guard) and just outside
+    FastAPI's exception handling, so it does what `post_results` does with what the
+    route would be given: the same token (`request_token` of the first Authorization
+    header), the body as `Request.body` reads it, the same `_admit_and_ingest`, the same
+    200 body; an exception is answered by the app's own handler for it (as FastAPI's
+    ExceptionMiddleware looks it up), and any other propagates to the server-error
+    handler, as from the route. Anything else, a query string included (even an empty
+    ``?``'s parameters are FastAPI's to check), goes to FastAPI; tests hold the two
+    answers byte-equal.
+    """
+
+    def __init__(self, app: Any, fastapi_app: Any) -> None:
+        self.app = app
+        self.fastapi_app = fastapi_app
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if (
+            scope["type"] != "http"
+            or scope["method"] != "POST"
+            or scope.get("query_string")
+            or (match := _FAST_PATH.fullmatch(scope["path"])) is None
+        ):
+            await self.app(scope, receive, send)
+            return
+        request = Request(scope, receive, send)
+        try:
+            token = request_token(request, request.headers.get("authorization"))
+            done = await _admit_and_ingest(
+                self.fastapi_app, token, match["name"], await request.body(), False
+            )
+        except Exception as exc:
+            handler = _handler_for(self.fastapi_app.exception_handlers, exc)
+            if handler is None:
+                raise
+            answer = await handler(request, exc)
+        else:
+            answer = JSONResponse(done.model_dump(mode="json"))
+        await answer(scope, receive, send)
+
+
+def _handler_for(handlers: dict[Any, Any], exc: Exception) -> Any:
+    """The app's handler for ``exc`` as Starlette's ExceptionMiddleware finds it: a
+    status-code handler for an HTTPException first, then by the exception's classes."""
+    if isinstance(exc, StarletteHTTPException) and exc.status_code in handlers:
+        return handlers[exc.status_code]
+    return next((handlers[c] for c in type(exc).__mro__ if c in handlers), None)
 
 
 def _csv_response(session: SessionDep, name: str, raw: bool) -> StreamingResponse:
