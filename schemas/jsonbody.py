@@ -32,8 +32,10 @@ _TEXT_SURROGATE = re.compile(r"\\u[dD][89a-fA-F]|[\ud800-\udfff]")
 _BRACES_AS_BRACKETS = bytes.maketrans(b"{}", b"[]")
 _NOT_STRUCTURE = bytes(b for b in range(256) if b not in b'[]{}"')
 _DIGITS_TO_ZERO = bytes.maketrans(b"123456789", b"000000000")
-#: 20 digits in a row: an integer literal that may be over 64 bits (19 digits at most).
-_LONG_DIGITS = b"0" * 20
+#: 19 digits in a row: an integer literal that may lie outside 64 bits. The range's ends
+#: have 19 digits themselves (2**63 = 9223372036854775808 is just outside), so such a
+#: document is parsed and its integers compared with the range.
+_LONG_DIGITS = b"0" * 19
 
 
 def unencodable(text: str) -> bool:
@@ -88,6 +90,12 @@ def _suspicious(raw: bytes | str) -> bool:
         raw = raw.encode("utf-8", "surrogatepass")
     elif (b"\\" in raw and b"\\u" in raw or b"\xed" in raw) and _RAW_SURROGATE.search(raw):
         return True
+    return may_hold_long_integer(raw)
+
+
+def may_hold_long_integer(raw: bytes) -> bool:
+    """Whether ``raw`` holds 19 digits in a row: an integer literal there may lie outside
+    the signed 64-bit range (one pass in C)."""
     return _LONG_DIGITS in raw.translate(_DIGITS_TO_ZERO)
 
 
@@ -154,7 +162,7 @@ def json_body_errors(
     reason (the parser's own error reports that).
 
     Cheap for the common case: a few passes over the bytes in C; the document is parsed
-    only when it may hold a lone surrogate or an integer of 20 digits or more.
+    only when it may hold a lone surrogate or an integer of 19 digits or more.
     """
     if isinstance(raw, bytes) and not raw.isascii():
         try:

@@ -101,7 +101,7 @@ def _is_json(scope: Scope) -> bool:
 #: Routes whose handler runs the same checks on the raw body itself, so the guard passes
 #: them by: ``POST /experiments/{name}/results`` hands its bytes to the store, whose
 #: compiled decoder accepts nothing `json_body_errors` refuses (it refuses invalid UTF-8
-#: and lone surrogates, its fixed schema bounds the depth, a 20-digit literal sends the
+#: and lone surrogates, its fixed schema bounds the depth, a 19-digit literal sends the
 #: batch the slow way) and whose slow way runs `json_body_errors` first
 #: (``gate_service.ingest.batch.prepare_batch``). A batch is the largest body the service
 #: takes and scanning it here cost as much as a tenth of its ingest.

@@ -24,7 +24,7 @@ from msgspec import Meta
 from msgspec.structs import astuple
 
 from schemas import MAX_BATCH_ROWS, NAME_PATTERN, ExperimentSpec, canonical_json
-from schemas.jsonbody import MAX_JSON_INT, MIN_JSON_INT
+from schemas.jsonbody import MAX_JSON_INT, MIN_JSON_INT, may_hold_long_integer
 
 from .canonical import CanonicalRow, ProducerKey, replicate_text
 
@@ -43,10 +43,6 @@ _MEASURE_TYPES: dict[str, Any] = {
     "real": float,
 }
 _TRIALS = Annotated[int, Meta(ge=1, le=MAX_JSON_INT)]
-#: An integer literal of 20 digits or more (over 64 bits) reads as a float in a real field
-#: here, but the service refuses it (``schemas.jsonbody``): such a body goes the slow way.
-_DIGITS_TO_ZERO = bytes.maketrans(b"123456789", b"000000000")
-_LONG_DIGITS = b"0" * 20
 _COVARIATE_TYPES: dict[str, Any] = {
     "bool": bool,
     "category": Annotated[str, Meta(max_length=256)],
@@ -167,7 +163,10 @@ class BatchDecoder:
         tuple.__new__, msgspec's encoder), so no Python code runs once per row.
         """
         raw = body.encode("utf-8", "surrogatepass") if isinstance(body, str) else body
-        if _LONG_DIGITS in raw.translate(_DIGITS_TO_ZERO):
+        # An integer literal of 19 digits or more reads as a float in a real field here,
+        # but the service refuses one outside 64 bits: such a body goes the slow way,
+        # whose guard compares its integers with the range.
+        if may_hold_long_integer(raw):
             return None
         try:
             batch = self._decoder.decode(raw)

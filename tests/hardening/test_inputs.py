@@ -290,6 +290,45 @@ def test_an_integer_too_large_for_a_float_is_a_422_naming_it(
     _reads_still_answer(api, experiment)
 
 
+#: Integers just outside the signed 64-bit range: 19 digits, like the range's own ends.
+JUST_OUTSIDE = (2**63, 10**19 - 1, -(2**63) - 1)
+
+
+@pytest.mark.parametrize("value", JUST_OUTSIDE)
+@pytest.mark.parametrize(
+    "where", ["measures__transfer_gain", "covariates__distance", "measures__n_eval", "replicate"]
+)
+def test_a_19_digit_integer_outside_64_bits_is_a_422_naming_it(
+    api: httpx.Client, experiment: str, where: str, value: int
+) -> None:
+    """The documented limit is the 64-bit range, not a digit count: 2**63 has 19 digits,
+    as 2**63 - 1 does, and was stored (as a count, a replicate, a float)."""
+    body = json.dumps({"rows": [_row(), _row(**{"replicate": 1, where: value})]})
+    answer = _send(api, "POST", f"/experiments/{experiment}/results", body)
+    assert _locs(answer) == [["body", "rows", 1, *where.split("__")]]
+    assert "64-bit" in answer.text
+    _reads_still_answer(api, experiment)
+
+
+def test_the_ends_of_the_64_bit_range_are_taken(api: httpx.Client, experiment: str) -> None:
+    rows = [_row(replicate=2**63 - 1), _row(replicate=-(2**63))]
+    rows.append(_row(replicate=0, measures__transfer_gain=2**63 - 1, measures__n_eval=2**63 - 1))
+    answer = _send(api, "POST", f"/experiments/{experiment}/results", json.dumps({"rows": rows}))
+    assert answer.status_code == 200, answer.text
+    _reads_still_answer(api, experiment, rows=3)
+
+
+@pytest.mark.parametrize("value", JUST_OUTSIDE)
+def test_a_19_digit_integer_outside_64_bits_is_refused_on_every_json_route(
+    api: httpx.Client, value: int
+) -> None:
+    """The body guard refuses it before any route stores it (an entity's attributes)."""
+    body = json.dumps({"attributes": {"mass": value}})
+    answer = _send(api, "PUT", "/entities/morphology/big", body)
+    assert _locs(answer) == [["body", "attributes", "mass"]]
+    assert api.get("/entities/morphology").json() == []
+
+
 def test_a_cursor_beyond_64_bits_is_a_422(api: httpx.Client, experiment: str) -> None:
     results = f"/experiments/{experiment}/results"
     for after in (2**64, 2**63, MAX_CURSOR + 1):
