@@ -43,6 +43,8 @@ _MEASURE_TYPES: dict[str, Any] = {
     "real": float,
 }
 _TRIALS = Annotated[int, Meta(ge=1, le=MAX_JSON_INT)]
+#: The least value an integer literal of 19 digits reads as (JSON has no leading zeros).
+_LONG_LITERAL = 1e18
 _COVARIATE_TYPES: dict[str, Any] = {
     "bool": bool,
     "category": Annotated[str, Meta(max_length=256)],
@@ -163,11 +165,13 @@ class BatchDecoder:
         tuple.__new__, msgspec's encoder), so no Python code runs once per row.
         """
         raw = body.encode("utf-8", "surrogatepass") if isinstance(body, str) else body
-        # An integer literal of 19 digits or more reads as a float in a real field here,
-        # but the service refuses one outside 64 bits: such a body goes the slow way,
-        # whose guard compares its integers with the range.
-        if may_hold_long_integer(raw):
-            return None
+        # An integer literal of 19 digits or more (outside 64 bits, which the service
+        # refuses, or not) reads as a float in a real field here: a value of 1e18 or more.
+        # A batch with one goes the slow way, whose guard compares its integers with the
+        # range; every other numeric field is bounded by the decoder. The objects' msgspec
+        # texts (`_ObjectTexts`) are only taken without an exponent, so all below 1e16;
+        # the %-formatted ones look for such a literal where a real column reaches 1e18
+        # (`_formatted`): the body's scan, skipped for the usual batch.
         try:
             batch = self._decoder.decode(raw)
         except (msgspec.ValidationError, msgspec.DecodeError):
@@ -182,8 +186,10 @@ class BatchDecoder:
         measures_text = self._encoded_measures(list(map(_measures_of, rows)))
         if measures_text is None:
             measures_text = self._formatted(
-                rows, self._measure_template, self._measure_columns, self._measure_kinds
+                rows, self._measure_template, self._measure_columns, self._measure_kinds, raw
             )
+            if measures_text is None:
+                return None
         covariates_text: list[str] | None = None
         if not self._covariate_kinds:
             covariates_text = ["{}"] * n
@@ -192,8 +198,14 @@ class BatchDecoder:
                 covariates_text = self._encoded_covariates(list(map(_covariates_of, rows)))
             if covariates_text is None:
                 covariates_text = self._formatted(
-                    rows, self._covariate_template, self._covariate_columns, self._covariate_kinds
+                    rows,
+                    self._covariate_template,
+                    self._covariate_columns,
+                    self._covariate_kinds,
+                    raw,
                 )
+                if covariates_text is None:
+                    return None
         if self._wants_replicate:
             replicates = _replicate_texts(tuple(map(_replicate_of, rows)))
         else:
@@ -223,13 +235,20 @@ class BatchDecoder:
 
     @staticmethod
     def _formatted(
-        rows: list[Any], template: str, getters: list[attrgetter[Any]], kinds: list[str]
-    ) -> list[str]:
-        """Each row's object by %-formatting (float repr, as ``json.dumps`` writes floats)."""
-        texts = [
-            _text_column(tuple(map(getter, rows)), kind)
-            for getter, kind in zip(getters, kinds, strict=True)
-        ]
+        rows: list[Any], template: str, getters: list[attrgetter[Any]], kinds: list[str], raw: bytes
+    ) -> list[str] | None:
+        """Each row's object by %-formatting (float repr, as ``json.dumps`` writes floats),
+        or None where a real value may come from a long integer literal (see `decode`)."""
+        texts = []
+        for getter, kind in zip(getters, kinds, strict=True):
+            column = tuple(map(getter, rows))
+            if (
+                kind == "real"
+                and max(map(abs, column)) >= _LONG_LITERAL
+                and may_hold_long_integer(raw)
+            ):
+                return None
+            texts.append(_text_column(column, kind))
         return list(map(template.__mod__, zip(*texts, strict=True)))
 
 
