@@ -107,9 +107,8 @@ class ResultsFastPath:
     header), the body as `Request.body` reads it, the same `_admit_and_ingest`, the same
     200 body; an exception is answered by the app's own handler for it (as FastAPI's
     ExceptionMiddleware looks it up), and any other propagates to the server-error
-    handler, as from the route. Anything else, a query string included (even an empty
-    ``?``'s parameters are FastAPI's to check), goes to FastAPI; tests hold the two
-    answers byte-equal.
+    handler, as from the route. Anything else (any query string: its parameters are
+    FastAPI's to check) goes to FastAPI; tests hold the two answers byte-equal.
     """
 
     def __init__(self, app: Any, fastapi_app: Any) -> None:
