@@ -7,6 +7,11 @@ with paired resampling of 812 synthetic units (29 sources x 28 targets),
 seed both draw the same resample indices, so the two intervals agree.
 Also timed: the same statistic under the crossed (source x target) scheme.
 
+Timing: five rounds, each running every method once in turn (ours, the draws alone,
+scipy, crossed), and each method's best round. Interleaved so that both sides sample the
+same stretch of a machine whose speed changes within seconds: run back to back, our three
+0.1 s runs fell within half a second and scipy's within ten.
+
 Run: python3 benchmarks/bootstrap.py
 """
 
@@ -26,7 +31,7 @@ from gate_service.stats import (
     make_scheme,
 )
 
-N_SOURCES, N_TARGETS, N_BOOT, REPEATS, SEED = 29, 28, 10_000, 3, 20240611
+N_SOURCES, N_TARGETS, N_BOOT, ROUNDS, SEED = 29, 28, 10_000, 5, 20240611
 
 
 def synthetic_units(rng: np.random.Generator) -> dict[str, np.ndarray]:
@@ -56,13 +61,18 @@ def scipy_statistic(a: np.ndarray, b: np.ndarray, y: np.ndarray, axis: int = -1)
     )
 
 
-def best_of(run: Callable[[], tuple[float, float]]) -> tuple[float, tuple[float, float]]:
-    best, ci = float("inf"), (float("nan"), float("nan"))
-    for _ in range(REPEATS):
-        start = time.perf_counter()
-        ci = run()
-        best = min(best, time.perf_counter() - start)
-    return best, ci
+def interleaved_best(
+    runs: dict[str, Callable[[], tuple[float, float]]],
+) -> dict[str, tuple[float, tuple[float, float]]]:
+    """Each run's best time over `ROUNDS` rounds that call every run once, in turn; and
+    its interval (the same in every round: a fresh generator with the same seed)."""
+    best = {name: (float("inf"), (float("nan"), float("nan"))) for name in runs}
+    for _ in range(ROUNDS):
+        for name, run in runs.items():
+            start = time.perf_counter()
+            ci = run()
+            best[name] = (min(best[name][0], time.perf_counter() - start), ci)
+    return best
 
 
 def main() -> None:
@@ -102,12 +112,16 @@ def main() -> None:
             pass
         return float("nan"), float("nan")
 
-    ours_time, ours_ci = best_of(ours(iid))
-    draws_time, _ = best_of(draws_only)
-    scipy_time, scipy_ci = best_of(scipy_run)
-    crossed_time, crossed_ci = best_of(ours(crossed))
+    best = interleaved_best(
+        {"ours": ours(iid), "draws": draws_only, "scipy": scipy_run, "crossed": ours(crossed)}
+    )
+    (ours_time, ours_ci), (draws_time, _) = best["ours"], best["draws"]
+    (scipy_time, scipy_ci), (crossed_time, crossed_ci) = best["scipy"], best["crossed"]
 
-    print(f"n = {n} units ({N_SOURCES} x {N_TARGETS}), B = {N_BOOT}, best of {REPEATS}")
+    print(
+        f"n = {n} units ({N_SOURCES} x {N_TARGETS}), B = {N_BOOT}, "
+        f"best of {ROUNDS} interleaved rounds"
+    )
     print(f"{'method':<34}{'seconds':>9}  95% CI of spearman(a, y) - spearman(b, y)")
     rows = [
         ("scipy.stats.bootstrap (iid)", scipy_time, scipy_ci),
