@@ -105,7 +105,10 @@ def _is_json(scope: Scope) -> bool:
 #: batch the slow way) and whose slow way runs `json_body_errors` first
 #: (``gate_service.ingest.batch.prepare_batch``). A batch is the largest body the service
 #: takes and scanning it here cost as much as a tenth of its ingest.
-SELF_GUARDED = (("POST", re.compile(r"/experiments/[^/]+/results")),)
+#: The path of that route, ``{name}`` one segment (uvicorn gives the path percent-decoded,
+#: as the router sees it); `routes.results.ResultsFastPath` serves its requests too.
+BATCH_PATH = re.compile(r"/experiments/(?P<name>[^/]+)/results")
+SELF_GUARDED = (("POST", BATCH_PATH),)
 
 
 def _self_guarded(scope: Scope) -> bool:

@@ -1,7 +1,6 @@
 from __future__ import annotations
 
 import logging
-import re
 from collections.abc import Iterator
 from typing import Annotated, Any, Literal
 
@@ -19,6 +18,7 @@ from ..csv_export import ExportFailed, csv_chunks
 from ..deps import ReadRole, SessionDep, authorise, request_token
 from ..docs import raw_json_body
 from ..errors_doc import errors
+from ..limits import BATCH_PATH
 from ..query import Cursor
 from ..security import open_mode_allowed
 
@@ -90,12 +90,6 @@ async def _admit_and_ingest(
     return await run_in_threadpool(admit_and_ingest)
 
 
-#: The one request the fast path serves: a query-less POST of a batch (the path as the
-#: route's, ``{name}`` one segment; uvicorn gives the path percent-decoded, as the router
-#: sees it).
-_FAST_PATH = re.compile(r"/experiments/(?P<name>[^/]+)/results")
-
-
 class ResultsFastPath:
     """``POST /experiments/{name}/results`` with no query string, served without FastAPI's
     routing and dependency resolution (a producer's every batch; they cost about a
@@ -120,7 +114,7 @@ class ResultsFastPath:
             scope["type"] != "http"
             or scope["method"] != "POST"
             or scope.get("query_string")
-            or (match := _FAST_PATH.fullmatch(scope["path"])) is None
+            or (match := BATCH_PATH.fullmatch(scope["path"])) is None
         ):
             await self.app(scope, receive, send)
             return
