@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 from itertools import chain, repeat
 from operator import itemgetter
-from typing import Any, cast
+from typing import Any, TypeVar, cast
 
 from sqlalchemy import Connection, Dialect, Table, select
 from sqlalchemy.exc import DBAPIError, IntegrityError, OperationalError
@@ -107,11 +107,8 @@ def _stored_for_units(
         found = connection.exec_driver_sql(sql, (experiment_id, json.dumps(keys)))
         return [tuple(r) for r in found]  # type: ignore[misc]
     stored: list[tuple[str, str, str, str]] = []
-    start = 0
-    for size in _chunk_sizes(len(keys), _rows_per_statement(connection, 1, 1)):
-        sql = _in_sql(size)
-        stored.extend(_sqlite_run(connection, sql, (experiment_id, *keys[start : start + size])))
-        start += size
+    for chunk in _chunks(keys, _rows_per_statement(connection, 1, 1)):
+        stored.extend(_sqlite_run(connection, _in_sql(len(chunk)), (experiment_id, *chunk)))
     return stored
 
 
@@ -324,6 +321,17 @@ def _chunk_sizes(n: int, top: int = _CHUNK_ROWS) -> list[int]:
     return sizes
 
 
+T = TypeVar("T")
+
+
+def _chunks(items: Sequence[T], top: int) -> Iterator[Sequence[T]]:
+    """Consecutive slices of ``items`` of the `_chunk_sizes` of their number."""
+    start = 0
+    for size in _chunk_sizes(len(items), top):
+        yield items[start : start + size]
+        start += size
+
+
 def _rows_per_statement(connection: Connection, n_shared: int, width: int) -> int:
     """`_CHUNK_ROWS`, or the largest power of two below it whose parameters fit this
     SQLite's limit (999 before SQLite 3.32, 32,766 since)."""
@@ -355,12 +363,10 @@ def _sqlite_values(
     """Insert ``rows`` with multi-row VALUES statements: per row, executemany's bind-step-
     reset round trip cost a third of the insert (one statement of 512 rows runs about 1.4×
     faster than executemany of them)."""
-    width, start = len(rows[0]), 0
-    top = _rows_per_statement(connection, len(shared), width)
-    for size in _chunk_sizes(len(rows), top):
-        sql = _values_sql(head, len(shared), width, size, tail)
-        _sqlite_run(connection, sql, (*shared, *chain.from_iterable(rows[start : start + size])))
-        start += size
+    width = len(rows[0])
+    for chunk in _chunks(rows, _rows_per_statement(connection, len(shared), width)):
+        sql = _values_sql(head, len(shared), width, len(chunk), tail)
+        _sqlite_run(connection, sql, (*shared, *chain.from_iterable(chunk)))
 
 
 def _sqlite_run(connection: Connection, sql: str, params: tuple[Any, ...]) -> list[Any]:
