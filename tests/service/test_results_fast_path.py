@@ -34,6 +34,7 @@ EXP = PAIRWISE["name"]
 RESULTS = f"/experiments/{EXP}/results"
 #: what must be equal besides status and body
 HEADERS = ("content-type", "content-length", "www-authenticate")
+JSON = {"content-type": "application/json"}
 
 
 class Side:
@@ -45,9 +46,8 @@ class Side:
         settings = Settings(database_url=self.database.url, max_body_bytes=max_body_bytes)
         self.app: FastAPI = create_app(settings, self.database)
         self.routed: list[str] = []
-        inner = self.app.router.middleware_stack
-
         self.endpoints: list[Any] = []
+        inner = self.app.router.middleware_stack
 
         async def spy(scope: Any, receive: Any, send: Any) -> None:
             self.routed.append(f"{scope['method']} {scope['path']}")
@@ -131,7 +131,7 @@ def test_every_outcome_of_a_batch_is_answered_as_the_route_answers_it(
 
 
 def _json_headers() -> tuple[dict[str, str], dict[str, str]]:
-    return {"content-type": "application/json"}, {"content-type": "application/json"}
+    return JSON, JSON
 
 
 def test_tokens_are_checked_as_the_route_checks_them(sides: tuple[Side, Side]) -> None:
@@ -176,12 +176,11 @@ def test_a_body_over_the_limit_is_the_route_s_413(tmp_path: Path) -> None:
     def chunked() -> Iterator[bytes]:  # no content-length: the limit trips while reading
         yield from (body[i : i + 300] for i in range(0, len(body), 300))
 
-    for side, path in ((fast, RESULTS), (routed, f"{RESULTS}?dry_run=false")):
-        side.answer = _answer(  # type: ignore[attr-defined]
-            side.client.post(path, content=chunked(), headers={"content-type": "application/json"})
-        )
-    assert fast.answer == routed.answer  # type: ignore[attr-defined]
-    assert fast.answer[0] == 413  # type: ignore[attr-defined]
+    a, b = (
+        _answer(side.client.post(path, content=chunked(), headers=JSON))
+        for side, path in ((fast, RESULTS), (routed, f"{RESULTS}?dry_run=false"))
+    )
+    assert a == b and a[0] == 413
     assert fast.routed == [] and routed.routed == [f"POST {RESULTS}"]
 
 
