@@ -3,7 +3,7 @@
     python benchmarks/calibration.py [--datasets 500] [--n-boot 1000] [--seed 0]
     python benchmarks/calibration.py --scenarios [--datasets N] [--only PREFIX]
 
-The second form runs every scenario registered in `gate_service.calibration` (one
+The second form runs every scenario registered in `calibration` (one
 module per decision rule, each with a "before" row — the old rule, reimplemented —
 and an "after" row — the gate's evaluator), with each scenario's own test size
 unless --datasets is given; the tests in tests/calibration/ assert the same bounds.
@@ -79,9 +79,9 @@ def study(name: str, n: int, trial: Callable[[np.random.Generator], bool], seed:
 
 def run_scenarios(datasets: int | None, seed: int, only: str) -> None:
     """Every registered scenario: rate, exact 95% CI, nominal rate and the tested bound."""
-    from gate_service.calibration import run, scenarios
+    from calibration import run, scenarios
 
-    print(f"scenarios of gate_service.calibration; seed {seed}")
+    print(f"scenarios of calibration; seed {seed}")
     print("| scenario | datasets | rate [exact 95% CI] | nominal | bound | within bound | time |")
     print("|---|---|---|---|---|---|---|")
     for scenario in scenarios():

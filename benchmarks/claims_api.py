@@ -20,12 +20,12 @@ from typing import Any
 
 import httpx
 
-from gate_service.claim_service import CLAIM
 from gate_service.claims import ClaimData, RawRow, evaluate_claim, needs_rows
 from gate_service.db.engine import Database
 from gate_service.db.migrate import upgrade
 from gate_service.server import BackgroundServer
 from gate_service.settings import Settings
+from gate_service.verdicts.service import CLAIM
 from producers.client import GateClient
 from producers.runner import run_producer
 from producers.synthetic import DIVERSITY, DIVERSITY_UNCONTROLLED, PAIRWISE, SAMEBODY

@@ -40,12 +40,12 @@ from typing import Any
 import httpx
 import numpy as np
 
-from gate_service import claim_service
-from gate_service.claim_service import CLAIM
 from gate_service.db import experiments, results
 from gate_service.db.engine import Database
 from gate_service.db.migrate import upgrade
 from gate_service.db.models import EntityRow
+from gate_service.verdicts import service
+from gate_service.verdicts.service import CLAIM
 from schemas import ExperimentSpec, ResultBatch
 
 BODIES = 7
@@ -147,7 +147,7 @@ def populate(database: Database, n_experiments: int, *, n_boot: int = 200, start
     rng = np.random.default_rng(1 + start)
     for i in range(start, start + n_experiments):
         name = add_experiment(database, f"scale.other{i:04d}", rng)
-        claim_service.submit(database, CLAIM.validate_python(claim(f"other-{i:04d}", name, n_boot)))
+        service.submit(database, CLAIM.validate_python(claim(f"other-{i:04d}", name, n_boot)))
 
 
 @contextmanager

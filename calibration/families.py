@@ -25,9 +25,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-from gate_service.claim_service import make_verdict
 from gate_service.claims import evaluate_claim
-from gate_service.families import FamilyMember, family_adjustment, holm
+from gate_service.verdicts.families import FamilyMember, family_adjustment, holm
+from gate_service.verdicts.service import make_verdict
 from schemas import ClaimSpec, ExperimentSpec, Verdict
 
 from . import Scenario

@@ -15,7 +15,7 @@ excludes 0) and the two-sided sign-flip p < alpha, at every n: exact
 enumeration up to n = 20, Monte Carlo (10,000 sign patterns) above. Above
 n = 20 the bootstrap interval alone passed 0.073 (n = 21) and 0.079
 (n = 25) of null contrasts, nominal 0.05; with the t interval and the
-sign-flip condition 0.046 and 0.049 (`gate_service.calibration.contrasts`).
+sign-flip condition 0.046 and 0.049 (`calibration.contrasts`).
 The reason names the sign-flip test (exact or Monte Carlo) that decided.
 
 Zero variance: differences whose sd is at most 1e-9 * max(|mean|, tiny)

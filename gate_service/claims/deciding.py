@@ -1,7 +1,7 @@
 """The p-value a claim's verdict rests on (`Evaluation.decision_p`), from its kind and tests.
 
 One function, `decision_p`, run on every finished evaluation: a family of
-claims (`gate_service.families`) adjusts exactly this p, so a family can only
+claims (`gate_service.verdicts.families`) adjusts exactly this p, so a family can only
 pass a member on the test that decided the member's own verdict.
 
 By kind (DESIGN §6; each kind's pass rule is in its module):

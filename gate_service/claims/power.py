@@ -11,7 +11,7 @@ they decide on (``tests["bootstrap"]["standard_error"]``) and need nothing else.
   of correlations), which the iid Pearson Fisher-z formula
   tanh((z_(1-alpha/2) + z_0.8) / sqrt(n - 3)) does not: on 812 crossed pairs
   of 29 bodies that formula reports 0.098, where the gate's power at 0.098 is
-  about 0.14 (`gate_service.calibration.power`).
+  about 0.14 (`calibration.power`).
 - association: the same on Fisher's z scale,
   tanh((q_(1-alpha/2) + q_0.8) * SE_boot / (1 - r^2)), r the estimate: the
   standard error of r shrinks by 1 - r^2 as |r| grows, so a strong observed
@@ -31,7 +31,7 @@ they decide on (``tests["bootstrap"]["standard_error"]``) and need nothing else.
   chi-square model, chi2_(1-alpha)(df) / chi2_0.2(df).
 - variance_components: none (descriptive).
 
-The scenarios of `gate_service.calibration.power` plant an effect equal to
+The scenarios of `calibration.power` plant an effect equal to
 the reported mde and check that the gate passes about 80% of the datasets.
 """
 

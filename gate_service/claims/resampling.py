@@ -16,7 +16,7 @@ union of its two keys (`MIN_CLUSTERS` of them at least); None for iid.
 
 The reported interval (`reported_interval`, or `bootstrap_interval`, which
 runs the bootstrap and calls it; every kind uses one of them), chosen by the
-calibration in `gate_service.calibration.clusters` and `.contrasts` (rates
+calibration in `calibration.clusters` and `.contrasts` (rates
 of 1000 datasets unless said, nominal 0.05 two-sided, 0.025 one-sided):
 - iid, the statistic a plain mean of per-unit values (`mean_of`), n below
   `T_INTERVAL_BELOW` (60): the t interval, mean +- t_(n-1) sd/sqrt(n)

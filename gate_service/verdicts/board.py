@@ -6,7 +6,7 @@ against the current one of its experiment). The family adjustment is an
 overlay of the latest verdicts only, so history entries carry the stored
 `family` (null).
 
-The filtered dashboard is `claim_service.dashboard` narrowed by experiment,
+The filtered dashboard is `service.dashboard` narrowed by experiment,
 verdict and staleness; its summary counts what is returned.
 
 A verdict stored before `experiment` and `hypothesis` were verdict fields
@@ -18,10 +18,10 @@ from __future__ import annotations
 from schemas import ClaimSpec, Dashboard, DashboardSummary, Verdict
 from schemas.verdicts import VerdictName
 
-from . import claim_service
-from .db import claims as claim_store
-from .db.engine import Database
-from .errors import NotFound
+from ..db import claims as claim_store
+from ..db.engine import Database
+from ..errors import NotFound
+from . import service
 
 
 def with_identity(verdict: Verdict, spec: ClaimSpec) -> Verdict:
@@ -45,7 +45,7 @@ def history(database: Database, name: str) -> list[Verdict]:
         states = claim_store.data_states(session, {claim.experiment for claim, _ in entries})
     out = []
     for claim, stored in entries:
-        verdict = with_identity(claim_service.stored_verdict(stored.body), claim.spec)
+        verdict = with_identity(service.stored_verdict(stored.body), claim.spec)
         stale = stored.data_state != states.get(claim.experiment)
         out.append(verdict.model_copy(update={"stale": stale}))
     return out
@@ -63,7 +63,7 @@ def dashboard(
     `unevaluated` lists the matching claims without a verdict; a `verdict` or `stale`
     filter matches no such claim, so it is then empty.
     """
-    current = claim_service.current_verdicts(database, experiment)
+    current = service.current_verdicts(database, experiment)
     kept = []
     for entry in current:
         if entry.verdict is None:

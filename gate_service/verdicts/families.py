@@ -75,7 +75,7 @@ def deciding_p(spec: ClaimSpec, verdict: Verdict) -> DecisionP | None:
     """
     if "decision_p" in verdict.model_fields_set:
         return verdict.decision_p
-    from .claims.deciding import decision_p  # verdicts stored before decision_p existed
+    from ..claims.deciding import decision_p  # verdicts stored before decision_p existed
 
     return decision_p(spec, verdict)
 

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 from multiprocessing.connection import Connection
 from typing import Any
 
-from .errors import GateError
+from ..errors import GateError
 
 #: Worker processes run at this nice value: evaluation is background work, reads are not.
 WORKER_NICENESS = 10
@@ -77,7 +77,7 @@ def _worker_main(connection: Connection) -> None:  # pragma: no cover - runs in 
         os.nice(WORKER_NICENESS)
     except OSError:
         pass
-    from .claims import ClaimRefused, evaluate_claim
+    from ..claims import ClaimRefused, evaluate_claim
 
     connection.send(("ready", None))
     while True:
@@ -224,7 +224,7 @@ class EvaluationPool:
         Blocks until a worker is free (call it inside `admitted`). Raises
         ClaimRefused as the evaluator did, `WorkerFailed` if the worker died.
         """
-        from .claims import ClaimRefused
+        from ..claims import ClaimRefused
 
         worker = self._take()
         started = time.monotonic()

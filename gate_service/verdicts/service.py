@@ -8,7 +8,7 @@ verdict byte for byte. What depends on the moment (staleness, the family adjustm
 is overlaid when a verdict is served, never stored.
 
 Evaluation runs in an `Evaluator`: the API passes its pool of worker processes
-(`evaluation_pool`), which bounds how many run and for how long; a claim whose
+(`pool`), which bounds how many run and for how long; a claim whose
 estimated cost (`claims.cost`) exceeds that limit is refused before it runs, and
 one stopped at the limit is answered `inconclusive` and not stored as a verdict.
 Without one, claims are evaluated in the calling thread, unbounded.
@@ -40,18 +40,18 @@ from schemas import (
     Verdict,
 )
 
-from . import __version__
-from .db import claims as claim_store
-from .db import experiments, results
-from .db.engine import Database, begin_write
-from .db.store_util import iso, utcnow
-from .errors import Conflict, Invalid, NotFound
-from .evaluation_pool import TimedOut
+from .. import __version__
+from ..db import claims as claim_store
+from ..db import experiments, results
+from ..db.engine import Database, begin_write
+from ..db.store_util import iso, utcnow
+from ..errors import Conflict, Invalid, NotFound
 from .families import FamilyMember, family_adjustment
+from .pool import TimedOut
 
 if TYPE_CHECKING:  # the evaluators (scipy, scikit-learn) load on the first evaluation
-    from .claims import ClaimData
-from .hashing import content_hash
+    from ..claims import ClaimData
+from ..hashing import content_hash
 
 CLAIM: TypeAdapter[ClaimSpec] = TypeAdapter(ClaimSpec)
 
@@ -79,7 +79,7 @@ class Snapshot:
 
 
 def _snapshot(database: Database, spec: ClaimSpec) -> Snapshot:
-    from .claims import ClaimData, RawRow, needs_rows
+    from ..claims import ClaimData, RawRow, needs_rows
 
     with database.session() as session:
         experiment = claim_store.experiment_spec(session, spec.experiment)
@@ -115,7 +115,7 @@ class InProcess:
     time_limit_s: float | None = None
 
     def evaluate(self, spec: ClaimSpec, data: ClaimData) -> Evaluation:
-        from .claims import evaluate_claim
+        from ..claims import evaluate_claim
 
         return evaluate_claim(spec, data)
 
@@ -124,8 +124,8 @@ IN_PROCESS = InProcess()
 
 
 def _evaluate(spec: ClaimSpec, data: ClaimData, evaluator: Evaluator) -> Evaluation | TimedOut:
-    from .claims import ClaimRefused
-    from .claims.cost import estimate
+    from ..claims import ClaimRefused
+    from ..claims.cost import estimate
 
     limit = evaluator.time_limit_s
     if limit is not None:
@@ -146,8 +146,8 @@ def _evaluate(spec: ClaimSpec, data: ClaimData, evaluator: Evaluator) -> Evaluat
 
 def timed_out(spec: ClaimSpec, data: ClaimData, limit_s: float) -> Evaluation:
     """The answer to an evaluation stopped at the time limit: inconclusive, saying so."""
-    from .claims.base import Report
-    from .claims.names import effective_unit
+    from ..claims.base import Report
+    from ..claims.names import effective_unit
 
     report = Report(
         unit=effective_unit(spec, data.experiment),
@@ -202,7 +202,7 @@ def submit(
     """``POST /claims``: register a new version if the spec changed, then evaluate
     (unless ``preregister``). Nothing is stored when the claim is refused; a claim
     stopped at the time limit is registered without a verdict."""
-    from .claims import ClaimRefused, validate_against_experiment
+    from ..claims import ClaimRefused, validate_against_experiment
 
     digest = claim_hash(spec)
     with database.session() as session:

@@ -18,9 +18,9 @@ import numpy as np
 
 from schemas import ClaimSpec, Verdict
 
-from .. import claim_service
 from ..db.engine import Database
 from ..errors import GateError
+from ..verdicts import service
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,7 +56,7 @@ def recompute(database: Database, spec: ClaimSpec, verdict: Verdict) -> Draws | 
         )
     try:
         # the same read the service evaluates on (units, rows where needed, entities)
-        snapshot = claim_service._snapshot(database, spec)
+        snapshot = service._snapshot(database, spec)
     except GateError as exc:
         return f"the claim's data cannot be read: {exc.detail}"
     if snapshot.data_hash != verdict.data_hash:

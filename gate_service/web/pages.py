@@ -17,12 +17,12 @@ from starlette.concurrency import run_in_threadpool
 
 from schemas import ClaimSpec, Verdict
 
-from .. import claim_history, claim_service
 from ..api.deps import DatabaseDep, ReadRole
 from ..db import experiments as experiment_store
 from ..db import results as result_store
 from ..db.engine import Database
 from ..errors import Invalid
+from ..verdicts import board, service
 from . import views
 from .negotiation import NegotiatedPageRoute, PageRoute
 from .plots import note_svg
@@ -50,7 +50,7 @@ def _choice(name: str, value: str | None, allowed: tuple[str, ...]) -> str | Non
 
 
 def _specs(database: Database) -> dict[str, ClaimSpec]:
-    return {info.name: info.spec for info in claim_service.list_claims(database)}
+    return {info.name: info.spec for info in service.list_claims(database)}
 
 
 def _dashboard_context(
@@ -66,8 +66,8 @@ def _dashboard_context(
     sort_key = _choice("sort", sort, views.SORT_KEYS) or "name"
     descending = (_choice("order", order, ("asc", "desc")) or "asc") == "desc"
     experiment = experiment or None
-    everything = claim_history.dashboard(database)
-    shown = claim_history.dashboard(
+    everything = board.dashboard(database)
+    shown = board.dashboard(
         database,
         experiment=experiment,
         verdict=verdict,  # type: ignore[arg-type]
@@ -127,11 +127,11 @@ async def dashboard_page(
 
 
 def _claim_context(database: Database, name: str) -> dict[str, object]:
-    info = claim_service.get_claim(database, name)  # NotFound: the 404 page
+    info = service.get_claim(database, name)  # NotFound: the 404 page
     latest: Verdict | None = next(
-        (v for v in claim_history.dashboard(database).verdicts if v.claim == name), None
+        (v for v in board.dashboard(database).verdicts if v.claim == name), None
     )
-    history = claim_history.history(database, name)
+    history = board.history(database, name)
     context: dict[str, object] = {
         "info": info,
         "spec_yaml": _spec_yaml(info.spec),
@@ -170,11 +170,11 @@ def _experiment_context(database: Database, name: str, number: int) -> dict[str,
     start = (number - 1) * UNITS_PER_PAGE
     spec = info.spec
     claims = [
-        views.row(v, None) for v in claim_history.dashboard(database, experiment=name).verdicts
+        views.row(v, None) for v in board.dashboard(database, experiment=name).verdicts
     ]
     waiting = [
         c.name
-        for c in claim_service.list_claims(database)
+        for c in service.list_claims(database)
         if c.experiment == name and c.name not in {r.name for r in claims}
     ]
     return {
@@ -210,8 +210,8 @@ async def experiment_page(
 
 
 def _histogram(database: Database, name: str) -> str:
-    info = claim_service.get_claim(database, name)
-    latest = next((v for v in claim_history.dashboard(database).verdicts if v.claim == name), None)
+    info = service.get_claim(database, name)
+    latest = next((v for v in board.dashboard(database).verdicts if v.claim == name), None)
     if latest is None:
         return note_svg(f"claim {name!r} has no verdict yet")
     note = views.histogram_note(latest)

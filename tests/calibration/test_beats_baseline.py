@@ -1,6 +1,6 @@
 """beats_baseline decides on every baseline, and no outcome leaks into a baseline.
 
-`gate_service.calibration.beats_baseline` describes the settings. Each test runs
+`calibration.beats_baseline` describes the settings. Each test runs
 the gate's rule ("after") with at least 300 datasets and asserts its bound, and
 where the old code was wrong runs the old rule ("before", reimplemented there)
 and asserts it breaks the same bound, so the test could fail. The by-target
@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import pytest
 
-from gate_service.calibration import Rate, Scenario, run
-from gate_service.calibration.beats_baseline import SCENARIOS, target_prior_spearman
+from calibration import Rate, Scenario, run
+from calibration.beats_baseline import SCENARIOS, target_prior_spearman
 
 BY_NAME = {scenario.name: scenario for scenario in SCENARIOS}
 

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import pytest
 
-from gate_service.calibration import MODULES, Rate, Scenario, run
-from gate_service.calibration.clusters import SCENARIOS
+from calibration import MODULES, Rate, Scenario, run
+from calibration.clusters import SCENARIOS
 
 BY_NAME = {scenario.name: scenario for scenario in SCENARIOS}
 

@@ -1,12 +1,12 @@
 """Family-wise false passes of null contrasts under Holm: the deciding p holds the level,
-the bootstrap p (the old rule) does not (`gate_service.calibration.families`)."""
+the bootstrap p (the old rule) does not (`calibration.families`)."""
 
 from __future__ import annotations
 
 import pytest
 
-from gate_service.calibration import Scenario, run
-from gate_service.calibration.families import SCENARIOS
+from calibration import Scenario, run
+from calibration.families import SCENARIOS
 
 BY_NAME = {scenario.name: scenario for scenario in SCENARIOS}
 

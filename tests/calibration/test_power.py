@@ -1,4 +1,4 @@
-"""The reported mde is detected about 80% of the time (`gate_service.calibration.power`).
+"""The reported mde is detected about 80% of the time (`calibration.power`).
 
 An effect equal to the mde the gate reports is planted (its expected estimate equals
 the mde) and the gate's miss rate must lie in [0.08, 0.35] (power in [0.65, 0.92]);
@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import pytest
 
-from gate_service.calibration import Scenario, run
-from gate_service.calibration.power import MISS_BOUND, MISS_FLOOR, SCENARIOS, planted
+from calibration import Scenario, run
+from calibration.power import MISS_BOUND, MISS_FLOOR, SCENARIOS, planted
 
 BY_NAME = {scenario.name: scenario for scenario in SCENARIOS}
 

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from gate_service.calibration.data import claim_data
+from calibration.data import claim_data
 from gate_service.claims import ClaimData
 from producers.synthetic import (
     BODY_KIND,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gate_service.calibration.beats_baseline import tied_claim, tied_dataset
+from calibration.beats_baseline import tied_claim, tied_dataset
 from gate_service.claims import ClaimRefused, evaluate_claim
 from producers.synthetic import PAIRWISE
 from producers.synthetic.models import PairwiseConfig

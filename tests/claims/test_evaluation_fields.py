@@ -7,8 +7,8 @@ import math
 
 import numpy as np
 
-from gate_service.claim_service import make_verdict
 from gate_service.claims.base import Report
+from gate_service.verdicts.service import make_verdict
 from schemas import Evaluation, Verdict
 from schemas.verdicts import (
     BaselineResult,

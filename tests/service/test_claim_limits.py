@@ -19,13 +19,13 @@ import pytest
 from fastapi.testclient import TestClient
 
 from benchmarks.store_scale import MEASURED, add_experiment, claim, experiment
-from gate_service import claim_history, claim_service
 from gate_service.api.app import create_app
-from gate_service.claim_service import CLAIM
 from gate_service.db.engine import Database
 from gate_service.db.migrate import upgrade
-from gate_service.evaluation_pool import EvaluationPool, TimedOut
 from gate_service.settings import Settings
+from gate_service.verdicts import board, service
+from gate_service.verdicts.pool import EvaluationPool, TimedOut
+from gate_service.verdicts.service import CLAIM
 from tests.utils.server import start_server
 
 
@@ -77,7 +77,7 @@ def test_a_claim_estimated_over_the_limit_is_refused_with_its_cost(store_url: st
 
 def test_the_impossible_spec_of_issue_10_is_estimated_far_over_the_default_limit() -> None:
     """Random forest, leave-one-unit-out, 812 units, 10,000 draws (it ran 22 minutes)."""
-    from gate_service.calibration.data import claim_data, claim_spec
+    from calibration.data import claim_data, claim_spec
     from gate_service.claims.cost import estimate
 
     rng = np.random.default_rng(0)
@@ -120,17 +120,17 @@ def test_an_evaluation_past_the_time_limit_is_inconclusive_and_not_stored(
 
         monkeypatch.setattr(cost, "estimate", lambda *_: cost.Cost(0.0, 0, "free"))
         started = time.monotonic()
-        verdict = claim_service.submit(database, spec, pool)
+        verdict = service.submit(database, spec, pool)
         assert time.monotonic() - started < 60  # the worker was stopped, not waited for
         assert verdict.verdict == "inconclusive"
         assert "stopped at the time limit of 1 s" in verdict.reason
         assert "not stored" in verdict.reason
-        board = claim_history.dashboard(database)
-        assert board.verdicts == () and board.summary.unevaluated == ("stopped",)
+        shown = board.dashboard(database)
+        assert shown.verdicts == () and shown.summary.unevaluated == ("stopped",)
         # the next claim gets a fresh worker and a real verdict
-        quick = claim_service.submit(database, CLAIM.validate_python(heavy("quick", 1000)), pool)
+        quick = service.submit(database, CLAIM.validate_python(heavy("quick", 1000)), pool)
         assert quick.verdict in ("pass", "fail")
-        assert claim_service.submit(database, CLAIM.validate_python(heavy("quick", 1000))) == (
+        assert service.submit(database, CLAIM.validate_python(heavy("quick", 1000))) == (
             quick
         )
     finally:
@@ -143,7 +143,7 @@ def test_the_pool_stops_a_worker_at_the_limit_and_reports_it(store_url: str) -> 
     pool = EvaluationPool(workers=1, queue=0, time_limit_s=0.5)
     try:
         spec = CLAIM.validate_python(forest("direct"))
-        data = claim_service._snapshot(database, spec).data
+        data = service._snapshot(database, spec).data
         assert pool.evaluate(spec, data) == TimedOut(0.5)
     finally:
         pool.close()

@@ -219,9 +219,9 @@ def test_the_claim_store_returns_domain_objects(database: Database) -> None:
     import ast
     import dataclasses
 
-    from gate_service import claim_service
     from gate_service.db import claims as claim_store
     from gate_service.db import experiments, models
+    from gate_service.verdicts import service
     from producers.synthetic import EXPERIMENTS
     from schemas import ContrastClaim
 
@@ -242,7 +242,7 @@ def test_the_claim_store_returns_domain_objects(database: Database) -> None:
     assert found == stored and listed == [stored] and latest == verdict
     assert stored.spec == spec and stored.version == 1
     # the service reaches the database only through the store's functions
-    source = Path(claim_service.__file__).read_text()
+    source = Path(service.__file__).read_text()
     modules = {n.module for n in ast.walk(ast.parse(source)) if isinstance(n, ast.ImportFrom)}
     assert not {m for m in modules if m and m.endswith("models")}
     assert "ClaimRow" not in source and "VerdictRow" not in source

@@ -10,9 +10,8 @@ import pytest
 from fastapi.testclient import TestClient
 from statsmodels.stats.multitest import multipletests
 
-from gate_service.claim_service import make_verdict
 from gate_service.claims import evaluate_claim
-from gate_service.families import (
+from gate_service.verdicts.families import (
     FamilyMember,
     adjust,
     benjamini_hochberg,
@@ -20,6 +19,7 @@ from gate_service.families import (
     family_adjustment,
     holm,
 )
+from gate_service.verdicts.service import make_verdict
 from schemas import ClaimEnvelope, ClaimSpec, ExperimentSpec, Verdict
 from schemas.verdicts import DecisionP
 from tests.claims.datasets import from_rows

@@ -20,10 +20,10 @@ import pytest
 from sqlalchemy import event
 
 from benchmarks.store_scale import MEASURED, add_experiment, claim, populate
-from gate_service import claim_history, claim_service
-from gate_service.claim_service import CLAIM
 from gate_service.db.engine import Database
 from gate_service.db.migrate import upgrade
+from gate_service.verdicts import board, service
+from gate_service.verdicts.service import CLAIM
 
 STEP = 100  # VM instructions per progress-handler call
 
@@ -75,7 +75,7 @@ def store(tmp_path: Path) -> Iterator[Database]:
 
 
 def _post(database: Database, name: str) -> Any:
-    return claim_service.submit(database, CLAIM.validate_python(claim(name, MEASURED, 200)))
+    return service.submit(database, CLAIM.validate_python(claim(name, MEASURED, 200)))
 
 
 def _work(database: Database, call: Callable[[], Any]) -> Work:
@@ -119,7 +119,7 @@ def test_the_dashboard_reads_stored_states_only(
     store: Database, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     populate(store, 3, n_boot=100)
-    few = _work(store, lambda: claim_history.dashboard(store))
+    few = _work(store, lambda: board.dashboard(store))
     populate(store, 9, n_boot=100, start=3)
     _post(store, "measured")
 
@@ -128,12 +128,12 @@ def test_the_dashboard_reads_stored_states_only(
 
     monkeypatch.setattr("gate_service.claims.evaluate_claim", no_evaluation)
     with counted(store) as many:
-        board = claim_history.dashboard(store)
-    assert len(board.verdicts) == 13 and not any(v.stale for v in board.verdicts)
+        shown = board.dashboard(store)
+    assert len(shown.verdicts) == 13 and not any(v.stale for v in shown.verdicts)
     # a constant number of statements (one per query, not one per claim or experiment)
     assert many.statements == few.statements, (many, few)
     with counted(store) as own:
-        one = claim_history.dashboard(store, experiment=MEASURED)
+        one = board.dashboard(store, experiment=MEASURED)
     assert [v.claim for v in one.verdicts] == ["measured"]
     assert own.steps * 3 < many.steps, (own, many)  # one experiment's claims, not all
 
@@ -169,6 +169,6 @@ def test_verdicts_stored_before_the_change_stay_current_after_the_migration(
             )
         session.commit()
     upgrade(database.engine)
-    stale = {v.claim: v.stale for v in claim_history.dashboard(database).verdicts}
+    stale = {v.claim: v.stale for v in board.dashboard(database).verdicts}
     assert stale == {"current": False, "stale": True}
     database.dispose()

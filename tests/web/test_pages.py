@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
-from gate_service.claim_history import history
 from gate_service.db.engine import Database
+from gate_service.verdicts.board import history
 from gate_service.web import views
 from gate_service.web.distribution import Draws, recompute
 from producers.synthetic import PAIRWISE, SAMEBODY
@@ -146,9 +146,9 @@ def test_the_histogram_is_the_verdicts_own_bootstrap_recomputed_and_cached(
     database, verdicts = loaded
     name = "pairwise-law-distance"
     verdict = Verdict.model_validate(verdicts[name])
-    from gate_service import claim_service
+    from gate_service.verdicts import service
 
-    spec = claim_service.get_claim(database, name).spec
+    spec = service.get_claim(database, name).spec
     draws = recompute(database, spec, verdict)
     assert isinstance(draws, Draws) and draws.distribution.shape == (verdict.bootstrap.n_boot,)  # type: ignore[union-attr]
     finite = draws.distribution[np.isfinite(draws.distribution)]

@@ -22,8 +22,8 @@ from schemas import ClaimInfo, ClaimSpec, Dashboard, Registration, Verdict
 from schemas.responses import ErrorDetail
 from schemas.verdicts import VerdictName
 
-from ... import claim_history, claim_service
-from ...evaluation_pool import Busy, EvaluationPool, pool_for
+from ...verdicts import board, service
+from ...verdicts.pool import Busy, EvaluationPool, pool_for
 from ..deps import AdminRole, DatabaseDep, ReadRole
 from ..errors_doc import errors
 from ..examples import CLAIM_EXAMPLES
@@ -133,7 +133,7 @@ async def post_claim(
     A claim whose estimated cost exceeds the time limit is refused (422, with the
     estimate); one stopped at the limit is ``inconclusive`` saying so, and not stored as
     a verdict."""
-    outcome = await _in_pool(request, lambda pool: claim_service.submit(database, spec, pool))
+    outcome = await _in_pool(request, lambda pool: service.submit(database, spec, pool))
     if isinstance(outcome, Registration):
         return _exact(outcome, status_code=201)
     return _exact(outcome)
@@ -142,13 +142,13 @@ async def post_claim(
 @router.get("/claims", dependencies=[ReadRole])
 def list_claims(database: DatabaseDep) -> list[ClaimInfo]:
     """The latest version of every registered claim, by name."""
-    return claim_service.list_claims(database)
+    return service.list_claims(database)
 
 
 @router.get("/claims/{name}", dependencies=[ReadRole])
 def get_claim(name: str, database: DatabaseDep) -> ClaimInfo:
     """The latest version of one claim, with its spec."""
-    return claim_service.get_claim(database, name)
+    return service.get_claim(database, name)
 
 
 @router.post(
@@ -156,7 +156,7 @@ def get_claim(name: str, database: DatabaseDep) -> ClaimInfo:
 )
 async def evaluate(name: str, database: DatabaseDep, request: Request) -> Response:
     """Re-evaluate the latest version on the current data (same data: the stored verdict)."""
-    verdict = await _in_pool(request, lambda pool: claim_service.evaluate(database, name, pool))
+    verdict = await _in_pool(request, lambda pool: service.evaluate(database, name, pool))
     return _exact(verdict)
 
 
@@ -164,7 +164,7 @@ async def evaluate(name: str, database: DatabaseDep, request: Request) -> Respon
 def verdict_history(name: str, database: DatabaseDep) -> list[Verdict]:
     """Every stored evaluation of every version of the claim, newest first, each with its
     claim version, data hash and whether it is stale now."""
-    return claim_history.history(database, name)
+    return board.history(database, name)
 
 
 @router.get("/verdicts", dependencies=[ReadRole], response_model=Dashboard)
@@ -180,7 +180,7 @@ def dashboard(
 ) -> Response:
     """The dashboard JSON: the latest verdict of every claim that matches the filters, and
     a summary that counts those (an unknown query parameter is 422)."""
-    board = claim_history.dashboard(database, experiment=experiment, verdict=verdict, stale=stale)
+    shown = board.dashboard(database, experiment=experiment, verdict=verdict, stale=stale)
     # serialised once by its own model: validating a thousand verdicts again as the
     # response model would cost more than reading them
-    return Response(board.model_dump_json(), media_type="application/json")
+    return Response(shown.model_dump_json(), media_type="application/json")
