@@ -6,8 +6,9 @@ against the current one of its experiment). The family adjustment is an
 overlay of the latest verdicts only, so history entries carry the stored
 `family` (null).
 
-The filtered dashboard is `service.dashboard` narrowed by experiment,
-verdict and staleness; its summary counts what is returned.
+The dashboard is the latest verdict of every claim with the overlays of the moment
+(`with_overlays`: staleness and the family adjustment, never stored), narrowed by
+experiment, verdict and staleness; its summary counts what is returned.
 
 A verdict stored before `experiment` and `hypothesis` were verdict fields
 lacks them; both are filled from the claim version it evaluated.
@@ -15,13 +16,113 @@ lacks them; both are filled from the claim version it evaluated.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from functools import lru_cache
+
+from sqlalchemy.orm import Session
+
 from schemas import ClaimSpec, Dashboard, DashboardSummary, Verdict
 from schemas.verdicts import VerdictName
 
 from ..db import claims as claim_store
 from ..db.engine import Database
 from ..errors import NotFound
-from . import service
+from .families import FamilyMember, family_adjustment
+
+
+@lru_cache(maxsize=4096)
+def stored_verdict(body: str) -> Verdict:
+    """A stored verdict body, parsed once per process (keyed by its bytes: a stored verdict
+    never changes, and the parsed one is frozen). The dashboard reads a thousand."""
+    return Verdict.model_validate_json(body)
+
+
+@dataclass(frozen=True)
+class _Latest(FamilyMember):
+    """A claim's latest version with its latest verdict, and whether that went stale."""
+
+    stale: bool = False
+
+
+def _members(
+    session: Session,
+    entries: list[tuple[claim_store.StoredClaim, claim_store.StoredVerdict | None]],
+) -> list[_Latest]:
+    """Each claim with its latest verdict (parsed from the stored body) and whether that
+    verdict's stored state differs from its experiment's current one."""
+    states = claim_store.data_states(session, {c.experiment for c, v in entries if v is not None})
+    out = []
+    for claim, stored in entries:
+        if stored is None:
+            out.append(_Latest(claim.name, claim.spec, None))
+            continue
+        verdict = stored_verdict(stored.body)
+        stale = stored.data_state != states.get(claim.experiment)
+        out.append(_Latest(claim.name, claim.spec, verdict, stale))
+    return out
+
+
+def _latest_all(database: Database) -> list[_Latest]:
+    with database.session() as session:
+        return _members(session, claim_store.latest_with_verdicts(session))
+
+
+def _overlaid(latest: list[_Latest], member: _Latest, verdict: Verdict) -> Verdict:
+    family = family_adjustment(latest, member.spec, verdict)
+    if family is None and verdict.family is None and verdict.stale == member.stale:
+        return verdict  # as stored (a copy of a thousand verdicts is most of a dashboard)
+    return verdict.model_copy(update={"stale": member.stale, "family": family})
+
+
+def with_overlays(database: Database, verdict: Verdict, spec: ClaimSpec, state: str) -> Verdict:
+    """`verdict` (of `spec`, on data in the state `state`) plus what depends on the moment:
+    staleness and the family adjustment. Reads the claim's own experiment's state and,
+    when it has a family, that family's latest verdicts: nothing else of the store."""
+    with database.session() as session:
+        current = claim_store.data_states(session, [spec.experiment]).get(spec.experiment)
+        family: list[_Latest] = []
+        if spec.family is not None:
+            family = _members(
+                session, claim_store.latest_with_verdicts(session, family=spec.family)
+            )
+    member = _Latest(spec.name, spec, verdict, state != current)
+    return _overlaid(family, member, verdict)
+
+
+@dataclass(frozen=True)
+class Current:
+    """A claim's latest version and its latest verdict with the overlays (None: never
+    evaluated)."""
+
+    name: str
+    spec: ClaimSpec
+    verdict: Verdict | None
+
+
+def current_verdicts(database: Database, experiment: str | None = None) -> list[Current]:
+    """The latest version of every claim (of `experiment`, if given) with its latest
+    verdict, overlaid, by name: one pass over the stored claims, verdicts and experiment
+    states (nothing re-evaluated). With `experiment`, the other claims read are only the
+    members of its claims' families."""
+    if experiment is None:
+        latest = _latest_all(database)
+        shown = latest
+    else:
+        with database.session() as session:
+            shown = _members(
+                session, claim_store.latest_with_verdicts(session, experiment=experiment)
+            )
+            families = sorted({m.spec.family for m in shown if m.spec.family is not None})
+            latest = list(shown)
+            for family in families:
+                entries = claim_store.latest_with_verdicts(session, family=family)
+                latest.extend(
+                    _members(session, [e for e in entries if e[0].experiment != experiment])
+                )
+    return [
+        Current(m.name, m.spec, None if m.verdict is None else _overlaid(latest, m, m.verdict))
+        for m in shown
+    ]
 
 
 def with_identity(verdict: Verdict, spec: ClaimSpec) -> Verdict:
@@ -45,7 +146,7 @@ def history(database: Database, name: str) -> list[Verdict]:
         states = claim_store.data_states(session, {claim.experiment for claim, _ in entries})
     out = []
     for claim, stored in entries:
-        verdict = with_identity(service.stored_verdict(stored.body), claim.spec)
+        verdict = with_identity(stored_verdict(stored.body), claim.spec)
         stale = stored.data_state != states.get(claim.experiment)
         out.append(verdict.model_copy(update={"stale": stale}))
     return out
@@ -63,7 +164,7 @@ def dashboard(
     `unevaluated` lists the matching claims without a verdict; a `verdict` or `stale`
     filter matches no such claim, so it is then empty.
     """
-    current = service.current_verdicts(database, experiment)
+    current = current_verdicts(database, experiment)
     kept = []
     for entry in current:
         if entry.verdict is None:

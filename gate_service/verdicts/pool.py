@@ -35,11 +35,11 @@ import os
 import queue as queue_module
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from multiprocessing.connection import Connection
-from typing import Any
+from typing import Any, TypeVar
 
 from ..errors import GateError
 
@@ -72,12 +72,36 @@ class TimedOut:
     limit_s: float
 
 
+T = TypeVar("T")
+#: What a worker runs: a module-level function (pickled by name) of (spec, data).
+Job = Callable[[Any, Any], T]
+
+
+def evaluation(spec: Any, data: Any) -> Any:
+    """The job of a claim: its Evaluation (`claims.evaluate_claim`)."""
+    from ..claims import evaluate_claim
+
+    return evaluate_claim(spec, data)
+
+
+def recorded_bootstraps(spec: Any, data: Any) -> list[tuple[str, Any]]:
+    """The job of a bootstrap histogram: ``(what, BootstrapResult)`` of every bootstrap one
+    evaluation of `spec` on `data` runs (`claims.resampling.recording_bootstraps`); the
+    evaluation is deterministic, so these are the draws behind its verdict."""
+    from ..claims import evaluate_claim
+    from ..claims.resampling import recording_bootstraps
+
+    with recording_bootstraps() as recorded:
+        evaluate_claim(spec, data)
+    return list(recorded)
+
+
 def _worker_main(connection: Connection) -> None:  # pragma: no cover - runs in the child
     try:
         os.nice(WORKER_NICENESS)
     except OSError:
         pass
-    from ..claims import ClaimRefused, evaluate_claim
+    from ..claims import ClaimRefused, evaluate_claim  # noqa: F401 - loaded before "ready"
 
     connection.send(("ready", None))
     while True:
@@ -85,9 +109,9 @@ def _worker_main(connection: Connection) -> None:  # pragma: no cover - runs in 
             job = connection.recv()
         except (EOFError, OSError):
             return
-        spec, data = job
+        run, spec, data = job
         try:
-            connection.send(("ok", evaluate_claim(spec, data)))
+            connection.send(("ok", run(spec, data)))
         except ClaimRefused as exc:
             connection.send(("refused", str(exc)))
         except Exception as exc:  # reported to the caller, which raises it there
@@ -219,17 +243,24 @@ class EvaluationPool:
         self._idle.put(None)
 
     def evaluate(self, spec: Any, data: Any) -> Any:
-        """The Evaluation of `spec` on `data` in a worker, or `TimedOut`.
+        """The Evaluation of `spec` on `data` in a worker, or `TimedOut` (`run` of
+        `evaluation`)."""
+        return self.run(evaluation, spec, data)
 
-        Blocks until a worker is free (call it inside `admitted`). Raises
-        ClaimRefused as the evaluator did, `WorkerFailed` if the worker died.
+    def run(self, job: Job[T], spec: Any, data: Any) -> T | TimedOut:
+        """``job(spec, data)`` in a worker, or `TimedOut` past the time limit.
+
+        `job` is a module-level function (it is pickled by name), e.g. `evaluation` or
+        `recorded_bootstraps`. Blocks until a worker is free (call it inside
+        `admitted`). Raises ClaimRefused as the evaluator did, `WorkerFailed` if the
+        worker died.
         """
         from ..claims import ClaimRefused
 
         worker = self._take()
         started = time.monotonic()
         try:
-            worker.connection.send((spec, data))
+            worker.connection.send((job, spec, data))
             if not worker.connection.poll(self.time_limit_s):
                 self._discard(worker)
                 return TimedOut(self.time_limit_s)
@@ -249,7 +280,8 @@ class EvaluationPool:
             raise ClaimRefused(value)
         if status == "error":
             raise RuntimeError(f"claim evaluation failed: {value}")
-        return value
+        result: T = value
+        return result
 
     def close(self) -> None:
         """Stop every worker (at exit)."""

@@ -1,4 +1,4 @@
-"""The claim service: registers, evaluates and reports claims (``/claims``, ``/verdicts``).
+"""The claim service: registers and evaluates claims (``/claims``); `board` reports them.
 
 Evaluation reads a snapshot (unit table, raw rows where needed, entities), computes
 the verdict outside any write transaction (it may take seconds and must not hold the
@@ -23,8 +23,7 @@ The store (`db.claims`) hands back domain objects; nothing here touches ORM rows
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Protocol
 
 from pydantic import TypeAdapter
 from sqlalchemy.orm import Session
@@ -32,8 +31,6 @@ from sqlalchemy.orm import Session
 from schemas import (
     ClaimInfo,
     ClaimSpec,
-    Dashboard,
-    DashboardSummary,
     Evaluation,
     ExperimentSpec,
     Registration,
@@ -46,21 +43,15 @@ from ..db import experiments, results
 from ..db.engine import Database, begin_write
 from ..db.store_util import iso, utcnow
 from ..errors import Conflict, Invalid, NotFound
-from .families import FamilyMember, family_adjustment
-from .pool import TimedOut
+from . import board
+from .pool import Job, T, TimedOut, evaluation, recorded_bootstraps
 
 if TYPE_CHECKING:  # the evaluators (scipy, scikit-learn) load on the first evaluation
     from ..claims import ClaimData
+    from ..stats import BootstrapResult
 from ..hashing import content_hash
 
 CLAIM: TypeAdapter[ClaimSpec] = TypeAdapter(ClaimSpec)
-
-
-@lru_cache(maxsize=4096)
-def stored_verdict(body: str) -> Verdict:
-    """A stored verdict body, parsed once per process (keyed by its bytes: a stored verdict
-    never changes, and the parsed one is frozen). The dashboard reads a thousand."""
-    return Verdict.model_validate_json(body)
 
 
 def claim_hash(spec: ClaimSpec) -> str:
@@ -78,7 +69,9 @@ class Snapshot:
     state: str
 
 
-def _snapshot(database: Database, spec: ClaimSpec) -> Snapshot:
+def read_snapshot(database: Database, spec: ClaimSpec) -> Snapshot:
+    """What an evaluation of `spec` reads now: its experiment's unit table (and raw rows
+    where the claim needs them), the entities its rows name, and the data state."""
     from ..claims import ClaimData, RawRow, needs_rows
 
     with database.session() as session:
@@ -100,13 +93,14 @@ def _snapshot(database: Database, spec: ClaimSpec) -> Snapshot:
 
 
 class Evaluator(Protocol):
-    """Where evaluations run: `evaluate` returns the Evaluation, or `TimedOut` when it was
-    stopped at `time_limit_s` (None: no limit), and raises ClaimRefused as the evaluator."""
+    """Where evaluations run: `run` returns ``job(spec, data)`` (a `pool` job such as
+    `pool.evaluation`), or `TimedOut` when it was stopped at `time_limit_s` (None: no
+    limit), and raises ClaimRefused as the evaluator."""
 
     @property
     def time_limit_s(self) -> float | None: ...
 
-    def evaluate(self, spec: ClaimSpec, data: ClaimData) -> Any: ...
+    def run(self, job: Job[T], spec: ClaimSpec, data: ClaimData) -> T | TimedOut: ...
 
 
 class InProcess:
@@ -114,16 +108,16 @@ class InProcess:
 
     time_limit_s: float | None = None
 
-    def evaluate(self, spec: ClaimSpec, data: ClaimData) -> Evaluation:
-        from ..claims import evaluate_claim
-
-        return evaluate_claim(spec, data)
+    def run(self, job: Job[T], spec: ClaimSpec, data: ClaimData) -> T:
+        return job(spec, data)
 
 
 IN_PROCESS = InProcess()
 
 
-def _evaluate(spec: ClaimSpec, data: ClaimData, evaluator: Evaluator) -> Evaluation | TimedOut:
+def _run(job: Job[T], spec: ClaimSpec, data: ClaimData, evaluator: Evaluator) -> T | TimedOut:
+    """``job(spec, data)`` in `evaluator`: refused (Invalid) when the claim's estimated
+    cost exceeds the evaluator's time limit, and when the evaluator refuses the claim."""
     from ..claims import ClaimRefused
     from ..claims.cost import estimate
 
@@ -138,10 +132,32 @@ def _evaluate(spec: ClaimSpec, data: ClaimData, evaluator: Evaluator) -> Evaluat
                 "leave_one_group_out cv bring it under the limit"
             )
     try:
-        outcome: Evaluation | TimedOut = evaluator.evaluate(spec, data)
+        return evaluator.run(job, spec, data)
     except ClaimRefused as exc:
         raise Invalid(str(exc)) from exc
+
+
+def _evaluate(spec: ClaimSpec, data: ClaimData, evaluator: Evaluator) -> Evaluation | TimedOut:
+    outcome: Evaluation | TimedOut = _run(evaluation, spec, data, evaluator)
     return outcome
+
+
+def replay_bootstraps(
+    spec: ClaimSpec, data: ClaimData, evaluator: Evaluator = IN_PROCESS
+) -> list[tuple[str, BootstrapResult]] | TimedOut:
+    """``(what, result)`` of every bootstrap one evaluation of `spec` on `data` runs, each
+    with its draws (a verdict stores none; the evaluation is deterministic, so these are
+    the draws behind the verdict of the same spec and data): the bootstrap histogram's.
+
+    It runs as a claim does, in `evaluator` (the API's pool: off the request threads,
+    under its time limit; `TimedOut` past it) and refused alike (Invalid: over the time
+    limit by its estimated cost, or refused by the evaluator). `data` is
+    `read_snapshot`'s.
+    """
+    recorded: list[tuple[str, BootstrapResult]] | TimedOut = _run(
+        recorded_bootstraps, spec, data, evaluator
+    )
+    return recorded
 
 
 def timed_out(spec: ClaimSpec, data: ClaimData, limit_s: float) -> Evaluation:
@@ -235,7 +251,7 @@ def submit(
             )
             session.commit()
         return Registration(claim=stored.name, claim_version=stored.version, preregistered=True)
-    snapshot = _snapshot(database, spec)
+    snapshot = read_snapshot(database, spec)
     version = (current.version + 1) if current else 1
     outcome = _evaluate(spec, snapshot.data, evaluator)
     evaluation = (
@@ -261,7 +277,7 @@ def submit(
         if not isinstance(outcome, TimedOut):  # a stopped evaluation is no data verdict
             _add_verdict(session, stored.id, verdict, snapshot)
         session.commit()
-    return with_overlays(database, verdict, spec, snapshot.state)
+    return board.with_overlays(database, verdict, spec, snapshot.state)
 
 
 def evaluate(database: Database, name: str, evaluator: Evaluator = IN_PROCESS) -> Verdict:
@@ -271,13 +287,13 @@ def evaluate(database: Database, name: str, evaluator: Evaluator = IN_PROCESS) -
         if claim is None:
             raise NotFound(f"claim {name!r} is not registered")
         stored = claim_store.latest_verdict(session, claim.id)
-    snapshot = _snapshot(database, claim.spec)
+    snapshot = read_snapshot(database, claim.spec)
     if stored is not None and (stored.data_hash, stored.data_state) == (
         snapshot.data_hash,
         snapshot.state,
     ):
-        verdict = stored_verdict(stored.body)
-        return with_overlays(database, verdict, claim.spec, snapshot.state)
+        verdict = board.stored_verdict(stored.body)
+        return board.with_overlays(database, verdict, claim.spec, snapshot.state)
     outcome = _evaluate(claim.spec, snapshot.data, evaluator)
     evaluation = (
         timed_out(claim.spec, snapshot.data, outcome.limit_s)
@@ -297,112 +313,7 @@ def evaluate(database: Database, name: str, evaluator: Evaluator = IN_PROCESS) -
             begin_write(session)
             _add_verdict(session, claim.id, verdict, snapshot)
             session.commit()
-    return with_overlays(database, verdict, claim.spec, snapshot.state)
-
-
-@dataclass(frozen=True)
-class _Latest(FamilyMember):
-    """A claim's latest version with its latest verdict, and whether that went stale."""
-
-    stale: bool = False
-
-
-def _members(
-    session: Session,
-    entries: list[tuple[claim_store.StoredClaim, claim_store.StoredVerdict | None]],
-) -> list[_Latest]:
-    """Each claim with its latest verdict (parsed from the stored body) and whether that
-    verdict's stored state differs from its experiment's current one."""
-    states = claim_store.data_states(session, {c.experiment for c, v in entries if v is not None})
-    out = []
-    for claim, stored in entries:
-        if stored is None:
-            out.append(_Latest(claim.name, claim.spec, None))
-            continue
-        verdict = stored_verdict(stored.body)
-        stale = stored.data_state != states.get(claim.experiment)
-        out.append(_Latest(claim.name, claim.spec, verdict, stale))
-    return out
-
-
-def _latest_all(database: Database) -> list[_Latest]:
-    with database.session() as session:
-        return _members(session, claim_store.latest_with_verdicts(session))
-
-
-def _overlaid(latest: list[_Latest], member: _Latest, verdict: Verdict) -> Verdict:
-    family = family_adjustment(latest, member.spec, verdict)
-    if family is None and verdict.family is None and verdict.stale == member.stale:
-        return verdict  # as stored (a copy of a thousand verdicts is most of a dashboard)
-    return verdict.model_copy(update={"stale": member.stale, "family": family})
-
-
-def with_overlays(database: Database, verdict: Verdict, spec: ClaimSpec, state: str) -> Verdict:
-    """`verdict` (of `spec`, on data in the state `state`) plus what depends on the moment:
-    staleness and the family adjustment. Reads the claim's own experiment's state and,
-    when it has a family, that family's latest verdicts: nothing else of the store."""
-    with database.session() as session:
-        current = claim_store.data_states(session, [spec.experiment]).get(spec.experiment)
-        family: list[_Latest] = []
-        if spec.family is not None:
-            family = _members(
-                session, claim_store.latest_with_verdicts(session, family=spec.family)
-            )
-    member = _Latest(spec.name, spec, verdict, state != current)
-    return _overlaid(family, member, verdict)
-
-
-@dataclass(frozen=True)
-class Current:
-    """A claim's latest version and its latest verdict with the overlays (None: never
-    evaluated)."""
-
-    name: str
-    spec: ClaimSpec
-    verdict: Verdict | None
-
-
-def current_verdicts(database: Database, experiment: str | None = None) -> list[Current]:
-    """The latest version of every claim (of `experiment`, if given) with its latest
-    verdict, overlaid, by name: one pass over the stored claims, verdicts and experiment
-    states (nothing re-evaluated). With `experiment`, the other claims read are only the
-    members of its claims' families."""
-    if experiment is None:
-        latest = _latest_all(database)
-        shown = latest
-    else:
-        with database.session() as session:
-            shown = _members(
-                session, claim_store.latest_with_verdicts(session, experiment=experiment)
-            )
-            families = sorted({m.spec.family for m in shown if m.spec.family is not None})
-            latest = list(shown)
-            for family in families:
-                entries = claim_store.latest_with_verdicts(session, family=family)
-                latest.extend(
-                    _members(session, [e for e in entries if e[0].experiment != experiment])
-                )
-    return [
-        Current(m.name, m.spec, None if m.verdict is None else _overlaid(latest, m, m.verdict))
-        for m in shown
-    ]
-
-
-def dashboard(database: Database) -> Dashboard:
-    """``GET /verdicts``: the latest verdict of every claim, with a summary."""
-    current = current_verdicts(database)
-    verdicts = tuple(c.verdict for c in current if c.verdict is not None)
-    counts = {key: 0 for key in ("pass", "fail", "inconclusive", "descriptive")}
-    for verdict in verdicts:
-        counts[verdict.verdict] += 1
-    summary = DashboardSummary.model_validate(
-        {
-            **counts,
-            "stale": sum(v.stale for v in verdicts),
-            "unevaluated": tuple(c.name for c in current if c.verdict is None),
-        }
-    )
-    return Dashboard(verdicts=verdicts, summary=summary)
+    return board.with_overlays(database, verdict, claim.spec, snapshot.state)
 
 
 def _claim_info(claim: claim_store.StoredClaim) -> ClaimInfo:

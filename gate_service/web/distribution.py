@@ -7,6 +7,11 @@ whose estimate is the verdict's (and whose interval is, where the verdict report
 the bootstrap's own percentile or BCa interval) is its distribution. That is only
 possible while the data are those the verdict used: a stale verdict, or one whose
 data hash differs from the current table's, gets a reason instead of draws.
+
+The evaluation runs as a claim's does (`verdicts.service.replay_bootstraps`): in the
+API's evaluation pool, under its time limit. One stopped at the limit raises
+`DrawsStopped` (503: try again), which is not an answer about the verdict and so is
+never cached as one.
 """
 
 from __future__ import annotations
@@ -19,8 +24,15 @@ import numpy as np
 from schemas import ClaimSpec, Verdict
 
 from ..db.engine import Database
-from ..errors import GateError
+from ..errors import GateError, Invalid
 from ..verdicts import service
+from ..verdicts.pool import TimedOut
+
+
+class DrawsStopped(GateError):
+    """The re-evaluation ran past the pool's time limit: no draws now, try again."""
+
+    status_code = 503
 
 
 @dataclass(frozen=True, eq=False)
@@ -42,11 +54,14 @@ def _close(a: float | None, b: float | None) -> bool:
     return math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12)
 
 
-def recompute(database: Database, spec: ClaimSpec, verdict: Verdict) -> Draws | str:
-    """The draws of `verdict` (of the claim version `spec`), or why there are none."""
-    from ..claims import ClaimRefused, evaluate_claim
-    from ..claims.resampling import recording_bootstraps
-
+def recompute(
+    database: Database,
+    spec: ClaimSpec,
+    verdict: Verdict,
+    evaluator: service.Evaluator = service.IN_PROCESS,
+) -> Draws | str:
+    """The draws of `verdict` (of the claim version `spec`), or why there are none; the
+    evaluation runs in `evaluator` (raises `DrawsStopped` when it stops it at its limit)."""
     if verdict.ci is None:
         return "this verdict has no bootstrap interval"
     if verdict.stale:
@@ -56,16 +71,20 @@ def recompute(database: Database, spec: ClaimSpec, verdict: Verdict) -> Draws | 
         )
     try:
         # the same read the service evaluates on (units, rows where needed, entities)
-        snapshot = service._snapshot(database, spec)
+        snapshot = service.read_snapshot(database, spec)
     except GateError as exc:
         return f"the claim's data cannot be read: {exc.detail}"
     if snapshot.data_hash != verdict.data_hash:
         return "the unit table differs from the one this verdict used"
-    with recording_bootstraps() as recorded:
-        try:
-            evaluate_claim(spec, snapshot.data)
-        except ClaimRefused as exc:
-            return f"the claim cannot be evaluated on the current data: {exc}"
+    try:
+        recorded = service.replay_bootstraps(spec, snapshot.data, evaluator)
+    except Invalid as exc:  # refused by the evaluator, or by its cost over the time limit
+        return f"the claim cannot be evaluated on the current data: {exc.detail}"
+    if isinstance(recorded, TimedOut):
+        raise DrawsStopped(
+            f"recomputing the bootstrap was stopped at the time limit of {recorded.limit_s:g} s "
+            "(GATE_CLAIM_TIME_LIMIT_S); reload the page when the gate is less busy"
+        )
     # the verdict's bootstrap: the one of its estimate (and, for a percentile or BCa
     # interval, of its interval); a cluster t or t interval is not a percentile of the
     # draws, and a crossed check bootstraps the same estimate after the claim's own scheme

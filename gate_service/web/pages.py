@@ -11,19 +11,21 @@ from typing import Annotated
 from urllib.parse import urlencode
 
 import yaml
-from fastapi import APIRouter, Query, Request, Response
+from fastapi import APIRouter, HTTPException, Query, Request, Response
 from fastapi.responses import HTMLResponse
 from starlette.concurrency import run_in_threadpool
 
 from schemas import ClaimSpec, Verdict
 
 from ..api.deps import DatabaseDep, ReadRole
+from ..api.evaluating import in_pool
 from ..db import experiments as experiment_store
 from ..db import results as result_store
 from ..db.engine import Database
 from ..errors import Invalid
 from ..verdicts import board, service
 from . import views
+from .distribution import DrawsStopped
 from .negotiation import NegotiatedPageRoute, PageRoute
 from .plots import note_svg
 from .render import page
@@ -169,9 +171,7 @@ def _experiment_context(database: Database, name: str, number: int) -> dict[str,
         raise Invalid(f"query.page: {number} is past the last page ({pages})")
     start = (number - 1) * UNITS_PER_PAGE
     spec = info.spec
-    claims = [
-        views.row(v, None) for v in board.dashboard(database, experiment=name).verdicts
-    ]
+    claims = [views.row(v, None) for v in board.dashboard(database, experiment=name).verdicts]
     waiting = [
         c.name
         for c in service.list_claims(database)
@@ -209,7 +209,9 @@ async def experiment_page(
     return page(request, "experiment.html", {"title": name, **context})
 
 
-def _histogram(database: Database, name: str) -> str:
+def _histogram(database: Database, name: str) -> str | tuple[ClaimSpec, Verdict]:
+    """The SVG of the claim's histogram when it needs no evaluation (a note, or cached),
+    else the claim version and verdict whose draws must be recomputed."""
     info = service.get_claim(database, name)
     latest = next((v for v in board.dashboard(database).verdicts if v.claim == name), None)
     if latest is None:
@@ -217,12 +219,32 @@ def _histogram(database: Database, name: str) -> str:
     note = views.histogram_note(latest)
     if note is not None:
         return note_svg(note)
-    return views.histogram(database, info.spec, latest)
+    return views.cached_histogram(latest) or (info.spec, latest)
+
+
+def _svg(svg: str, status_code: int = 200, **headers: str) -> Response:
+    return Response(
+        svg,
+        status_code=status_code,
+        media_type="image/svg+xml",
+        headers={"cache-control": "no-store", **headers},
+    )
 
 
 @router.get("/claims/{name}/bootstrap.svg", dependencies=[ReadRole])
-async def bootstrap_histogram(name: str, database: DatabaseDep) -> Response:
+async def bootstrap_histogram(name: str, database: DatabaseDep, request: Request) -> Response:
     """The latest verdict's bootstrap distribution, recomputed (the slow part of a claim
-    page, so the page loads at once and the image follows)."""
-    svg = await run_in_threadpool(_histogram, database, name)
-    return Response(svg, media_type="image/svg+xml", headers={"cache-control": "no-store"})
+    page, so the page loads at once and the image follows). The evaluation that recomputes
+    it runs as a claim's does, in the evaluation pool under its time limit; a busy pool or
+    an evaluation stopped at the limit is a 503 whose image says so."""
+    found = await run_in_threadpool(_histogram, database, name)
+    if isinstance(found, str):
+        return _svg(found)
+    spec, latest = found
+    try:
+        svg = await in_pool(request, lambda pool: views.histogram(database, spec, latest, pool))
+    except HTTPException as exc:  # the pool is busy: every worker and waiting place taken
+        return _svg(note_svg(str(exc.detail)), exc.status_code, **(exc.headers or {}))
+    except DrawsStopped as exc:
+        return _svg(note_svg(str(exc.detail)), exc.status_code)
+    return _svg(svg)

@@ -321,6 +321,14 @@ class LruCache(Generic[T]):
                 self._items.popitem(last=False)
         return value
 
+    def peek(self, key: str) -> T | None:
+        """The value of `key` if it is cached (counts as a use), else None."""
+        with self._lock:
+            if key not in self._items:
+                return None
+            self._items.move_to_end(key)
+            return self._items[key]
+
     def clear(self) -> None:
         with self._lock:
             self._items.clear()

@@ -22,6 +22,7 @@ from schemas import ClaimSpec, Verdict
 
 from ..db.engine import Database
 from ..hashing import content_hash
+from ..verdicts import service
 from .distribution import recompute
 from .plots import ForestRow, LruCache, Region, forest_svg, histogram_svg, note_svg
 
@@ -325,12 +326,23 @@ def histogram_note(verdict: Verdict) -> str | None:
     return None
 
 
-def histogram(database: Database, spec: ClaimSpec, verdict: Verdict) -> str:
+def cached_histogram(verdict: Verdict) -> str | None:
+    """The verdict's histogram if it is cached (None: `histogram` must recompute it)."""
+    return HISTOGRAM_CACHE.peek(verdict_hash(verdict))
+
+
+def histogram(
+    database: Database,
+    spec: ClaimSpec,
+    verdict: Verdict,
+    evaluator: service.Evaluator = service.IN_PROCESS,
+) -> str:
     """The verdict's bootstrap histogram as SVG, cached by verdict hash; where the draws
-    cannot be recomputed, an SVG that says why."""
+    cannot be recomputed, an SVG that says why. The draws are recomputed in `evaluator`
+    (`distribution.recompute`; its `DrawsStopped` is raised, not cached)."""
 
     def make() -> str:
-        draws = recompute(database, spec, verdict)
+        draws = recompute(database, spec, verdict, evaluator)
         if isinstance(draws, str):
             return note_svg(draws)
         assert verdict.ci is not None

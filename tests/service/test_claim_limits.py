@@ -143,10 +143,50 @@ def test_the_pool_stops_a_worker_at_the_limit_and_reports_it(store_url: str) -> 
     pool = EvaluationPool(workers=1, queue=0, time_limit_s=0.5)
     try:
         spec = CLAIM.validate_python(forest("direct"))
-        data = service._snapshot(database, spec).data
+        data = service.read_snapshot(database, spec).data
         assert pool.evaluate(spec, data) == TimedOut(0.5)
     finally:
         pool.close()
+        database.dispose()
+
+
+def test_the_histogram_draws_come_through_the_pool_under_its_limit(
+    store_url: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``GET /claims/{name}/bootstrap.svg``'s evaluation runs in a worker like a claim's:
+    the same draws as in process, and stopped (503, nothing cached) at the time limit."""
+    from gate_service.claims import cost
+    from gate_service.web import views
+    from gate_service.web.distribution import Draws, DrawsStopped, recompute
+
+    database = Database(store_url)
+    spec = CLAIM.validate_python(heavy("drawn", 2_000))
+    verdict = service.submit(database, spec)
+    data = service.read_snapshot(database, spec).data
+    here = service.replay_bootstraps(spec, data)
+    pool = EvaluationPool(workers=1, queue=0, time_limit_s=120)
+    try:
+        there = service.replay_bootstraps(spec, data, pool)
+        assert not isinstance(here, TimedOut) and not isinstance(there, TimedOut)
+        assert [w for w, _ in there] == [w for w, _ in here] and len(here) >= 1
+        for (_, mine), (_, theirs) in zip(here, there, strict=True):
+            assert np.array_equal(mine.distribution, theirs.distribution, equal_nan=True)
+        draws = recompute(database, spec, verdict, pool)
+        assert isinstance(draws, Draws) and draws.distribution.shape == (2_000,)
+        assert verdict.ci is not None and verdict.ci in [r.ci for _, r in there]
+    finally:
+        pool.close()
+    heavier = CLAIM.validate_python(heavy("drawn-slowly"))
+    slow_verdict = service.submit(database, heavier)
+    monkeypatch.setattr(cost, "estimate", lambda *_: cost.Cost(0.0, 0, "free"))
+    slow = EvaluationPool(workers=1, queue=0, time_limit_s=0.05)
+    try:
+        views.HISTOGRAM_CACHE.clear()
+        with pytest.raises(DrawsStopped, match="stopped at the time limit of 0.05 s"):
+            views.histogram(database, heavier, slow_verdict, slow)
+        assert len(views.HISTOGRAM_CACHE) == 0  # a stopped recomputation is not an answer
+    finally:
+        slow.close()
         database.dispose()
 
 

@@ -2,35 +2,30 @@
 
 An evaluating route (``POST /claims``, ``POST /claims/{name}/evaluate``) takes a place
 in the evaluation pool before anything else (503 with Retry-After when there is none),
-then runs in one of the pool's own few threads (`SPARE_THREADS` more than its workers),
-never in the threads that serve reads, and waits for one without holding a thread or a
-database connection: a queue of heavy claims cannot hold up ``/healthz`` or a GET.
+then runs in one of the pool's own few threads (`evaluating.in_pool`), never in the
+threads that serve reads, and waits for one without holding a thread or a database
+connection: a queue of heavy claims cannot hold up ``/healthz`` or a GET.
 """
 
 from __future__ import annotations
 
-import asyncio
-import weakref
-from collections.abc import Callable
-from typing import Annotated, Any, TypeVar
+from typing import Annotated, Any
 
 import anyio.to_thread
-from anyio import CapacityLimiter
-from fastapi import APIRouter, Body, Depends, Header, HTTPException, Query, Request, Response
+from fastapi import APIRouter, Body, Depends, Header, Query, Request, Response
 
 from schemas import ClaimInfo, ClaimSpec, Dashboard, Registration, Verdict
 from schemas.responses import ErrorDetail
 from schemas.verdicts import VerdictName
 
 from ...verdicts import board, service
-from ...verdicts.pool import Busy, EvaluationPool, pool_for
 from ..deps import AdminRole, DatabaseDep, ReadRole
 from ..errors_doc import errors
+from ..evaluating import in_pool, loop_limiter
 from ..examples import CLAIM_EXAMPLES
 
 router = APIRouter(tags=["claims"], responses=errors(401, 403, 404, 409, 413, 422))
 
-T = TypeVar("T")
 
 _BUSY: dict[int | str, dict[str, Any]] = {
     503: {
@@ -48,31 +43,6 @@ _BUSY: dict[int | str, dict[str, Any]] = {
     }
 }
 
-#: one limiter per event loop (a limiter belongs to the loop it was made on)
-_LIMITERS: weakref.WeakKeyDictionary[asyncio.AbstractEventLoop, dict[int, CapacityLimiter]] = (
-    weakref.WeakKeyDictionary()
-)
-
-
-def _pool(request: Request) -> EvaluationPool:
-    settings = request.app.state.settings
-    return pool_for(settings.claim_workers, settings.claim_queue, settings.claim_time_limit_s)
-
-
-#: Claim threads beyond the pool's workers: those reading a snapshot or storing a verdict
-#: while every worker evaluates. The rest of the admitted claims wait for a thread without
-#: holding one (and without a database connection), so a burst of claims never takes the
-#: connections and the CPU that /healthz and reads need.
-SPARE_THREADS = 2
-
-
-def _limiter(pool: EvaluationPool) -> CapacityLimiter:
-    per_pool = _LIMITERS.setdefault(asyncio.get_running_loop(), {})
-    if id(pool) not in per_pool:
-        per_pool[id(pool)] = CapacityLimiter(pool.workers + SPARE_THREADS)
-    return per_pool[id(pool)]
-
-
 #: Threads that check the token of an evaluating route; the rest of a burst waits for one
 #: without holding a thread of the shared pool that /healthz and reads run in.
 AUTH_THREADS = 2
@@ -86,23 +56,13 @@ async def _admin(
 ) -> None:
     """`AdminRole`'s own check, in this router's few threads: 45 claims posted at once would
     otherwise take 45 of the shared threads (and connections) for their token checks."""
-    per_loop = _LIMITERS.setdefault(asyncio.get_running_loop(), {})
-    limiter = per_loop.setdefault(_AUTH, CapacityLimiter(AUTH_THREADS))
+    limiter = loop_limiter(_AUTH, AUTH_THREADS)
     check = AdminRole.dependency
     assert check is not None
     await anyio.to_thread.run_sync(check, request, database, authorization, limiter=limiter)
 
 
 AdminInPool = Depends(_admin)
-
-
-async def _in_pool(request: Request, call: Callable[[EvaluationPool], T]) -> T:
-    pool = _pool(request)
-    try:
-        with pool.admitted():
-            return await anyio.to_thread.run_sync(call, pool, limiter=_limiter(pool))
-    except Busy as exc:
-        raise HTTPException(503, exc.detail, headers={"Retry-After": str(exc.retry_after)}) from exc
 
 
 def _exact(body: Verdict | Registration, status_code: int = 200) -> Response:
@@ -133,7 +93,7 @@ async def post_claim(
     A claim whose estimated cost exceeds the time limit is refused (422, with the
     estimate); one stopped at the limit is ``inconclusive`` saying so, and not stored as
     a verdict."""
-    outcome = await _in_pool(request, lambda pool: service.submit(database, spec, pool))
+    outcome = await in_pool(request, lambda pool: service.submit(database, spec, pool))
     if isinstance(outcome, Registration):
         return _exact(outcome, status_code=201)
     return _exact(outcome)
@@ -156,7 +116,7 @@ def get_claim(name: str, database: DatabaseDep) -> ClaimInfo:
 )
 async def evaluate(name: str, database: DatabaseDep, request: Request) -> Response:
     """Re-evaluate the latest version on the current data (same data: the stored verdict)."""
-    verdict = await _in_pool(request, lambda pool: service.evaluate(database, name, pool))
+    verdict = await in_pool(request, lambda pool: service.evaluate(database, name, pool))
     return _exact(verdict)
 
 
