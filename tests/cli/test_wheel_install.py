@@ -23,6 +23,11 @@ import yaml
 from tests.utils.paths import REPO
 
 SOURCES = ("pyproject.toml", "README.md", "schemas", "gate_service", "producers", "migrations")
+#: Research code and the checks beside the service: copied into the build's source tree
+#: too, so it is the package list of pyproject.toml, not the copy, that keeps them out.
+BESIDE = ("calibration", "benchmarks", "tests", "scripts")
+#: The top-level folders of the wheel: the service, its producers and migrations only.
+SHIPPED = {"schemas", "gate_service", "producers", "migrations"}
 
 
 def _offline_backend() -> bool:
@@ -37,7 +42,7 @@ def _offline_backend() -> bool:
 def build_wheel(tmp: Path) -> Path:
     source = tmp / "src"
     source.mkdir()
-    for name in SOURCES:
+    for name in SOURCES + BESIDE:
         if (REPO / name).is_dir():
             shutil.copytree(REPO / name, source / name,
                             ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
@@ -59,10 +64,31 @@ def build_wheel(tmp: Path) -> Path:
     return wheel
 
 
-def test_wheel_holds_every_embodiment_module_and_plan(tmp_path: Path) -> None:
+@pytest.fixture(scope="module")
+def wheel_names(tmp_path_factory: pytest.TempPathFactory) -> list[str]:
+    """The file list of one wheel built for this module's tests (a build is ~10 s)."""
+    import zipfile
+
+    with zipfile.ZipFile(build_wheel(tmp_path_factory.mktemp("wheel"))) as wheel:
+        return wheel.namelist()
+
+
+def test_wheel_holds_the_service_only(wheel_names: list[str]) -> None:
+    """No simulation study (calibration/), benchmark, test or script ships: the wheel's
+    top-level folders are the service's packages and its dist-info."""
+    assert all((REPO / name / "__init__.py").is_file() for name in BESIDE[:3])
+    tops = {name.split("/")[0] for name in wheel_names}
+    (info,) = [top for top in tops if top.endswith(".dist-info")]
+    assert tops - {info} == SHIPPED
+    research = [n for n in wheel_names if n.startswith(tuple(f"{b}/" for b in BESIDE))]
+    assert research == []
+    assert "gate_service/verdicts/service.py" in wheel_names
+    assert not any("calibration" in name for name in wheel_names)
+
+
+def test_wheel_holds_every_embodiment_module_and_plan(wheel_names: list[str]) -> None:
     """The producer's sub-packages (sim, tasks, policies, experiments) and its plan files
     ship: the wheel holds exactly the checkout's modules and ``plans/*.json``."""
-    import zipfile
 
     package = REPO / "producers" / "embodiment"
     wanted = {
@@ -72,12 +98,11 @@ def test_wheel_holds_every_embodiment_module_and_plan(tmp_path: Path) -> None:
         if "__pycache__" not in path.parts
     }
     assert any(name.startswith("producers/embodiment/sim/") for name in wanted)
-    with zipfile.ZipFile(build_wheel(tmp_path)) as wheel:
-        shipped = {
-            name
-            for name in wheel.namelist()
-            if name.startswith("producers/embodiment/") and name.endswith((".py", ".json"))
-        }
+    shipped = {
+        name
+        for name in wheel_names
+        if name.startswith("producers/embodiment/") and name.endswith((".py", ".json"))
+    }
     assert shipped == wanted
 
 
