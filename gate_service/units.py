@@ -15,26 +15,37 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-from schemas import ExperimentSpec, UnitRow, UnitTable, canonical_json
+from schemas import ExperimentSpec, UnitRow, UnitTable, canonical_json, decode_unit_key
 
 from .hashing import sha256_text
 
 
-def _collapse_measures(
-    spec: ExperimentSpec, replicates: list[dict[str, Any]]
+def collapse_measures(
+    spec: ExperimentSpec, replicates: Sequence[Mapping[str, float | int]]
 ) -> dict[str, float | int]:
+    """The measures of one unit from those of its replicates (the rules above), by name.
+
+    The one collapse of replicates: the unit table's here, and a claim's collapse of its
+    units to a coarser unit (`claims.frame`). A proportion whose pooled trials are zero
+    is the mean of its values (there is no trial to weight by). A trials count stays an
+    int when its values are ints.
+    """
     trials_measures = spec.trials_measures()
     out: dict[str, float | int] = {}
     for name, measure in spec.measures.items():
         values = [r[name] for r in replicates]
         if measure.trials is not None:
             trials = [r[measure.trials] for r in replicates]
-            out[name] = math.fsum(p * m for p, m in zip(values, trials, strict=True)) / sum(trials)
+            total = math.fsum(trials)
+            if total > 0:
+                out[name] = math.fsum(p * m for p, m in zip(values, trials, strict=True)) / total
+            else:
+                out[name] = math.fsum(values) / len(values)
         elif name in trials_measures:
-            out[name] = int(sum(values))
+            out[name] = sum(values) if all(type(v) is int for v in values) else math.fsum(values)
         else:
             out[name] = math.fsum(values) / len(values)
     return out
@@ -53,9 +64,9 @@ def collapse(spec: ExperimentSpec, records: Iterable[tuple[str, str, str, str]])
         replicates, covariates = grouped[unit_key]
         units.append(
             UnitRow(
-                unit=dict(zip(spec.unit_keys, json.loads(unit_key), strict=True)),
+                unit=decode_unit_key(unit_key, spec.unit_keys),
                 n_replicates=len(replicates),
-                measures=_collapse_measures(spec, replicates),
+                measures=collapse_measures(spec, replicates),
                 covariates=json.loads(covariates),
             )
         )

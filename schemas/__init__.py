@@ -5,7 +5,7 @@ so a producer in any language can validate against the exported JSON Schemas.
 """
 
 from ._base import NAME_PATTERN, Name, WireModel
-from .canonical import canonical_json
+from .canonical import canonical_json, decode_unit_key, encode_unit_key, unit_key_values
 from .claims import (
     AssociationClaim,
     BeatsBaselineClaim,
@@ -62,4 +62,7 @@ __all__ = [
     "Verdict",
     "WireModel",
     "canonical_json",
+    "decode_unit_key",
+    "encode_unit_key",
+    "unit_key_values",
 ]

@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 from schemas import ExperimentSpec
 from schemas.claims import ClaimBase
 
+from ..units import collapse_measures
 from .base import ClaimData, ClaimRefused, Inconclusive
 from .names import effective_unit, is_default_unit, uses_replicates
 
@@ -179,23 +180,9 @@ def _matches(record: _Record, where: Mapping[str, Any]) -> bool:
 
 
 def _collapse(group: list[_Record], experiment: ExperimentSpec) -> _Record:
-    trials_measures = experiment.trials_measures()
-    measures: dict[str, float] = {}
-    for name, measure in experiment.measures.items():
-        values = [float(r.measures[name]) for r in group]
-        if measure.trials is not None:
-            trials = [float(r.measures[measure.trials]) for r in group]
-            total = math.fsum(trials)
-            if total > 0:
-                measures[name] = (
-                    math.fsum(p * m for p, m in zip(values, trials, strict=True)) / total
-                )
-            else:
-                measures[name] = math.fsum(values) / len(values)
-        elif name in trials_measures:
-            measures[name] = math.fsum(values)
-        else:
-            measures[name] = math.fsum(values) / len(values)
+    # the unit table's own collapse, one level up (pooled trials, summed counts, means)
+    collapsed = collapse_measures(experiment, [r.measures for r in group])
+    measures = {name: float(value) for name, value in collapsed.items()}
     labels: dict[str, Any] = {}
     for name, value in group[0].labels.items():
         if all(name in r.labels and r.labels[name] == value for r in group[1:]):

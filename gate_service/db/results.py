@@ -16,7 +16,15 @@ from sqlalchemy import Connection, Dialect, Table, select
 from sqlalchemy.exc import DBAPIError, IntegrityError, OperationalError
 from sqlalchemy.orm import Session
 
-from schemas import MAX_BATCH_ROWS, ExperimentSpec, IngestResponse, ResultBatch, UnitTable
+from schemas import (
+    MAX_BATCH_ROWS,
+    ExperimentSpec,
+    IngestResponse,
+    ResultBatch,
+    UnitTable,
+    decode_unit_key,
+    unit_key_values,
+)
 
 from ..errors import Conflict, Invalid, TooLarge
 from ..ingest import (
@@ -49,8 +57,7 @@ class StoredRow:
 
 
 def _describe(spec: ExperimentSpec, unit_key: str, replicate: str) -> dict[str, Any]:
-    values = json.loads(unit_key)
-    key: dict[str, Any] = {"unit": dict(zip(spec.unit_keys, values, strict=True))}
+    key: dict[str, Any] = {"unit": decode_unit_key(unit_key, spec.unit_keys)}
     if spec.replicate_key is not None:
         key["replicate"] = replicate_value(replicate)
     return key
@@ -455,7 +462,7 @@ def iter_rows(
         query
     ):
         yield StoredRow(
-            unit=dict(zip(spec.unit_keys, json.loads(unit_key), strict=True)),
+            unit=decode_unit_key(unit_key, spec.unit_keys),
             replicate=replicate_value(rep),
             measures=json.loads(measures),
             covariates=json.loads(covariates),
@@ -472,7 +479,7 @@ def stored_keys(session: Session, experiment: str) -> list[tuple[list[str], int 
         .where(ResultRecord.experiment_id == row.id)
         .order_by(ResultRecord.unit_key, ResultRecord.replicate)
     )
-    return [(json.loads(unit), replicate_value(rep)) for unit, rep in found]
+    return [(unit_key_values(unit), replicate_value(rep)) for unit, rep in found]
 
 
 def unit_table(session: Session, experiment: str) -> UnitTable:

@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
-from schemas import ExperimentSpec, ResultRow, canonical_json
+from schemas import ExperimentSpec, ResultRow, canonical_json, encode_unit_key
 
 #: A row's producer as (name, version, run_id), None when the row names none.
 ProducerKey = tuple[str, str, str] | None
@@ -177,7 +177,7 @@ def canonical_row(spec: ExperimentSpec, row: ResultRow) -> CanonicalRow:
     }
     values = tuple(row.unit[key] for key in spec.unit_keys)
     return CanonicalRow(
-        unit_key=canonical_json(list(values)),
+        unit_key=encode_unit_key(values),
         replicate=replicate_text(row.replicate),
         measures=canonical_json(measures),
         covariates=canonical_json(covariates),

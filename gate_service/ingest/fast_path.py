@@ -23,7 +23,7 @@ import msgspec
 from msgspec import Meta
 from msgspec.structs import astuple
 
-from schemas import MAX_BATCH_ROWS, NAME_PATTERN, ExperimentSpec, canonical_json
+from schemas import MAX_BATCH_ROWS, NAME_PATTERN, ExperimentSpec, canonical_json, encode_unit_key
 from schemas.jsonbody import MAX_JSON_INT, MIN_JSON_INT, may_hold_long_integer
 
 from .canonical import CanonicalRow, ProducerKey, replicate_text
@@ -182,7 +182,7 @@ class BatchDecoder:
         if _PLAIN.fullmatch("".join(map("".join, unit_rows))):
             unit_keys = list(map(self._unit_template.__mod__, unit_rows))
         else:
-            unit_keys = [canonical_json(list(unit)) for unit in unit_rows]
+            unit_keys = [encode_unit_key(unit) for unit in unit_rows]
         measures_text = self._encoded_measures(list(map(_measures_of, rows)))
         if measures_text is None:
             measures_text = self._formatted(
