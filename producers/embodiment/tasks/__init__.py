@@ -8,6 +8,8 @@
   expert (``locomotion.expert``, parameters from ``locomotion.search`` in
   ``gaits.json``) and the same episode functions (``locomotion.episodes``);
   ``docs/locomotion.md``.
+- ``episodes``: `TaskEpisodes`, the expert runs, demonstrations and evaluations of any
+  task from its four parts (a new task package defines one and exposes its methods).
 - ``family``: what the policy code needs of a task (its goals, expert, skip pairs, the
   actuators DART shakes), so ``policies.transfer`` runs the same arms on either task.
 

@@ -17,28 +17,35 @@ from __future__ import annotations
 import functools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any, Generic
 
 import numpy as np
 
 from producers.embodiment.sim.episodes import run_controller
 from producers.embodiment.sim.rollout import Controller, Rollout
+from producers.embodiment.tasks.episodes import TaskT
+
+if TYPE_CHECKING:
+    from producers.embodiment.tasks.locomotion.task import LocomotionTask
+    from producers.embodiment.tasks.reach.task import ReachTask
 
 FAMILIES: tuple[str, ...] = ("reach", "locomotion")
 
 
 @dataclass(frozen=True, eq=False)
-class TaskFamily:
+class TaskFamily(Generic[TaskT]):
+    """One task's family over its task type ``TaskT`` (a `tasks.episodes.BodyTask`)."""
+
     name: str
     version: str  # the task definition's version, recorded in each experiment's protocol
-    make_task: Callable[[str], Any]  # robot name -> the body's task (``sim.rollout.Task``)
-    sample_goals: Callable[[Any, np.random.Generator, int], np.ndarray]  # (n, 3)
-    plan: Callable[[Any, np.ndarray], Controller]  # the expert for a batch of goals
-    skip_pairs: Callable[[Any], Sequence[tuple[int, int]]]  # (obs column, actuator)
-    noise_actuators: Callable[[Any], np.ndarray]  # actuator indices the DART noise shakes
+    make_task: Callable[[str], TaskT]  # robot name -> the body's task
+    sample_goals: Callable[[TaskT, np.random.Generator, int], np.ndarray]  # (n, 3)
+    plan: Callable[[TaskT, np.ndarray], Controller]  # the expert for a batch of goals
+    skip_pairs: Callable[[TaskT], Sequence[tuple[int, int]]]  # (obs column, actuator)
+    noise_actuators: Callable[[TaskT], np.ndarray]  # actuator indices the DART noise shakes
     evaluation_goals: Callable[[str, int, int], np.ndarray]  # (robot, n, seed) -> (n, 3)
 
-    def run(self, task: Any, goals: np.ndarray, controller: Controller) -> Rollout:
+    def run(self, task: TaskT, goals: np.ndarray, controller: Controller) -> Rollout:
         """One batch of episodes on the MuJoCo backend."""
         return run_controller(task, goals, controller)
 
@@ -47,16 +54,16 @@ class TaskFamily:
         return purpose if self.name == "reach" else f"{self.name}/{purpose}"
 
 
-def _reach() -> TaskFamily:
+def _reach() -> TaskFamily[ReachTask]:
     from producers.embodiment.tasks.reach import episodes, expert
     from producers.embodiment.tasks.reach import task as reach
 
-    def skip_pairs(task: Any) -> list[tuple[int, int]]:
+    def skip_pairs(task: ReachTask) -> list[tuple[int, int]]:
         # Each effector-chain actuator skips from its joint's normalised position.
         b = task.body
         return [(int(b.actuator_joint[c]), int(b.joint_actuators[c])) for c in b.chain]
 
-    def noise_actuators(task: Any) -> np.ndarray:
+    def noise_actuators(task: ReachTask) -> np.ndarray:
         return np.asarray(task.body.joint_actuators[task.body.chain])
 
     return TaskFamily(
@@ -71,7 +78,7 @@ def _reach() -> TaskFamily:
     )
 
 
-def _locomotion() -> TaskFamily:
+def _locomotion() -> TaskFamily[LocomotionTask]:
     from producers.embodiment.tasks.locomotion import episodes, expert
     from producers.embodiment.tasks.locomotion import task as loco
 
@@ -88,8 +95,12 @@ def _locomotion() -> TaskFamily:
 
 
 @functools.cache
-def family(name: str) -> TaskFamily:
-    """The task family ``name`` (one of ``FAMILIES``), built once per process."""
+def family(name: str) -> TaskFamily[Any]:
+    """The task family ``name`` (one of ``FAMILIES``), built once per process.
+
+    Each family is checked against its own task type where it is built (``_reach``,
+    ``_locomotion``); a caller that picks one by name holds the tasks it makes as Any.
+    """
     if name == "reach":
         return _reach()
     if name == "locomotion":

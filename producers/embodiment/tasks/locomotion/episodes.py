@@ -1,10 +1,10 @@
 """What the embodiment producer calls for locomotion: expert runs, demonstrations, evaluations.
 
-The same functions and signatures as ``tasks.reach.episodes``, so the policy code
-switches between tasks by module. Plain numpy results, no I/O; every function is
-deterministic given ``seed`` (targets from ``numpy.random.default_rng(seed)``; the
-expert has no randomness). The MuJoCo backend is the default; ``backend="mjx"`` runs
-the same episodes under MJX.
+The locomotion task's `tasks.episodes.TaskEpisodes`: the same functions and signatures
+as ``tasks.reach.episodes``, so the policy code switches between tasks by module. Plain
+numpy results, no I/O; every function is deterministic given ``seed`` (targets from
+``numpy.random.default_rng(seed)``; the expert has no randomness). The MuJoCo backend
+is the default; ``backend="mjx"`` runs the same episodes under MJX.
 
 ``python -m producers.embodiment.tasks.locomotion.episodes --expert [--episodes 50]
 [--seed 0]`` prints the expert's success per body (docs/locomotion.md).
@@ -13,23 +13,16 @@ the same episodes under MJX.
 from __future__ import annotations
 
 import argparse
-import time
-from collections.abc import Callable
-
-import numpy as np
 
 from producers.embodiment.sim.episodes import (
     BACKENDS,
     Backend,
     Demonstrations,
     EpisodeStats,
-    check_request,
-    demonstrations_of,
     run_controller,
-    summarise,
 )
 from producers.embodiment.sim.robots import get_robot
-from producers.embodiment.sim.rollout import Array, ObservationPolicy, Rollout
+from producers.embodiment.tasks.episodes import TaskEpisodes
 from producers.embodiment.tasks.locomotion.expert import GaitParams, plan
 from producers.embodiment.tasks.locomotion.task import (
     QUADRUPEDS,
@@ -41,6 +34,7 @@ from producers.embodiment.tasks.locomotion.task import (
 
 __all__ = [
     "BACKENDS",
+    "EPISODES",
     "Backend",
     "Demonstrations",
     "EpisodeStats",
@@ -52,77 +46,22 @@ __all__ = [
 ]
 
 
-def _check(robot: str, n: int, seed: int, backend: str) -> None:
+def _quadruped(robot: str) -> None:
     if get_robot(robot).name not in QUADRUPEDS:
         raise ValueError(f"robot: {robot!r} is not one of the locomotion bodies {QUADRUPEDS}")
-    check_request(n, seed, backend)
 
 
-def evaluation_goals(
-    robot: str, n: int, seed: int, *, config: LocomotionConfig | None = None
-) -> np.ndarray:
-    """``(n, 3)`` targets for ``seed``: the same for every policy evaluated on ``robot``."""
-    return sample_goals(make_task(robot, config), np.random.default_rng(seed), n)
-
-
-def _stats(task: LocomotionTask, rollout: Rollout, backend: Backend, wall: float) -> EpisodeStats:
-    return summarise(task.robot.name, task, rollout, backend, wall, task.config.success_radius)
-
-
-def run_expert_episodes(
-    robot_name: str,
-    n_episodes: int,
-    seed: int,
-    *,
-    backend: Backend = "mujoco",
-    config: LocomotionConfig | None = None,
-    expert_config: GaitParams | None = None,
-) -> EpisodeStats:
-    """The expert on ``n_episodes`` targets drawn with ``seed``."""
-    _check(robot_name, n_episodes, seed, backend)
-    start = time.perf_counter()
-    task = make_task(robot_name, config)
-    goals = sample_goals(task, np.random.default_rng(seed), n_episodes)
-    rollout = run_controller(task, goals, plan(task, goals, expert_config), backend)
-    return _stats(task, rollout, backend, time.perf_counter() - start)
-
-
-def demonstrations(
-    robot_name: str,
-    n: int,
-    seed: int,
-    *,
-    backend: Backend = "mujoco",
-    config: LocomotionConfig | None = None,
-    expert_config: GaitParams | None = None,
-) -> Demonstrations:
-    """``n`` expert episodes (observation, action) on targets drawn with ``seed``."""
-    _check(robot_name, n, seed, backend)
-    task = make_task(robot_name, config)
-    goals = sample_goals(task, np.random.default_rng(seed), n)
-    rollout = run_controller(task, goals, plan(task, goals, expert_config), backend)
-    return demonstrations_of(task.robot.name, rollout)
-
-
-def evaluate_policy(
-    robot_name: str,
-    policy: Callable[[Array], Array],
-    n_episodes: int,
-    seed: int,
-    *,
-    backend: Backend = "mujoco",
-    config: LocomotionConfig | None = None,
-) -> EpisodeStats:
-    """A policy ``(B, obs_dim) -> (B, nu)`` on ``evaluation_goals(robot_name, n_episodes, seed)``.
-
-    The whole batch is passed at once; under MJX ``policy`` must be traceable.
-    """
-    _check(robot_name, n_episodes, seed, backend)
-    start = time.perf_counter()
-    task = make_task(robot_name, config)
-    goals = evaluation_goals(robot_name, n_episodes, seed, config=config)
-    rollout = run_controller(task, goals, ObservationPolicy(policy), backend)
-    return _stats(task, rollout, backend, time.perf_counter() - start)
+EPISODES: TaskEpisodes[LocomotionTask, LocomotionConfig, GaitParams] = TaskEpisodes(
+    make_task=make_task,
+    sample_goals=sample_goals,
+    plan=plan,
+    success_radius=lambda task: task.config.success_radius,
+    check_robot=_quadruped,
+)
+evaluation_goals = EPISODES.evaluation_goals
+run_expert_episodes = EPISODES.run_expert_episodes
+demonstrations = EPISODES.demonstrations
+evaluate_policy = EPISODES.evaluate_policy
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,0 +1,149 @@
+"""Expert runs, demonstrations and evaluations of any task, from what the task defines.
+
+A task package (``reach``, ``locomotion``, or a new one beside them) defines one
+`TaskEpisodes`: the four things that differ between tasks. Its ``episodes`` module then
+exposes that object's methods as its functions, with the same names and signatures for
+every task, so the policy code and the producer switch tasks by module::
+
+    EPISODES = TaskEpisodes(
+        make_task=make_task,          # (robot name, config | None) -> the body's task
+        sample_goals=sample_goals,    # (task, rng, n) -> (n, 3) goals
+        plan=plan,                    # (task, goals, expert config | None) -> controller
+        success_radius=lambda task: task.config.success_radius,  # metres
+    )
+    run_expert_episodes = EPISODES.run_expert_episodes
+    demonstrations = EPISODES.demonstrations
+    evaluate_policy = EPISODES.evaluate_policy
+    evaluation_goals = EPISODES.evaluation_goals
+
+Plain numpy results, no I/O. Every function is deterministic given ``seed``: goals come
+from ``numpy.random.default_rng(seed)`` (the expert's own randomness, if any, is its
+config's). The MuJoCo backend is the default; ``backend="mjx"`` runs the same episodes
+under MJX (JAX must be installed).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Generic, Protocol, TypeVar
+
+import numpy as np
+
+from producers.embodiment.sim.episodes import (
+    Backend,
+    Demonstrations,
+    EpisodeStats,
+    check_request,
+    demonstrations_of,
+    run_controller,
+    summarise,
+)
+from producers.embodiment.sim.robots import Robot, get_robot
+from producers.embodiment.sim.rollout import Array, Controller, ObservationPolicy, Rollout, Task
+
+
+class BodyTask(Task, Protocol):
+    """A task of one body: what both backends read (`sim.rollout.Task`) and its robot."""
+
+    @property
+    def robot(self) -> Robot: ...
+
+
+TaskT = TypeVar("TaskT", bound=BodyTask)
+ConfigT = TypeVar("ConfigT")
+ExpertT = TypeVar("ExpertT")
+
+
+def known_robot(robot: str) -> None:
+    """The default robot check: any body of the registry (`sim.robots.get_robot`)."""
+    get_robot(robot)
+
+
+@dataclass(frozen=True, eq=False)
+class TaskEpisodes(Generic[TaskT, ConfigT, ExpertT]):
+    """What differs between tasks' episodes; the methods are the same for every task.
+
+    Attributes:
+        make_task: ``(robot name, task config or None) -> task`` (a `BodyTask`).
+        sample_goals: ``(task, rng, n) -> (n, 3)`` goals.
+        plan: ``(task, (n, 3) goals, expert config or None) -> Controller``: the expert.
+        success_radius: ``task -> metres``: an episode succeeds within it of its goal.
+        check_robot: raises ValueError for a body the task does not run on (default:
+            any body of the registry).
+    """
+
+    make_task: Callable[[str, ConfigT | None], TaskT]
+    sample_goals: Callable[[TaskT, np.random.Generator, int], np.ndarray]
+    plan: Callable[[TaskT, np.ndarray, ExpertT | None], Controller]
+    success_radius: Callable[[TaskT], float]
+    check_robot: Callable[[str], None] = known_robot
+
+    def _check(self, robot: str, n: int, seed: int, backend: str) -> None:
+        self.check_robot(robot)
+        check_request(n, seed, backend)
+
+    def _stats(self, task: TaskT, rollout: Rollout, backend: Backend, wall: float) -> EpisodeStats:
+        return summarise(task.robot.name, task, rollout, backend, wall, self.success_radius(task))
+
+    def evaluation_goals(
+        self, robot: str, n: int, seed: int, *, config: ConfigT | None = None
+    ) -> np.ndarray:
+        """``(n, 3)`` goals for ``seed``: the same for every policy evaluated on ``robot``."""
+        return self.sample_goals(self.make_task(robot, config), np.random.default_rng(seed), n)
+
+    def run_expert_episodes(
+        self,
+        robot_name: str,
+        n_episodes: int,
+        seed: int,
+        *,
+        backend: Backend = "mujoco",
+        config: ConfigT | None = None,
+        expert_config: ExpertT | None = None,
+    ) -> EpisodeStats:
+        """The expert on ``n_episodes`` goals drawn with ``seed``."""
+        self._check(robot_name, n_episodes, seed, backend)
+        start = time.perf_counter()
+        task = self.make_task(robot_name, config)
+        goals = self.sample_goals(task, np.random.default_rng(seed), n_episodes)
+        rollout = run_controller(task, goals, self.plan(task, goals, expert_config), backend)
+        return self._stats(task, rollout, backend, time.perf_counter() - start)
+
+    def demonstrations(
+        self,
+        robot_name: str,
+        n: int,
+        seed: int,
+        *,
+        backend: Backend = "mujoco",
+        config: ConfigT | None = None,
+        expert_config: ExpertT | None = None,
+    ) -> Demonstrations:
+        """``n`` expert episodes (observation, action) on goals drawn with ``seed``."""
+        self._check(robot_name, n, seed, backend)
+        task = self.make_task(robot_name, config)
+        goals = self.sample_goals(task, np.random.default_rng(seed), n)
+        rollout = run_controller(task, goals, self.plan(task, goals, expert_config), backend)
+        return demonstrations_of(task.robot.name, rollout)
+
+    def evaluate_policy(
+        self,
+        robot_name: str,
+        policy: Callable[[Array], Array],
+        n_episodes: int,
+        seed: int,
+        *,
+        backend: Backend = "mujoco",
+        config: ConfigT | None = None,
+    ) -> EpisodeStats:
+        """A policy ``(B, obs_dim) -> (B, nu)`` on ``evaluation_goals(robot_name,
+        n_episodes, seed)``. The whole batch is passed at once; under MJX ``policy`` must
+        be traceable."""
+        self._check(robot_name, n_episodes, seed, backend)
+        start = time.perf_counter()
+        task = self.make_task(robot_name, config)
+        goals = self.evaluation_goals(robot_name, n_episodes, seed, config=config)
+        rollout = run_controller(task, goals, ObservationPolicy(policy), backend)
+        return self._stats(task, rollout, backend, time.perf_counter() - start)
