@@ -155,7 +155,9 @@ def run_demo(
             for experiment in EXPERIMENTS:
                 try:
                     table = client.units(experiment)
-                except Exception:  # an experiment the data do not hold
+                except ServiceRefused as exc:  # 404: an experiment the data do not hold
+                    if exc.status != 404:
+                        raise
                     continue
                 print(f"{experiment}: {table['n_units']} units from {table['n_rows']} rows")
             print(f"claims from {claims_file}: verdict, estimate, CI, strongest baseline")

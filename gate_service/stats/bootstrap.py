@@ -33,7 +33,13 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import spearman
-from .intervals import INTERVAL_METHODS, Interval, IntervalMethod, _bca, _percentile
+from .intervals import (
+    INTERVAL_METHODS,
+    Interval,
+    IntervalMethod,
+    bca_of_finite,
+    percentile_of_finite,
+)
 from .validation import (
     FloatArray,
     as_float_vector,
@@ -47,20 +53,20 @@ from .validation import (
 from .weighted import (
     CORRELATION_KINDS,
     CorrelationStatistic,
-    _correlations,
     correlation_difference_statistic,
     correlation_statistic,
+    correlations_of,
     mean_statistic,
     paired_difference_statistic,
     unit_major,
 )
 from .weights import (
     ResamplingScheme,
-    _check_scheme,
-    _iter_chunks,
-    _iter_jackknife,
-    _iter_unit_major,
+    check_scheme,
     chunk_rows,
+    jackknife_chunks,
+    unit_major_chunks,
+    weight_chunks,
 )
 
 WeightStatistic = Callable[[np.ndarray], np.ndarray]
@@ -213,7 +219,7 @@ def bootstrap_statistic(
     """
     if not callable(statistic):
         raise ValueError("statistic must be callable: weights (b, n) -> values (b,)")
-    _check_scheme(scheme)
+    check_scheme(scheme)
     options = _check_options(options)
     n_boot, rng = options.n_boot, options.rng
     rows = chunk_rows(options.chunk_size, scheme.n_units)
@@ -235,14 +241,14 @@ def bootstrap_statistic(
             start += width
     else:
         start = 0
-        for chunk in _iter_chunks(scheme, n_boot, rng, rows):
+        for chunk in weight_chunks(scheme, n_boot, rng, rows):
             distribution[start : start + chunk.shape[0]] = _evaluate(statistic, chunk)
             start += chunk.shape[0]
 
     jackknife: FloatArray | None = None
     if options.method == "bca":
         jackknife = np.concatenate(
-            [_evaluate(statistic, left_out) for left_out in _iter_jackknife(scheme, rows)]
+            [_evaluate(statistic, left_out) for left_out in jackknife_chunks(scheme, rows)]
         )
     return _summarise(estimate, distribution, jackknife, options, scheme.kind)
 
@@ -258,12 +264,12 @@ def _spearman_draws(
 
     The draws come unit-major in the statistic's row order (the outcome's
     sort order), into buffers reused across chunks; the values equal the
-    statistic called on `_iter_chunks`' chunks exactly (integer weights).
+    statistic called on `weight_chunks`' chunks exactly (integer weights).
     """
     plan = statistic._plan
     workspace = spearman.Workspace()
     rows = chunk_rows(chunk_size, scheme.n_units, rank=True)
-    for weights in _iter_unit_major(scheme, n_boot, rng, rows, plan.unit_order):
+    for weights in unit_major_chunks(scheme, n_boot, rng, rows, plan.unit_order):
         yield spearman.correlations(plan, weights, workspace, integer_weights=True)
 
 
@@ -280,9 +286,9 @@ def _summarise(
     interval: Interval
     if options.method == "bca":
         assert jackknife is not None
-        interval = _bca(finite, estimate, jackknife[np.isfinite(jackknife)], level)
+        interval = bca_of_finite(finite, estimate, jackknife[np.isfinite(jackknife)], level)
     else:
-        interval = _percentile(finite, level)
+        interval = percentile_of_finite(finite, level)
 
     return BootstrapResult(
         estimate=estimate,
@@ -303,7 +309,7 @@ def _summarise(
 
 
 def _check_length(n: int, scheme: ResamplingScheme, name: str) -> None:
-    _check_scheme(scheme)
+    check_scheme(scheme)
     if n != scheme.n_units:
         raise ValueError(
             f"{name} must have one value per unit of the scheme ({scheme.n_units}), got {n}"
@@ -435,7 +441,7 @@ def bootstrap_correlation_gaps(
     options = _check_options(options)
     checked_kind = check_choice(kind, "kind", CORRELATION_KINDS)
     # one statistic over every predictor: the outcome is ranked once per chunk, not k + 1 times
-    statistic = _correlations((predictions, *rows), outcome, checked_kind)
+    statistic = correlations_of((predictions, *rows), outcome, checked_kind)
     m = len(rows) + int(zero)
 
     def gaps(weights: np.ndarray) -> FloatArray:
@@ -467,13 +473,13 @@ def bootstrap_correlation_gaps(
                 window[-1] = correlations[0]
             start += width
     else:
-        for weights in _iter_chunks(scheme, options.n_boot, options.rng, chunk):
+        for weights in weight_chunks(scheme, options.n_boot, options.rng, chunk):
             distributions[:, start : start + weights.shape[0]] = gaps(weights)
             start += weights.shape[0]
     jackknife: FloatArray | None = None
     if options.method == "bca":
         jackknife = np.concatenate(
-            [gaps(left_out) for left_out in _iter_jackknife(scheme, chunk)], axis=1
+            [gaps(left_out) for left_out in jackknife_chunks(scheme, chunk)], axis=1
         )
     per_gap = tuple(
         _summarise(

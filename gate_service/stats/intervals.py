@@ -109,10 +109,11 @@ def percentile_interval(distribution: ArrayLike, *, level: float = 0.95) -> Inte
     """
     finite = _finite(distribution, "distribution")
     level = check_probability(level, "level")
-    return _percentile(finite, level)
+    return percentile_of_finite(finite, level)
 
 
-def _percentile(finite: FloatArray, level: float) -> Interval:
+def percentile_of_finite(finite: FloatArray, level: float) -> Interval:
+    """`percentile_interval` of (B',) draws already checked: finite, and a valid level."""
     if finite.shape[0] == 0:
         return Interval(np.nan, np.nan, level, "percentile", 0)
     alpha = (1.0 - level) / 2.0
@@ -159,10 +160,14 @@ def bca_interval(
         theta = float(estimate)
     except (TypeError, ValueError) as error:
         raise ValueError("estimate must be a real number") from error
-    return _bca(finite, theta, jackknife, level)
+    return bca_of_finite(finite, theta, jackknife, level)
 
 
-def _bca(finite: FloatArray, estimate: float, jackknife: FloatArray, level: float) -> Interval:
+def bca_of_finite(
+    finite: FloatArray, estimate: float, jackknife: FloatArray, level: float
+) -> Interval:
+    """`bca_interval` of (B',) draws and (J',) jackknife values already checked (finite),
+    a real estimate and a valid level."""
     n_used = int(finite.shape[0])
     accel = _acceleration(jackknife)
     if n_used == 0 or not np.isfinite(estimate):

@@ -147,9 +147,11 @@ class CorrelationStatistic:
         ]
 
 
-def _correlations(
+def correlations_of(
     predictors: tuple[FloatArray, ...], outcome: FloatArray, kind: str
 ) -> CorrelationStatistic:
+    """The `CorrelationStatistic` of (n,) predictors and outcome already checked (finite
+    float vectors of one length) and a `kind` of ``CORRELATION_KINDS``."""
     return CorrelationStatistic(
         predictors=tuple(read_only(predictor) for predictor in predictors),
         outcome=read_only(outcome),
@@ -180,7 +182,7 @@ def correlation_statistic(
     checked = check_choice(kind, "kind", CORRELATION_KINDS)
     first = as_float_vector(x, "x", min_size=2)
     second = as_float_vector(y, "y", n=first.shape[0])
-    return _correlations((first,), second, checked)
+    return correlations_of((first,), second, checked)
 
 
 def correlation_difference_statistic(
@@ -191,7 +193,7 @@ def correlation_difference_statistic(
     outcome = as_float_vector(y, "y", min_size=2)
     first = as_float_vector(a, "a", n=outcome.shape[0])
     second = as_float_vector(b, "b", n=outcome.shape[0])
-    return _correlations((first, second), outcome, checked)
+    return correlations_of((first, second), outcome, checked)
 
 
 def _result(values: FloatArray) -> WeightedValues:
@@ -224,7 +226,7 @@ def _weighted_correlation(
     first = as_float_vector(x, "x", min_size=2)
     second = as_float_vector(y, "y", n=first.shape[0])
     matrix = as_weight_matrix(weights, "weights", n=first.shape[0])
-    return _result(_correlations((first,), second, kind)(matrix))
+    return _result(correlations_of((first,), second, kind)(matrix))
 
 
 def weighted_pearson(x: ArrayLike, y: ArrayLike, weights: ArrayLike) -> WeightedValues:

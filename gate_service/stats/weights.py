@@ -234,17 +234,17 @@ def _draw_chunk(scheme: ResamplingScheme, b: int, rng: np.random.Generator) -> I
     return np.take(counts, scheme._unit_column, axis=1)
 
 
-def _iter_unit_major(
+def unit_major_chunks(
     scheme: ResamplingScheme,
     n_boot: int,
     rng: np.random.Generator,
     chunk_size: int,
     unit_order: IntArray,
 ) -> Iterator[FloatArray]:
-    """The draws of `_iter_chunks`, transposed: float64 (n, b) with row k = unit unit_order[k].
+    """The draws of `weight_chunks`, transposed: float64 (n, b) with row k = unit unit_order[k].
 
     The same generator calls in the same order, so the same seed gives the
-    same weights as `_iter_chunks` (chunk j here is chunk j there, taken
+    same weights as `weight_chunks` (chunk j here is chunk j there, taken
     as ``chunk[:, unit_order].T``). Counting with the category as the major
     index gives the unit-major layout without a transposing copy. Each
     yielded array is overwritten by the next: one buffer serves all chunks.
@@ -310,15 +310,17 @@ def iter_weight_chunks(
         int64 weight chunks of shape (b, n), b <= chunk_size, in draw order;
         the chunks concatenate to the same (B, n) matrix for any chunk_size.
     """
-    _check_scheme(scheme)
+    check_scheme(scheme)
     n_boot = check_int(n_boot, "n_boot", minimum=1)
     check_generator(rng)
-    return _iter_chunks(scheme, n_boot, rng, chunk_rows(chunk_size, scheme.n_units))
+    return weight_chunks(scheme, n_boot, rng, chunk_rows(chunk_size, scheme.n_units))
 
 
-def _iter_chunks(
+def weight_chunks(
     scheme: ResamplingScheme, n_boot: int, rng: np.random.Generator, chunk_size: int
 ) -> Iterator[IntArray]:
+    """`iter_weight_chunks` with its arguments already checked (`check_scheme`, a
+    positive `n_boot` and `chunk_size`)."""
     for start in range(0, n_boot, chunk_size):
         yield _draw_chunk(scheme, min(chunk_size, n_boot - start), rng)
 
@@ -344,11 +346,12 @@ def iter_jackknife_chunks(
     Yields:
         int64 chunks of shape (b, n), b <= chunk_size.
     """
-    _check_scheme(scheme)
-    return _iter_jackknife(scheme, chunk_rows(chunk_size, scheme.n_units))
+    check_scheme(scheme)
+    return jackknife_chunks(scheme, chunk_rows(chunk_size, scheme.n_units))
 
 
-def _iter_jackknife(scheme: ResamplingScheme, chunk_size: int) -> Iterator[IntArray]:
+def jackknife_chunks(scheme: ResamplingScheme, chunk_size: int) -> Iterator[IntArray]:
+    """`iter_jackknife_chunks` with its arguments already checked."""
     membership = scheme._membership
     for start in range(0, scheme.n_jackknife, chunk_size):
         rows = np.arange(start, min(start + chunk_size, scheme.n_jackknife), dtype=np.int64)
@@ -375,7 +378,8 @@ def chunk_rows(chunk_size: int | None, n_units: int, *, rank: bool = False) -> i
     return check_int(chunk_size, "chunk_size", minimum=1)
 
 
-def _check_scheme(scheme: object) -> None:
+def check_scheme(scheme: object) -> None:
+    """Refuse anything but a `ResamplingScheme` (ValueError naming ``scheme``)."""
     if not isinstance(scheme, ResamplingScheme):
         raise ValueError(
             f"scheme must be a ResamplingScheme from make_scheme, got {type(scheme).__name__}"

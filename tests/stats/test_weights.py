@@ -13,7 +13,7 @@ from gate_service.stats import (
     iter_weight_chunks,
     make_scheme,
 )
-from gate_service.stats.weights import _iter_unit_major
+from gate_service.stats.weights import unit_major_chunks
 
 FAST = settings(max_examples=50, deadline=None, database=None)
 seeds = st.integers(0, 2**32 - 1)
@@ -268,7 +268,7 @@ def test_unit_major_draws_are_the_chunks_transposed_in_the_given_row_order(kind:
     for chunk_size in (1, 7, 103, 500):
         chunks = [
             chunk.copy()  # each chunk reuses one buffer
-            for chunk in _iter_unit_major(
+            for chunk in unit_major_chunks(
                 scheme, 103, np.random.default_rng(5), chunk_size, unit_order
             )
         ]

@@ -97,7 +97,7 @@ def source_order(target: str, seed: int) -> tuple[str, ...]:
     """The (target, seed) permutation of the other bodies; k sources are its first k."""
     target = get_robot(target).name
     others = [b for b in ROBOT_NAMES if b != target]
-    rng = np.random.default_rng(transfer._seed("diversity-sources", target, seed))
+    rng = np.random.default_rng(transfer.purpose_seed("diversity-sources", target, seed))
     return tuple(others[int(i)] for i in rng.permutation(len(others)))
 
 

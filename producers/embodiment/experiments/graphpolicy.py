@@ -130,13 +130,13 @@ def train_pooled(
         transfer.demonstrations(s, seed, budget.loo_demos_per_body, "source", budget.demo_noise)
         for s in sources
     ]
-    with transfer._phase("graph_train"):
-        params = graph.init_params(transfer._key("graph-init", heldout, seed), CONFIG)
+    with transfer.timed_phase("graph_train"):
+        params = graph.init_params(transfer.purpose_key("graph-init", heldout, seed), CONFIG)
         out, _ = graph.behaviour_clone(
             params,
             [graph.graph_of(s) for s in sources],
             datasets,
-            transfer._key("graph-batches", heldout, seed),
+            transfer.purpose_key("graph-batches", heldout, seed),
             train_config(budget),
         )
         return jax.block_until_ready(out)
@@ -156,7 +156,7 @@ def measures(
         )
     params = train_pooled(chosen, seed, budget, heldout)
     goals = transfer.evaluation_goals(heldout, seed, budget.n_eval)
-    with transfer._phase("evaluate"):
+    with transfer.timed_phase("evaluate"):
         success = graph.evaluate(params, heldout, goals)
     return {"success_zero_shot": success, "success_baseline": 0.0, "n_eval": budget.n_eval}
 

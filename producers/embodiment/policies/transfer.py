@@ -16,7 +16,7 @@
 
 The experiments that combine these arms into rows are in ``experiments/``.
 
-Every draw is keyed by ``(purpose, body, seed)`` through ``_seed``, never by
+Every draw is keyed by ``(purpose, body, seed)`` through ``purpose_seed``, never by
 the other body of a pair: the target's adaptation demonstrations, its
 evaluation goals and its fresh encoder/head are the same for all 28 sources,
 and scratch is computed once per (target, seed, budget) per process.
@@ -118,7 +118,8 @@ _COMPILE_EVENTS = (
 
 
 @contextmanager
-def _phase(name: str) -> Iterator[None]:
+def timed_phase(name: str) -> Iterator[None]:
+    """Add the wall time of the block to phase ``name``'s total (`phase_times`)."""
     start = time.perf_counter()
     try:
         yield
@@ -141,10 +142,6 @@ def phase_times() -> dict[str, float]:
     return dict(_TIMES)
 
 
-def reset_phase_times() -> None:
-    _TIMES.clear()
-
-
 def clear_caches() -> None:
     """Forget every cached dataset, policy and score of this process (for tests)."""
     for cached in (
@@ -160,14 +157,15 @@ def clear_caches() -> None:
 # --- seeds, bodies, data -------------------------------------------------------------
 
 
-def _seed(purpose: str, robot: str, seed: int) -> int:
+def purpose_seed(purpose: str, robot: str, seed: int) -> int:
     """A 32-bit seed for one purpose, body and replicate (stable across processes)."""
     words = [int(seed), zlib.crc32(purpose.encode()), zlib.crc32(robot.encode())]
     return int(np.random.SeedSequence(words).generate_state(1)[0])
 
 
-def _key(purpose: str, robot: str, seed: int) -> jax.Array:
-    return jax.random.key(_seed(purpose, robot, seed))
+def purpose_key(purpose: str, robot: str, seed: int) -> jax.Array:
+    """The JAX key of `purpose_seed`."""
+    return jax.random.key(purpose_seed(purpose, robot, seed))
 
 
 def check_seed(seed: int) -> None:
@@ -192,8 +190,8 @@ def layout_of(robot: str, task: str = "reach") -> pol.Layout:
     fam = family(task)
     env = fam.make_task(robot)
     pairs = fam.skip_pairs(env)
-    with _phase("demos"):
-        rng = np.random.default_rng(_seed(fam.purpose("layout"), robot, LAYOUT_SEED))
+    with timed_phase("demos"):
+        rng = np.random.default_rng(purpose_seed(fam.purpose("layout"), robot, LAYOUT_SEED))
         goals = fam.sample_goals(env, rng, LAYOUT_EPISODES)
         ref = fam.run(env, goals, fam.plan(env, goals))
     obs = ref.observations.reshape(-1, env.obs_dim)
@@ -233,9 +231,9 @@ def demonstrations(
     expert action; ``role`` ("source", "adapt") keys the goals and the noise."""
     fam = family(task)
     env, layout = fam.make_task(robot), layout_of(robot, task)
-    words = _seed(fam.purpose(f"{role}-demos"), robot, seed)
+    words = purpose_seed(fam.purpose(f"{role}-demos"), robot, seed)
     goal_seq, noise_seq = np.random.SeedSequence(words).spawn(2)
-    with _phase("demos"):
+    with timed_phase("demos"):
         goals = fam.sample_goals(env, np.random.default_rng(goal_seq), n)
         shaken = fam.noise_actuators(env)
         expert = fam.plan(env, goals)
@@ -249,7 +247,7 @@ def demonstrations(
 def evaluation_goals(target: str, seed: int, n_eval: int, task: str = "reach") -> np.ndarray:
     """``(n_eval, 3)`` goals keyed by ``(target, seed)`` only: the same for every policy."""
     fam = family(task)
-    goals = fam.evaluation_goals(target, n_eval, _seed(fam.purpose("eval-goals"), target, seed))
+    goals = fam.evaluation_goals(target, n_eval, purpose_seed(fam.purpose("eval-goals"), target, seed))
     goals.setflags(write=False)
     return goals
 
@@ -261,7 +259,7 @@ def _train(budget: Budget, steps: int, batch_size: int | None = None) -> pol.Tra
 def _fresh_target_body(target: str, seed: int, budget: Budget, task: str = "reach") -> Params:
     # Shared by transfer, scratch and the LOO few-shot arms (the shapes do not depend on
     # conditioning), so paired arms start from the same encoder and head.
-    return pol.init_body(_key(family(task).purpose("target-body"), target, seed), budget.policy())
+    return pol.init_body(purpose_key(family(task).purpose("target-body"), target, seed), budget.policy())
 
 
 def check_features(features: Any) -> np.ndarray:
@@ -281,9 +279,9 @@ def train_source(robot: str, seed: int, budget: Budget = FULL, task: str = "reac
     check_seed(seed)
     fam = family(task)
     data = demonstrations(robot, seed, budget.n_source, "source", budget.demo_noise, task)
-    with _phase("source"):
-        params = pol.init_params(_key(fam.purpose("source-init"), robot, seed), budget.policy())
-        batches = _key(fam.purpose("source-batches"), robot, seed)
+    with timed_phase("source"):
+        params = pol.init_params(purpose_key(fam.purpose("source-init"), robot, seed), budget.policy())
+        batches = purpose_key(fam.purpose("source-batches"), robot, seed)
         out, _ = pol.behaviour_clone(params, data, batches, _train(budget, budget.source_steps))
         return jax.block_until_ready(out)
 
@@ -302,11 +300,11 @@ def _adapt(
 ) -> Params:
     """Clone ``initial`` on the target's adaptation demonstrations (the same for every arm)."""
     data = demonstrations(target, seed, n_adapt, "adapt", budget.demo_noise, task)
-    with _phase(phase):
+    with timed_phase(phase):
         out, _ = pol.behaviour_clone(
             initial,
             data,
-            _key(family(task).purpose("adapt-batches"), target, seed),
+            purpose_key(family(task).purpose("adapt-batches"), target, seed),
             _train(budget, budget.adapt_steps),
             frozen=frozen,
             features=features,
@@ -357,7 +355,7 @@ def scratch(
     check_seed(seed)
     n = budget.n_adapt if n_adapt is None else n_adapt
     config = budget.policy(conditioned=features is not None)
-    core = pol.init_core(_key(family(task).purpose("scratch-core"), target, seed), config)
+    core = pol.init_core(purpose_key(family(task).purpose("scratch-core"), target, seed), config)
     initial = pol.combine(_fresh_target_body(target, seed, budget, task), core)
     return _adapt(
         "scratch",
@@ -382,7 +380,7 @@ def evaluate(
     target = get_robot(target).name
     fam = family(task)
     env, layout = fam.make_task(target), layout_of(target, task)
-    with _phase("evaluate"):
+    with timed_phase("evaluate"):
         fn = pol.policy_fn(params, layout, features)
         rollout = fam.run(env, goals, ObservationPolicy(fn))
         return float(np.mean(rollout.success))
@@ -415,16 +413,16 @@ def pretrain_conditioned(
     n = budget.loo_demos_per_body if demos_per_source is None else demos_per_source
     datasets = [demonstrations(s, seed, n, "source", budget.demo_noise) for s in sources]
     config = budget.policy(conditioned=True)
-    with _phase("loo_pretrain"):
-        bodies = [pol.init_body(_key("loo-body", f"{heldout}/{s}", seed), config) for s in sources]
+    with timed_phase("loo_pretrain"):
+        bodies = [pol.init_body(purpose_key("loo-body", f"{heldout}/{s}", seed), config) for s in sources]
         params = {
-            **pol.init_core(_key("loo-core", heldout, seed), config),
+            **pol.init_core(purpose_key("loo-core", heldout, seed), config),
             **pol.stack_bodies(bodies),
         }
         out, _ = pol.behaviour_clone_stacked(
             params,
             datasets,
-            _key("loo-batches", heldout, seed),
+            purpose_key("loo-batches", heldout, seed),
             _train(budget, budget.loo_steps, budget.loo_batch_per_body),
             features=np.stack([check_features(features[s]) for s in sources]),
         )
