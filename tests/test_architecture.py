@@ -1,5 +1,7 @@
 """DESIGN §3 checked: every module imports, the import graph has no cycle, and the
-arrows between the packages point only the way the design draws them.
+arrows between the packages point only the way the design draws them
+(docs/architecture.md): every package has an allow-list (`RULES`) of what it may reach,
+so an arrow the design does not draw fails whatever its direction.
 
 The graph is built statically with ``ast`` from every ``.py`` file of the packages, so
 an import inside a function counts as much as one at the top of a module; only imports
@@ -21,7 +23,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("schemas", "gate_service", "producers")
+PACKAGES = ("schemas", "gate_service", "producers", "calibration")
 
 
 @dataclass(frozen=True)
@@ -251,44 +253,150 @@ def _outside_project(target: str) -> bool:
     return not any(in_package(target, package) for package in PACKAGES)
 
 
-def _stats_may_import(target: str) -> bool:
+def _numpy_scipy_stdlib(target: str) -> bool:
     top = target.split(".")[0]
-    if in_package(target, "gate_service.stats"):
-        return True
-    return _outside_project(target) and (
-        top in sys.stdlib_module_names or top in {"numpy", "scipy"}
-    )
+    return top in sys.stdlib_module_names or top in {"numpy", "scipy"}
 
 
-def _forbids(*packages: str) -> Callable[[str], bool]:
-    return lambda target: not any(in_package(target, package) for package in packages)
+def _no_http_client(target: str) -> bool:
+    return target.split(".")[0] not in {"httpx", "requests", "urllib3", "aiohttp"}
 
 
-#: (importing package, what it may import, the rule in words); DESIGN §3.
-BOUNDARIES: list[tuple[str, Callable[[str], bool], str]] = [
-    ("schemas", _forbids("gate_service", "producers"), "schemas imports nothing of ours"),
-    ("gate_service.stats", _stats_may_import, "stats imports numpy, scipy and stdlib only"),
-    ("producers", _forbids("gate_service"), "producers talk to the service over HTTP only"),
-    ("gate_service.claims", _forbids("gate_service.api", "gate_service.db"), "claims → stats"),
-    ("gate_service.db", _forbids("gate_service.api", "gate_service.claims"), "db is below api"),
-]
+def _any_library(target: str) -> bool:
+    return True
+
+
+GS = "gate_service"
+
+
+@dataclass(frozen=True)
+class Rule:
+    """What the modules of ``package`` may import: the project packages in ``reaches``
+    (and their own package), and the outside libraries ``libraries`` accepts.
+
+    A module follows the rule of the longest ``package`` that contains it, so a
+    sub-package's rule replaces its parent's.
+    """
+
+    package: str
+    reaches: tuple[str, ...]
+    words: str
+    libraries: Callable[[str], bool] = _any_library
+
+    def allows(self, target: str) -> bool:
+        if _outside_project(target):
+            return self.libraries(target)
+        if in_package(target, self.package):
+            return True
+        # ``gate_service`` names the package's own module (its version), not all of it
+        return any(target == p if p == GS else in_package(target, p) for p in self.reaches)
+
+
+#: Every package's allow-list (DESIGN §3, docs/architecture.md): what it may reach.
+#: ``gate_service`` itself (its ``__version__``) and its small root modules are listed
+#: by name; anything not listed is refused.
+RULES: tuple[Rule, ...] = (
+    Rule("schemas", (), "schemas imports nothing of ours"),
+    Rule(f"{GS}.stats", (), "stats imports numpy, scipy and stdlib only", _numpy_scipy_stdlib),
+    Rule(
+        f"{GS}.claims",
+        ("schemas", f"{GS}.stats", f"{GS}.units", f"{GS}.hashing"),
+        "claims reach stats and schemas (and the unit collapse), never db, api or web",
+    ),
+    Rule(f"{GS}.ingest", ("schemas",), "ingest imports only schemas (db calls it)"),
+    Rule(
+        f"{GS}.db",
+        ("schemas", f"{GS}.ingest", f"{GS}.units", f"{GS}.hashing", f"{GS}.errors",
+         f"{GS}.settings"),
+        "db reaches schemas and ingest's prepared batches, never claims, verdicts or api",
+    ),
+    Rule(
+        f"{GS}.verdicts",
+        ("schemas", f"{GS}.claims", f"{GS}.stats", f"{GS}.db", f"{GS}.errors", f"{GS}.hashing",
+         GS),
+        "verdicts run claims on db snapshots; never api, web or cli",
+    ),
+    Rule(
+        f"{GS}.api",
+        ("schemas", f"{GS}.verdicts", f"{GS}.db", f"{GS}.web", f"{GS}.errors",
+         f"{GS}.settings", f"{GS}.hashing", GS),
+        "api reaches verdicts and schemas (and the store), never claims or stats",
+    ),
+    Rule(
+        f"{GS}.web",
+        ("schemas", f"{GS}.verdicts", f"{GS}.api", f"{GS}.db", f"{GS}.errors",
+         f"{GS}.hashing", GS),
+        "web reaches verdicts and schemas (and the store), never claims or stats",
+    ),
+    Rule(
+        f"{GS}.cli",
+        ("schemas", "producers", f"{GS}.api", f"{GS}.db", f"{GS}.server", f"{GS}.settings",
+         f"{GS}.errors", GS),
+        "cli starts the service and talks to it with the client, never claims or stats",
+    ),
+    Rule(f"{GS}.server", (f"{GS}.api", f"{GS}.db", f"{GS}.settings", f"{GS}.errors"),
+         "server runs the app"),
+    Rule(f"{GS}.units", ("schemas", f"{GS}.hashing"), "units collapses rows to units"),
+    Rule(f"{GS}.hashing", ("schemas",), "hashing hashes canonical JSON"),
+    Rule(f"{GS}.errors", (), "errors imports nothing of ours"),
+    Rule(f"{GS}.settings", (), "settings imports nothing of ours"),
+    Rule(GS, (), "the package itself only names its version"),
+    Rule(
+        "calibration",
+        ("schemas", f"{GS}.claims", f"{GS}.stats", f"{GS}.units", f"{GS}.verdicts"),
+        "calibration studies the evaluators, never the service's HTTP, store or CLI",
+    ),
+    Rule("producers", ("schemas",), "producers talk to the service over HTTP only"),
+    Rule(
+        "producers.embodiment",
+        ("schemas", "producers.base"),
+        "simulation code never imports the HTTP client (the runner posts)",
+        _no_http_client,
+    ),
+    Rule(
+        "producers.synthetic",
+        ("schemas", "producers.base"),
+        "simulation code never imports the HTTP client (the runner posts)",
+        _no_http_client,
+    ),
+)
+
+
+def rule_for(module: str, rules: Iterable[Rule] = RULES) -> Rule | None:
+    """The rule of the longest package that contains ``module`` (None: no rule)."""
+    found = [r for r in rules if in_package(module, r.package)]
+    return max(found, key=lambda r: len(r.package), default=None)
+
+
+def rule_violations(imports: Iterable[Import], rule: Rule, rules: Iterable[Rule] = RULES) -> list[str]:
+    """The imports of the modules that follow ``rule`` that it does not allow, one line per
+    statement. Type-only imports count here: they tie the layers together just the same."""
+    rules = tuple(rules)
+    found = [
+        i for i in imports if rule_for(i.source, rules) == rule and not rule.allows(i.target)
+    ]
+    return list(dict.fromkeys(i.describe() for i in found))
 
 
 def boundary_violations(
     imports: Iterable[Import], package: str, allowed: Callable[[str], bool]
 ) -> list[str]:
-    """The imports from inside ``package`` that it may not make, one line per statement.
-
-    Type-only imports count here: they tie the layers together just the same.
-    """
+    """The imports from inside ``package`` that ``allowed`` refuses, one line per statement."""
     found = [i for i in imports if in_package(i.source, package) and not allowed(i.target)]
     return list(dict.fromkeys(i.describe() for i in found))
 
 
-@pytest.mark.parametrize(("package", "allowed", "rule"), BOUNDARIES, ids=[b[0] for b in BOUNDARIES])
-def test_package_boundaries(package: str, allowed: Callable[[str], bool], rule: str) -> None:
-    violations = boundary_violations(collect_imports(ROOT, PACKAGES), package, allowed)
-    assert not violations, f"{rule}; violated by:\n" + "\n".join(f"  {v}" for v in violations)
+def test_every_module_has_a_rule() -> None:
+    missing = sorted(m for m in module_files(ROOT, PACKAGES) if rule_for(m) is None)
+    assert not missing, "modules no allow-list covers:\n" + "\n".join(f"  {m}" for m in missing)
+
+
+@pytest.mark.parametrize("rule", RULES, ids=[r.package for r in RULES])
+def test_package_boundaries(rule: Rule) -> None:
+    violations = rule_violations(collect_imports(ROOT, PACKAGES), rule)
+    assert not violations, f"{rule.words}; violated by:\n" + "\n".join(
+        f"  {v}" for v in violations
+    )
 
 
 EMBODIMENT = "producers.embodiment"
@@ -407,7 +515,7 @@ def test_cycle_finder_reports_each_component_once() -> None:
     assert find_cycles({"a": {"b"}, "b": {"c"}, "c": set()}) == []
 
 
-def test_each_boundary_catches_its_violation(tmp_path: Path) -> None:
+def test_each_allow_list_catches_its_violation(tmp_path: Path) -> None:
     _write(
         tmp_path,
         {
@@ -427,14 +535,22 @@ def test_each_boundary_catches_its_violation(tmp_path: Path) -> None:
             "gate_service/db/models.py": "def f():\n    from gate_service.api import app\n",
             "gate_service/api/__init__.py": "",
             "gate_service/api/app.py": "from ..db import models\nfrom ..claims import base\n",
+            "gate_service/web/__init__.py": "",
+            "gate_service/web/page.py": "from ..verdicts import service\nfrom ..stats import f\n",
+            "gate_service/verdicts/__init__.py": "",
+            "gate_service/verdicts/service.py": "from ..claims import base\nfrom ..db import models\n",
+            "gate_service/ingest/__init__.py": "from ..db import models\n",
             "producers/__init__.py": "import schemas\nimport gate_service.stats.a\n",
+            "producers/client.py": "import httpx\nimport schemas\n",
+            "producers/embodiment/__init__.py": "import numpy\nfrom producers import client\n",
+            "producers/synthetic/__init__.py": "import httpx\n",
+            "calibration/__init__.py": "from gate_service.claims import base\nfrom gate_service.api import app\n",
         },
     )
     imports = collect_imports(tmp_path, PACKAGES)
-    found = {
-        package: boundary_violations(imports, package, allowed)
-        for package, allowed, _ in BOUNDARIES
-    }
+    found = {r.package: v for r in RULES if (v := rule_violations(imports, r))}
+    # allowed and so not listed: verdicts -> claims and db, web -> verdicts, api -> db,
+    # the client's httpx, calibration -> claims, embodiment -> numpy
     assert found == {
         "schemas": [
             "schemas imports gate_service.db.models "
@@ -445,19 +561,48 @@ def test_each_boundary_catches_its_violation(tmp_path: Path) -> None:
             "gate_service.stats.a imports gate_service.claims.base "
             "(gate_service/stats/a.py:5: `from ..claims import base`)",
         ],
-        "producers": [
-            "producers imports gate_service.stats.a "
-            "(producers/__init__.py:2: `import gate_service.stats.a`)"
-        ],
         "gate_service.claims": [
             "gate_service.claims.base imports gate_service.db.models "
             "(gate_service/claims/base.py:2: `from ..db import models`)"
+        ],
+        "gate_service.ingest": [
+            "gate_service.ingest imports gate_service.db.models "
+            "(gate_service/ingest/__init__.py:1: `from ..db import models`)"
         ],
         "gate_service.db": [
             "gate_service.db.models imports gate_service.api.app "
             "(gate_service/db/models.py:2: `from gate_service.api import app`)"
         ],
+        "gate_service.api": [
+            "gate_service.api.app imports gate_service.claims.base "
+            "(gate_service/api/app.py:2: `from ..claims import base`)"
+        ],
+        "gate_service.web": [
+            "gate_service.web.page imports gate_service.stats "
+            "(gate_service/web/page.py:2: `from ..stats import f`)"
+        ],
+        "calibration": [
+            "calibration imports gate_service.api.app "
+            "(calibration/__init__.py:2: `from gate_service.api import app`)"
+        ],
+        "producers": [
+            "producers imports gate_service.stats.a "
+            "(producers/__init__.py:2: `import gate_service.stats.a`)"
+        ],
+        "producers.embodiment": [
+            "producers.embodiment imports producers.client "
+            "(producers/embodiment/__init__.py:2: `from producers import client`)"
+        ],
+        "producers.synthetic": [
+            "producers.synthetic imports httpx (producers/synthetic/__init__.py:1: `import httpx`)"
+        ],
     }
+    # a sub-package's rule replaces its parent's; a module outside every rule has none
+    assert getattr(rule_for("producers.embodiment.sim.robots"), "package", None) == "producers.embodiment"
+    assert getattr(rule_for("producers.client"), "package", None) == "producers"
+    assert getattr(rule_for("gate_service.verdicts.pool"), "package", None) == "gate_service.verdicts"
+    assert getattr(rule_for("gate_service"), "package", None) == "gate_service"
+    assert rule_for("elsewhere.module") is None
 
 
 def test_each_embodiment_layer_catches_an_upward_import(tmp_path: Path) -> None:

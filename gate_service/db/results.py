@@ -112,7 +112,7 @@ def _stored_for_units(
             "(SELECT json_array_elements_text(%s::json))"
         )
         found = connection.exec_driver_sql(sql, (experiment_id, json.dumps(keys)))
-        return [tuple(r) for r in found]  # type: ignore[misc]
+        return [tuple(r) for r in found]
     stored: list[tuple[str, str, str, str]] = []
     for chunk in _chunks(keys, _rows_per_statement(connection, 1, 1)):
         stored.extend(_sqlite_run(connection, _in_sql(len(chunk)), (experiment_id, *chunk)))

@@ -231,7 +231,7 @@ class BatchDecoder:
             producers = list(map(_producer_key, producer_column))
         if not _names_valid(producer_column):
             return None
-        return canonical, producers  # type: ignore[return-value]
+        return canonical, producers
 
     @staticmethod
     def _formatted(
