@@ -87,6 +87,21 @@ class TaskEpisodes(Generic[TaskT, ConfigT, ExpertT]):
     def _stats(self, task: TaskT, rollout: Rollout, backend: Backend, wall: float) -> EpisodeStats:
         return summarise(task.robot.name, task, rollout, backend, wall, self.success_radius(task))
 
+    def _expert(
+        self,
+        robot: str,
+        n: int,
+        seed: int,
+        backend: Backend,
+        config: ConfigT | None,
+        expert_config: ExpertT | None,
+    ) -> tuple[TaskT, Rollout]:
+        """The expert's batch of ``n`` episodes on goals drawn with ``seed``."""
+        self._check(robot, n, seed, backend)
+        task = self.make_task(robot, config)
+        goals = self.sample_goals(task, np.random.default_rng(seed), n)
+        return task, run_controller(task, goals, self.plan(task, goals, expert_config), backend)
+
     def evaluation_goals(
         self, robot: str, n: int, seed: int, *, config: ConfigT | None = None
     ) -> np.ndarray:
@@ -104,11 +119,8 @@ class TaskEpisodes(Generic[TaskT, ConfigT, ExpertT]):
         expert_config: ExpertT | None = None,
     ) -> EpisodeStats:
         """The expert on ``n_episodes`` goals drawn with ``seed``."""
-        self._check(robot_name, n_episodes, seed, backend)
         start = time.perf_counter()
-        task = self.make_task(robot_name, config)
-        goals = self.sample_goals(task, np.random.default_rng(seed), n_episodes)
-        rollout = run_controller(task, goals, self.plan(task, goals, expert_config), backend)
+        task, rollout = self._expert(robot_name, n_episodes, seed, backend, config, expert_config)
         return self._stats(task, rollout, backend, time.perf_counter() - start)
 
     def demonstrations(
@@ -122,10 +134,7 @@ class TaskEpisodes(Generic[TaskT, ConfigT, ExpertT]):
         expert_config: ExpertT | None = None,
     ) -> Demonstrations:
         """``n`` expert episodes (observation, action) on goals drawn with ``seed``."""
-        self._check(robot_name, n, seed, backend)
-        task = self.make_task(robot_name, config)
-        goals = self.sample_goals(task, np.random.default_rng(seed), n)
-        rollout = run_controller(task, goals, self.plan(task, goals, expert_config), backend)
+        task, rollout = self._expert(robot_name, n, seed, backend, config, expert_config)
         return demonstrations_of(task.robot.name, rollout)
 
     def evaluate_policy(
