@@ -123,16 +123,21 @@ class BatchDecoder:
                 for n, k in zip(covariate_names, covariate_kinds, strict=True)
             ],
         )
+        # msgspec wants every required field before the optional ones (a defaulted field
+        # followed by a required one is a TypeError), so the two are listed apart; the
+        # order is only the struct's, the JSON object's keys may come in any order.
         fields: list[Any] = [("unit", unit), ("measures", measures)]
+        optional: list[Any] = []
         if spec.replicate_key is not None:
             fields.append(("replicate", _Int | _KeyValue))
         else:
-            fields.append(("replicate", None, None))
+            optional.append(("replicate", None, None))
         if covariate_names:
             fields.append(("covariates", covariates))
         else:
-            fields.append(("covariates", covariates, msgspec.field(default_factory=covariates)))
-        fields.append(("producer", _Producer | None, None))
+            optional.append(("covariates", covariates, msgspec.field(default_factory=covariates)))
+        optional.append(("producer", _Producer | None, None))
+        fields.extend(optional)
         row = msgspec.defstruct("Row", fields, forbid_unknown_fields=True, gc=False)
         batch = msgspec.defstruct(
             "Batch",
