@@ -131,8 +131,8 @@ class ClaimBase(WireModel):
         description="significance level, at least 0.0001 and below 0.5; intervals are "
         "1 - alpha (smaller levels need tail quantiles the bootstrap draws cannot resolve)",
     )
-    n_boot: int = Field(default=10_000, ge=100, le=1_000_000, description="bootstrap draws")
-    seed: int = Field(
+    n_boot: StrictInt = Field(default=10_000, ge=100, le=1_000_000, description="bootstrap draws")
+    seed: StrictInt = Field(
         default=0, ge=0, le=2**63 - 1, description="seed of every random draw of the evaluation"
     )
     bootstrap: BootstrapSpec = Field(
@@ -162,7 +162,7 @@ class ClaimBase(WireModel):
         description="the verdict gate check expects (default: pass), or refused: the "
         "service must refuse the claim (422), as a guard should",
     )
-    preregister: bool = Field(
+    preregister: StrictBool = Field(
         default=False, description="register only, before any of the experiment's rows exist"
     )
     family: Name | None = Field(
@@ -272,7 +272,7 @@ class ContrastClaim(ClaimBase):
     volume_control: VolumeControl | None = Field(
         default=None, description="required over a diversity factor: the budget held equal"
     )
-    diversity: bool | None = Field(
+    diversity: StrictBool | None = Field(
         default=None, description="whether the factor is a diversity factor (default: by name)"
     )
 

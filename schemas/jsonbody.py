@@ -1,10 +1,13 @@
 """Checks on a raw JSON document that the models cannot make: nesting depth, strings
-UTF-8 cannot encode, and integers beyond 64 bits.
+UTF-8 cannot encode, NUL characters, integers beyond 64 bits, and repeated keys.
 
 Python's ``json`` module accepts all three: it recurses until the interpreter's limit,
 decodes ``"\\ud800"`` (and the raw bytes of a surrogate) to a lone surrogate that no
 database, CSV writer or JSON response can encode later, and reads ``1e400``-sized
-integers that no float, SQL integer or numpy array holds. The service runs
+integers that no float, SQL integer or numpy array holds. It also reads ``"\\u0000"``
+(NUL), which PostgreSQL cannot store in text and which makes a CSV file binary, and an
+object that repeats a key, of which it keeps the last (``{"role": "read", "role":
+"admin"}`` is an admin). The service runs
 `json_body_errors` on every JSON body before any route sees it; an ingest fast path
 or a producer can call the same function (or `unencodable`) on its own.
 """
@@ -27,6 +30,9 @@ _SURROGATE = re.compile("[\ud800-\udfff]")
 #: bytes with 'surrogatepass') the 3-byte form of a surrogate.
 _RAW_SURROGATE = re.compile(rb"\\u[dD][89a-fA-F]|\xed[\xa0-\xbf]")
 _TEXT_SURROGATE = re.compile(r"\\u[dD][89a-fA-F]|[\ud800-\udfff]")
+#: NUL as JSON writes it (a raw control character is invalid JSON, which the parser refuses)
+_RAW_NUL = b"\\u0000"
+_TEXT_NUL = "\\u0000"
 #: For bytes.translate: braces become brackets (depth does not care which), and every
 #: byte but those and the quote is deleted.
 _BRACES_AS_BRACKETS = bytes.maketrans(b"{}", b"[]")
@@ -85,12 +91,38 @@ def json_depth(raw: bytes | str, limit: int = MAX_JSON_DEPTH) -> int | None:
 def _suspicious(raw: bytes | str) -> bool:
     """Cheap pre-check: could the document hold a lone surrogate or a long integer?"""
     if isinstance(raw, str):
-        if _TEXT_SURROGATE.search(raw):
+        if _TEXT_SURROGATE.search(raw) or _TEXT_NUL in raw or "\x00" in raw:
             return True
         raw = raw.encode("utf-8", "surrogatepass")
+    elif b"\\" in raw and b"\\u" in raw and _RAW_NUL in raw:
+        return True
     elif (b"\\" in raw and b"\\u" in raw or b"\xed" in raw) and _RAW_SURROGATE.search(raw):
         return True
     return may_hold_long_integer(raw)
+
+
+#: What a string holding NUL is told (a value or an object key).
+NUL_MESSAGE = (
+    "holds a NUL character (U+0000), which the gate does not store (PostgreSQL cannot keep "
+    "it in text, and it makes a CSV export binary); remove it"
+)
+
+
+class _Repeated(dict[str, Any]):
+    """A parsed JSON object that repeated keys (``repeated``: each such key once)."""
+
+    repeated: list[str]
+
+
+def _pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """``object_pairs_hook`` for ``json.loads``: a dict, marked when a key repeats."""
+    found = dict(pairs)
+    if len(found) == len(pairs):
+        return found
+    marked = _Repeated(found)
+    seen: set[str] = set()
+    marked.repeated = list(dict.fromkeys(k for k, _ in pairs if k in seen or seen.add(k)))
+    return marked
 
 
 def may_hold_long_integer(raw: bytes) -> bool:
@@ -105,7 +137,8 @@ def _error(loc: tuple[str | int, ...], kind: str, msg: str) -> dict[str, Any]:
 
 def json_value_errors(value: Any, loc: tuple[str | int, ...] = ()) -> list[dict[str, Any]]:
     """Located errors for every string (or object key) of a parsed JSON value that holds a
-    lone surrogate, and every integer outside the signed 64-bit range.
+    lone surrogate or NUL, every integer outside the signed 64-bit range, and every key
+    an object repeats (when parsed with `_pairs`).
 
     ``value`` is what ``json.loads`` returns; errors are ``{"loc", "msg", "type"}`` as
     pydantic writes them, located below ``loc``.
@@ -115,6 +148,8 @@ def json_value_errors(value: Any, loc: tuple[str | int, ...] = ()) -> list[dict[
     while pending:
         where, node = pending.pop()
         if type(node) is str:
+            if "\x00" in node:
+                errors.append(_error(where, "string_nul", NUL_MESSAGE))
             if unencodable(node):
                 errors.append(
                     _error(
@@ -135,8 +170,26 @@ def json_value_errors(value: Any, loc: tuple[str | int, ...] = ()) -> list[dict[
                         "with; send it as a float or a string",
                     )
                 )
-        elif type(node) is dict:
+        elif isinstance(node, dict):
+            for key in getattr(node, "repeated", ()):
+                errors.append(
+                    _error(
+                        (*where, renderable(key)),
+                        "json_duplicate_key",
+                        f"the key {renderable(key)!r} appears more than once in this object; "
+                        "a JSON object here must not repeat a key (which one would count "
+                        "is undefined)",
+                    )
+                )
             for key, item in node.items():
+                if "\x00" in key:
+                    errors.append(
+                        _error(
+                            (*where, key.replace("\x00", "\\u0000")),
+                            "string_nul",
+                            "the key " + NUL_MESSAGE,
+                        )
+                    )
                 if unencodable(key):
                     errors.append(
                         _error(
@@ -158,11 +211,12 @@ def json_body_errors(
 ) -> list[dict[str, Any]]:
     """The errors of a raw JSON document that a model cannot see (see the module's doc),
     located below ``loc``: bytes that are not UTF-8, brackets that do not balance, and the
-    three above. [] for a document without them, or one that does not parse for another
+    five above. [] for a document without them, or one that does not parse for another
     reason (the parser's own error reports that).
 
-    Cheap for the common case: a few passes over the bytes in C; the document is parsed
-    only when it may hold a lone surrogate or an integer of 19 digits or more.
+    A few passes over the bytes in C, then one parse (``json.loads`` with a hook that
+    notes repeated keys); the parsed value is walked only when the bytes may hold a lone
+    surrogate, NUL or an integer of 19 digits or more, or a key repeats.
     """
     if isinstance(raw, bytes) and not raw.isascii():
         try:
@@ -188,11 +242,19 @@ def json_body_errors(
                 "limit of every request body",
             )
         ]
-    if not _suspicious(raw):
-        return []
+    repeated = False
+
+    def pairs(items: list[tuple[str, Any]]) -> dict[str, Any]:
+        nonlocal repeated
+        found = _pairs(items)
+        repeated = repeated or type(found) is _Repeated
+        return found
+
     try:
-        value = json.loads(raw)
+        value = json.loads(raw, object_pairs_hook=pairs)
     except (ValueError, RecursionError):
+        return []
+    if not repeated and not _suspicious(raw):
         return []
     return json_value_errors(value, loc)
 

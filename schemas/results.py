@@ -10,14 +10,14 @@ from typing import Annotated
 
 from pydantic import ConfigDict, Field, StrictBool, StrictFloat, StrictInt, StringConstraints
 
-from ._base import Name, WireModel
+from ._base import Name, NoNul, WireModel
 
 MAX_BATCH_ROWS = 10_000
 
-KeyValue = Annotated[str, StringConstraints(min_length=1, max_length=256)]
+KeyValue = Annotated[str, StringConstraints(min_length=1, max_length=256), NoNul]
 MeasureValue = StrictInt | StrictFloat
 CovariateValue = (
-    StrictBool | StrictInt | StrictFloat | Annotated[str, StringConstraints(max_length=256)]
+    StrictBool | StrictInt | StrictFloat | Annotated[str, StringConstraints(max_length=256), NoNul]
 )
 
 
@@ -25,10 +25,10 @@ class ProducerInfo(WireModel):
     """Who made a row: producer name, its version, and the run that made it."""
 
     name: Name = Field(description="the producer's name, e.g. embodiment")
-    version: Annotated[str, StringConstraints(min_length=1, max_length=64)] = Field(
+    version: Annotated[str, StringConstraints(min_length=1, max_length=64), NoNul] = Field(
         description="the producer's version, e.g. 0.1.0"
     )
-    run_id: Annotated[str, StringConstraints(min_length=1, max_length=128)] = Field(
+    run_id: Annotated[str, StringConstraints(min_length=1, max_length=128), NoNul] = Field(
         description="the run that made the row (one per gate produce invocation)"
     )
 

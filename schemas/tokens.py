@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import ConfigDict, Field
 
-from ._base import WireModel
+from ._base import NoNul, WireModel
 
 Role = Literal["read", "producer", "admin"]
 
@@ -19,7 +19,7 @@ class TokenRequest(WireModel):
     )
 
     role: Role = Field(description="read < producer < admin; a role admits every lower one")
-    name: str = Field(
+    name: Annotated[str, NoNul] = Field(
         default="",
         max_length=128,
         description="a label to recognise the token by in `gate token list`",

@@ -10,7 +10,8 @@ reaches a route this ASGI middleware refuses:
 - a write (any method but GET, HEAD, OPTIONS) whose ``Origin`` is another origin, or
   whose ``Sec-Fetch-Site`` is not ``same-origin`` / ``none`` (403): a cross-site form or
   ``fetch`` always sends them; command-line clients send neither;
-- a write with a body that is not ``application/json`` (415), except the dashboard's
+- a write with a body that is not ``application/json``, or declares a charset other than
+  UTF-8 (415), except the dashboard's
   own forms (``/login``, ``/logout``): a page may send ``text/plain``, a form encoding or
   no type without asking the browser's CORS preflight, never ``application/json``.
 
@@ -196,7 +197,31 @@ class SecurityMiddleware:
                         f"Content-Type must be {JSON_MEDIA_TYPE}, got {content_type or 'none'!r}",
                     )
                     return
+                charset = _charset(content_type or "")
+                if charset is not None and charset not in UTF8_NAMES:
+                    # the routes read every body as UTF-8: utf-16 text read so is garbage
+                    await _refuse(
+                        receive,
+                        send,
+                        415,
+                        f"Content-Type charset must be utf-8 (JSON is sent as UTF-8), got "
+                        f"{charset!r}",
+                    )
+                    return
         await self.app(scope, receive, send)
+
+
+#: The charset names a JSON body may declare (it is read as UTF-8 whatever it says).
+UTF8_NAMES = frozenset({"utf-8", "utf8"})
+
+
+def _charset(content_type: str) -> str | None:
+    """The lower-case ``charset`` parameter of a Content-Type, without quotes, or None."""
+    for parameter in content_type.split(";")[1:]:
+        name, _, value = parameter.partition("=")
+        if name.strip().lower() == "charset":
+            return value.strip().strip('"').strip().lower()
+    return None
 
 
 async def _refuse(receive: Any, send: Any, status: int, detail: str) -> None:

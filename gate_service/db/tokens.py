@@ -82,6 +82,8 @@ def create_token(session: Session, role: str, name: str = "") -> CreatedToken:
         raise Invalid(f"role: must be one of {list(ROLE_RANK)}, got {role!r}")
     if len(name) > MAX_NAME:
         raise Invalid(f"name: at most {MAX_NAME} characters, got {len(name)}")
+    if "\x00" in name:  # PostgreSQL refuses it in text (a 500 there, stored on SQLite)
+        raise Invalid("name: holds a NUL character (U+0000), which the gate does not store")
     token = TOKEN_PREFIX + secrets.token_urlsafe(32)
     begin_write(session)
     row = ApiTokenRow(token_hash=_digest(token), role=role, name=name, created_at=utcnow())

@@ -51,6 +51,8 @@ _COVARIATE_TYPES: dict[str, Any] = {
     "real": float,
 }
 _JSON_BOOL = ("false", "true")
+#: A key's closing quote, then white space before its colon (see `_keys_counted`).
+_SPACED_KEY = re.compile(rb'"[ \t\n\r]+:')
 
 
 # gc=False: instances hold only strings, numbers and other such structs (no cycles), so the
@@ -162,6 +164,8 @@ class BatchDecoder:
         self._encoded_measures = _ObjectTexts(measure_names, measure_kinds)
         self._encoded_covariates = _ObjectTexts(covariate_names, covariate_kinds)
         self._wants_replicate = spec.replicate_key is not None
+        # unit, measures (and a required replicate) and their keys: present in every row
+        self._keys_per_row = 2 + n_units + n_measures + self._wants_replicate
 
     def decode(self, body: bytes | str) -> tuple[list[CanonicalRow], list[ProducerKey]] | None:
         """The canonical rows and their producers, or None when the batch is not valid.
@@ -177,12 +181,19 @@ class BatchDecoder:
         # texts (`_ObjectTexts`) are only taken without an exponent, so all below 1e16;
         # the %-formatted ones look for such a literal where a real column reaches 1e18
         # (`_formatted`): the body's scan, skipped for the usual batch.
+        if b"\\" in raw:
+            # an escape: NUL (\\u0000, refused) or a key that `_keys_counted` cannot count;
+            # the slow way checks both (`schemas.jsonbody.json_body_errors`)
+            return None
         try:
             batch = self._decoder.decode(raw)
         except (msgspec.ValidationError, msgspec.DecodeError):
             return None
         rows = batch.rows
         n = len(rows)
+        producer_column = list(map(_producer_of, rows))
+        if not self._keys_counted(raw, n, producer_column.count(None)):
+            return None
         unit_rows = list(map(astuple, map(_unit_of, rows)))
         if _PLAIN.fullmatch("".join(map("".join, unit_rows))):
             unit_keys = list(map(self._unit_template.__mod__, unit_rows))
@@ -229,7 +240,6 @@ class BatchDecoder:
                 ),
             )
         )
-        producer_column = list(map(_producer_of, rows))
         if None in producer_column:
             producers = [None if p is None else _producer_key(p) for p in producer_column]
         else:
@@ -237,6 +247,29 @@ class BatchDecoder:
         if not _names_valid(producer_column):
             return None
         return canonical, producers  # type: ignore[return-value]
+
+    def _keys_counted(self, raw: bytes, n: int, no_producer: int) -> bool:
+        """Whether the body holds exactly the keys its decoded rows account for, so that no
+        object repeated a key (msgspec, like ``json``, keeps the last of a repeated key).
+
+        The decoded rows need at least ``expected`` keys (the optional fields counted where
+        present: a null replicate or producer by ``":null``, an empty covariates object of
+        an experiment without covariates by its own text), and every key is followed by a
+        colon: as many colons as that, and no key repeats. Otherwise (a string holds a
+        colon) the keys are counted as the ``":`` that end them: without a backslash no
+        string holds a quote, so each ends a key, and a key with a space before its colon
+        (which that misses) sends the batch the slow way.
+        """
+        expected = 1 + n * self._keys_per_row
+        if self._covariate_kinds:
+            expected += n * (1 + len(self._covariate_kinds))
+        else:
+            expected += raw.count(b'"covariates":{}') + raw.count(b'"covariates": {}')
+        expected += 4 * (n - no_producer)
+        expected += raw.count(b'":null') + raw.count(b'": null')
+        if raw.count(b":") == expected:
+            return True
+        return raw.count(b'":') == expected and _SPACED_KEY.search(raw) is None
 
     @staticmethod
     def _formatted(
