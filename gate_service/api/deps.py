@@ -58,13 +58,20 @@ def authorise(
 ) -> None:
     """Admit a request presenting ``token`` to a route needing ``role``, or raise 401/403.
 
-    While no token exists the service is in open mode, and the CLI has bound it to
-    loopback only; once any token exists, every route that declares a role needs one.
+    While no token has existed (or an admin released them all: `gate token open-mode
+    --confirm`) the service is in open mode, and the CLI has bound it to loopback only;
+    otherwise every route that declares a role needs one. A revoked token is 401 always.
     ``open_allowed`` is False where the service listens on another address: revoking
     the last token there must not open it to everyone (every request is 401 instead).
     The token is found by its digest (`tokens.authenticate`), never compared as text.
     """
     if not tokens.any_configured(session):
+        if token is not None and tokens.is_stored(session, token):
+            # open mode (an admin released the revoked tokens): a revoked token is still
+            # refused whenever it is presented
+            raise HTTPException(
+                401, "unknown or revoked token", headers={"WWW-Authenticate": "Bearer"}
+            )
         if open_allowed:
             return
         raise HTTPException(
@@ -81,9 +88,7 @@ def authorise(
         )
     found = tokens.authenticate(session, token)
     if found is None:
-        raise HTTPException(
-            401, "unknown or revoked token", headers={"WWW-Authenticate": "Bearer"}
-        )
+        raise HTTPException(401, "unknown or revoked token", headers={"WWW-Authenticate": "Bearer"})
     if tokens.ROLE_RANK[found] < tokens.ROLE_RANK[role]:
         raise HTTPException(403, f"this route needs role {role!r}; the token has {found!r}")
 

@@ -76,6 +76,23 @@ def revoke(args: argparse.Namespace) -> int:
     return 0
 
 
+def open_mode(args: argparse.Namespace) -> int:
+    from ..db import tokens
+    from .errors import CommandError
+
+    if not args.confirm:
+        raise CommandError(
+            "open-mode serves anyone who reaches the loopback port without a token: pass "
+            "--confirm to return the store to it (every token must be revoked first)"
+        )
+    released = _on_database(tokens.release_open_mode)
+    print(
+        f"gate: open mode: {released} revoked token(s) released; requests without a token "
+        "are served on loopback until a token is created (revoked tokens stay refused)"
+    )
+    return 0
+
+
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     token = sub.add_parser("token", help="API tokens (create, list, revoke)")
     actions = token.add_subparsers(dest="token_command", required=True, metavar="ACTION")
@@ -89,3 +106,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = actions.add_parser("revoke", help="revoke a token by its id; refused from then on")
     p.add_argument("id", type=int, help="the id `gate token list` shows")
     p.set_defaults(handler=revoke)
+    p = actions.add_parser(
+        "open-mode",
+        help="return the store to open mode (no token), once every token is revoked",
+    )
+    p.add_argument("--confirm", action="store_true", help="yes, serve without tokens")
+    p.set_defaults(handler=open_mode)

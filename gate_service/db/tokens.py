@@ -157,9 +157,42 @@ def role_of(session: Session, token: str) -> str | None:
 
 
 def any_configured(session: Session) -> bool:
-    """Whether an active token exists (open mode is its negation): asked on every request
-    that names a role, so a plain DBAPI query rather than an ORM select."""
+    """Whether the store is out of open mode: an active token exists, or a revoked one
+    that no admin released (`release_open_mode`). Once any token has existed, revoking
+    the last one never opens the store by itself. Asked on every request that names a
+    role, so a plain DBAPI query rather than an ORM select."""
     found = session.connection().exec_driver_sql(
-        "SELECT EXISTS (SELECT 1 FROM api_tokens WHERE revoked_at IS NULL)"
+        "SELECT EXISTS (SELECT 1 FROM api_tokens "
+        "WHERE revoked_at IS NULL OR NOT open_mode_released)"
     )
     return bool(found.scalar())
+
+
+def is_stored(session: Session, token: str) -> bool:
+    """Whether ``token`` is a stored token, active or revoked (a lookup by digest)."""
+    found = session.scalars(
+        select(ApiTokenRow.id).where(ApiTokenRow.token_hash == _digest(token))
+    ).first()
+    return found is not None
+
+
+def release_open_mode(session: Session) -> int:
+    """Return the store to open mode, as an admin's explicit choice (``gate token
+    open-mode --confirm``): every revoked token is released. Refused while a token is
+    active (revoke it first). Returns how many tokens were released; a revoked token
+    stays refused (401) whenever it is presented."""
+    begin_write(session)
+    active = session.scalars(select(ApiTokenRow.id).where(ApiTokenRow.revoked_at.is_(None))).all()
+    if active:
+        session.rollback()
+        raise Invalid(
+            f"{len(active)} active token(s) exist (ids {sorted(active)}): revoke them first "
+            "(`gate token revoke ID`); open mode serves anyone on loopback without a token"
+        )
+    released = session.execute(
+        update(ApiTokenRow)
+        .where(ApiTokenRow.open_mode_released.is_(False))
+        .values(open_mode_released=True)
+    ).rowcount
+    session.commit()
+    return int(released or 0)
