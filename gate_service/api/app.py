@@ -15,10 +15,11 @@ from ..db.engine import Database
 from ..errors import GateError
 from ..settings import Settings, get_settings
 from .docs import install_docs, install_openapi
+from .faults import HardeningMiddleware, StoreFaults
 from .limits import BodyLimitMiddleware, JsonBodyGuardMiddleware
 from .query import reject_unknown_query
 from .routes import claims, entities, experiments, health, protocols, results, tokens
-from .security import SecurityMiddleware
+from .security import SecurityMiddleware, redacted
 
 _DESCRIPTION = """Certifies or refutes claims about cross-embodiment robot learning.
 
@@ -45,14 +46,15 @@ located like any invalid input (`loc` is the path of the string or the integer).
 
 async def _gate_error(_request: Request, exc: Exception) -> JSONResponse:
     assert isinstance(exc, GateError)
-    return JSONResponse({"detail": renderable(exc.detail)}, status_code=exc.status_code)
+    return JSONResponse({"detail": redacted(renderable(exc.detail))}, status_code=exc.status_code)
 
 
 async def _invalid_request(_request: Request, exc: Exception) -> JSONResponse:
     """FastAPI's 422, rendered whatever the input was: the errors echo the input, and a
     NaN, an infinity or a lone surrogate in it would make the answer itself fail."""
     assert isinstance(exc, RequestValidationError)
-    return JSONResponse({"detail": renderable(jsonable_encoder(exc.errors()))}, 422)
+    # a token sent where it does not belong (``?token=gate_...``) is never echoed back
+    return JSONResponse({"detail": redacted(renderable(jsonable_encoder(exc.errors())))}, 422)
 
 
 def create_app(settings: Settings | None = None, database: Database | None = None) -> FastAPI:
@@ -80,6 +82,10 @@ def create_app(settings: Settings | None = None, database: Database | None = Non
     app.add_middleware(JsonBodyGuardMiddleware, max_depth=MAX_JSON_DEPTH)
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
     app.add_middleware(SecurityMiddleware, settings=settings, database=database)
+    # outermost of ours: frame headers, store faults as 503, other errors as a JSON 500,
+    # OPTIONS and 405 with every method of the path
+    app.state.store_faults = StoreFaults()
+    app.add_middleware(HardeningMiddleware, fastapi_app=app, faults=app.state.store_faults)
     # the pages first: at /claims/{name} and /experiments/{name} they take requests for HTML
     app.include_router(web.router)
     for module in (health, experiments, protocols, entities, results, claims, tokens):

@@ -260,6 +260,21 @@ def _redact(value: Any) -> Any:
     return _TOKEN.sub(REDACTED, value) if isinstance(value, str) else value
 
 
+def redacted(value: Any) -> Any:
+    """``value`` (JSON-like) with every token-shaped text replaced, in keys and values:
+    error bodies echo their input, and a token must never come back in one."""
+    if isinstance(value, str):
+        return _redact(value) if TOKEN_PREFIX_TEXT in value else value
+    if isinstance(value, dict):
+        return {redacted(k): redacted(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [redacted(v) for v in value]
+    return value
+
+
+TOKEN_PREFIX_TEXT = tokens.TOKEN_PREFIX
+
+
 class RedactTokens(logging.Filter):
     """Replaces anything shaped like a gate token in a log record (message and args)."""
 

@@ -1,0 +1,108 @@
+"""Issue 24's server defects: D6 (store faults), D7 (framing), D8 (token echo), D11 (500
+bodies), D13 (Allow), against the in-process app on both databases or a real server."""
+
+from __future__ import annotations
+
+import http.client
+import json
+import sqlite3
+from pathlib import Path
+from urllib.parse import urlsplit
+
+import pytest
+from fastapi.testclient import TestClient
+
+from gate_service.api.app import create_app
+from gate_service.db.engine import Database
+from gate_service.db.migrate import upgrade
+from gate_service.settings import Settings
+from tests.utils.factories import NO_REPLICATE
+from tests.utils.server import start_server
+
+TOKEN = "gate_" + "A1b2C3d4E5" * 4 + "xyz"  # the shape of a token (43 characters after gate_)
+
+
+@pytest.mark.parametrize("path", ["/login", "/", "/experiments", "/healthz", "/docs"])
+def test_no_answer_can_be_framed(client: TestClient, path: str) -> None:
+    answer = client.get(path, headers={"accept": "text/html"})
+    assert answer.headers["x-frame-options"] == "DENY"
+    assert answer.headers["content-security-policy"] == "frame-ancestors 'none'"
+
+
+def test_a_token_is_never_echoed_in_an_error(client: TestClient) -> None:
+    answer = client.get("/experiments", params={"token": TOKEN})
+    assert answer.status_code == 422
+    assert TOKEN not in answer.text and "gate_[redacted]" in answer.text
+    answer = client.post("/tokens", json={"role": TOKEN})
+    assert answer.status_code == 422
+    assert TOKEN not in answer.text
+
+
+@pytest.mark.parametrize(
+    ("path", "methods"),
+    [
+        ("/claims", {"GET", "POST"}),
+        ("/experiments", {"GET", "POST"}),
+        ("/experiments/x/results", {"GET", "POST"}),
+        ("/tokens", {"GET", "POST"}),
+        ("/healthz", {"GET"}),
+    ],
+)
+def test_options_and_405_name_every_method(
+    client: TestClient, path: str, methods: set[str]
+) -> None:
+    answer = client.options(path)
+    assert answer.status_code == 204, answer.text
+    allowed = {m.strip() for m in answer.headers["allow"].split(",")}
+    assert methods | {"OPTIONS"} <= allowed
+    answer = client.patch(path, json={})
+    assert answer.status_code == 405
+    assert methods <= {m.strip() for m in answer.headers["allow"].split(",")}
+
+
+def test_an_internal_error_is_json_and_keeps_the_connection(tmp_path: Path) -> None:
+    """A corrupt stored spec (written behind the service's back) makes reading it fail:
+    the 500 is JSON, names no internals, and the same connection serves the next request."""
+    url = f"sqlite:///{tmp_path / 'gate.db'}"
+    database = Database(url)
+    upgrade(database.engine)
+    database.dispose()
+    with start_server(url, tmp_path / "server.log") as server:
+        with server.client() as http_client:
+            assert http_client.post("/experiments", json=NO_REPLICATE).status_code in (200, 201)
+        with sqlite3.connect(tmp_path / "gate.db") as raw:
+            raw.execute("UPDATE experiments SET spec = '{not json'")
+        where = urlsplit(server.url)
+        connection = http.client.HTTPConnection(where.hostname, where.port, timeout=30)
+        connection.request("GET", f"/experiments/{NO_REPLICATE['name']}")
+        broken = connection.getresponse()
+        body = broken.read()
+        assert broken.status == 500
+        assert broken.getheader("content-type") == "application/json"
+        assert "detail" in json.loads(body)
+        assert b"Traceback" not in body
+        connection.request("GET", "/healthz")  # the same socket: it was not closed
+        again = connection.getresponse()
+        assert again.status == 200 and json.loads(again.read())["status"] == "ok"
+        connection.close()
+        assert "internal error" in server.log.read_text()
+
+
+def test_an_unreachable_postgresql_is_a_503_with_retry_after() -> None:
+    url = "postgresql+psycopg://postgres@127.0.0.1:9/gate?connect_timeout=2"
+    database = Database(url)
+    app = create_app(Settings(database_url=url), database)
+    with TestClient(app, raise_server_exceptions=False) as client:
+        for method, path, body in (
+            ("GET", "/experiments", None),
+            ("POST", "/experiments", NO_REPLICATE),
+        ):
+            answer = client.request(method, path, json=body)
+            assert answer.status_code == 503, answer.text
+            assert answer.headers["retry-after"] == "10"
+            assert "unreachable" in answer.json()["detail"]
+        health = client.get("/healthz")
+        assert health.status_code == 503
+        assert health.json()["status"] == "fault"
+        assert "unreachable" in health.json()["store_fault"]
+    database.dispose()
