@@ -22,6 +22,7 @@ The store (`db.claims`) hands back domain objects; nothing here touches ORM rows
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import TYPE_CHECKING, Any, Protocol
@@ -106,7 +107,9 @@ class Evaluator(Protocol):
     @property
     def time_limit_s(self) -> float | None: ...
 
-    def evaluate(self, spec: ClaimSpec, data: ClaimData) -> Any: ...
+    def evaluate(self, spec: ClaimSpec, data: ClaimData, budget_s: float | None = None) -> Any:
+        """``budget_s``: what is left of the limit once the data were read."""
+        ...
 
 
 class InProcess:
@@ -114,7 +117,9 @@ class InProcess:
 
     time_limit_s: float | None = None
 
-    def evaluate(self, spec: ClaimSpec, data: ClaimData) -> Evaluation:
+    def evaluate(
+        self, spec: ClaimSpec, data: ClaimData, budget_s: float | None = None
+    ) -> Evaluation:
         from .claims import evaluate_claim
 
         return evaluate_claim(spec, data)
@@ -123,7 +128,24 @@ class InProcess:
 IN_PROCESS = InProcess()
 
 
-def _evaluate(spec: ClaimSpec, data: ClaimData, evaluator: Evaluator) -> Evaluation | TimedOut:
+def _timed_snapshot(
+    database: Database, spec: ClaimSpec, evaluator: Evaluator
+) -> tuple[Snapshot, float | None]:
+    """The claim's data, and the seconds its read left of the time limit (None: no limit).
+
+    The limit bounds the whole evaluation: reading and collapsing the rows count (423,500
+    rows took 56 s of a cheap claim's time, outside the limit). A read is not interrupted
+    midway, so one that alone passes the limit is stopped once it returns.
+    """
+    started = time.monotonic()
+    snapshot = _snapshot(database, spec)
+    limit = evaluator.time_limit_s
+    return snapshot, None if limit is None else limit - (time.monotonic() - started)
+
+
+def _evaluate(
+    spec: ClaimSpec, data: ClaimData, evaluator: Evaluator, budget_s: float | None = None
+) -> Evaluation | TimedOut:
     from .claims import ClaimRefused
     from .claims.cost import estimate
 
@@ -137,8 +159,14 @@ def _evaluate(spec: ClaimSpec, data: ClaimData, evaluator: Evaluator) -> Evaluat
                 "before it ran. Fewer draws (n_boot), a cheaper model (ridge, knn) or a "
                 "leave_one_group_out cv bring it under the limit"
             )
+        if budget_s is not None and budget_s <= 0:
+            return TimedOut(limit)
     try:
-        outcome: Evaluation | TimedOut = evaluator.evaluate(spec, data)
+        outcome: Evaluation | TimedOut = (
+            evaluator.evaluate(spec, data)
+            if budget_s is None
+            else evaluator.evaluate(spec, data, budget_s)
+        )
     except ClaimRefused as exc:
         raise Invalid(str(exc)) from exc
     return outcome
@@ -235,9 +263,9 @@ def submit(
             )
             session.commit()
         return Registration(claim=stored.name, claim_version=stored.version, preregistered=True)
-    snapshot = _snapshot(database, spec)
+    snapshot, budget_s = _timed_snapshot(database, spec, evaluator)
     version = (current.version + 1) if current else 1
-    outcome = _evaluate(spec, snapshot.data, evaluator)
+    outcome = _evaluate(spec, snapshot.data, evaluator, budget_s)
     evaluation = (
         timed_out(spec, snapshot.data, outcome.limit_s)
         if isinstance(outcome, TimedOut)
@@ -271,14 +299,14 @@ def evaluate(database: Database, name: str, evaluator: Evaluator = IN_PROCESS) -
         if claim is None:
             raise NotFound(f"claim {name!r} is not registered")
         stored = claim_store.latest_verdict(session, claim.id)
-    snapshot = _snapshot(database, claim.spec)
+    snapshot, budget_s = _timed_snapshot(database, claim.spec, evaluator)
     if stored is not None and (stored.data_hash, stored.data_state) == (
         snapshot.data_hash,
         snapshot.state,
     ):
         verdict = stored_verdict(stored.body)
         return with_overlays(database, verdict, claim.spec, snapshot.state)
-    outcome = _evaluate(claim.spec, snapshot.data, evaluator)
+    outcome = _evaluate(claim.spec, snapshot.data, evaluator, budget_s)
     evaluation = (
         timed_out(claim.spec, snapshot.data, outcome.limit_s)
         if isinstance(outcome, TimedOut)

@@ -12,8 +12,10 @@ Bounds (``GATE_CLAIM_*`` settings):
 - `workers` processes evaluate at once; up to `queue` more claims wait for one.
   A claim beyond those is refused at once (`Busy`: 503 with Retry-After), so
   waiting claims can never pile up without bound.
-- `time_limit_s` per evaluation, counted from the moment a worker takes it.
-  An evaluation past it is stopped and answered as `TimedOut`; the service
+- `time_limit_s` per evaluation: the whole of it, reading and collapsing the rows
+  included (the claim service passes what the read left of it as ``budget_s``; the
+  time waiting in the queue for a worker does not count), and the hand-over of the
+  data to the worker too. An evaluation past it is stopped and answered as `TimedOut`; the service
   turns that into an ``inconclusive`` verdict that says so and never stores it
   as the verdict of the data. Same spec, data and seed give the same verdict:
   a claim whose estimated cost exceeds the limit is refused up front
@@ -218,19 +220,26 @@ class EvaluationPool:
             self._live.discard(worker)
         self._idle.put(None)
 
-    def evaluate(self, spec: Any, data: Any) -> Any:
+    def evaluate(self, spec: Any, data: Any, budget_s: float | None = None) -> Any:
         """The Evaluation of `spec` on `data` in a worker, or `TimedOut`.
 
-        Blocks until a worker is free (call it inside `admitted`). Raises
-        ClaimRefused as the evaluator did, `WorkerFailed` if the worker died.
+        ``budget_s``: the seconds left of `time_limit_s` (the caller's read of the data
+        took the rest; default the whole limit), counted from the moment a worker takes
+        the claim, the hand-over of the data included. Blocks until a worker is free
+        (call it inside `admitted`). Raises ClaimRefused as the evaluator did,
+        `WorkerFailed` if the worker died.
         """
         from .claims import ClaimRefused
 
+        budget = self.time_limit_s if budget_s is None else min(budget_s, self.time_limit_s)
+        if budget <= 0:
+            return TimedOut(self.time_limit_s)
         worker = self._take()
         started = time.monotonic()
         try:
             worker.connection.send((spec, data))
-            if not worker.connection.poll(self.time_limit_s):
+            left = budget - (time.monotonic() - started)
+            if left <= 0 or not worker.connection.poll(left):
                 self._discard(worker)
                 return TimedOut(self.time_limit_s)
             status, value = worker.connection.recv()

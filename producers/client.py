@@ -32,6 +32,11 @@ class ServiceRefused(RuntimeError):
         self.detail = detail
 
 
+class ServiceNoAnswer(ServiceError):
+    """The request was sent but no answer came (a read timeout, a dropped connection):
+    the service may have done it. Never retried blindly (`GateClient.post_once`)."""
+
+
 class GateClient:
     def __init__(
         self,
@@ -142,6 +147,45 @@ class GateClient:
             "GET", f"/experiments/{experiment}/units", f"reading units of {experiment}"
         ).json()
         return result
+
+    def post_once(self, path: str, what: str, body: Any, *, timeout: float) -> Any:
+        """POST ``body`` and answer its JSON, retrying only where the service did nothing:
+        a connection that never opened, or a 429/503 (busy, a store fault). A request
+        that was sent and got no answer within ``timeout`` seconds raises
+        `ServiceNoAnswer` instead of being posted again; any other 5xx is a
+        `ServiceError`, a 4xx `ServiceRefused`."""
+        last = ""
+        for attempt in range(self.retries + 1):
+            try:
+                response = self._http.post(path, json=body, timeout=timeout)
+            except (httpx.ConnectError, httpx.ConnectTimeout) as exc:
+                last = f"cannot reach {self.url} ({type(exc).__name__}: {exc})"
+            except httpx.TransportError as exc:
+                raise ServiceNoAnswer(
+                    f"{what}: sent, but {self.url} gave no answer within {timeout:g} s "
+                    f"({type(exc).__name__})"
+                ) from exc
+            else:
+                if response.status_code < 400:
+                    return response.json()
+                if response.status_code not in (429, 503):
+                    try:
+                        detail = response.json().get("detail")
+                    except ValueError:
+                        detail = response.text
+                    if response.status_code >= 500:
+                        raise ServiceError(
+                            f"{what}: {self.url} answered {response.status_code}: {detail}"
+                        )
+                    raise ServiceRefused(response.status_code, detail, what)
+                last = f"{self.url} answered {response.status_code}"
+                retry_after = response.headers.get("retry-after", "")
+                if attempt < self.retries and retry_after.isdigit():
+                    time.sleep(min(float(retry_after), 60.0))
+                    continue
+            if attempt < self.retries:
+                time.sleep(self.backoff * 2**attempt)
+        raise ServiceError(f"{what}: {last} (gave up after {self.retries + 1} attempts)")
 
     def get(self, path: str, what: str, **kwargs: Any) -> Any:
         return self.request("GET", path, what, **kwargs).json()

@@ -31,7 +31,7 @@ from typing import Any
 
 from pydantic import TypeAdapter, ValidationError
 
-from producers.client import ServiceError, ServiceRefused
+from producers.client import GateClient, ServiceError, ServiceNoAnswer, ServiceRefused
 from schemas import ClaimSpec
 
 from .check_report import Outcome, explained_lines, judged, markdown, write_junit
@@ -180,6 +180,92 @@ def check(args: argparse.Namespace) -> int:
         ) from exc
 
 
+#: Seconds a claim's answer may take beyond the server's claim time limit (the read, the
+#: store, the network).
+CLAIM_TIMEOUT_MARGIN_S = 30.0
+#: The wait when /healthz states no limit (an older service).
+DEFAULT_CLAIM_TIMEOUT_S = 330.0
+#: How often a claim that got no answer is looked up.
+LOOKUP_INTERVAL_S = 1.0
+
+
+def claim_timeout(health: dict[str, Any], given: float | None) -> float:
+    """How long to wait for one claim: ``--timeout``, else the server's claim time limit
+    (``/healthz`` states it) plus `CLAIM_TIMEOUT_MARGIN_S`."""
+    if given is not None:
+        return given
+    limit = health.get("claim_time_limit_s")
+    if isinstance(limit, int | float) and not isinstance(limit, bool) and limit > 0:
+        return float(limit) + CLAIM_TIMEOUT_MARGIN_S
+    return DEFAULT_CLAIM_TIMEOUT_S
+
+
+def _same_spec(a: dict[str, Any], b: dict[str, Any]) -> bool:
+    def norm(spec: dict[str, Any]) -> Any:
+        return CLAIMS.validate_python(spec).model_dump(mode="json", exclude={"preregister"})
+
+    return bool(norm(a) == norm(b))
+
+
+def stored_verdict(
+    client: GateClient, claim: dict[str, Any], deadline: float
+) -> dict[str, Any] | None:
+    """The verdict the service stored for exactly this claim spec on the current data,
+    looked up (never re-posted) until ``deadline`` (time.monotonic), or None."""
+    name = claim["name"]
+    while True:
+        try:
+            info = client.get(f"/claims/{name}", f"looking up claim {name}")
+        except ServiceRefused as exc:
+            if exc.status != 404:
+                raise
+            info = None
+        if info is not None and _same_spec(info["spec"], claim):
+            history = client.get(f"/claims/{name}/verdicts", f"looking up verdicts of {name}")
+            for verdict in history:
+                if verdict.get("claim_version") == info["version"] and not verdict.get("stale"):
+                    return dict(verdict)
+        if time.monotonic() >= deadline:
+            return None
+        time.sleep(LOOKUP_INTERVAL_S)
+
+
+#: Fields every answer to POST /claims has (a Verdict or a Registration).
+ANSWER_FIELDS = ("claim", "claim_version")
+
+
+def _answer(claim: dict[str, Any], answer: Any) -> dict[str, Any]:
+    """The service's answer to a claim, or one error line when it is no Verdict or
+    Registration (a 200 from something else at ``--url``)."""
+    missing = [f for f in ANSWER_FIELDS if not isinstance(answer, dict) or f not in answer]
+    if missing:
+        raise CommandError(
+            f"claim {claim['name']}: the answer is not a verdict (it has no {missing[0]!r}): "
+            "is --url a gate service?"
+        )
+    return dict(answer)
+
+
+def post_claim(client: GateClient, claim: dict[str, Any], timeout: float, wait_s: float) -> Any:
+    """POST one claim, waiting ``timeout`` seconds. Without an answer in that time the
+    claim is not posted again: the service may be evaluating it still, or have stored
+    it, so its stored verdict is looked up for ``wait_s`` more (the server's limit plus
+    a margin); none found is one error line (exit 2), never a second evaluation."""
+    name = claim["name"]
+    try:
+        return _answer(claim, client.post_once("/claims", f"claim {name}", claim, timeout=timeout))
+    except ServiceNoAnswer as exc:
+        found = stored_verdict(client, claim, time.monotonic() + wait_s)
+        if found is not None:
+            return found
+        raise CommandError(
+            f"{exc}; the service stored no verdict for this spec of claim {name} within "
+            f"{wait_s:g} s more, and the claim was not posted again (it may have run past "
+            "the server's time limit: see its reason with `gate check` later, or make it "
+            "cheaper)"
+        ) from exc
+
+
 def _check(args: argparse.Namespace) -> int:
     started = time.monotonic()
     claims = load_claims(Path(args.file))
@@ -197,10 +283,11 @@ def _check(args: argparse.Namespace) -> int:
     outcomes: list[Outcome] = []
     # a refused claim or a lost service (ServiceRefused / ServiceError) is exit 2, via main
     with connect(args, retries=args.retries) as client:
-        client.health()
+        health = client.health()
+        timeout, wait_s = claim_timeout(health, args.timeout), claim_timeout(health, None)
         for claim in claims:
             try:
-                verdict = client.post("/claims", f"claim {claim['name']}", claim)
+                verdict = post_claim(client, claim, timeout, wait_s)
             except ServiceRefused as exc:
                 if exc.status != REFUSED_STATUS or claim.get("expect") != "refused":
                     raise
@@ -218,8 +305,10 @@ def _check(args: argparse.Namespace) -> int:
             outcomes.append(Outcome(claim, verdict, ok))
             print(line(verdict, ok))
             if claim.get("expect") == "refused":
-                print(*wrapped("expected the service to refuse this claim (422); it gave a verdict"),
-                      sep="\n")
+                print(
+                    *wrapped("expected the service to refuse this claim (422); it gave a verdict"),
+                    sep="\n",
+                )
             for extra in explained_lines(verdict, claim):
                 print(extra)
     if junit_path is not None:
@@ -253,5 +342,14 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         f"to ${STEP_SUMMARY} as well when that is set",
     )
     c.add_argument("--retries", type=int, default=3)
+    c.add_argument(
+        "--timeout",
+        type=float,
+        default=None,
+        metavar="S",
+        help="seconds to wait for one claim's verdict (default: the server's claim time "
+        "limit, which /healthz states, plus 30 s); a claim without an answer by then is "
+        "looked up, never posted again",
+    )
     add_connection_args(c)
     c.set_defaults(handler=check)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+import httpx
 from pydantic import ValidationError
 
 from producers.client import GateClient
@@ -34,4 +35,9 @@ def connect(args: argparse.Namespace, *, retries: int = 5) -> GateClient:
     token = args.token if args.token is not None else settings.token
     if not url:
         raise CommandError("no service URL: pass --url or set GATE_URL")
-    return GateClient(url, token, retries=retries)
+    try:
+        client = GateClient(url, token, retries=retries)
+        client._http.build_request("GET", "/healthz")  # a URL httpx cannot use fails here
+    except (httpx.InvalidURL, httpx.UnsupportedProtocol, ValueError) as exc:
+        raise CommandError(f"--url {url!r} is not a usable URL: {exc}") from exc
+    return client
