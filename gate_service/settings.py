@@ -21,6 +21,9 @@ class Settings(BaseSettings):
     database_url: str = DEFAULT_DATABASE_URL
     #: Largest accepted request body, in bytes (larger is 413).
     max_body_bytes: int = Field(default=32 * 1024 * 1024, gt=0)
+    #: Seconds a request's whole body may take to arrive (408 and the connection closed
+    #: after): a client trickling bytes cannot hold a connection open for ever.
+    body_timeout_s: float = Field(default=120.0, gt=0, le=86_400)
     #: How long SQLite waits for a lock before failing, in milliseconds.
     sqlite_busy_timeout_ms: int = Field(default=60_000, gt=0)
     #: Worker processes that evaluate claims at once (per server process).

@@ -80,7 +80,9 @@ def create_app(settings: Settings | None = None, database: Database | None = Non
     app.add_middleware(results.ResultsFastPath, fastapi_app=app)
     # inside the body limit (added after it, so outside), which bounds what it buffers
     app.add_middleware(JsonBodyGuardMiddleware, max_depth=MAX_JSON_DEPTH)
-    app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
+    app.add_middleware(
+        BodyLimitMiddleware, max_bytes=settings.max_body_bytes, timeout_s=settings.body_timeout_s
+    )
     app.add_middleware(SecurityMiddleware, settings=settings, database=database)
     # outermost of ours: frame headers, store faults as 503, other errors as a JSON 500,
     # OPTIONS and 405 with every method of the path

@@ -1,13 +1,16 @@
 """ASGI middlewares that bound request bodies before any route reads them: 413 to a
-body over the size limit (before it is buffered), 422 to a JSON body nested deeper than
+body over the size limit (before it is buffered), 408 to one that does not arrive whole
+within the body timeout (``GATE_BODY_TIMEOUT_S``), 422 to a JSON body nested deeper than
 `MAX_JSON_DEPTH` or holding a string or an integer the service cannot keep."""
 
 from __future__ import annotations
 
 import json
 import re
+import time
 from typing import Any
 
+import anyio
 from starlette.exceptions import HTTPException
 from starlette.responses import JSONResponse
 
@@ -18,10 +21,20 @@ Scope = dict[str, Any]
 DRAIN_BYTES = 256 * 1024 * 1024
 
 
+#: The default of ``GATE_BODY_TIMEOUT_S`` (settings.body_timeout_s).
+BODY_TIMEOUT_S = 120.0
+
+
 class BodyLimitMiddleware:
-    def __init__(self, app: Any, max_bytes: int) -> None:
+    """413 past ``max_bytes``; 408 (and the connection closed) when the whole body has not
+    arrived ``timeout_s`` seconds after the request began: uvicorn bounds only idle
+    kept-alive connections, so a client sending one byte every few seconds held its
+    connection (and a task) open for as long as it liked."""
+
+    def __init__(self, app: Any, max_bytes: int, timeout_s: float = BODY_TIMEOUT_S) -> None:
         self.app = app
         self.max_bytes = max_bytes
+        self.timeout_s = timeout_s
 
     async def _drain(self, receive: Any) -> None:
         """Read (and drop) what the client is still uploading, up to `DRAIN_BYTES`.
@@ -68,10 +81,26 @@ class BodyLimitMiddleware:
                 await self._reject(send)
                 return
         seen = 0
+        deadline = time.monotonic() + self.timeout_s
+        body_done = False
+        timed_out = False
 
         async def limited_receive() -> Any:
-            nonlocal seen
-            message = await receive()
+            nonlocal seen, body_done, timed_out
+            if body_done:  # after the body: only the disconnect, which may come any time
+                return await receive()
+            try:
+                with anyio.fail_after(max(0.0, deadline - time.monotonic())):
+                    message = await receive()
+            except TimeoutError:
+                timed_out = True
+                raise HTTPException(
+                    408,
+                    f"the request body did not arrive within {self.timeout_s:g} s "
+                    "(GATE_BODY_TIMEOUT_S); the connection is closed",
+                ) from None
+            if message["type"] != "http.request" or not message.get("more_body", False):
+                body_done = True
             if message["type"] == "http.request":
                 seen += len(message.get("body", b""))
                 if seen > self.max_bytes:
@@ -81,7 +110,13 @@ class BodyLimitMiddleware:
                     )
             return message
 
-        await self.app(scope, limited_receive, send)
+        async def closing_send(message: Any) -> None:
+            if timed_out and message["type"] == "http.response.start":
+                headers = [(k, v) for k, v in message.get("headers", []) if k != b"connection"]
+                message = {**message, "headers": [*headers, (b"connection", b"close")]}
+            await send(message)
+
+        await self.app(scope, limited_receive, closing_send)
 
 
 #: Methods whose body a route reads.

@@ -106,3 +106,52 @@ def test_an_unreachable_postgresql_is_a_503_with_retry_after() -> None:
         assert health.json()["status"] == "fault"
         assert "unreachable" in health.json()["store_fault"]
     database.dispose()
+
+
+@pytest.mark.parametrize("path", ["/experiments", "/experiments/x/results"])
+def test_a_trickled_body_is_cut_off(tmp_path: Path, path: str) -> None:
+    """D10: a body that has not arrived whole GATE_BODY_TIMEOUT_S after the request began
+    is a 408 and the connection is closed (one byte every 0.2 s kept it open before)."""
+    import socket
+    import time
+
+    url = f"sqlite:///{tmp_path / 'gate.db'}"
+    database = Database(url)
+    upgrade(database.engine)
+    database.dispose()
+    with start_server(url, tmp_path / "server.log", GATE_BODY_TIMEOUT_S="1") as server:
+        where = urlsplit(server.url)
+        started = time.monotonic()
+        with socket.create_connection((where.hostname, where.port), timeout=10) as sock:
+            sock.sendall(
+                f"POST {path} HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
+                "Content-Length: 1000\r\n\r\n".encode()
+            )
+            answer = b""
+            for _ in range(50):  # 10 s of trickling at most
+                try:
+                    sock.sendall(b" ")
+                except OSError:
+                    break
+                sock.settimeout(0.2)
+                try:
+                    chunk = sock.recv(65536)
+                except TimeoutError:
+                    continue
+                if not chunk:
+                    break
+                answer += chunk
+                if b"\r\n\r\n" in answer:
+                    break
+            elapsed = time.monotonic() - started
+            assert answer.startswith(b"HTTP/1.1 408"), answer
+            assert b"connection: close" in answer.lower()
+            sock.settimeout(5)
+            rest = b""
+            try:
+                while chunk := sock.recv(65536):
+                    rest += chunk
+            except (TimeoutError, ConnectionResetError):
+                pytest.fail("the connection stayed open after the 408")
+        assert b"GATE_BODY_TIMEOUT_S" in answer + rest
+        assert elapsed < 5, elapsed
