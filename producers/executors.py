@@ -94,6 +94,28 @@ class LocalExecutor:
             initializer=_exit_with_parent,
             initargs=(os.getpid(),),
         )
+        self._start_workers()
+
+    def _start_workers(self) -> None:
+        """Start every worker now, with SIGINT ignored while they are spawned.
+
+        A spawned worker imports for a second or more before its initialiser ignores
+        SIGINT; a Ctrl-C then (it reaches the whole process group) printed a
+        KeyboardInterrupt traceback from each. An ignored SIGINT stays ignored across
+        exec, and Python installs its KeyboardInterrupt handler only where SIGINT is at
+        its default, so the workers never see one. The parent ignores SIGINT only for
+        the moment the processes are forked (the submits return once they are).
+        """
+        if threading.current_thread() is not threading.main_thread():
+            return  # only the main thread may change a handler; workers start on demand
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            # one submit per worker: the pool spawns a process for each (none is idle yet)
+            started = [self._pool.submit(os.getpid) for _ in range(self.workers)]
+        finally:
+            signal.signal(signal.SIGINT, previous)
+        for future in started:
+            future.add_done_callback(lambda f: f.exception())  # nothing to wait for
 
     def map_unordered(
         self, producer_name: str, items: Iterable[WorkItem], stop: threading.Event
