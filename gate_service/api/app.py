@@ -73,9 +73,6 @@ def create_app(settings: Settings | None = None, database: Database | None = Non
     app.state.settings = settings
     app.add_exception_handler(GateError, _gate_error)
     app.add_exception_handler(RequestValidationError, _invalid_request)
-    # innermost: a producer's batch without FastAPI's routing (its errors answered by the
-    # app's handlers, as the route's are)
-    app.add_middleware(results.ResultsFastPath, fastapi_app=app)
     # inside the body limit (added after it, so outside), which bounds what it buffers
     app.add_middleware(JsonBodyGuardMiddleware, max_depth=MAX_JSON_DEPTH)
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)

@@ -106,7 +106,7 @@ def _is_json(scope: Scope) -> bool:
 #: (``gate_service.ingest.batch.prepare_batch``). A batch is the largest body the service
 #: takes and scanning it here cost as much as a tenth of its ingest.
 #: The path of that route, ``{name}`` one segment (uvicorn gives the path percent-decoded,
-#: as the router sees it); `routes.results.ResultsFastPath` serves its requests too.
+#: as the router sees it).
 BATCH_PATH = re.compile(r"/experiments/(?P<name>[^/]+)/results")
 SELF_GUARDED = (("POST", BATCH_PATH),)
 

@@ -5,10 +5,8 @@ from collections.abc import Iterator
 from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Header, HTTPException, Query, Request
-from fastapi.responses import JSONResponse, StreamingResponse
+from fastapi.responses import StreamingResponse
 from starlette.concurrency import run_in_threadpool
-from starlette.exceptions import HTTPException as StarletteHTTPException
-from starlette.types import Receive, Scope, Send
 
 from schemas import MAX_BATCH_ROWS, IngestResponse, ResultBatch, UnitTable
 from schemas.responses import ResultsPage, StoredKey, StoredKeys, StoredResult
@@ -18,7 +16,6 @@ from ..csv_export import ExportFailed, csv_chunks
 from ..deps import ReadRole, SessionDep, authorise, request_token
 from ..docs import raw_json_body
 from ..errors_doc import errors
-from ..limits import BATCH_PATH
 from ..query import Cursor
 from ..security import open_mode_allowed
 
@@ -88,58 +85,6 @@ async def _admit_and_ingest(
             return results.ingest(session, name, body, dry_run=dry_run)
 
     return await run_in_threadpool(admit_and_ingest)
-
-
-class ResultsFastPath:
-    """``POST /experiments/{name}/results`` with no query string, served without FastAPI's
-    routing and dependency resolution (a producer's every batch; they cost about a
-    millisecond a batch, a tenth of its ingest).
-
-    It sits inside every middleware (security, body limit, body guard) and just outside
-    FastAPI's exception handling, so it does what `post_results` does with what the
-    route would be given: the same token (`request_token` of the first Authorization
-    header), the body as `Request.body` reads it, the same `_admit_and_ingest`, the same
-    200 body; an exception is answered by the app's own handler for it (as FastAPI's
-    ExceptionMiddleware looks it up), and any other propagates to the server-error
-    handler, as from the route. Anything else (any query string: its parameters are
-    FastAPI's to check) goes to FastAPI; tests hold the two answers byte-equal.
-    """
-
-    def __init__(self, app: Any, fastapi_app: Any) -> None:
-        self.app = app
-        self.fastapi_app = fastapi_app
-
-    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
-        if (
-            scope["type"] != "http"
-            or scope["method"] != "POST"
-            or scope.get("query_string")
-            or (match := BATCH_PATH.fullmatch(scope["path"])) is None
-        ):
-            await self.app(scope, receive, send)
-            return
-        request = Request(scope, receive, send)
-        try:
-            token = request_token(request, request.headers.get("authorization"))
-            done = await _admit_and_ingest(
-                self.fastapi_app, token, match["name"], await request.body(), False
-            )
-        except Exception as exc:
-            handler = _handler_for(self.fastapi_app.exception_handlers, exc)
-            if handler is None:
-                raise
-            answer = await handler(request, exc)
-        else:
-            answer = JSONResponse(done.model_dump(mode="json"))
-        await answer(scope, receive, send)
-
-
-def _handler_for(handlers: dict[Any, Any], exc: Exception) -> Any:
-    """The app's handler for ``exc`` as Starlette's ExceptionMiddleware finds it: a
-    status-code handler for an HTTPException first, then by the exception's classes."""
-    if isinstance(exc, StarletteHTTPException) and exc.status_code in handlers:
-        return handlers[exc.status_code]
-    return next((handlers[c] for c in type(exc).__mro__ if c in handlers), None)
 
 
 def _csv_response(session: SessionDep, name: str, raw: bool) -> StreamingResponse:
