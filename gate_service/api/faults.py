@@ -34,7 +34,8 @@ Scope = dict[str, Any]
 
 #: Seconds a client is told to wait after a store fault.
 STORE_RETRY_AFTER_S = 10
-#: How long a fault a request met keeps /healthz reporting it.
+#: How long a fault a request met keeps /healthz reporting it (a write that succeeds
+#: since ends it sooner).
 FAULT_MEMORY_S = 60.0
 FRAME_HEADERS = [
     (b"x-frame-options", b"DENY"),
@@ -113,6 +114,7 @@ def _json_start(status: int, body: bytes, extra: list[tuple[bytes, bytes]]) -> d
     }
 
 
+_WRITES = frozenset({"POST", "PUT", "PATCH", "DELETE"})
 #: The methods a route of the service may serve (OPTIONS is answered here).
 _METHODS = ("GET", "HEAD", "POST", "PUT", "PATCH", "DELETE")
 
@@ -165,6 +167,12 @@ class HardeningMiddleware:
                     (k, v) for k, v in message.get("headers", []) if k.lower() not in _FRAME_NAMES
                 ]
                 out.extend(FRAME_HEADERS)
+                if (
+                    self.faults.message is not None
+                    and message["status"] < 400
+                    and scope["method"] in _WRITES
+                ):
+                    self.faults.clear()  # a write went through: the store serves again
                 if message["status"] == 405:
                     methods = allowed_methods(self.fastapi_app, scope)
                     if methods:

@@ -168,10 +168,13 @@ def _kill_mid_ingest(url: str, log: Path, *, workers: int) -> None:
                 ).all()
             )
             total = conn.scalar(select(func.count()).select_from(ResultRecord))
-        engine.dispose()
+        if url.startswith("sqlite"):
+            with engine.connect() as conn:
+                assert conn.exec_driver_sql("PRAGMA integrity_check").scalar() == "ok"
         assert set(acknowledged) <= set(per_batch), "an acknowledged batch was lost"
         assert all(count == 2_000 for count in per_batch.values()), "a partial batch survived"
         assert total == 2_000 * len(per_batch)
+        engine.dispose()
         assert len(sent) > len(acknowledged)  # something really was in flight
         # and the restarted server accepts the lost batches when the producer retries
         missing = [r for r in sent if r not in per_batch][:2]

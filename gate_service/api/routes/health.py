@@ -44,7 +44,7 @@ def free_space_fault(engine: Any) -> str | None:
 def healthz(request: Request, session: SessionDep) -> Any:
     """Liveness and the store's health (no auth): the database answers ``SELECT 1``, a
     SQLite file's disk has at least 1 MiB free, and no request met a store fault (a full
-    disk, a lost connection) in the last minute. A fault is a 503 whose ``store_fault``
+    disk, a lost connection) in the last minute with no successful write since. A fault is a 503 whose ``store_fault``
     says what it is."""
     bind = session.get_bind()
     revision: str | None = None
