@@ -121,7 +121,12 @@ def _pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
         return found
     marked = _Repeated(found)
     seen: set[str] = set()
-    marked.repeated = list(dict.fromkeys(k for k, _ in pairs if k in seen or seen.add(k)))
+    repeated: list[str] = []
+    for key, _ in pairs:
+        if key in seen and key not in repeated:
+            repeated.append(key)
+        seen.add(key)
+    marked.repeated = repeated
     return marked
 
 

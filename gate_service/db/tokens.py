@@ -189,10 +189,10 @@ def release_open_mode(session: Session) -> int:
             f"{len(active)} active token(s) exist (ids {sorted(active)}): revoke them first "
             "(`gate token revoke ID`); open mode serves anyone on loopback without a token"
         )
-    released = session.execute(
-        update(ApiTokenRow)
-        .where(ApiTokenRow.open_mode_released.is_(False))
-        .values(open_mode_released=True)
-    ).rowcount
+    rows = session.scalars(
+        select(ApiTokenRow).where(ApiTokenRow.open_mode_released.is_(False))
+    ).all()
+    for row in rows:
+        row.open_mode_released = True
     session.commit()
-    return int(released or 0)
+    return len(rows)

@@ -1,11 +1,18 @@
 """Schemathesis over the whole API against a real ``gate serve``, open and with tokens.
 
 Every operation of ``/openapi.json`` gets a bounded number of generated requests, valid
-ones (positive) and invalid ones (negative), on a store seeded with an experiment, its
+ones (positive) and invalid ones (negative), on a store seeded with experiments, their
 rows, an entity and a claim, so the routes that name them reach their stores. Checks:
 no 5xx (``not_a_server_error``), and every answer matches the documented status codes,
 content types and response schemas. Examples are derandomised (the same cases every
-run) and not shrunk, so the cost is fixed: about 1 minute on 2 cores, hence ``slow``.
+run, hypothesis's fixed seed) and not shrunk, so the cost is fixed, hence ``slow``.
+
+Results bodies (issue 24, item 3): the documented ``ResultBatch`` holds any unit keys and
+measures (``patternProperties``), so generated batches never fit an experiment and never
+reached the ingest. `results_hint` writes the schema of one registered experiment's
+batch (exactly its unit keys, measures with their types and bounds, covariates, the
+replicate) into the document, and ``POST /experiments/{name}/results`` is run on it for
+every seeded experiment shape, among them covariates without a replicate key (D1).
 """
 
 from __future__ import annotations
@@ -42,6 +49,20 @@ pytestmark = pytest.mark.slow
 #: Generated requests per operation and generation mode (positive, negative);
 #: ``GATE_FUZZ_EXAMPLES=200`` runs a deeper search locally.
 EXAMPLES = int(os.environ.get("GATE_FUZZ_EXAMPLES", "10"))
+#: Generated batches per seeded experiment and mode, on its `results_hint` schema.
+RESULTS_EXAMPLES = int(os.environ.get("GATE_FUZZ_RESULTS_EXAMPLES", "60"))
+#: An experiment of the shape D1 was: covariates, and no replicate key.
+NO_REPLICATE_COVARIATES: dict[str, Any] = {
+    "name": "covariates.no-replicate.v1",
+    "unit_keys": ["body"],
+    "measures": {
+        "success": {"type": "proportion", "trials": "episodes"},
+        "episodes": {"type": "count"},
+        "reward": {"type": "real"},
+    },
+    "covariates": {"family": "category", "legged": "bool", "mass": "real"},
+}
+SEEDED_EXPERIMENTS = (PAIRWISE, NO_REPLICATE_COVARIATES)
 CHECKS = [
     not_a_server_error,
     status_code_conformance,
@@ -52,7 +73,8 @@ CHECKS = [
 
 def _seed(client: httpx.Client) -> None:
     """An experiment with rows, an entity and a claim, for the routes that read them."""
-    assert client.post("/experiments", json=PAIRWISE).status_code == 201
+    for spec in SEEDED_EXPERIMENTS:
+        assert client.post("/experiments", json=spec).status_code == 201
     entity = {"attributes": {"class": "arm", "features": {"dof": 6.0}}}
     assert client.put("/entities/morphology/ur5e", json=entity).status_code == 201
     rows = pair_rows(6, seeds=2)
@@ -121,8 +143,9 @@ def _fuzz(server: LiveServer, headers: dict[str, str]) -> list[str]:
     headers = {**headers, "host": urlsplit(server.url).netloc}
     schema = schemathesis.openapi.from_url(f"{server.url}/openapi.json", headers=headers)
     session = requests.Session()
-    failures: list[str] = []
     operations = sorted((result.ok() for result in schema.get_all_operations()), key=_order)
+    # first: the /tokens operations below end open mode (and a revoked token all access)
+    failures: list[str] = _results(server, session, headers)
     for operation in operations:
         seeded = _seeded(operation.path)
         for mode in (GenerationMode.POSITIVE, GenerationMode.NEGATIVE):
@@ -133,6 +156,70 @@ def _fuzz(server: LiveServer, headers: dict[str, str]) -> list[str]:
     covered = {operation.label for operation in operations}
     documented = _documented(server)
     assert covered == documented, f"not generated for: {sorted(documented - covered)}"
+    return failures
+
+
+_MEASURE_SCHEMAS: dict[str, dict[str, Any]] = {
+    "proportion": {"type": "number", "minimum": 0, "maximum": 1},
+    "count": {"type": "integer", "minimum": 0, "maximum": 2**63 - 1},
+    "real": {"type": "number"},
+}
+_COVARIATE_SCHEMAS: dict[str, dict[str, Any]] = {
+    "real": {"type": "number"},
+    "bool": {"type": "boolean"},
+    "category": {"type": "string", "maxLength": 256},
+}
+
+
+def results_hint(spec: dict[str, Any]) -> dict[str, Any]:
+    """The JSON Schema of a batch of ``spec``'s rows: what the experiment accepts."""
+    trials = {m["trials"] for m in spec["measures"].values() if m.get("trials")}
+    measures = {
+        name: {**_MEASURE_SCHEMAS[m["type"]], **({"minimum": 1} if name in trials else {})}
+        for name, m in spec["measures"].items()
+    }
+    covariates = {
+        name: _COVARIATE_SCHEMAS[kind] for name, kind in spec.get("covariates", {}).items()
+    }
+    key = {"type": "string", "minLength": 1, "maxLength": 256}
+
+    def closed(properties: dict[str, Any]) -> dict[str, Any]:
+        return {
+            "type": "object",
+            "properties": properties,
+            "required": sorted(properties),
+            "additionalProperties": False,
+        }
+
+    row: dict[str, Any] = {
+        "unit": closed({k: key for k in spec["unit_keys"]}),
+        "measures": closed(measures),
+        "producer": {"$ref": "#/components/schemas/ProducerInfo"},
+    }
+    if covariates:
+        row["covariates"] = closed(covariates)
+    if spec.get("replicate_key"):
+        row["replicate"] = {"anyOf": [{"type": "integer", "minimum": 0, "maximum": 50}, key]}
+    schema = closed(row)
+    schema["required"] = [k for k in schema["required"] if k != "producer"]
+    return closed({"rows": {"type": "array", "minItems": 1, "maxItems": 20, "items": schema}})
+
+
+def _results(server: LiveServer, session: requests.Session, headers: dict[str, str]) -> list[str]:
+    """``POST /experiments/{name}/results`` on each seeded experiment's own batch schema."""
+    failures: list[str] = []
+    for spec in SEEDED_EXPERIMENTS:
+        document = httpx.get(f"{server.url}/openapi.json", timeout=30).json()
+        document["components"]["schemas"]["ResultBatch"] = results_hint(spec)
+        schema = schemathesis.openapi.from_dict(document)
+        operation = schema["/experiments/{name}/results"]["POST"]
+        for mode in (GenerationMode.POSITIVE, GenerationMode.NEGATIVE):
+            failures += _examples(
+                server, session, headers, operation, mode, {"name": spec["name"]},
+                RESULTS_EXAMPLES,
+            )  # fmt: skip
+        stored = httpx.get(f"{server.url}/experiments/{spec['name']}", headers=headers)
+        assert stored.json().get("n_rows", 0) > 0, f"{spec['name']}: {stored.text}"
     return failures
 
 
@@ -154,13 +241,14 @@ def _examples(
     operation: Any,
     mode: GenerationMode,
     path_parameters: dict[str, str] | None,
+    examples: int = EXAMPLES,
 ) -> list[str]:
     strategy = operation.as_strategy(generation_mode=mode, path_parameters=path_parameters)
     seen: list[str] = []
 
     @given(case=strategy)
     @settings(
-        max_examples=EXAMPLES,
+        max_examples=examples,
         deadline=None,
         derandomize=True,
         database=None,
