@@ -52,6 +52,7 @@ async def reject_unknown_query(request: Request) -> None:
     thread pool, and this one, on every request of every route, was a hand-off to a
     worker thread and back for a few dictionary lookups.
     """
+    _refuse_nul(request)
     route = request.scope.get("route")
     if not isinstance(route, APIRoute) or not request.query_params:
         return
@@ -68,6 +69,26 @@ async def reject_unknown_query(request: Request) -> None:
                     "input": _value(request.query_params.getlist(name)),
                 }
                 for name in unknown
+            ]
+        )
+
+
+def _refuse_nul(request: Request) -> None:
+    """422 for NUL in a path or query parameter: PostgreSQL refuses it in a text
+    comparison (a 500 there), and no name the gate stores holds one."""
+    located = [("path", k, v) for k, v in request.path_params.items() if "\x00" in str(v)]
+    if "%00" in request.url.query:
+        located += [("query", k, v) for k, v in request.query_params.multi_items() if "\x00" in v]
+    if located:
+        raise RequestValidationError(
+            [
+                {
+                    "type": "string_nul",
+                    "loc": (where, name),
+                    "msg": "holds a NUL character (U+0000), which no name the gate stores holds",
+                    "input": str(value).replace("\x00", "\\u0000"),
+                }
+                for where, name, value in located
             ]
         )
 

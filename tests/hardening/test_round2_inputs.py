@@ -173,3 +173,14 @@ def test_claim_integers_are_strict(client: TestClient, field: str, value: Any) -
     assert answer.status_code == 422, answer.text
     assert any(e["loc"][-1] == field for e in answer.json()["detail"]), answer.text
     assert client.get("/claims").json() == []
+
+
+def test_nul_in_a_path_or_query_parameter_is_a_422(client: TestClient) -> None:
+    assert client.post("/experiments", json=TEXTUAL).status_code in (200, 201)
+    for path in ("/experiments/nul%00.v1", "/experiments/nul%00.v1/results", "/claims/a%00"):
+        answer = client.get(path)
+        assert answer.status_code == 422, (path, answer.text)
+        assert answer.json()["detail"][0]["type"] == "string_nul"
+    answer = client.get("/verdicts", params={"experiment": "a\u0000b"})
+    assert answer.status_code == 422, answer.text
+    assert answer.json()["detail"][0]["loc"] == ["query", "experiment"]
