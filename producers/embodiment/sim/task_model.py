@@ -141,9 +141,9 @@ def _targets(
 
 
 @functools.cache
-def _build(name: str) -> TaskModel:
+def _build(name: str, gravity: bool = False) -> TaskModel:
     robot = get_robot(name)
-    spec, home = welding.welded_spec(robot)
+    spec, home = welding.welded_spec(robot, gravity=gravity)
     welded = spec.compile()
     low, high = _effective_range(welded, home)
     home = np.clip(home, low, high)
@@ -218,6 +218,7 @@ def effector_positions(body: TaskModel, qpos: np.ndarray) -> np.ndarray:
     return out
 
 
-def build_task_model(robot: Robot | str) -> TaskModel:
-    """The welded task model of ``robot``, built once per process (treat as read-only)."""
-    return _build(get_robot(robot).name)
+def build_task_model(robot: Robot | str, *, gravity: bool = False) -> TaskModel:
+    """The welded task model of ``robot``, built once per process (treat as read-only);
+    ``gravity`` keeps gravity on (the arm task's model; the reach task's has none)."""
+    return _build(get_robot(robot).name, gravity)

@@ -7,7 +7,9 @@
   returned separately.
 * Contacts are off twice over (``contype = conaffinity = 0`` on every geom and
   the contact disable flag), and gravity is off: reaching then measures the
-  body's kinematics and servos, not whether its servos can hold it up.
+  body's kinematics and servos, not whether its servos can hold it up. The
+  arm task (``tasks/arm``) passes ``gravity=True``: the same edits with
+  gravity on, so the body's own actuators hold it up.
 * The integrator is ``implicitfast`` for every body, which integrates servo
   damping implicitly and so keeps stiff position loops stable. The friction
   cone is pyramidal: with no contacts it changes nothing, and MJX's elliptic
@@ -92,8 +94,9 @@ def effector_point(model: mujoco.MjModel, robot: Robot) -> tuple[str, np.ndarray
     raise ValueError(f"effector: body {eff.name!r} of {robot.name!r} has no sphere geom")
 
 
-def welded_spec(robot: Robot) -> tuple[mujoco.MjSpec, np.ndarray]:
-    """The edited spec (motors not yet converted) and the home qpos ``(n,)``."""
+def welded_spec(robot: Robot, *, gravity: bool = False) -> tuple[mujoco.MjSpec, np.ndarray]:
+    """The edited spec (motors not yet converted) and the home qpos ``(n,)``; gravity is
+    disabled unless ``gravity``."""
     original = load_model(robot)
     home_full = home_qpos_of(original)
     removed = removed_joints(original, robot)
@@ -105,7 +108,13 @@ def welded_spec(robot: Robot) -> tuple[mujoco.MjSpec, np.ndarray]:
         geom.contype = 0
         geom.conaffinity = 0
     spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
-    spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_GRAVITY)
+    if gravity:
+        # Menagerie marks some arms' links gravity-compensated (agilex_piper, i2rt_yam): a
+        # passive force no real arm has; with it off, the body's own actuators hold it up.
+        for body in spec.bodies:
+            body.gravcomp = 0.0
+    else:
+        spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_GRAVITY)
     spec.option.integrator = int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST)
     spec.option.cone = int(mujoco.mjtCone.mjCONE_PYRAMIDAL)
     body_name, point = effector_point(original, robot)

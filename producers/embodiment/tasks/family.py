@@ -5,7 +5,9 @@
 holds the joint position each actuator commands (the policy's skip connection), which
 actuators the DART perturbation of the demonstrations shakes, and a batch runner on the
 MuJoCo backend. ``family("reach")`` is the reach task of every experiment so far;
-``family("locomotion")`` the quadrupeds' locomote-to-target task (paper §4.5).
+``family("locomotion")`` the quadrupeds' locomote-to-target task (paper §4.5);
+``family("arm")`` the arms' reach with gravity on (``tasks/arm``, docs/tasks.md), whose
+observation ends in a body-independent task frame that the policy's trunk reads.
 
 Every random draw of the policy code is keyed by a purpose string; ``purpose`` prefixes
 it with the family's name for every family but reach, so the reach rows stay exactly
@@ -24,7 +26,11 @@ import numpy as np
 from producers.embodiment.sim.episodes import run_controller
 from producers.embodiment.sim.rollout import Controller, Rollout
 
-FAMILIES: tuple[str, ...] = ("reach", "locomotion")
+FAMILIES: tuple[str, ...] = ("reach", "locomotion", "arm")
+
+
+def _no_frame(task: Any) -> tuple[int, int] | None:
+    return None
 
 
 @dataclass(frozen=True, eq=False)
@@ -37,6 +43,9 @@ class TaskFamily:
     skip_pairs: Callable[[Any], Sequence[tuple[int, int]]]  # (obs column, actuator)
     noise_actuators: Callable[[Any], np.ndarray]  # actuator indices the DART noise shakes
     evaluation_goals: Callable[[str, int, int], np.ndarray]  # (robot, n, seed) -> (n, 3)
+    reference_body: str = "ur5e"  # a body the task is defined for (the trunk's input width)
+    # (start, stop) observation columns of a body-independent task frame, or None
+    task_frame: Callable[[Any], tuple[int, int] | None] = _no_frame
 
     def run(self, task: Any, goals: np.ndarray, controller: Controller) -> Rollout:
         """One batch of episodes on the MuJoCo backend."""
@@ -84,6 +93,26 @@ def _locomotion() -> TaskFamily:
         skip_pairs=loco.skip_pairs,
         noise_actuators=lambda task: np.arange(task.action_dim),
         evaluation_goals=episodes.evaluation_goals,
+        reference_body="go2",
+    )
+
+
+def _arm() -> TaskFamily:
+    from producers.embodiment.tasks.arm import episodes, expert
+    from producers.embodiment.tasks.arm import task as arm
+    from producers.embodiment.tasks.reach.task import sample_goals
+
+    reach = _reach()
+    return TaskFamily(
+        name="arm",
+        version=arm.TASK_VERSION,
+        make_task=arm.make_task,
+        sample_goals=sample_goals,
+        plan=expert.plan,
+        skip_pairs=reach.skip_pairs,
+        noise_actuators=reach.noise_actuators,
+        evaluation_goals=episodes.evaluation_goals,
+        task_frame=lambda task: task.task_frame,
     )
 
 
@@ -94,4 +123,6 @@ def family(name: str) -> TaskFamily:
         return _reach()
     if name == "locomotion":
         return _locomotion()
+    if name == "arm":
+        return _arm()
     raise ValueError(f"task: {name!r} is not one of {FAMILIES}")
