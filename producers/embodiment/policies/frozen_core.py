@@ -3,13 +3,17 @@
 One body's actor is the pytree ``{"encoder", "embedding", "trunk", "head"}``:
 
     h = silu(obs @ W_enc + b_enc)                  per-morphology encoder
-    z = [h, embedding (, features)]                skill embedding (+ the body's 13 features)
+    z = [h, embedding (, frame) (, features)]      skill embedding (+ task frame, + 13 features)
     z = silu(z @ W_i + b_i), i = 1..depth          shared trunk
     a = obs @ skip + tanh(z @ W_head + b_head)     per-morphology head
 
 ``trunk`` and ``embedding`` are the transfer-bearing core; ``encoder`` and
 ``head`` belong to one body. In the *conditioned* variant the trunk also sees
-the body's normalised morphology vector.
+the body's normalised morphology vector. Where a task's observation carries a
+body-independent task frame (the arm task's goal and hand in the base frame,
+``Layout.frame`` selects its columns), the trunk reads those columns as they are
+directly beside the encoder's features, so the frozen core sees the task in the same
+units on every body (docs/policy.md, "The task-frame core").
 
 ``skip`` is fixed by the body (``Layout``), not learned: it copies each
 effector-chain joint's normalised position onto its actuator, whose action is
@@ -65,15 +69,26 @@ class PolicyConfig:
     embedding_dim: int = 16
     trunk_depth: int = 2
     conditioned: bool = False
+    task_frame: int = 0  # task-frame columns the trunk reads directly (Layout.frame)
+    interface: int = 0  # width of the encoder's code and the trunk's output (0: hidden)
 
     def __post_init__(self) -> None:
         for name in ("hidden", "embedding_dim", "trunk_depth"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name}: must be at least 1, got {getattr(self, name)}")
+        for name in ("task_frame", "interface"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name}: must be non-negative, got {getattr(self, name)}")
+
+    @property
+    def body_width(self) -> int:
+        """Where a body's own parts meet the core: the encoder's output, the head's input."""
+        return self.interface or self.hidden
 
     @property
     def trunk_input(self) -> int:
-        return self.hidden + self.embedding_dim + (N_FEATURES if self.conditioned else 0)
+        cond = N_FEATURES if self.conditioned else 0
+        return self.body_width + self.embedding_dim + self.task_frame + cond
 
 
 @dataclass(frozen=True)
@@ -100,7 +115,10 @@ class Layout:
     ``act_mask (ACT_PAD,)`` is 1 on the body's ``act_dim`` actions; ``skip
     (OBS_PAD, ACT_PAD)`` copies each effector-chain joint's normalised position
     onto its actuator's action (see the module docstring); the encoder sees
-    ``(obs - obs_shift) * obs_scale``, both ``(OBS_PAD,)``.
+    ``(obs - obs_shift) * obs_scale``, both ``(OBS_PAD,)``; ``frame (OBS_PAD, w)``
+    selects the ``w`` task-frame columns the trunk reads as they are (``w`` = 0 for
+    a task without one). They are not standardised: the task frame is in the same
+    units on every body, and a per-body standardisation would undo that.
     """
 
     obs_dim: int
@@ -109,6 +127,7 @@ class Layout:
     skip: np.ndarray
     obs_shift: np.ndarray
     obs_scale: np.ndarray
+    frame: np.ndarray
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The arrays ``apply`` reads, under the names it reads them by."""
@@ -117,6 +136,7 @@ class Layout:
             "skip": self.skip,
             "shift": self.obs_shift,
             "scale": self.obs_scale,
+            "frame": self.frame,
         }
 
 
@@ -126,9 +146,11 @@ def make_layout(
     skip_pairs: Sequence[tuple[int, int]] = (),
     obs_shift: Any = None,
     obs_scale: Any = None,
+    task_frame: tuple[int, int] | None = None,
 ) -> Layout:
-    """A layout; ``skip_pairs`` lists ``(observation index, action index)`` pairs and
-    ``obs_shift``, ``obs_scale`` ``(obs_dim,)`` standardise the encoder's input (default 0, 1)."""
+    """A layout; ``skip_pairs`` lists ``(observation index, action index)`` pairs,
+    ``obs_shift``, ``obs_scale`` ``(obs_dim,)`` standardise the encoder's input (default 0, 1)
+    and ``task_frame`` ``(start, stop)`` names the task-frame columns the trunk reads."""
     if not 0 < obs_dim <= OBS_PAD:
         raise ValueError(f"obs_dim: must be in 1..{OBS_PAD}, got {obs_dim}")
     if not 0 < act_dim <= ACT_PAD:
@@ -149,9 +171,14 @@ def make_layout(
                     f"{name}: expected {obs_dim} finite numbers, got shape {given.shape}"
                 )
             out[:obs_dim] = given
-    for x in (mask, skip, shift, scale):
+    start, stop = task_frame or (0, 0)
+    if not 0 <= start <= stop <= obs_dim:
+        raise ValueError(f"task_frame: ({start}, {stop}) is not a column range of {obs_dim}")
+    frame = np.zeros((OBS_PAD, stop - start), np.float32)
+    frame[np.arange(start, stop), np.arange(stop - start)] = 1.0
+    for x in (mask, skip, shift, scale, frame):
         x.setflags(write=False)
-    return Layout(obs_dim, act_dim, mask, skip, shift, scale)
+    return Layout(obs_dim, act_dim, mask, skip, shift, scale, frame)
 
 
 @dataclass(frozen=True, eq=False)
@@ -216,15 +243,16 @@ def init_body(key: jax.Array, config: PolicyConfig) -> Params:
     k_enc, k_head = jax.random.split(key)
     # A small head starts the policy near "hold the chain where it is".
     return {
-        "encoder": _dense(k_enc, OBS_PAD, config.hidden),
-        "head": _dense(k_head, config.hidden, ACT_PAD, scale=0.1),
+        "encoder": _dense(k_enc, OBS_PAD, config.body_width),
+        "head": _dense(k_head, config.body_width, ACT_PAD, scale=0.1),
     }
 
 
 def init_core(key: jax.Array, config: PolicyConfig) -> Params:
     """A fresh ``{"embedding", "trunk"}``."""
     k_emb, *k_layers = jax.random.split(key, config.trunk_depth + 1)
-    sizes = [config.trunk_input] + [config.hidden] * config.trunk_depth
+    # [in, hidden, ..., hidden, body_width]: the last layer is the head's input
+    sizes = [config.trunk_input] + [config.hidden] * (config.trunk_depth - 1) + [config.body_width]
     trunk = [_dense(k, a, b) for k, a, b in zip(k_layers, sizes[:-1], sizes[1:], strict=True)]
     embedding = jax.random.normal(k_emb, (config.embedding_dim,), jnp.float32)
     return {"embedding": embedding, "trunk": trunk}
@@ -246,10 +274,11 @@ def combine(body: Params, core: Params) -> Params:
     }
 
 
-def is_conditioned(params: Params) -> bool:
-    """Whether the trunk expects the morphology features (read from its input width)."""
+def is_conditioned(params: Params, task_frame: int = 0) -> bool:
+    """Whether the trunk expects the morphology features (read from its input width,
+    beside ``task_frame`` task-frame columns)."""
     hidden = params["encoder"]["w"].shape[-1]
-    width = hidden + params["embedding"].shape[-1] + N_FEATURES
+    width = hidden + params["embedding"].shape[-1] + task_frame + N_FEATURES
     return bool(params["trunk"][0]["w"].shape[-2] == width)
 
 
@@ -263,7 +292,10 @@ def apply(params: Params, body: Mapping[str, jax.Array], obs: jax.Array) -> jax.
     h = jax.nn.silu(x @ params["encoder"]["w"] + params["encoder"]["b"])
     emb = params["embedding"]
     parts = [h, jnp.broadcast_to(emb, (h.shape[0], emb.shape[-1]))]
-    if is_conditioned(params):
+    frame_width = body["frame"].shape[-1]
+    if frame_width:
+        parts.append(obs @ body["frame"])
+    if is_conditioned(params, frame_width):
         parts.append(jnp.broadcast_to(body["features"], (h.shape[0], N_FEATURES)))
     z = jnp.concatenate(parts, axis=-1)
     for layer in params["trunk"]:
@@ -361,7 +393,7 @@ def behaviour_clone_stacked(
         raise ValueError(f"features: expected shape ({k}, {N_FEATURES}), got {feats.shape}")
     bodies = {
         name: jnp.asarray(np.stack([d.layout.arrays()[name] for d in datasets]))
-        for name in ("mask", "skip", "shift", "scale")
+        for name in ("mask", "skip", "shift", "scale", "frame")
     }
     bodies["features"] = jnp.asarray(feats, jnp.float32)
     out, losses = _fit(

@@ -30,6 +30,7 @@ rows are exactly what they were.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import time
 import zlib
@@ -77,8 +78,10 @@ class Budget:
             if f.name != "demo_noise" and not value > 0:
                 raise ValueError(f"{f.name}: must be positive, got {value}")
 
-    def policy(self, *, conditioned: bool = False) -> pol.PolicyConfig:
-        return pol.PolicyConfig(self.hidden, self.embedding_dim, self.trunk_depth, conditioned)
+    def policy(self, *, conditioned: bool = False, task_frame: int = 0) -> pol.PolicyConfig:
+        return pol.PolicyConfig(
+            self.hidden, self.embedding_dim, self.trunk_depth, conditioned, task_frame
+        )
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -198,7 +201,25 @@ def layout_of(robot: str, task: str = "reach") -> pol.Layout:
         ref = fam.run(env, goals, fam.plan(env, goals))
     obs = ref.observations.reshape(-1, env.obs_dim)
     scale = 1.0 / np.maximum(obs.std(axis=0), LAYOUT_STD_FLOOR)
-    return pol.make_layout(env.obs_dim, env.action_dim, pairs, obs.mean(axis=0), scale)
+    frame = fam.task_frame(env)
+    if frame is not None:
+        # The task frame goes to the trunk alone: the encoder sees the body's own state,
+        # so the goal can enter the policy only through the core (docs/policy.md).
+        scale[frame[0] : frame[1]] = 0.0
+    return pol.make_layout(env.obs_dim, env.action_dim, pairs, obs.mean(axis=0), scale, frame)
+
+
+def policy_config(budget: Budget, task: str, *, conditioned: bool = False) -> pol.PolicyConfig:
+    """The network of a ``task`` policy: the budget's sizes, the task's frame and interface."""
+    config = budget.policy(conditioned=conditioned, task_frame=frame_width(task))
+    return dataclasses.replace(config, interface=family(task).interface)
+
+
+def frame_width(task: str) -> int:
+    """How many task-frame columns the trunk of a ``task`` policy reads (0: none)."""
+    fam = family(task)
+    frame = fam.task_frame(fam.make_task(fam.reference_body))
+    return 0 if frame is None else frame[1] - frame[0]
 
 
 @dataclass(eq=False)
@@ -261,7 +282,8 @@ def _train(budget: Budget, steps: int, batch_size: int | None = None) -> pol.Tra
 def _fresh_target_body(target: str, seed: int, budget: Budget, task: str = "reach") -> Params:
     # Shared by transfer, scratch and the LOO few-shot arms (the shapes do not depend on
     # conditioning), so paired arms start from the same encoder and head.
-    return pol.init_body(_key(family(task).purpose("target-body"), target, seed), budget.policy())
+    config = policy_config(budget, task)
+    return pol.init_body(_key(family(task).purpose("target-body"), target, seed), config)
 
 
 def check_features(features: Any) -> np.ndarray:
@@ -282,7 +304,8 @@ def train_source(robot: str, seed: int, budget: Budget = FULL, task: str = "reac
     fam = family(task)
     data = demonstrations(robot, seed, budget.n_source, "source", budget.demo_noise, task)
     with _phase("source"):
-        params = pol.init_params(_key(fam.purpose("source-init"), robot, seed), budget.policy())
+        config = policy_config(budget, task)
+        params = pol.init_params(_key(fam.purpose("source-init"), robot, seed), config)
         batches = _key(fam.purpose("source-batches"), robot, seed)
         out, _ = pol.behaviour_clone(params, data, batches, _train(budget, budget.source_steps))
         return jax.block_until_ready(out)
@@ -356,7 +379,7 @@ def scratch(
     target = get_robot(target).name
     check_seed(seed)
     n = budget.n_adapt if n_adapt is None else n_adapt
-    config = budget.policy(conditioned=features is not None)
+    config = policy_config(budget, task, conditioned=features is not None)
     core = pol.init_core(_key(family(task).purpose("scratch-core"), target, seed), config)
     initial = pol.combine(_fresh_target_body(target, seed, budget, task), core)
     return _adapt(

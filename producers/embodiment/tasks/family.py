@@ -27,6 +27,10 @@ from producers.embodiment.sim.episodes import run_controller
 from producers.embodiment.sim.rollout import Controller, Rollout
 
 FAMILIES: tuple[str, ...] = ("reach", "locomotion", "arm")
+INTERFACE = 16
+"""The arm task's policy interface (docs/policy.md, "The task-frame core"): a 16-number
+body code from the encoder into the trunk and 16 trunk outputs into the head, so the
+parts a transfer re-learns from a few target demonstrations are thin."""
 
 
 def _no_frame(task: Any) -> tuple[int, int] | None:
@@ -46,6 +50,7 @@ class TaskFamily:
     reference_body: str = "ur5e"  # a body the task is defined for (the trunk's input width)
     # (start, stop) observation columns of a body-independent task frame, or None
     task_frame: Callable[[Any], tuple[int, int] | None] = _no_frame
+    interface: int = 0  # the policy's body/core interface width (0: the budget's hidden)
 
     def run(self, task: Any, goals: np.ndarray, controller: Controller) -> Rollout:
         """One batch of episodes on the MuJoCo backend."""
@@ -113,6 +118,7 @@ def _arm() -> TaskFamily:
         noise_actuators=reach.noise_actuators,
         evaluation_goals=episodes.evaluation_goals,
         task_frame=lambda task: task.task_frame,
+        interface=INTERFACE,
     )
 
 
