@@ -10,7 +10,8 @@ module: ``smoke``, ``full``) or given by path::
       "experiments": {"pairwise": {"seeds": [0]}, "loo": {"seeds": [0]},
                       "campaign": {"seeds": [0, 1, 2]}, "samebody": {"seeds": [0, ...]},
                       "diversity": {"controlled": {...}, "uncontrolled": {...}},
-                      "locomotion": {"seeds": [0, 1, 2]}, "graphpolicy": {"seeds": [0, 1, 2]}},
+                      "locomotion": {"seeds": [0, 1, 2]}, "graphpolicy": {"seeds": [0, 1, 2]},
+                      "samebody_arm": {"seeds": [0, ...]}},
       "budget": "smoke" | {"base": "smoke", "n_eval": 20, ...}
     }
 
@@ -22,7 +23,8 @@ grid cell (§4.4; the section's format in ``experiments/diversity.py``), ``locom
 ``pairwise`` on the locomotion task (§4.5; its bodies must be quadrupeds the task is
 defined for, ``experiments.locomotion.BODIES``), ``graphpolicy`` one item per held-out arm
 and seed, its training arms the plan's other bodies (§4.7; its bodies must be fixed-base
-arms, ``experiments.graphpolicy.ARMS``). Each item's
+arms, ``experiments.graphpolicy.ARMS``), ``samebody_arm`` as ``samebody`` on the arm task
+(``experiments.samebody_arm``; its bodies must be arms). Each item's
 ``params`` is JSON and carries everything ``run_item`` needs besides the morphology
 features. The registered plans ``campaign``, ``diversity`` and ``samebody`` each hold
 one of the three at the paper's size; ``paper-smoke`` all three at a tiny budget (tests).
@@ -52,6 +54,7 @@ from producers.embodiment.experiments import (
     loo,
     pairwise,
     samebody,
+    samebody_arm,
 )
 from producers.embodiment.experiments.diversity import Grid as DiversityGrid
 from producers.embodiment.policies import transfer
@@ -67,6 +70,7 @@ EXPERIMENTS: tuple[str, ...] = (
     "diversity",
     "locomotion",
     "graphpolicy",
+    "samebody_arm",
 )
 _NEEDS_FEATURES = ("loo", "diversity")
 _PLAN_FIELDS = {"name", "description", "bodies", "experiments", "budget"}
@@ -89,6 +93,7 @@ class Plan:
     diversity: DiversityGrid | None = None
     locomotion_seeds: tuple[int, ...] = ()
     graphpolicy_seeds: tuple[int, ...] = ()
+    samebody_arm_seeds: tuple[int, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -147,6 +152,12 @@ def parse_plan(data: Mapping[str, Any], *, default_name: str = "plan") -> Plan:
             f"bodies: the graph policy experiment is over the fixed-base arms "
             f"{list(graphpolicy.ARMS)} only, not {others}"
         )
+    if seeds.get("samebody_arm"):
+        from producers.embodiment.tasks.arm.task import ARMS
+
+        if not set(bodies) <= set(ARMS):
+            others = sorted(set(bodies) - set(ARMS))
+            raise PlanError(f"bodies: the arm task is for the fixed-base arms only, not {others}")
     grid = None
     if "diversity" in experiments:
         try:
@@ -165,6 +176,7 @@ def parse_plan(data: Mapping[str, Any], *, default_name: str = "plan") -> Plan:
         diversity=grid,
         locomotion_seeds=seeds.get("locomotion", ()),
         graphpolicy_seeds=seeds.get("graphpolicy", ()),
+        samebody_arm_seeds=seeds.get("samebody_arm", ()),
     )
 
 
@@ -243,6 +255,8 @@ def plan_items(plan: Plan) -> list[PlanItem]:
     if plan.graphpolicy_seeds:
         graph = graphpolicy.items(plan.bodies, plan.graphpolicy_seeds, budget)
         triples += [("graphpolicy", t) for t in graph]
+    arm_pairs = samebody_arm.items(plan.bodies, plan.samebody_arm_seeds, budget)
+    triples += [("samebody_arm", t) for t in arm_pairs]
     items += [PlanItem(name, unit, seed, params) for name, (unit, seed, params) in triples]
     return items
 
@@ -265,6 +279,8 @@ def run_item(item: PlanItem, features: Mapping[str, Any] | None = None) -> dict[
         return samebody.measures(item.unit, item.seed, budget)
     if item.experiment == "locomotion":
         return locomotion.measures(item.unit, item.seed, budget)
+    if item.experiment == "samebody_arm":
+        return samebody_arm.measures(item.unit, item.seed, budget)
     if item.experiment == "graphpolicy":
         return graphpolicy.measures(item.unit, item.seed, budget, item.params["sources"])
     if item.experiment == "diversity":

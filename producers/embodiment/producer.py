@@ -13,6 +13,8 @@ Experiments:
   transfer on the quadrupeds' locomotion task (§4.5) and that task's expert per body.
 - ``embodiment.graphpolicy.v1``: the equivariant graph policy's zero-shot success on each
   held-out fixed-base arm (§4.7).
+- ``embodiment.samebody.v2`` and ``embodiment.arm_expert.v1``: the same-body control on
+  the arm task (reach with gravity on, ``tasks/arm``) and that task's expert per arm.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from __future__ import annotations
 import json
 import os
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -30,7 +32,15 @@ import numpy as np
 from schemas import Entity, ExperimentSpec, ResultRow
 
 from ..base import UnknownPlan, WorkItem
-from .experiments import campaign, diversity, graphpolicy, locomotion, pairwise, samebody
+from .experiments import (
+    campaign,
+    diversity,
+    graphpolicy,
+    locomotion,
+    pairwise,
+    samebody,
+    samebody_arm,
+)
 from .sim.features import FEATURE_NAMES, feature_table, fit_normalisation
 from .sim.robots import ROBOT_NAMES, ROBOTS, get_robot
 
@@ -42,6 +52,7 @@ LOO = "embodiment.loo.v1"
 CAMPAIGN, DIVERSITY, SAMEBODY = campaign.NAME, diversity.NAME, samebody.NAME
 LOCOMOTION, LOCOMOTION_EXPERT = locomotion.NAME, locomotion.EXPERT_NAME
 GRAPHPOLICY = graphpolicy.NAME
+SAMEBODY_ARM, ARM_EXPERT = samebody_arm.NAME, samebody_arm.EXPERT_NAME
 _SUCCESS = {"type": "proportion", "trials": "n_eval"}
 PHASE_LOG_ENV = "EMBODIMENT_PHASE_LOG"
 """When set to a file path, every worker appends one JSON line per item it finishes: its
@@ -89,6 +100,8 @@ EXPERIMENTS = (
     locomotion.SPEC,
     locomotion.EXPERT_SPEC,
     graphpolicy.SPEC,
+    samebody_arm.SPEC,
+    samebody_arm.EXPERT_SPEC,
 )
 
 
@@ -172,6 +185,16 @@ class EmbodimentProducer:
             moving = {"task": family(locomotion.TASK).version, "version": VERSION}
             out[LOCOMOTION] = {**moving, "budget": loaded.budget.to_dict()}
             out[LOCOMOTION_EXPERT] = {**moving, "n_episodes": loaded.budget.n_eval}
+        if loaded.samebody_arm_seeds:
+            from .tasks.family import family
+
+            arm = {"task": family(samebody_arm.TASK).version, "version": VERSION}
+            out[SAMEBODY_ARM] = {
+                **arm,
+                "budget": loaded.budget.to_dict(),
+                "policy": dict(samebody_arm.protocol()),
+            }
+            out[ARM_EXPERT] = {**arm, "n_episodes": loaded.budget.n_eval}
         if loaded.graphpolicy_seeds:
             out[GRAPHPOLICY] = {
                 **common,
@@ -209,10 +232,16 @@ class EmbodimentProducer:
             "diversity": DIVERSITY,
             "locomotion": LOCOMOTION,
             "graphpolicy": GRAPHPOLICY,
+            "samebody_arm": SAMEBODY_ARM,
         }
         if loaded.locomotion_seeds:
             items += [
                 WorkItem(LOCOMOTION_EXPERT, {"robot": body}, 0, 0, {"n_episodes": n_eval})
+                for body in loaded.bodies
+            ]
+        if loaded.samebody_arm_seeds:
+            items += [
+                WorkItem(ARM_EXPERT, {"robot": body}, 0, 0, {"n_episodes": n_eval})
                 for body in loaded.bodies
             ]
         items += [
@@ -246,6 +275,10 @@ class EmbodimentProducer:
             measures, covariates = self._pairwise(item, "locomotion")
         elif item.experiment == LOCOMOTION_EXPERT:
             measures, covariates = self._expert(item, "locomotion")
+        elif item.experiment == SAMEBODY_ARM:
+            measures, covariates = self._samebody(item, "samebody_arm")
+        elif item.experiment == ARM_EXPERT:
+            measures, covariates = self._expert(item, "arm")
         elif item.experiment == GRAPHPOLICY:
             measures, covariates = self._graphpolicy(item)
         else:
@@ -259,14 +292,20 @@ class EmbodimentProducer:
     @staticmethod
     def _expert(item: WorkItem, task: str = "reach") -> tuple[dict[str, Any], dict[str, Any]]:
         """The expert's episodes on one body: the reach task's (``embodiment.expert.v1``,
-        its radius as ``tolerance``) or the locomotion task's (``success_radius``)."""
+        its radius as ``tolerance``), the locomotion task's (``success_radius``) or the arm
+        task's (``embodiment.arm_expert.v1``, ``tolerance``)."""
+        from .tasks.arm import episodes as holding
         from .tasks.locomotion import episodes as walking
         from .tasks.reach import episodes as reaching
 
         robot, n = item.unit["robot"], int(item.params["n_episodes"])
-        runs = reaching.run_expert_episodes if task == "reach" else walking.run_expert_episodes
-        stats = runs(robot, n, item.seed)
-        radius = "tolerance" if task == "reach" else "success_radius"
+        runs: dict[str, Callable[..., Any]] = {
+            "reach": reaching.run_expert_episodes,
+            "locomotion": walking.run_expert_episodes,
+            "arm": holding.run_expert_episodes,
+        }
+        stats = runs[task](robot, n, item.seed)
+        radius = "success_radius" if task == "locomotion" else "tolerance"
         return (
             {
                 "success": float(stats.success_rate),
@@ -316,8 +355,10 @@ class EmbodimentProducer:
         return dict(measures), {"target_class": get_robot(item.unit["target"]).robot_class}
 
     @classmethod
-    def _samebody(cls, item: WorkItem) -> tuple[dict[str, Any], dict[str, Any]]:
-        measures, pair = cls._pairwise(item, "samebody")
+    def _samebody(
+        cls, item: WorkItem, kind: str = "samebody"
+    ) -> tuple[dict[str, Any], dict[str, Any]]:
+        measures, pair = cls._pairwise(item, kind)
         covariates = {
             "same_body": item.unit["source"] == item.unit["target"],
             "distance": pair["distance"],

@@ -14,9 +14,11 @@ from producers.embodiment import plans
 from producers.embodiment.experiments import PAPER_BODIES, diversity, loo
 from producers.embodiment.policies.transfer import FULL, Budget
 from producers.embodiment.producer import (
+    ARM_EXPERT,
     CAMPAIGN,
     DIVERSITY,
     SAMEBODY,
+    SAMEBODY_ARM,
     EmbodimentProducer,
 )
 from producers.embodiment.sim.robots import ROBOT_NAMES, get_robot
@@ -57,6 +59,34 @@ def test_samebody_plan_is_nine_pairs_including_x_to_x_at_ten_seeds() -> None:
     assert set(pairs.values()) == {10}
     assert sum(s == t for s, t in pairs) == 3
     assert sorted({i.seed for i in items}) == list(range(10))
+
+
+def test_samebody_arm_plan_is_the_control_on_the_arm_task() -> None:
+    plan = plans.load_plan("samebody-arm")
+    assert plan.bodies == SAMEBODY_BODIES
+    assert plan.budget == Budget.from_dict({"n_adapt": 5}, FULL)
+    items = _items("samebody-arm", "samebody_arm")
+    assert len(items) == 90
+    pairs = Counter((i.unit["source"], i.unit["target"]) for i in items)
+    assert set(pairs) == set(itertools.product(SAMEBODY_BODIES, repeat=2))
+    assert set(pairs.values()) == {10}
+    assert sorted({i.seed for i in items}) == list(range(10))
+    assert {i.experiment for i in plans.plan_items(plan)} == {"samebody_arm"}
+    producer = EmbodimentProducer()
+    protocol = producer.protocol("samebody-arm")
+    assert protocol[SAMEBODY_ARM]["task"] == "arm.v1"
+    assert protocol[SAMEBODY_ARM]["budget"]["n_adapt"] == 5
+    assert protocol[ARM_EXPERT]["task"] == "arm.v1"
+    work = producer.work("samebody-arm")
+    assert [w.unit["robot"] for w in work if w.experiment == ARM_EXPERT] == list(SAMEBODY_BODIES)
+    assert sum(w.experiment == SAMEBODY_ARM for w in work) == 90
+
+
+def test_the_arm_task_plans_arms_only() -> None:
+    with pytest.raises(plans.PlanError, match="the arm task is for the fixed-base arms"):
+        plans.parse_plan(
+            {"bodies": ["ur5e", "go2"], "experiments": {"samebody_arm": {"seeds": [0]}}}
+        )
 
 
 def test_diversity_plan_is_the_grid() -> None:

@@ -26,6 +26,7 @@ def test_registered_plans() -> None:
         "locomotion-smoke",
         "paper-smoke",
         "samebody",
+        "samebody-arm",
         "smoke",
     )
 
