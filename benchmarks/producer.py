@@ -16,7 +16,13 @@ The locomotion task (``tasks.locomotion``, the four quadrupeds, contacts on): a
 steps) on the MuJoCo C backend beside the same raw loop on the same model for the
 same number of physics steps, and at a batch of 4,096 under MJX where there is a GPU.
 
-Run: MENAGERIE_ROOT=../shared/menagerie python3 benchmarks/producer.py [--task reach|locomotion|all]
+The arm task (``tasks.arm``, reach with gravity on, the arms' class task): for each of
+its control arms, a 50-episode run of its expert on the MuJoCo C backend beside a raw
+loop replaying the expert's own ctrl (the same moving, gravity-loaded physics) for the
+same number of physics steps, as a ratio; and the per-item cost of one control item at
+the control's budget is in data/README.md (phase logs), not here.
+
+Run: MENAGERIE_ROOT=../shared/menagerie python3 benchmarks/producer.py [--task reach|locomotion|arm|all]
 """
 
 from __future__ import annotations
@@ -28,6 +34,8 @@ import mujoco
 import numpy as np
 
 from producers.embodiment.sim import backend_mujoco
+from producers.embodiment.tasks.arm import expert as arm_expert
+from producers.embodiment.tasks.arm import task as arm
 from producers.embodiment.tasks.locomotion import expert as loco_expert
 from producers.embodiment.tasks.locomotion import task as loco
 from producers.embodiment.tasks.reach.expert import plan
@@ -206,15 +214,58 @@ def locomotion_main() -> None:
     print("\n".join(locomotion_mjx_rows()))
 
 
+ARM_BODIES = ("ur5e", "ur10e", "panda")  # the same-body control's arms
+
+
+def arm_cpu_row(robot: str) -> str:
+    """The backend vs a raw loop replaying the expert's ctrl on the gravity-on model."""
+    task = arm.make_task(robot)
+    goals = sample_goals(task, np.random.default_rng(SEED), N_EPISODES)
+    start = time.perf_counter()
+    expert = arm_expert.plan(task, goals)
+    planning = time.perf_counter() - start
+    env_steps = N_EPISODES * task.horizon
+    physics_steps = env_steps * task.n_substeps
+    backend, replay = [], []
+    for _ in range(REPEATS):
+        start = time.perf_counter()
+        rollout = backend_mujoco.run(task, goals, expert)
+        backend.append(time.perf_counter() - start)
+        ctrl = task.action_to_ctrl(rollout.actions.reshape(-1, task.action_dim))
+        replay.append(replay_seconds(task, ctrl.reshape(rollout.actions.shape)))
+    b, w = min(backend), min(replay)
+    return (
+        f"| {robot} | {task.n_substeps} | {env_steps / b:,.0f} | {physics_steps / b:,.0f} | "
+        f"{physics_steps / w:,.0f} | {w / b:.2f} | {planning:.2f} |"
+    )
+
+
+def arm_main() -> None:
+    print(
+        f"Arm task (gravity on): {N_EPISODES}-episode expert run vs a raw mj_step loop "
+        f"replaying its ctrl, best of {REPEATS}\n"
+    )
+    print(
+        "| body | physics steps / env step | env-steps/s | physics steps/s "
+        "| raw mj_step/s, replaying | ratio | IK + gravity-lead plan s |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    for robot in ARM_BODIES:
+        print(arm_cpu_row(robot), flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description="The producer's simulation vs raw mj_step.")
-    parser.add_argument("--task", choices=("reach", "locomotion", "all"), default="all")
+    parser.add_argument("--task", choices=("reach", "locomotion", "arm", "all"), default="all")
     args = parser.parse_args()
     if args.task in ("reach", "all"):
         reach_main()
         print()
     if args.task in ("locomotion", "all"):
         locomotion_main()
+        print()
+    if args.task in ("arm", "all"):
+        arm_main()
 
 
 if __name__ == "__main__":

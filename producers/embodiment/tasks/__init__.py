@@ -8,6 +8,10 @@
   expert (``locomotion.expert``, parameters from ``locomotion.search`` in
   ``gaits.json``) and the same episode functions (``locomotion.episodes``);
   ``docs/locomotion.md``.
+- ``arm``: the arms' class task, reach with gravity on (the 14 fixed-base arms; the
+  reach model with gravity on and ``gravcomp`` cleared, ``arm.task``), its IK expert with
+  a gravity lead (``arm.expert``) and its episode functions (``arm.episodes``);
+  ``docs/tasks.md``.
 - ``family``: what the policy code needs of a task (its goals, expert, skip pairs, the
   actuators DART shakes), so ``policies.transfer`` runs the same arms on either task.
 
