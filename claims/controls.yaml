@@ -1,0 +1,47 @@
+# Positive controls on the class tasks (issue 22, paper 4.6): does the assay detect
+# transfer when it is there? On the committed control rows in data/:
+#   gate import data/embodiment.samebody.v2.csv --experiment embodiment.samebody.v2 --url $GATE_URL
+#   gate check claims/controls.yaml --url $GATE_URL
+# Each `expect` is what the committed rows give (data/README.md). alpha 0.01: the bar of
+# issue 22 is a sign-flip p below 0.01 (and so a 99% interval excluding 0).
+defaults:
+  seed: 0
+  n_boot: 10000
+claims:
+  # ---- 4.6 on the arm task (reach with gravity on, tasks/arm): ur5e, ur10e, panda, all
+  # nine ordered pairs with X -> X, ten seeds, n_adapt 5. The control asks whether the
+  # assay detects an exact body match, so it takes no morphology_varies guard.
+  - name: samebody-arm-per-seed
+    hypothesis: on the arm task, transferring a source back to its own body gains more than transferring it to another arm, per training seed (paper 4.6; the seed as unit is the paper's disclosed exception)
+    kind: contrast
+    experiment: embodiment.samebody.v2
+    outcome: transfer_gain
+    factor: same_body
+    levels: [true, false]
+    paired_by: [seed]
+    unit: [source, target, seed]
+    unit_exception: "assay sensitivity on a fixed three-arm suite (paper 4.6): each training seed's mean same-body gain paired with its mean cross-body gain; the seed, not the body, is the unit, a disclosed exception scoped to the control"
+    direction: greater
+    alpha: 0.01
+    requires: []
+    bootstrap: {scheme: iid, keys: []}
+    # Not met on the committed rows: same-body +0.056, cross-body +0.026, per-seed
+    # bonus +0.030, 99% CI [-0.000, +0.059], exact sign-flip p = 20/1024 = 0.0195 (t 3.24),
+    # 9 of 10 seeds positive (paper: +0.067, p 0.0006, 10 of 10).
+    expect: fail
+  # The same contrast at the gate's default level (95% interval, p < 0.05): not the bar of
+  # issue 22, recorded so the distance to it is visible.
+  - name: samebody-arm-per-seed-at-0.05
+    hypothesis: the same per-seed same-body contrast on the arm task at alpha 0.05 (paper 4.6's seeds as units)
+    kind: contrast
+    experiment: embodiment.samebody.v2
+    outcome: transfer_gain
+    factor: same_body
+    levels: [true, false]
+    paired_by: [seed]
+    unit: [source, target, seed]
+    unit_exception: "assay sensitivity on a fixed three-arm suite (paper 4.6): each training seed's mean same-body gain paired with its mean cross-body gain; the seed, not the body, is the unit, a disclosed exception scoped to the control"
+    direction: greater
+    requires: []
+    bootstrap: {scheme: iid, keys: []}
+    expect: pass

@@ -1,0 +1,43 @@
+"""The committed control rows under data/ against claims/controls.yaml, through a real
+server: the positive controls of issue 22 (paper 4.6) as ``gate check`` decides them."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from gate_service.cli.demo import load_data
+from producers.client import GateClient
+from tests.utils.paths import REPO
+from tests.utils.server import LiveServer
+
+DATA = REPO / "data"
+CONTROLS = REPO / "claims" / "controls.yaml"
+
+
+pytestmark = pytest.mark.slow  # loads every committed file into a live server (~100 s)
+
+
+@pytest.fixture
+def db_url(sqlite_url: str) -> str:
+    return sqlite_url
+
+
+def test_committed_controls_give_the_expected_verdicts(
+    live_server: LiveServer, tmp_path: Path
+) -> None:
+    with GateClient(live_server.url) as client:
+        load_data(client, DATA)
+        control = client.units("embodiment.samebody.v2")
+    assert control["n_units"] == 9 and control["n_rows"] == 90
+    done = subprocess.run(
+        [sys.executable, "-m", "gate_service.cli", "check", str(CONTROLS), "--url",
+         live_server.url, "--junit", str(tmp_path / "report.xml")],
+        capture_output=True, text=True, cwd=REPO, env=dict(os.environ), timeout=600,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "2 of 2 verdicts as expected" in done.stderr
