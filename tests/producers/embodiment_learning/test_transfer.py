@@ -130,12 +130,17 @@ def test_budget_validation() -> None:
 def test_task_families_key_their_draws_apart_and_leave_reach_unprefixed() -> None:
     from producers.embodiment.tasks.family import FAMILIES, family
 
-    assert FAMILIES == ("reach", "locomotion")
+    assert FAMILIES == ("reach", "locomotion", "arm")
     # reach's purposes are the ones every committed row was drawn with
     assert family("reach").purpose("source-demos") == "source-demos"
     assert family("locomotion").purpose("source-demos") == "locomotion/source-demos"
     assert family("reach").version == "reach.v1"
     assert family("locomotion").version == "locomotion.v1"
+    assert family("arm").purpose("source-demos") == "arm/source-demos"
+    assert family("arm").version == "arm.v1"
+    # only the arm task's policy reads a task frame through a thin interface
+    assert (transfer.frame_width("reach"), transfer.frame_width("arm")) == (0, 9)
+    assert (family("reach").interface, family("arm").interface) == (0, 16)
     with pytest.raises(ValueError, match="task: 'swim' is not one of"):
         family("swim")
 
