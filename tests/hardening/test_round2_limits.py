@@ -17,10 +17,10 @@ import pytest
 import yaml
 from pydantic import TypeAdapter
 
-from gate_service.verdicts import service as claim_service
 from gate_service.db import experiments, results
 from gate_service.db.engine import Database
 from gate_service.db.migrate import upgrade
+from gate_service.verdicts import service as claim_service
 from gate_service.verdicts.pool import EvaluationPool
 from producers.client import GateClient
 from producers.runner import run_producer
