@@ -6,6 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from producers.embodiment.sim.episodes import run_controller
 from producers.embodiment.sim.rollout import ObservationPolicy
 from producers.embodiment.tasks.arm import episodes, expert
 from producers.embodiment.tasks.arm.task import ARMS, TASK_FRAME, ArmConfig, make_task
@@ -64,7 +65,7 @@ def test_the_servos_sag_without_the_gravity_lead() -> None:
     hold = ObservationPolicy(
         lambda obs: np.broadcast_to(task.body.home_action, (len(obs), task.action_dim))
     )
-    rollout = episodes.run_controller(task, np.zeros((1, 3)), hold)
+    rollout = run_controller(task, np.zeros((1, 3)), hold)
     moved = np.abs(rollout.qpos[0, -1] - task.body.home_qpos).max()
     assert moved > 1e-3
 
