@@ -21,7 +21,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("schemas", "gate_service", "producers")
+PACKAGES = ("schemas", "gate_client", "gate_service", "producers")
 
 
 @dataclass(frozen=True)
@@ -266,7 +266,12 @@ def _forbids(*packages: str) -> Callable[[str], bool]:
 
 #: (importing package, what it may import, the rule in words); DESIGN §3.
 BOUNDARIES: list[tuple[str, Callable[[str], bool], str]] = [
-    ("schemas", _forbids("gate_service", "producers"), "schemas imports nothing of ours"),
+    ("schemas", _forbids("gate_client", "gate_service", "producers"), "schemas imports nothing of ours"),
+    (
+        "gate_client",
+        lambda t: _forbids("gate_service", "producers")(t) or in_package(t, "producers.client"),
+        "the client imports schemas and its transport (producers.client), never the service",
+    ),
     ("gate_service.stats", _stats_may_import, "stats imports numpy, scipy and stdlib only"),
     ("producers", _forbids("gate_service"), "producers talk to the service over HTTP only"),
     ("gate_service.claims", _forbids("gate_service.api", "gate_service.db"), "claims → stats"),
@@ -428,6 +433,11 @@ def test_each_boundary_catches_its_violation(tmp_path: Path) -> None:
             "gate_service/api/__init__.py": "",
             "gate_service/api/app.py": "from ..db import models\nfrom ..claims import base\n",
             "producers/__init__.py": "import schemas\nimport gate_service.stats.a\n",
+            "producers/client.py": "import httpx\n",
+            "gate_client/__init__.py": (
+                "import schemas\nfrom producers.client import GateClient\n"
+                "from producers import runner\nfrom gate_service.db import models\n"
+            ),
         },
     )
     imports = collect_imports(tmp_path, PACKAGES)
@@ -439,6 +449,11 @@ def test_each_boundary_catches_its_violation(tmp_path: Path) -> None:
         "schemas": [
             "schemas imports gate_service.db.models "
             "(schemas/__init__.py:4: `from gate_service.db import models`)"
+        ],
+        "gate_client": [
+            "gate_client imports producers (gate_client/__init__.py:3: `from producers import runner`)",
+            "gate_client imports gate_service.db.models "
+            "(gate_client/__init__.py:4: `from gate_service.db import models`)",
         ],
         "gate_service.stats": [
             "gate_service.stats.a imports pandas (gate_service/stats/a.py:4: `import pandas`)",

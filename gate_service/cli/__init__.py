@@ -16,13 +16,26 @@ from pydantic import ValidationError
 from sqlalchemy.engine import make_url
 from sqlalchemy.exc import ArgumentError, SQLAlchemyError
 
+from gate_client import RowError
 from producers.base import UnknownPlan
 from producers.client import ServiceError, ServiceRefused
 from producers.registry import UnknownProducer
 
 from .. import __version__
 from ..errors import GateError
-from . import check, db_cmd, demo, import_csv, produce, report, schemas_cmd, serve, token_cmd, wait
+from . import (
+    check,
+    db_cmd,
+    demo,
+    experiment_cmd,
+    import_csv,
+    produce,
+    report,
+    schemas_cmd,
+    serve,
+    token_cmd,
+    wait,
+)
 from .errors import EXIT_ERROR, CommandError
 
 __all__ = ["EXIT_ERROR", "CommandError", "build_parser", "main"]
@@ -31,7 +44,7 @@ __all__ = ["EXIT_ERROR", "CommandError", "build_parser", "main"]
 SIM_MODULES = frozenset({"mujoco", "mujoco_mjx", "mjx", "jax", "jaxlib", "optax", "mujoco_menagerie"})
 SIM_INSTALL = "pip install -e '.[sim]' (or pip install 'cross-embodiment-gate[sim]')"
 
-COMMANDS = (serve, db_cmd, token_cmd, schemas_cmd, produce, import_csv, check, wait, demo, report)
+COMMANDS = (serve, db_cmd, token_cmd, schemas_cmd, produce, experiment_cmd, import_csv, check, wait, demo, report)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -75,7 +88,7 @@ def _error_line(exc: BaseException) -> str | None:
         return exc.message
     if isinstance(exc, GateError):
         return str(exc.detail)
-    if isinstance(exc, (UnknownProducer, UnknownPlan, ServiceError, ServiceRefused)):
+    if isinstance(exc, (UnknownProducer, UnknownPlan, ServiceError, ServiceRefused, RowError)):
         return str(exc).strip("'\"")
     if isinstance(exc, SQLAlchemyError):
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__

@@ -32,11 +32,13 @@ from typing import Any
 
 from pydantic import ValidationError
 
+from gate_client import Gate
 from producers.client import GateClient, ServiceError, ServiceRefused
 from schemas import MAX_BATCH_ROWS, ExperimentSpec, ProducerInfo, ResultRow
 
 from .connection import add_connection_args, connect
 from .errors import CommandError, utf8_text
+from .experiment_cmd import load_spec, register_file
 
 #: The provenance columns ``?format=csv`` writes after the row's own (all optional here).
 PROVENANCE = ("producer_name", "producer_version", "run_id")
@@ -247,8 +249,12 @@ def import_csv(args: argparse.Namespace) -> int:
         raise CommandError(f"--batch-rows must lie in [1, {MAX_BATCH_ROWS}], got {args.batch_rows}")
     # a refusal (404, 422) or a lost service is exit 2, via main
     with connect(args) as client:
-        info = client.get(f"/experiments/{args.experiment}", "reading the experiment")
-        spec = ExperimentSpec.model_validate(info["spec"])
+        if args.experiment_file is not None:
+            print(register_file(Gate(client), args.experiment_file))
+            spec = load_spec(args.experiment_file)
+        else:
+            info = client.get(f"/experiments/{args.experiment}", "reading the experiment")
+            spec = ExperimentSpec.model_validate(info["spec"])
         rows = read_csv_rows(path, spec, ignore_columns=args.ignore_columns, raw=args.raw)
         batches = _batches(rows, args.batch_rows)
         if len(batches) > 1:
@@ -286,7 +292,14 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "check every batch) before posting any row.",
     )
     p.add_argument("file")
-    p.add_argument("--experiment", required=True)
+    which = p.add_mutually_exclusive_group(required=True)
+    which.add_argument("--experiment", help="a registered experiment's name")
+    which.add_argument(
+        "--experiment-file",
+        metavar="SPEC",
+        help="an experiment spec (YAML or JSON): registered first (a no-op when it already "
+        "is), then the rows imported into it",
+    )
     p.add_argument(
         "--batch-rows", type=int, default=5000, help=f"rows per post (at most {MAX_BATCH_ROWS})"
     )
