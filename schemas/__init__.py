@@ -20,7 +20,7 @@ from .claims import (
     VarianceComponentsClaim,
 )
 from .entities import Entity, EntityAttributes, EntityInfo
-from .experiments import ExperimentInfo, ExperimentSpec, MeasureSpec
+from .experiments import ExperimentInfo, ExperimentRoles, ExperimentSpec, MeasureSpec
 from .responses import Health, ResultsPage, StoredKeys
 from .results import MAX_BATCH_ROWS, IngestResponse, ProducerInfo, ResultBatch, ResultRow
 from .units import UnitRow, UnitTable
@@ -43,6 +43,7 @@ __all__ = [
     "EntityInfo",
     "Evaluation",
     "ExperimentInfo",
+    "ExperimentRoles",
     "ExperimentSpec",
     "FlatnessClaim",
     "Health",

@@ -25,6 +25,56 @@ class MeasureSpec(WireModel):
     )
 
 
+class ExperimentRoles(WireModel):
+    """What the standard baselines and guards read, named by the experiment (never guessed).
+
+    Every field is optional: a baseline whose role is not declared is skipped with a
+    warning that names the missing role.
+    """
+
+    model_config = ConfigDict(
+        serialize_by_alias=True,
+        validate_by_name=True,
+        json_schema_extra={
+            "examples": [
+                {"source": "source", "target": "target", "scratch": "success_scratch",
+                 "class": "class"}
+            ]
+        },
+    )
+
+    target: Name | None = Field(
+        default=None,
+        description="the unit key naming the target body (read by target_prior, class_bit, "
+        "within_class and the morphology_varies guard)",
+    )
+    source: Name | None = Field(
+        default=None,
+        description="the unit key naming the source body (read by pair_difference and "
+        "source features)",
+    )
+    heldout: Name | None = Field(
+        default=None,
+        description="the unit key naming the held-out body of a leave-one-out design; it "
+        "plays the target where no target is declared",
+    )
+    scratch: Name | None = Field(
+        default=None,
+        description="the measure holding the target's from-scratch success (scratch_only, "
+        "and morphology_varies unless the claim names requires_measure)",
+    )
+    class_: Name | None = Field(
+        default=None,
+        alias="class",
+        description="the target's class (class_bit, within_class): a covariate, or else an "
+        "attribute of the target's entity",
+    )
+
+    def target_key(self) -> str | None:
+        """The key playing the target: ``target``, else ``heldout``."""
+        return self.target if self.target is not None else self.heldout
+
+
 class ExperimentSpec(WireModel):
     """An experiment: what identifies one independent unit, and what is measured on it."""
 
@@ -44,6 +94,12 @@ class ExperimentSpec(WireModel):
                     },
                     "covariates": {"distance": "real", "class_match": "bool"},
                     "entities": {"source": "morphology", "target": "morphology"},
+                    "roles": {
+                        "source": "source",
+                        "target": "target",
+                        "scratch": "success_scratch",
+                        "class": "class",
+                    },
                 }
             ]
         }
@@ -78,6 +134,13 @@ class ExperimentSpec(WireModel):
         "the named entities' attributes",
     )
 
+    roles: ExperimentRoles | None = Field(
+        default=None,
+        description="which key is the target, the source, the held-out body, which measure "
+        "is the from-scratch success and which covariate or entity attribute the class; "
+        "baselines and guards read only these (a spec without roles reads none)",
+    )
+
     @model_validator(mode="after")
     def _consistent(self) -> ExperimentSpec:
         if len(set(self.unit_keys)) != len(self.unit_keys):
@@ -109,7 +172,33 @@ class ExperimentSpec(WireModel):
         unknown = sorted(set(self.entities) - set(self.unit_keys))
         if unknown:
             raise ValueError(f"entities: {unknown} are not unit keys")
+        if self.roles is not None:
+            self._check_roles(self.roles)
         return self
+
+    def _check_roles(self, roles: ExperimentRoles) -> None:
+        for role in ("target", "source", "heldout"):
+            key = getattr(roles, role)
+            if key is not None and key not in self.unit_keys:
+                raise ValueError(
+                    f"roles.{role}: {key!r} is not a unit key (expected one of "
+                    f"{list(self.unit_keys)})"
+                )
+        if roles.scratch is not None and roles.scratch not in self.measures:
+            raise ValueError(
+                f"roles.scratch: {roles.scratch!r} is not a measure (expected one of "
+                f"{list(self.measures)})"
+            )
+        target = roles.target_key()
+        if (
+            roles.class_ is not None
+            and roles.class_ not in self.covariates
+            and (target is None or target not in self.entities)
+        ):
+            raise ValueError(
+                f"roles.class: {roles.class_!r} is not a covariate, and no target key with an "
+                "entity kind is declared to read it as an entity attribute from"
+            )
 
     def trials_measures(self) -> frozenset[str]:
         """Count measures that serve as the trials of some proportion."""

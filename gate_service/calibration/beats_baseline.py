@@ -73,6 +73,7 @@ TIED = ExperimentSpec.model_validate(
         "measures": {"y": {"type": "real"}, "success_scratch": {"type": "real"}},
         "covariates": {"x": "real"},
         "entities": {"target": BODY},
+        "roles": {"target": "target", "scratch": "success_scratch", "class": "class"},
     }
 )
 PAIRS = ExperimentSpec.model_validate(
@@ -82,6 +83,12 @@ PAIRS = ExperimentSpec.model_validate(
         "measures": {"transfer_gain": {"type": "real"}, "success_scratch": {"type": "real"}},
         "covariates": {"distance": "real"},
         "entities": {"source": BODY, "target": BODY},
+        "roles": {
+            "source": "source",
+            "target": "target",
+            "scratch": "success_scratch",
+            "class": "class",
+        },
     }
 )
 

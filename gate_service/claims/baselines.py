@@ -19,11 +19,12 @@ Choices:
   prediction (`predictors.cross_validated`); each baseline reports its cv.
 - target_prior is the same model on the target's features only; it is
   skipped (noted) when the claim's features already are the target's.
-- scratch_only uses the measure `requires_measure` (default
-  ``success_scratch``) as its single feature.
-- class_bit is the indicator "target class == arm" (entity attribute
-  ``class`` of the target, else covariate ``target_class``; when no target is
-  an arm, the largest class plays "arm"), fitted like the others.
+- scratch_only uses the measure `requires_measure`, else the experiment's
+  ``roles.scratch``, as its single feature.
+- class_bit is the indicator "target class == arm" (the experiment's
+  ``roles.class``: a covariate, else that attribute of the target's entity;
+  when no target is an arm, the largest class plays "arm"), fitted like the
+  others. Roles are declared, never guessed from names (`roles`).
 - `zero_correlation` (metric 0, no predictions) always competes: a claim must
   at least beat no predictive power.
 - The decision (`beats_baseline.decide`) is an intersection-union test over
@@ -51,9 +52,10 @@ from schemas.verdicts import BaselineResult
 
 from .base import ClaimData, ClaimRefused, Inconclusive, interval, level_text
 from .frame import FloatArray, Frame
-from .names import scratch_measure, target_key
+from .names import class_role, scratch_measure, target_key
 from .predictors import cross_validated, entity_matrix, folds
 from .resampling import MIN_CORRELATION_UNITS, bootstrap_interval, point_correlation, resampling
+from .roles import class_fallback, declared_by
 
 STANDARD = ("target_prior", "scratch_only", "class_bit")
 #: The trivial baseline of no predictive power (the paper's "zero correlation").
@@ -138,21 +140,55 @@ def baseline_fit(spec: BeatsBaselineClaim) -> Fit:
 
 
 def target_classes(frame: Frame, data: ClaimData) -> list[str] | None:
-    """Each unit's target class: entity attribute ``class``, else covariate ``target_class``."""
-    target = target_key(data.experiment)
-    if target is not None and target in data.experiment.entities and target in frame.unit:
-        kind = data.experiment.entities[target]
-        known = data.entities.get(kind, {})
-        names = frame.values(target)
-        classes = [known.get(name, {}).get("class") for name in names]
-        if all(isinstance(c, str) for c in classes):
-            return [str(c) for c in classes]
-    if "target_class" in data.experiment.covariates:
+    """Each unit's target class, read as the experiment's ``roles.class`` says: a
+    covariate of that name, else that attribute of the target's entity; None when no
+    class is declared or some unit has none (`class_missing` says which)."""
+    return _classes(frame, data)[0]
+
+
+def class_missing(frame: Frame, data: ClaimData) -> str:
+    """Why `target_classes` is None: the missing role or field, in words."""
+    return _classes(frame, data)[1] or "the target class is readable"
+
+
+def _classes(frame: Frame, data: ClaimData) -> tuple[list[str] | None, str | None]:
+    classes, missing = _declared_classes(frame, data)
+    fallback = class_fallback(data.experiment)
+    if classes is None and fallback is not None:
         try:
-            return [str(v) for v in frame.values("target_class")]
+            return [str(v) for v in frame.values(fallback)], None
         except ClaimRefused:
-            return None
-    return None
+            pass
+    return classes, missing
+
+
+def _declared_classes(frame: Frame, data: ClaimData) -> tuple[list[str] | None, str | None]:
+    experiment = data.experiment
+    role = class_role(experiment)
+    if role is None:
+        return None, f"no target class: {declared_by(experiment, 'class')}"
+    if role in experiment.covariates:
+        try:
+            return [str(v) for v in frame.values(role)], None
+        except ClaimRefused as error:
+            return None, f"no target class: covariate {role!r} ({error})"
+    target = target_key(experiment)
+    if target is None or target not in experiment.entities or target not in frame.unit:
+        return None, (
+            f"no target class: roles.class {role!r} is an entity attribute, but the claim's "
+            "units have no entity-mapped roles.target"
+        )
+    kind = experiment.entities[target]
+    known = data.entities.get(kind, {})
+    names = frame.values(target)
+    classes = [known.get(name, {}).get(role) for name in names]
+    lacking = sorted({str(n) for n, c in zip(names, classes, strict=True) if not isinstance(c, str)})
+    if lacking:
+        return None, (
+            f"no target class: entities {kind} {lacking[:3]}{' ...' if len(lacking) > 3 else ''} "
+            f"have no text attribute {role!r} (roles.class)"
+        )
+    return [str(c) for c in classes], None
 
 
 def _largest(classes: list[str]) -> str:
@@ -166,7 +202,12 @@ def _features(name: str, spec: BeatsBaselineClaim, frame: Frame, data: ClaimData
     if name == "target_prior":
         target = target_key(experiment)
         if target is None or target not in experiment.entities:
-            raise Inconclusive("no entity-mapped target key to read target features from")
+            missing = (
+                declared_by(experiment, "target")
+                if target is None
+                else f"roles.target {target!r} has no entity kind"
+            )
+            raise Inconclusive(f"needs the target's features: {missing}")
         if (
             not isinstance(spec.predictor, CovariatePredictor)
             and spec.predictor.features == "target"
@@ -175,7 +216,12 @@ def _features(name: str, spec: BeatsBaselineClaim, frame: Frame, data: ClaimData
         matrix, _ = entity_matrix(frame, data, target)
         return matrix
     if name == "scratch_only":
-        measure = scratch_measure(spec)
+        measure = scratch_measure(spec, experiment)
+        if measure is None:
+            raise Inconclusive(
+                f"needs a scratch measure: {declared_by(experiment, 'scratch')} (or name "
+                "the claim's requires_measure)"
+            )
         if measure not in experiment.measures:
             raise Inconclusive(f"the experiment has no measure {measure!r}")
         if measure == spec.outcome:
@@ -183,7 +229,7 @@ def _features(name: str, spec: BeatsBaselineClaim, frame: Frame, data: ClaimData
         return frame.numeric(measure)[:, np.newaxis]
     classes = target_classes(frame, data)
     if classes is None:
-        raise Inconclusive("no target class (entity attribute 'class' or covariate 'target_class')")
+        raise Inconclusive(class_missing(frame, data))
     positive = ARM if ARM in classes else _largest(classes)
     bit = np.array([c == positive for c in classes], dtype=np.float64)
     if bit.min() == bit.max():
@@ -239,7 +285,7 @@ def within_class(
         "note": None,
     }
     if classes is None:
-        entry["note"] = "no target class to split by"
+        entry["note"] = class_missing(frame, data)
         return entry
     if len(set(classes)) < 2:
         entry["note"] = "a single class of targets: the class split removes nothing"
@@ -277,6 +323,12 @@ def within_class(
 def within_class_result(spec: BeatsBaselineClaim, within: dict[str, Any]) -> BaselineResult:
     """The within-class check as a baseline entry (it never competes)."""
     ci = within["ci"]
+    if within["class"] is None:
+        return BaselineResult(
+            name=WITHIN_CLASS,
+            value=None,
+            note=f"not computed: {within['note']}; a check, not a competing predictor",
+        )
     ci_note = f"{level_text(spec.alpha)} CI {interval(tuple(ci))}" if ci else within["note"]
     return BaselineResult(
         name=WITHIN_CLASS,

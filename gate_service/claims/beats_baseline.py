@@ -57,6 +57,7 @@ from schemas.claims import (
 )
 from schemas.verdicts import PowerReport
 
+from .applicability import nothing_applies, skipped_warnings
 from .base import (
     ClaimData,
     ClaimRefused,
@@ -94,6 +95,7 @@ from .resampling import (
     reported_interval,
     resampling,
 )
+from .roles import declared_by
 
 #: the unit table is enough (see `registry.ClaimKind`)
 NEEDS_ROWS = False
@@ -128,8 +130,12 @@ def validate_model_predictor(
     for role, key in needs:
         if key is None or key not in experiment.entities:
             raise ClaimRefused(
-                f"{field}.features: {features!r} needs an entity-mapped {role} unit key; "
-                f"{experiment.name!r} maps {sorted(experiment.entities)}"
+                f"{field}.features: {features!r} needs an entity-mapped roles.{role}; "
+                + (
+                    declared_by(experiment, role)
+                    if key is None
+                    else f"roles.{role} {key!r} has no entity kind"
+                )
             )
         in_unit(f"{field}.features", [key], unit, experiment)
     if isinstance(features, tuple):
@@ -372,4 +378,8 @@ def evaluate(spec: BeatsBaselineClaim, data: ClaimData, report: Report) -> Evalu
         within_class_result(spec, within),
         zero.result(),
     )
+    report.warnings = (*report.warnings, *skipped_warnings(spec, standard, within))
+    nothing = nothing_applies(spec, standard)
+    if nothing is not None:
+        raise Inconclusive(nothing)
     return decide(spec, claim, [*standard, zero], within, y, scheme, report)

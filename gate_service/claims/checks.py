@@ -15,6 +15,7 @@ from schemas.claims import ClaimBase
 
 from .base import ClaimRefused
 from .names import effective_unit, is_default_unit, scratch_measure, target_key, uses_replicates
+from .roles import declared_by
 
 
 def known(experiment: ExperimentSpec) -> str:
@@ -104,8 +105,14 @@ def common(spec: ClaimBase, experiment: ExperimentSpec) -> tuple[str, ...]:
     if "morphology_varies" in spec.requires:
         if target_key(experiment) is None:
             raise ClaimRefused(
-                "requires: morphology_varies needs a target key (a unit key 'target' or "
-                f"'heldout', or exactly one entity-mapped key); {experiment.name!r} has none"
+                "requires: morphology_varies needs the experiment's roles.target (or "
+                f"roles.heldout): {declared_by(experiment, 'target')}"
             )
-        measure("requires_measure", scratch_measure(spec), experiment)
+        scratch = scratch_measure(spec, experiment)
+        if scratch is None:
+            raise ClaimRefused(
+                "requires: morphology_varies needs a measure: name requires_measure, or "
+                f"declare the experiment's roles.scratch ({declared_by(experiment, 'scratch')})"
+            )
+        measure("requires_measure", scratch, experiment)
     return unit

@@ -61,8 +61,9 @@ def morphology_varies(spec: ClaimBase, data: ClaimData) -> tuple[dict[str, Any],
     """The guard's test entry and, when it fails, the reason (None when it holds)."""
     experiment = data.experiment
     key = target_key(experiment)
-    measure = scratch_measure(spec)
+    measure = scratch_measure(spec, experiment)
     assert key is not None, "validate_against_experiment checks the target key"
+    assert measure is not None, "validate_against_experiment checks the measure"
     frame = base_frame(spec, data)
     if frame.n == 0:
         return _entry(None, measure, key), "morphology_varies: no units to test"

@@ -1,14 +1,15 @@
-"""Resolving a claim's names against its experiment: unit, target and source keys."""
+"""Resolving a claim's names against its experiment: its unit, and the declared roles
+(target, source, scratch measure, class; `roles.roles_of`), never guessed from names."""
 
 from __future__ import annotations
 
 from schemas import ExperimentSpec
 from schemas.claims import ClaimBase, ContrastClaim
 
+from .roles import roles_of
+
 #: Factor names treated as a diversity factor when a contrast does not say (`diversity: null`).
 DIVERSITY_FACTORS = frozenset({"k", "n_sources", "num_sources", "diversity"})
-#: The target's from-scratch success: the default measure of `morphology_varies` and `scratch_only`.
-SCRATCH_MEASURE = "success_scratch"
 
 
 def effective_unit(spec: ClaimBase, experiment: ExperimentSpec) -> tuple[str, ...]:
@@ -28,25 +29,24 @@ def uses_replicates(spec: ClaimBase, experiment: ExperimentSpec) -> bool:
 
 
 def target_key(experiment: ExperimentSpec) -> str | None:
-    """The unit key naming the target body: ``target``, ``heldout``, or the only entity key."""
-    for name in ("target", "heldout"):
-        if name in experiment.unit_keys:
-            return name
-    mapped = [k for k in experiment.unit_keys if k in experiment.entities]
-    return mapped[0] if len(mapped) == 1 else None
+    """The unit key the experiment declares as its target (``roles.target``, else
+    ``roles.heldout``); None when it declares neither."""
+    return roles_of(experiment).target_key()
 
 
 def source_key(experiment: ExperimentSpec) -> str | None:
-    """The unit key naming the source body: ``source``, or the other of two entity keys."""
-    if "source" in experiment.unit_keys:
-        return "source"
-    target = target_key(experiment)
-    others = [k for k in experiment.unit_keys if k in experiment.entities and k != target]
-    return others[0] if len(others) == 1 and target is not None else None
+    """The unit key the experiment declares as its source (``roles.source``)."""
+    return roles_of(experiment).source
 
 
-def scratch_measure(spec: ClaimBase) -> str:
-    return spec.requires_measure or SCRATCH_MEASURE
+def scratch_measure(spec: ClaimBase, experiment: ExperimentSpec) -> str | None:
+    """The claim's ``requires_measure``, else the experiment's ``roles.scratch``."""
+    return spec.requires_measure or roles_of(experiment).scratch
+
+
+def class_role(experiment: ExperimentSpec) -> str | None:
+    """The declared class: a covariate's name, or an attribute of the target's entity."""
+    return roles_of(experiment).class_
 
 
 def is_diversity_contrast(spec: ContrastClaim) -> bool:

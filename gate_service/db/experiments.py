@@ -17,7 +17,11 @@ from .store_util import iso, utcnow
 
 
 def spec_hash(spec: ExperimentSpec) -> str:
-    return content_hash(spec.model_dump(mode="json"))
+    body = spec.model_dump(mode="json")
+    if body.get("roles") is None:
+        # specs registered before roles existed keep their hash (re-registering is a no-op)
+        body.pop("roles", None)
+    return content_hash(body)
 
 
 def _row(session: Session, name: str) -> ExperimentRow | None:

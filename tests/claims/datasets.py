@@ -105,6 +105,7 @@ ORACLE = ExperimentSpec.model_validate(
         },
         "covariates": {"fold": "category"},
         "entities": {"heldout": BODY_KIND},
+        "roles": {"heldout": "heldout", "scratch": "success_scratch", "class": "class"},
     }
 )
 

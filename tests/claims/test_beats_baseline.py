@@ -94,7 +94,16 @@ def test_unlisted_baselines_are_reported_but_do_not_compete() -> None:
     values = {b.name: b for b in evaluation.baselines}
     assert "reported only" in (values["class_bit"].note or "")
     assert values["class_bit"].value is not None
-    assert evaluation.strongest_baseline == "zero_correlation"
+    # its one listed baseline is the claim's own predictor: skipped, said, and with no
+    # baseline left but zero the claim is inconclusive
+    assert evaluation.warnings == (
+        "baseline target_prior skipped: identical to the claim's predictor (features: target)",
+    )
+    assert evaluation.verdict == "inconclusive"
+    assert evaluation.reason.startswith("none of the listed baselines (target_prior) applies")
+    only_zero = evaluate_claim(spec.model_copy(update={"baselines": ()}), oracle())
+    assert only_zero.strongest_baseline == "zero_correlation" and not only_zero.warnings
+    assert only_zero.verdict in ("pass", "fail")
 
 
 def test_random_forest_under_leave_one_group_out_is_deterministic() -> None:
@@ -123,6 +132,7 @@ TARGETS = ExperimentSpec.model_validate(
         "unit_keys": ["target"],
         "measures": {"y": {"type": "real"}},
         "covariates": {"x": "real", "target_class": "category"},
+        "roles": {"target": "target", "class": "target_class"},
     }
 )
 
@@ -160,7 +170,7 @@ def test_within_class_rule_blocks_only_when_listed() -> None:
     assert listed.tests["within_class"]["ci"][0] <= 0
     assert listed.verdict == "fail"
     assert "does not survive inside one class" in listed.reason
-    unlisted = evaluate_claim(claim(**common, baselines=["target_prior"]), data)
+    unlisted = evaluate_claim(claim(**common, baselines=[]), data)  # zero alone competes
     assert unlisted.verdict == "pass", unlisted.reason
     # the class bit (from covariate target_class) is the strongest when it competes
     with_bit = evaluate_claim(claim(**common), data)

@@ -151,7 +151,7 @@ def test_deterministic() -> None:
     ("candidates", "message"),
     [
         ([{"model": "ridge", "features": ["heldout.nope"]}, {"model": "knn"}],
-         r"candidates\[1\].features: 'pair_difference' needs an entity-mapped source"),
+         r"candidates\[1\].features: 'pair_difference' needs an entity-mapped roles\.source"),
         ([{"model": "ridge", "features": "target"}, {"model": "ridge", "features": "target"}],
          r"candidates: labels repeat \(\['ridge:target'\]\)"),
         ([{"model": "ridge", "features": ["nope"]}, {"model": "knn", "features": "target"}],

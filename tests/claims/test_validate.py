@@ -185,7 +185,7 @@ REFUSED: list[tuple[dict[str, Any], str, str]] = [
             "predictor": {"model": "ridge", "features": "pair_difference"},
         },
         SAMEBODY,
-        r"^predictor\.features: 'pair_difference' needs an entity-mapped target",
+        r"^predictor\.features: 'pair_difference' needs an entity-mapped roles\.target",
     ),
     (
         {

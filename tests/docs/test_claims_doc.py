@@ -256,13 +256,13 @@ REFUSALS = [
         {"name": "q", "kind": "contrast", "experiment": "synthetic.samebody.v1",
          "measures": ["gain_same", "gain_cross"], "requires": ["morphology_varies"]},
         False, True,
-        "requires: morphology_varies needs a target key (a unit key 'target' or 'heldout', or "
-        "exactly one entity-mapped key); 'synthetic.samebody.v1' has none",
+        "requires: morphology_varies needs the experiment's roles.target (or roles.heldout): "
+        "experiment 'synthetic.samebody.v1' declares no roles",
     ),
     (
         {"name": "q", "kind": "beats_baseline", "experiment": "synthetic.diversity.v1",
          "outcome": "success_fewshot", "predictor": {"model": "ridge"}}, False, True,
-        "predictor.features: 'pair_difference' needs an entity-mapped target unit key; ...",
+        "predictor.features: 'pair_difference' needs an entity-mapped roles.target; ...",
     ),
     (
         {"name": "q", "kind": "beats_baseline", "experiment": "synthetic.pairwise.v1",
