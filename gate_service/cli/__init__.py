@@ -29,6 +29,7 @@ from . import (
     demo,
     experiment_cmd,
     import_csv,
+    plan_cmd,
     produce,
     report,
     schemas_cmd,
@@ -44,7 +45,10 @@ __all__ = ["EXIT_ERROR", "CommandError", "build_parser", "main"]
 SIM_MODULES = frozenset({"mujoco", "mujoco_mjx", "mjx", "jax", "jaxlib", "optax", "mujoco_menagerie"})
 SIM_INSTALL = "pip install -e '.[sim]' (or pip install 'cross-embodiment-gate[sim]')"
 
-COMMANDS = (serve, db_cmd, token_cmd, schemas_cmd, produce, experiment_cmd, import_csv, check, wait, demo, report)
+COMMANDS = (
+    serve, db_cmd, token_cmd, schemas_cmd, produce, experiment_cmd, import_csv, check, plan_cmd,
+    wait, demo, report,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

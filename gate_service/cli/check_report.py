@@ -21,6 +21,8 @@ from pathlib import Path
 from typing import Any
 from xml.etree import ElementTree as ET
 
+from . import units_needed
+
 #: The hidden marker that lets a CI job find (and update) its previous PR comment.
 MARKER = "<!-- gate-check -->"
 COLUMNS = (
@@ -199,8 +201,14 @@ def _row(outcome: Outcome) -> list[str]:
         _ci(verdict.get("ci")),
         str(verdict.get("strongest_baseline") or "—"),
         _mde(verdict),
-        explanation(verdict, claim),
+        _with_units_needed(explanation(verdict, claim), verdict, claim),
     ]
+
+
+def _with_units_needed(text: str, verdict: Mapping[str, Any], claim: Mapping[str, Any]) -> str:
+    """The explanation, then what the design needs for 80% power at the observed effect."""
+    plan = units_needed.from_verdict(verdict, claim)
+    return text if plan is None else f"{text} Units needed: {plan.text()}."
 
 
 def markdown(outcomes: Sequence[Outcome], *, source: str) -> str:
