@@ -1,6 +1,7 @@
 """Time to evaluate a claim of each kind on 812 units through the HTTP API.
 
     python benchmarks/claims_api.py [--n-boot 10000]
+    python benchmarks/claims_api.py --paper data/ [--workers 2]
 
 Starts the service (the product's ``BackgroundServer``, a real uvicorn server in a
 thread) on a fresh SQLite file, runs the synthetic producer's
@@ -84,10 +85,54 @@ def in_process(url: str, claim: dict[str, object]) -> float:
     return time.perf_counter() - started
 
 
+def paper_claims(data: Path, workers: int) -> tuple[float, int]:
+    """Seconds to post the paper's claims on ``data`` (a fresh service), ``workers`` at a
+    time, and how many answered; loading the data is not timed."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from gate_service.cli.check import load_claims
+    from gate_service.cli.demo import CLAIMS_FILE, load_data
+
+    claims = load_claims(CLAIMS_FILE)
+    with tempfile.TemporaryDirectory() as tmp:
+        url = f"sqlite:///{Path(tmp) / 'gate.db'}"
+        database = Database(url)
+        upgrade(database.engine)
+        settings = Settings(database_url=url, claim_workers=max(1, workers))
+        with BackgroundServer(settings, database) as server:
+            with GateClient(server.url, timeout=600) as client:
+                load_data(client, data)
+            started = time.perf_counter()
+            with ThreadPoolExecutor(max_workers=workers) as pool:
+                codes = list(
+                    pool.map(
+                        lambda c: httpx.post(f"{server.url}/claims", json=c, timeout=900).status_code,
+                        claims,
+                    )
+                )
+            elapsed = time.perf_counter() - started
+        database.dispose()
+    return elapsed, sum(code in (200, 422) for code in codes)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n-boot", type=int, default=10_000)
+    parser.add_argument(
+        "--paper",
+        metavar="DATA",
+        default=None,
+        help="instead: the paper's claims on DATA (e.g. data/), one at a time vs --workers at once",
+    )
+    parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
+    if args.paper is not None:
+        one, n_one = paper_claims(Path(args.paper), 1)
+        many, n_many = paper_claims(Path(args.paper), args.workers)
+        print(f"paper claims, one at a time:        {one:7.1f} s ({n_one} answered)")
+        print(f"paper claims, {args.workers} at a time (concurrent): {many:7.1f} s ({n_many} answered)")
+        print(f"speed-up {one / many:.2f}x; goal: all of them under 10 s")
+        return
     with tempfile.TemporaryDirectory() as tmp:
         url = f"sqlite:///{Path(tmp) / 'gate.db'}"
         database = Database(url)

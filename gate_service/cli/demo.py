@@ -1,11 +1,13 @@
 """``gate demo``: the main job on the embedded default (SQLite, local executor).
 
-Starts the service on a temporary SQLite file and, over the real HTTP API, either
-runs the embodiment producer's ``smoke`` plan (real MuJoCo simulation, behaviour
-cloning, transfer) or, with ``--data DIR``, loads the committed full results; then
-posts the paper's headline claims (``claims/paper.yaml`` beside this module, shipped
-in the wheel; ``--claims FILE`` for others) and prints the verdicts and the
-dashboard's URL. With ``--serve`` the service then keeps running on the same SQLite
+Starts the service on a temporary SQLite file and, over the real HTTP API, loads the
+committed full results (``--data DIR``, by default ``./data`` of a checkout) with a
+short live synthetic production beside them, or, with ``--smoke`` (or where no data
+are found, as from a wheel), runs the embodiment producer's ``smoke`` plan (real MuJoCo
+simulation, behaviour cloning, transfer); then posts the paper's claims
+(``claims/paper.yaml`` beside this module, shipped in the wheel; ``--claims FILE`` for
+others) as many at a time as the service evaluates, and prints the verdicts in the
+file's order, a summary and the dashboard's URL. With ``--serve`` the service then keeps running on the same SQLite
 file, on ``--port`` (8000; an ephemeral port when that is busy), until Ctrl-C.
 """
 
@@ -16,7 +18,9 @@ import json
 import os
 import sys
 import tempfile
+import threading
 import time
+from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
@@ -69,26 +73,72 @@ def _produce(client: GateClient) -> None:
         raise KeyboardInterrupt
 
 
+def _post(client: GateClient, claim: dict[str, Any]) -> dict[str, Any] | str:
+    """The claim's verdict, or the service's reason for refusing it as the file expected."""
+    try:
+        verdict: dict[str, Any] = client.post("/claims", f"claim {claim['name']}", claim)
+    except ServiceRefused as exc:  # a guard shown at work: gate check's expect: refused
+        if exc.status != REFUSED_STATUS or claim.get("expect") != "refused":
+            raise
+        return refusal_text(exc.detail)
+    return verdict
+
+
 def _claims(
-    client: GateClient, claims: list[dict[str, Any]], *, check_expect: bool
+    client: GateClient, claims: list[dict[str, Any]], *, check_expect: bool, workers: int
 ) -> list[dict[str, Any]]:
+    """Post every claim, ``workers`` at a time (the service's evaluation pool runs them
+    side by side), then print them in the file's order: one line each, then its reason."""
+    done = 0
+    answers: list[dict[str, Any] | str] = [""] * len(claims)
+    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
+        futures = {pool.submit(_post, client, claim): i for i, claim in enumerate(claims)}
+        for future in as_completed(futures):
+            answers[futures[future]] = future.result()
+            done += 1
+            if done % 5 == 0 or done == len(claims):
+                print(f"gate demo: {done} of {len(claims)} claims evaluated", flush=True)
     verdicts = []
-    for claim in claims:
-        try:
-            verdict = client.post("/claims", f"claim {claim['name']}", claim)
-        except ServiceRefused as exc:  # a guard shown at work: gate check's expect: refused
-            if exc.status != REFUSED_STATUS or claim.get("expect") != "refused":
-                raise
+    for claim, answer in zip(claims, answers, strict=True):
+        if isinstance(answer, str):
             print(refused_line(claim))
-            print(f"     refused: {refusal_text(exc.detail)}")
+            print(f"     refused: {answer}")
             continue
-        verdicts.append(verdict)
-        ok = judged(verdict) == (claim.get("expect") or "pass") if check_expect else None
-        print(line(verdict, ok))
-        print(f"     {verdict['reason']}")
-        for warning in verdict.get("warnings") or ():
+        verdicts.append(answer)
+        ok = judged(answer) == (claim.get("expect") or "pass") if check_expect else None
+        print(line(answer, ok))
+        print(f"     {answer['reason']}")
+        for warning in answer.get("warnings") or ():
             print(f"     warning: {warning}")
     return verdicts
+
+
+#: The live production beside the committed data: the synthetic producer, small.
+LIVE_PLAN = {"base": "smoke"}
+
+
+def _live(url: str, out: list[str]) -> None:
+    """A short synthetic production through the same service, so the pipeline is seen."""
+    from producers.runner import run_producer
+
+    with tempfile.TemporaryDirectory(prefix="gate-demo-plan-") as tmp:
+        plan = Path(tmp) / "live.json"
+        plan.write_text(json.dumps(LIVE_PLAN))
+        with GateClient(url, timeout=600) as client:
+            summary = run_producer("synthetic", str(plan), client, workers=0, progress=False)
+    out.append(f"gate demo: live synthetic production: {summary.line()}")
+
+
+def _summary(verdicts: list[dict[str, Any]], claims: list[dict[str, Any]], seconds: float) -> str:
+    counts: dict[str, int] = {}
+    for verdict in verdicts:
+        counts[verdict["verdict"]] = counts.get(verdict["verdict"], 0) + 1
+    words = ", ".join(f"{n} {word}" for word, n in sorted(counts.items()))
+    refused = len(claims) - len(verdicts)
+    return (
+        f"gate demo: {len(claims)} claims in {seconds:.0f} s: {words}"
+        + (f", {refused} refused as expected" if refused else "")
+    )
 
 
 def _serve(settings: Settings, port: int) -> None:
@@ -145,13 +195,23 @@ def run_demo(
     with tempfile.TemporaryDirectory(prefix="gate-demo-") as tmp:
         settings = Settings(database_url=f"sqlite:///{Path(tmp) / 'gate.db'}")
         database = prepare_database(settings, migrate=True)
-        with BackgroundServer(settings, database) as server, GateClient(server.url) as client:
+        # a claim can take longer than a read's default minute on a busy machine; a retried
+        # POST of a claim still being evaluated would be refused as changed meanwhile
+        client_timeout = 600.0
+        with (
+            BackgroundServer(settings, database) as server,
+            GateClient(server.url, timeout=client_timeout) as client,
+        ):
             print(f"gate demo: service on {server.url} (SQLite {tmp}/gate.db)")
             print(f"gate demo: dashboard at {server.url}/ while the demo runs", flush=True)
+            live: list[str] = []
             if data is None:
                 _produce(client)
+                beside = None
             else:
                 load_data(client, Path(data))
+                beside = threading.Thread(target=_live, args=(server.url, live), daemon=True)
+                beside.start()
             for experiment in EXPERIMENTS:
                 try:
                     table = client.units(experiment)
@@ -160,12 +220,15 @@ def run_demo(
                 print(f"{experiment}: {table['n_units']} units from {table['n_rows']} rows")
             print(f"claims from {claims_file}: verdict, estimate, CI, strongest baseline")
             # the expectations are those of the full data; the smoke plan only shows the path
-            verdicts = _claims(client, claims, check_expect=data is not None)
+            verdicts = _claims(
+                client, claims, check_expect=data is not None, workers=settings.claim_workers
+            )
+            if beside is not None:
+                beside.join(timeout=300)
+                print(*live, sep="\n")
+            print(_summary(verdicts, claims, time.monotonic() - started), flush=True)
+            print(f"gate demo: dashboard at {server.url}/ (until the demo ends)", flush=True)
         database.dispose()
-        summary: dict[str, int] = {}
-        for verdict in verdicts:
-            summary[verdict["verdict"]] = summary.get(verdict["verdict"], 0) + 1
-        print(f"gate demo: {summary} in {time.monotonic() - started:.0f} s", flush=True)
         if serve:
             _serve(settings, port)
         else:
@@ -173,14 +236,36 @@ def run_demo(
     return 0
 
 
+def committed_data(folder: Path | None = None) -> Path | None:
+    """``data/`` of a checkout (the current folder's), when it holds the committed results."""
+    folder = folder if folder is not None else Path.cwd() / "data"
+    needed = (folder / "entities.morphology.json", folder / "embodiment.pairwise.v1.csv")
+    return folder if all(path.is_file() for path in needed) else None
+
+
 def demo(args: argparse.Namespace) -> int:
     claims = Path(args.claims) if args.claims else CLAIMS_FILE
-    return run_demo(data=args.data, claims_file=claims, serve=args.serve, port=args.port)
+    data = args.data
+    if data is None and not args.smoke:
+        found = committed_data()
+        if found is not None:
+            print(f"gate demo: the committed results in {found} (--smoke simulates instead)")
+            data = str(found)
+    return run_demo(data=data, claims_file=claims, serve=args.serve, port=args.port)
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("demo", help="the main job on the embedded default (SQLite, local)")
-    p.add_argument("--data", default=None, help="a folder of committed result CSVs")
+    p.add_argument(
+        "--data",
+        default=None,
+        help="a folder of committed result CSVs (default: ./data when it holds them)",
+    )
+    p.add_argument(
+        "--smoke",
+        action="store_true",
+        help="run the embodiment producer's smoke plan (MuJoCo) instead of loading data",
+    )
     p.add_argument(
         "--claims",
         default=None,
