@@ -7,6 +7,7 @@ again is safe: the service counts identical rows as duplicates.
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -23,11 +24,32 @@ class ServiceError(RuntimeError):
     """The service could not be reached, or kept failing, after bounded retries."""
 
 
+def detail_text(detail: Any) -> str:
+    """The service's ``detail`` as a sentence: a message as it is, the first located input
+    error as ``field.path: what is wrong`` (and how many more), a key conflict as its
+    message and the first keys; anything else as JSON."""
+    if isinstance(detail, str):
+        return detail
+    if isinstance(detail, list) and detail and all(
+        isinstance(e, dict) and "loc" in e and "msg" in e for e in detail
+    ):
+        first = detail[0]
+        where = ".".join(str(p) for p in first["loc"] if p != "body")
+        more = f" (and {len(detail) - 1} more)" if len(detail) > 1 else ""
+        return f"{where + ': ' if where else ''}{first['msg']}{more}"
+    if isinstance(detail, dict) and isinstance(detail.get("keys"), list) and "message" in detail:
+        keys = detail["keys"]
+        shown = "; ".join(json.dumps(k, sort_keys=True) for k in keys[:3])
+        more = f" and {len(keys) - 3} more" if len(keys) > 3 else ""
+        return f"{detail['message']}: {shown}{more}"
+    return json.dumps(detail, sort_keys=True, default=str)
+
+
 class ServiceRefused(RuntimeError):
     """The service answered with a 4xx: the request itself is wrong; retrying won't help."""
 
     def __init__(self, status: int, detail: Any, what: str) -> None:
-        super().__init__(f"{what}: the service refused it ({status}): {detail}")
+        super().__init__(f"{what}: the service refused it ({status}): {detail_text(detail)}")
         self.status = status
         self.detail = detail
 

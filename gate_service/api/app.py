@@ -9,6 +9,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 
 from schemas.jsonbody import MAX_JSON_DEPTH, renderable
+from schemas.messages import plain_errors
 
 from .. import __version__, web
 from ..db.engine import Database
@@ -52,7 +53,8 @@ async def _invalid_request(_request: Request, exc: Exception) -> JSONResponse:
     """FastAPI's 422, rendered whatever the input was: the errors echo the input, and a
     NaN, an infinity or a lone surrogate in it would make the answer itself fail."""
     assert isinstance(exc, RequestValidationError)
-    return JSONResponse({"detail": renderable(jsonable_encoder(exc.errors()))}, 422)
+    errors = plain_errors([dict(e) for e in exc.errors()])
+    return JSONResponse({"detail": renderable(jsonable_encoder(errors))}, 422)
 
 
 def create_app(settings: Settings | None = None, database: Database | None = None) -> FastAPI:

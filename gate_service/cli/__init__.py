@@ -20,6 +20,7 @@ from gate_client import RowError
 from producers.base import UnknownPlan
 from producers.client import ServiceError, ServiceRefused
 from producers.registry import UnknownProducer
+from schemas.messages import plain_message
 
 from .. import __version__
 from ..errors import GateError
@@ -83,7 +84,8 @@ def _validation_error(exc: ValidationError) -> str:
     first = exc.errors()[0]
     where = ".".join(str(p) for p in first["loc"])
     more = f" (and {exc.error_count() - 1} more)" if exc.error_count() > 1 else ""
-    return f"{exc.title}: {where + ': ' if where else ''}{first['msg']}{more}"
+    message = plain_message(dict(first))
+    return f"{exc.title}: {where + ': ' if where else ''}{message}{more}"
 
 
 def _error_line(exc: BaseException) -> str | None:

@@ -33,6 +33,7 @@ from pydantic import TypeAdapter, ValidationError
 
 from producers.client import ServiceError, ServiceRefused
 from schemas import ClaimSpec
+from schemas.messages import plain_message
 
 from .check_report import Outcome, explained_lines, judged, markdown, write_junit
 from .claim_file import read_claim_file, where_problem
@@ -80,7 +81,8 @@ def load_claims(path: Path) -> list[dict[str, Any]]:
             first = exc.errors()[0]
             where = ".".join(str(p) for p in first["loc"])
             name = entry.get("name", f"claims[{index}]")
-            raise CommandError(f"{path}: claim {name}: {where}: {first['msg']}") from exc
+            message = plain_message(dict(first))
+            raise CommandError(f"{path}: claim {name}: {where}: {message}") from exc
         claims.append(merged)
     names = [c["name"] for c in claims]
     if len(set(names)) != len(names):

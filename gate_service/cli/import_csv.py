@@ -274,10 +274,13 @@ def import_csv(args: argparse.Namespace) -> int:
                     else ""
                 )
                 stored = f"{before}{this} of batch {number}, nothing after it"
-                raise CommandError(
-                    f"{exc}; {stored}; running the import again is safe (stored rows count "
-                    "as duplicates)"
-                ) from exc
+                then = (
+                    "fix the rows it names, then run the import again (stored rows count as "
+                    "duplicates)"
+                    if isinstance(exc, ServiceRefused)
+                    else "running the import again is safe (stored rows count as duplicates)"
+                )
+                raise CommandError(f"{exc}; {stored}; {then}") from exc
             inserted += answer.inserted
             duplicates += answer.duplicates
     print(f"{path}: {len(rows)} rows to {spec.name}: {inserted} inserted, {duplicates} duplicates")

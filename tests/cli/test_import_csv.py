@@ -157,7 +157,7 @@ def test_a_bad_last_row_stores_nothing(
         "gate: error: checking batch 3 of 3 (2 rows; nothing was stored): the service refused "
         "it (422)"
     ), err
-    assert "'rows', 1, 'measures', 'p'" in err[0] and "a proportion must lie in [0, 1]" in err[0]
+    assert "rows.1.measures.p: a proportion must lie in [0, 1]" in err[0]
     assert _n_rows(shared_server, name) == 0
     # the same file, fixed, goes in whole
     path.write_text("\n".join([HEADER, *_lines(12)]) + "\n")
@@ -312,6 +312,8 @@ def test_a_failure_after_the_checks_says_what_was_stored(
     assert "posting 5 rows to race.v1: the service refused it (409)" in err[0]
     assert err[0].endswith(
         "; batches 1-1 of 3 were stored (5 inserted, 0 duplicates), nothing of batch 2, "
-        "nothing after it; running the import again is safe (stored rows count as duplicates)"
+        "nothing after it; fix the rows it names, then run the import again (stored rows "
+        "count as duplicates)"
     ), err[0]
+    assert "{'" not in err[0]  # the conflict is a sentence, not a printed dict
     assert _n_rows(shared_server, name) == 6
