@@ -185,6 +185,8 @@ def check(args: argparse.Namespace) -> int:
 def _check(args: argparse.Namespace) -> int:
     started = time.monotonic()
     claims = load_claims(Path(args.file))
+    if args.base_url is not None and not args.base_url.startswith(("http://", "https://")):
+        raise CommandError(f"--base-url: expected an http:// or https:// URL, got {args.base_url!r}")
     junit_path = Path(args.junit) if args.junit else None
     markdown_path = Path(args.markdown) if args.markdown else None
     summary = os.environ.get(STEP_SUMMARY) or None
@@ -230,7 +232,7 @@ def _check(args: argparse.Namespace) -> int:
         except OSError as exc:
             raise CommandError(f"--junit {junit_path}: {exc.strerror or exc}") from exc
     if markdown_path is not None or summary_path is not None:
-        text = markdown(outcomes, source=str(args.file))
+        text = markdown(outcomes, source=str(args.file), base_url=args.base_url)
         if markdown_path is not None and not (
             summary_path is not None and _same_file(markdown_path, summary_path)
         ):
@@ -253,6 +255,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         metavar="FILE",
         help="also write a Markdown summary table here (for a PR comment); it is appended "
         f"to ${STEP_SUMMARY} as well when that is set",
+    )
+    c.add_argument(
+        "--base-url",
+        default=None,
+        metavar="URL",
+        help="in the Markdown, link each claim to its page under URL (the dashboard's "
+        "address as readers reach it, e.g. https://gate.lab.example)",
     )
     c.add_argument("--retries", type=int, default=3)
     add_connection_args(c)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import html
 import json
+import re
 import textwrap
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -21,7 +22,11 @@ from pathlib import Path
 from typing import Any
 from xml.etree import ElementTree as ET
 
+from schemas import NAME_PATTERN
+
 from . import units_needed
+
+NAME = re.compile(NAME_PATTERN)
 
 #: The hidden marker that lets a CI job find (and update) its previous PR comment.
 MARKER = "<!-- gate-check -->"
@@ -211,8 +216,9 @@ def _with_units_needed(text: str, verdict: Mapping[str, Any], claim: Mapping[str
     return text if plan is None else f"{text} Units needed: {plan.text()}."
 
 
-def markdown(outcomes: Sequence[Outcome], *, source: str) -> str:
-    """The PR-comment-ready summary: marker, a header line, and one table row per claim."""
+def markdown(outcomes: Sequence[Outcome], *, source: str, base_url: str | None = None) -> str:
+    """The PR-comment-ready summary: marker, a header line, and one table row per claim
+    (its name linked to ``{base_url}/claims/{name}`` when a base URL is given)."""
     judged_ = [o for o in outcomes if o.judged]
     mismatches = sum(not o.ok for o in judged_)
     counts = {name: 0 for name in ("pass", "fail", "inconclusive", "descriptive")}
@@ -230,7 +236,11 @@ def markdown(outcomes: Sequence[Outcome], *, source: str) -> str:
     lines = [MARKER, header, "", "| " + " | ".join(COLUMNS) + " |"]
     lines.append("|" + "|".join("---" for _ in COLUMNS) + "|")
     for o in outcomes:
-        lines.append("| " + " | ".join(cell(c) for c in _row(o)) + " |")
+        cells = [cell(c) for c in _row(o)]
+        name = o.claim.get("name")
+        if base_url and isinstance(name, str) and NAME.fullmatch(name):
+            cells[1] = f"[{cells[1]}]({base_url.rstrip('/')}/claims/{name})"
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 

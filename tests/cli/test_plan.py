@@ -54,3 +54,28 @@ def test_the_markdown_table_says_units_needed() -> None:
         "Units needed: 80% power at an effect of 0.2 needs 194 independent units (now 20) "
         "[fisher_z]." in text
     )
+
+
+def test_the_markdown_links_each_claim_to_its_page() -> None:
+    claim = {"name": "law", "kind": "association"}
+    verdict = {"claim": "law", "kind": "association", "verdict": "pass", "reason": "r"}
+    text = markdown(
+        [Outcome(claim, verdict, True)], source="c.yaml", base_url="https://gate.example/"
+    )
+    assert "| [law](https://gate.example/claims/law) |" in text
+    plain = markdown([Outcome(claim, verdict, True)], source="c.yaml")
+    assert "| law |" in plain and "](" not in plain
+
+
+def test_a_base_url_that_is_not_a_url_is_refused_before_any_claim(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "claims.yaml"
+    path.write_text(CLAIMS)
+    status = main(
+        ["check", str(path), "--url", "http://127.0.0.1:9", "--base-url", "gate.example"]
+    )
+    assert status == 2
+    assert capsys.readouterr().err == (
+        "gate: error: --base-url: expected an http:// or https:// URL, got 'gate.example'\n"
+    )
