@@ -23,7 +23,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("schemas", "gate_service", "producers", "calibration")
+PACKAGES = ("schemas", "gate_client", "gate_service", "producers", "calibration")
 
 
 @dataclass(frozen=True)
@@ -330,9 +330,10 @@ RULES: tuple[Rule, ...] = (
     ),
     Rule(
         f"{GS}.cli",
-        ("schemas", "producers", f"{GS}.api", f"{GS}.db", f"{GS}.server", f"{GS}.settings",
-         f"{GS}.errors", GS),
-        "cli starts the service and talks to it with the client, never claims or stats",
+        ("schemas", "gate_client", "producers", f"{GS}.api", f"{GS}.db", f"{GS}.server",
+         f"{GS}.settings", f"{GS}.errors", f"{GS}.stats.units_needed", GS),
+        "cli starts the service and talks to it with the client, never claims or stats "
+        "(but `gate plan`'s closed-form units-needed formulas, which need no data)",
     ),
     Rule(f"{GS}.server", (f"{GS}.api", f"{GS}.db", f"{GS}.settings", f"{GS}.errors"),
          "server runs the app"),
@@ -345,6 +346,11 @@ RULES: tuple[Rule, ...] = (
         "calibration",
         ("schemas", f"{GS}.claims", f"{GS}.stats", f"{GS}.units", f"{GS}.verdicts"),
         "calibration studies the evaluators, never the service's HTTP, store or CLI",
+    ),
+    Rule(
+        "gate_client",
+        ("schemas", "producers.client"),
+        "the client imports schemas and its transport (producers.client), never the service",
     ),
     Rule("producers", ("schemas",), "producers talk to the service over HTTP only"),
     Rule(
@@ -545,6 +551,10 @@ def test_each_allow_list_catches_its_violation(tmp_path: Path) -> None:
             "producers/embodiment/__init__.py": "import numpy\nfrom producers import client\n",
             "producers/synthetic/__init__.py": "import httpx\n",
             "calibration/__init__.py": "from gate_service.claims import base\nfrom gate_service.api import app\n",
+            "gate_client/__init__.py": (
+                "import schemas\nfrom producers.client import GateClient\n"
+                "from producers import runner\nfrom gate_service.db import models\n"
+            ),
         },
     )
     imports = collect_imports(tmp_path, PACKAGES)
@@ -555,6 +565,11 @@ def test_each_allow_list_catches_its_violation(tmp_path: Path) -> None:
         "schemas": [
             "schemas imports gate_service.db.models "
             "(schemas/__init__.py:4: `from gate_service.db import models`)"
+        ],
+        "gate_client": [
+            "gate_client imports producers (gate_client/__init__.py:3: `from producers import runner`)",
+            "gate_client imports gate_service.db.models "
+            "(gate_client/__init__.py:4: `from gate_service.db import models`)",
         ],
         "gate_service.stats": [
             "gate_service.stats.a imports pandas (gate_service/stats/a.py:4: `import pandas`)",

@@ -16,13 +16,28 @@ from pydantic import ValidationError
 from sqlalchemy.engine import make_url
 from sqlalchemy.exc import ArgumentError, SQLAlchemyError
 
+from gate_client import RowError
 from producers.base import UnknownPlan
 from producers.client import ServiceError, ServiceRefused
 from producers.registry import UnknownProducer
+from schemas.messages import plain_message
 
 from .. import __version__
 from ..errors import GateError
-from . import check, db_cmd, demo, import_csv, produce, report, schemas_cmd, serve, token_cmd, wait
+from . import (
+    check,
+    db_cmd,
+    demo,
+    experiment_cmd,
+    import_csv,
+    plan_cmd,
+    produce,
+    report,
+    schemas_cmd,
+    serve,
+    token_cmd,
+    wait,
+)
 from .errors import EXIT_ERROR, CommandError
 
 __all__ = ["EXIT_ERROR", "CommandError", "build_parser", "main"]
@@ -31,7 +46,10 @@ __all__ = ["EXIT_ERROR", "CommandError", "build_parser", "main"]
 SIM_MODULES = frozenset({"mujoco", "mujoco_mjx", "mjx", "jax", "jaxlib", "optax", "mujoco_menagerie"})
 SIM_INSTALL = "pip install -e '.[sim]' (or pip install 'cross-embodiment-gate[sim]')"
 
-COMMANDS = (serve, db_cmd, token_cmd, schemas_cmd, produce, import_csv, check, wait, demo, report)
+COMMANDS = (
+    serve, db_cmd, token_cmd, schemas_cmd, produce, experiment_cmd, import_csv, check, plan_cmd,
+    wait, demo, report,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -66,7 +84,8 @@ def _validation_error(exc: ValidationError) -> str:
     first = exc.errors()[0]
     where = ".".join(str(p) for p in first["loc"])
     more = f" (and {exc.error_count() - 1} more)" if exc.error_count() > 1 else ""
-    return f"{exc.title}: {where + ': ' if where else ''}{first['msg']}{more}"
+    message = plain_message(dict(first))
+    return f"{exc.title}: {where + ': ' if where else ''}{message}{more}"
 
 
 def _error_line(exc: BaseException) -> str | None:
@@ -75,7 +94,7 @@ def _error_line(exc: BaseException) -> str | None:
         return exc.message
     if isinstance(exc, GateError):
         return str(exc.detail)
-    if isinstance(exc, (UnknownProducer, UnknownPlan, ServiceError, ServiceRefused)):
+    if isinstance(exc, (UnknownProducer, UnknownPlan, ServiceError, ServiceRefused, RowError)):
         return str(exc).strip("'\"")
     if isinstance(exc, SQLAlchemyError):
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__

@@ -33,6 +33,7 @@ from pydantic import TypeAdapter, ValidationError
 
 from producers.client import GateClient, ServiceError, ServiceNoAnswer, ServiceRefused
 from schemas import ClaimSpec
+from schemas.messages import plain_message
 
 from .check_report import Outcome, explained_lines, judged, markdown, write_junit
 from .claim_file import read_claim_file, where_problem
@@ -80,7 +81,8 @@ def load_claims(path: Path) -> list[dict[str, Any]]:
             first = exc.errors()[0]
             where = ".".join(str(p) for p in first["loc"])
             name = entry.get("name", f"claims[{index}]")
-            raise CommandError(f"{path}: claim {name}: {where}: {first['msg']}") from exc
+            message = plain_message(dict(first))
+            raise CommandError(f"{path}: claim {name}: {where}: {message}") from exc
         claims.append(merged)
     names = [c["name"] for c in claims]
     if len(set(names)) != len(names):
@@ -269,6 +271,8 @@ def post_claim(client: GateClient, claim: dict[str, Any], timeout: float, wait_s
 def _check(args: argparse.Namespace) -> int:
     started = time.monotonic()
     claims = load_claims(Path(args.file))
+    if args.base_url is not None and not args.base_url.startswith(("http://", "https://")):
+        raise CommandError(f"--base-url: expected an http:// or https:// URL, got {args.base_url!r}")
     junit_path = Path(args.junit) if args.junit else None
     markdown_path = Path(args.markdown) if args.markdown else None
     summary = os.environ.get(STEP_SUMMARY) or None
@@ -317,7 +321,7 @@ def _check(args: argparse.Namespace) -> int:
         except OSError as exc:
             raise CommandError(f"--junit {junit_path}: {exc.strerror or exc}") from exc
     if markdown_path is not None or summary_path is not None:
-        text = markdown(outcomes, source=str(args.file))
+        text = markdown(outcomes, source=str(args.file), base_url=args.base_url)
         if markdown_path is not None and not (
             summary_path is not None and _same_file(markdown_path, summary_path)
         ):
@@ -340,6 +344,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         metavar="FILE",
         help="also write a Markdown summary table here (for a PR comment); it is appended "
         f"to ${STEP_SUMMARY} as well when that is set",
+    )
+    c.add_argument(
+        "--base-url",
+        default=None,
+        metavar="URL",
+        help="in the Markdown, link each claim to its page under URL (the dashboard's "
+        "address as readers reach it, e.g. https://gate.lab.example)",
     )
     c.add_argument("--retries", type=int, default=3)
     c.add_argument(
