@@ -9,6 +9,8 @@
 #   without one it serves the embedded SQLite file /var/lib/gate/gate.db.
 # - producer: the same plus the `sim` extra (MuJoCo, MJX, JAX) for the embodiment producer;
 #   the synthetic producer runs from either image.
+# Both install from the locks (requirements/lock-service.txt, lock-sim.txt: every version
+# and hash, compiled with requirements/lock.txt as constraints; docs/lock.md).
 #
 # Build arguments:
 # - BASE_IMAGE (python:3.11-slim): any image with python >= 3.11 at /usr/local/bin/python
@@ -30,16 +32,18 @@ ARG PIP_INSTALL_ARGS=""
 ENV PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_NO_CACHE_DIR=1
 COPY docker/wheelhouse/ /wheelhouse/
 RUN python -m venv /opt/gate
-# The dependencies from pyproject.toml alone, so that a source change reuses this layer.
+# The dependencies and the build backend from the lock alone (every version and hash;
+# docs/lock.md), so that a source change reuses this layer.
+COPY requirements/lock-service.txt requirements/lock-sim.txt /src/requirements/
+RUN /opt/gate/bin/pip install $PIP_INSTALL_ARGS --require-hashes -r /src/requirements/lock-service.txt
 COPY pyproject.toml /src/pyproject.toml
-RUN python -c 'import tomllib; p = tomllib.load(open("/src/pyproject.toml", "rb"))["project"]; print("\n".join(p["dependencies"]))' > /tmp/requirements.txt \
- && /opt/gate/bin/pip install $PIP_INSTALL_ARGS -r /tmp/requirements.txt
 COPY README.md /src/README.md
 COPY schemas /src/schemas
 COPY gate_service /src/gate_service
 COPY producers /src/producers
 COPY migrations /src/migrations
-RUN /opt/gate/bin/pip wheel $PIP_INSTALL_ARGS --no-deps --wheel-dir /dist /src \
+# built with the locked setuptools installed above (no isolated, unlocked build env)
+RUN /opt/gate/bin/pip wheel $PIP_INSTALL_ARGS --no-deps --no-build-isolation --wheel-dir /dist /src \
  && /opt/gate/bin/pip install $PIP_INSTALL_ARGS --no-deps /dist/*.whl \
  && /opt/gate/bin/pip check
 COPY docker/healthcheck.py /opt/gate/bin/gate-healthcheck
@@ -67,8 +71,7 @@ CMD ["gate", "serve", "--host", "0.0.0.0"]
 # -- producer: the service image's environment plus the sim extra ----------------------------
 FROM build AS build-sim
 ARG PIP_INSTALL_ARGS=""
-RUN python -c 'import tomllib; p = tomllib.load(open("/src/pyproject.toml", "rb"))["project"]; print("\n".join(p["optional-dependencies"]["sim"]))' > /tmp/requirements-sim.txt \
- && /opt/gate/bin/pip install $PIP_INSTALL_ARGS -r /tmp/requirements-sim.txt \
+RUN /opt/gate/bin/pip install $PIP_INSTALL_ARGS --require-hashes -r /src/requirements/lock-sim.txt \
  && /opt/gate/bin/pip check
 
 FROM runtime AS producer

@@ -4,8 +4,9 @@
 # compose.hostnet.yaml: host networking, loopback only) through a team's whole day:
 #
 #   1. stand-ins for python:3.11-slim and postgres:15 (docker/standins.sh; kept when present)
-#   2. a wheelhouse made on the host with `pip wheel` (cached per requirement set), and the
-#      service image built with --no-index --find-links from it
+#   2. a wheelhouse made on the host with `pip wheel --require-hashes` from the lock the image
+#      installs (requirements/lock-service.txt, or lock-sim.txt with GATE_DOCKER_SIM=1;
+#      cached per lock), and the service image built with --no-index --find-links from it
 #   3. the image's own command (0.0.0.0) in a container without network: open mode refused,
 #      healthy once a token exists; then compose up: PostgreSQL healthy, `gate db upgrade`
 #      exits 0, the gate healthy
@@ -101,18 +102,10 @@ bash "$here/standins.sh"
 
 # -- 2. wheelhouse and images -----------------------------------------------------------------
 phase "wheelhouse (pip wheel on the host) and the image(s)"
-extras=""
-[ "$sim" = 1 ] && extras="sim"
-requirements="$work/requirements.txt"
-"$PYTHON" - "$root/pyproject.toml" "$extras" >"$requirements" <<'EOF'
-import sys, tomllib
-project = tomllib.load(open(sys.argv[1], "rb"))["project"]
-build = tomllib.load(open(sys.argv[1], "rb"))["build-system"]["requires"]
-lines = list(build) + list(project["dependencies"])
-for extra in filter(None, sys.argv[2].split(",")):
-    lines += project["optional-dependencies"][extra]
-print("\n".join(lines))
-EOF
+# the lock the image installs (docs/lock.md): lock-sim.txt holds lock-service.txt's packages
+# at the same versions and hashes, so one wheelhouse serves both targets
+requirements="$root/requirements/lock-service.txt"
+[ "$sim" = 1 ] && requirements="$root/requirements/lock-sim.txt"
 key="$( (cat "$requirements"; "$PYTHON" -c 'import platform; print(platform.python_version())') | sha256sum | cut -c1-16)"
 wheels="$cache/wheelhouse-$key"
 if [ -f "$wheels/.complete" ]; then
@@ -120,7 +113,8 @@ if [ -f "$wheels/.complete" ]; then
 else
   rm -rf "$wheels"
   mkdir -p "$wheels"
-  "$PYTHON" -m pip wheel -q --disable-pip-version-check --wheel-dir "$wheels" -r "$requirements" \
+  "$PYTHON" -m pip wheel -q --disable-pip-version-check --require-hashes --wheel-dir "$wheels" \
+    -r "$requirements" \
     >"$work/pip.log" 2>&1 || { tail -n 30 "$work/pip.log" >&2; die "pip wheel failed"; }
   touch "$wheels/.complete"
 fi
