@@ -22,6 +22,7 @@ The store (`db.claims`) hands back domain objects; nothing here touches ORM rows
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import TYPE_CHECKING, Any, Protocol
@@ -39,8 +40,10 @@ from schemas import (
     Registration,
     Verdict,
 )
+from schemas.verdicts import ControlStatus
 
 from . import __version__
+from .controls import apply_controls, control_names, status_of
 from .db import claims as claim_store
 from .db import experiments, results
 from .db.engine import Database, begin_write
@@ -325,22 +328,52 @@ def _members(
     return out
 
 
-def _latest_all(database: Database) -> list[_Latest]:
-    with database.session() as session:
-        return _members(session, claim_store.latest_with_verdicts(session))
+def _control_statuses(
+    session: Session, specs: Iterable[ClaimSpec], known: Sequence[_Latest]
+) -> dict[str, ControlStatus]:
+    """Where each positive control that `specs` name stands (`controls.status_of`), from
+    `known` where it holds the control, else from the store; a control in a family is
+    judged by its family-adjusted verdict."""
+    wanted = {name for spec in specs for name in control_names(spec)}
+    if not wanted:
+        return {}
+    found = {m.name: m for m in known if m.name in wanted}
+    if missing := wanted - set(found):
+        entries = claim_store.latest_with_verdicts(session, names=missing)
+        found.update((m.name, m) for m in _members(session, entries))
+    out = {}
+    for name in sorted(wanted):
+        member = found.get(name)
+        if member is None or member.verdict is None:
+            out[name] = status_of(name, registered=member is not None, verdict=None, stale=False)
+            continue
+        judged = member.verdict.verdict
+        if member.spec.family is not None:
+            family = claim_store.latest_with_verdicts(session, family=member.spec.family)
+            adjusted = family_adjustment(_members(session, family), member.spec, member.verdict)
+            judged = judged if adjusted is None else adjusted.verdict
+        out[name] = status_of(name, registered=True, verdict=judged, stale=member.stale)
+    return out
 
 
-def _overlaid(latest: list[_Latest], member: _Latest, verdict: Verdict) -> Verdict:
+def _overlaid(
+    latest: list[_Latest],
+    member: _Latest,
+    verdict: Verdict,
+    controls: Mapping[str, ControlStatus],
+) -> Verdict:
     family = family_adjustment(latest, member.spec, verdict)
-    if family is None and verdict.family is None and verdict.stale == member.stale:
-        return verdict  # as stored (a copy of a thousand verdicts is most of a dashboard)
-    return verdict.model_copy(update={"stale": member.stale, "family": family})
+    out = verdict  # as stored (a copy of a thousand verdicts is most of a dashboard)
+    if family is not None or verdict.family is not None or verdict.stale != member.stale:
+        out = verdict.model_copy(update={"stale": member.stale, "family": family})
+    return apply_controls(out, member.spec, controls)
 
 
 def with_overlays(database: Database, verdict: Verdict, spec: ClaimSpec, state: str) -> Verdict:
     """`verdict` (of `spec`, on data in the state `state`) plus what depends on the moment:
-    staleness and the family adjustment. Reads the claim's own experiment's state and,
-    when it has a family, that family's latest verdicts: nothing else of the store."""
+    staleness, the family adjustment and the positive controls. Reads the claim's own
+    experiment's state and, when it has a family, that family's latest verdicts, and those
+    of the controls it names: nothing else of the store."""
     with database.session() as session:
         current = claim_store.data_states(session, [spec.experiment]).get(spec.experiment)
         family: list[_Latest] = []
@@ -348,8 +381,9 @@ def with_overlays(database: Database, verdict: Verdict, spec: ClaimSpec, state: 
             family = _members(
                 session, claim_store.latest_with_verdicts(session, family=spec.family)
             )
+        controls = _control_statuses(session, [spec], family)
     member = _Latest(spec.name, spec, verdict, state != current)
-    return _overlaid(family, member, verdict)
+    return _overlaid(family, member, verdict, controls)
 
 
 @dataclass(frozen=True)
@@ -367,11 +401,11 @@ def current_verdicts(database: Database, experiment: str | None = None) -> list[
     verdict, overlaid, by name: one pass over the stored claims, verdicts and experiment
     states (nothing re-evaluated). With `experiment`, the other claims read are only the
     members of its claims' families."""
-    if experiment is None:
-        latest = _latest_all(database)
-        shown = latest
-    else:
-        with database.session() as session:
+    with database.session() as session:
+        if experiment is None:
+            latest = _members(session, claim_store.latest_with_verdicts(session))
+            shown = latest
+        else:
             shown = _members(
                 session, claim_store.latest_with_verdicts(session, experiment=experiment)
             )
@@ -382,8 +416,13 @@ def current_verdicts(database: Database, experiment: str | None = None) -> list[
                 latest.extend(
                     _members(session, [e for e in entries if e[0].experiment != experiment])
                 )
+        controls = _control_statuses(session, [m.spec for m in shown], latest)
     return [
-        Current(m.name, m.spec, None if m.verdict is None else _overlaid(latest, m, m.verdict))
+        Current(
+            m.name,
+            m.spec,
+            None if m.verdict is None else _overlaid(latest, m, m.verdict, controls),
+        )
         for m in shown
     ]
 

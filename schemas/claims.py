@@ -117,6 +117,20 @@ class VolumeControl(WireModel):
     budget: Name = Field(description="the measure or covariate holding each arm's budget")
 
 
+class ControlRequirement(WireModel):
+    """A positive control that a claim's negative rests on (paper 4.6, DESIGN §5)."""
+
+    control: Name = Field(
+        description="the name of a claim whose pass shows the assay can detect the effect: "
+        "until its latest verdict on current data is pass, a fail of this claim reads "
+        "inconclusive (a pass is unaffected)"
+    )
+
+
+#: One guard of ``requires``: morphology_varies, or a positive control {control: <claim>}.
+Requirement = Literal["morphology_varies"] | ControlRequirement
+
+
 class ClaimBase(WireModel):
     """The fields every claim kind shares (DESIGN §4)."""
 
@@ -151,8 +165,11 @@ class ClaimBase(WireModel):
     unit_exception: str | None = Field(
         default=None, max_length=1_000, description="why a unit other than the default is used"
     )
-    requires: tuple[Literal["morphology_varies"], ...] = Field(
-        default=(), description="guards: morphology_varies (the target's measure must differ)"
+    requires: tuple[Requirement, ...] = Field(
+        default=(),
+        description="guards: morphology_varies (the target's measure must differ), and "
+        "{control: <claim>} (a positive control: the claim's fail reads inconclusive until "
+        "that claim's latest verdict on current data is pass)",
     )
     requires_measure: Name | None = Field(
         default=None, description="the measure of the morphology_varies guard and scratch_only"
@@ -171,6 +188,18 @@ class ClaimBase(WireModel):
     family_correction: Literal["holm", "bh"] | None = Field(
         default=None, description="holm (default) or bh"
     )
+
+    @model_validator(mode="after")
+    def _controls_are_other_claims(self) -> ClaimBase:
+        names = [r.control for r in self.requires if isinstance(r, ControlRequirement)]
+        if self.name in names:
+            raise ValueError(
+                f"requires: claim {self.name!r} names itself as its positive control; a "
+                "control is another claim, one that shows the assay can detect the effect"
+            )
+        if len(set(names)) != len(names):
+            raise ValueError(f"requires: a control is named twice ({names})")
+        return self
 
 
 class BeatsBaselineClaim(ClaimBase):

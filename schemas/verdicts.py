@@ -129,6 +129,36 @@ class FamilyAdjustment(WireModel):
     )
 
 
+class ControlStatus(WireModel):
+    """A positive control a claim requires, as it stands now (paper 4.6)."""
+
+    claim: str = Field(description="the control claim's name")
+    verdict: VerdictName | None = Field(
+        description="its latest verdict as evaluated (the family-adjusted one for a family "
+        "member); null where it has none (not registered, or never evaluated)"
+    )
+    stale: bool = Field(
+        default=False, description="its rows or entities have changed since that verdict"
+    )
+    passed: bool = Field(description="its latest verdict, on current data, is pass")
+    status: str = Field(
+        description="in words: pass, fail, ..., 'pass, on data that have changed since', "
+        "'none: not registered', 'none: never evaluated'"
+    )
+
+
+class ControlPrecondition(WireModel):
+    """The claim's positive controls (``requires: [{control: ...}]``) and what they did to
+    its verdict: a fail reads inconclusive until every control passes on current data."""
+
+    controls: tuple[ControlStatus, ...] = Field(description="each control, as it stands now")
+    met: bool = Field(description="every control passed on current data")
+    verdict: VerdictName = Field(
+        description="the claim's own verdict as evaluated, before the precondition"
+    )
+    reason: str = Field(description="the claim's own reason as evaluated")
+
+
 class Evaluation(WireModel):
     """Every field that a claim's evaluation decides, and nothing else (one list).
 
@@ -214,6 +244,11 @@ class VerdictProvenance(WireModel):
     family: FamilyAdjustment | None = Field(
         default=None, description="the family-adjusted decision, for a claim in a family"
     )
+    control: ControlPrecondition | None = Field(
+        default=None,
+        description="for a claim that requires positive controls: where they stand now and "
+        "the verdict before them (a fail reads inconclusive until they pass); never stored",
+    )
     expect: Expect | None = Field(
         default=None, description="the verdict the claim file expects (gate check)"
     )
@@ -266,6 +301,7 @@ class Verdict(VerdictProvenance, Evaluation, VerdictIdentity):
                     "tests": {"t": {"statistic": 5.12, "df": 9, "p": 0.00063}},
                     "power": {"mde": 0.031, "power": 0.8, "note": "minimum detectable effect"},
                     "family": None,
+                    "control": None,
                     "expect": None,
                     "spec_hash": "sha256:...",
                     "data_hash": "sha256:...",

@@ -26,8 +26,9 @@ import sys
 import textwrap
 import time
 import traceback
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from pydantic import TypeAdapter, ValidationError
 
@@ -39,13 +40,14 @@ from .claim_file import read_claim_file, where_problem
 from .connection import add_connection_args, connect
 from .errors import CommandError
 
-__all__ = ["check", "judged", "line", "load_claims", "register"]
+__all__ = ["check", "judged", "line", "load_claims", "posting_order", "register"]
 
 CLAIMS: TypeAdapter[ClaimSpec] = TypeAdapter(ClaimSpec)
 #: What gate check raises for a bad file, claim, path or service: ``main`` gives each its
 #: one line and exit 2. Anything else is a bug (see `check`).
 USER_FACING = (CommandError, ServiceError, ServiceRefused, OSError, ValidationError)
 EXIT_OK, EXIT_MISMATCH, EXIT_INVALID = 0, 1, 2
+_Claim = TypeVar("_Claim", bound=Mapping[str, Any])
 
 
 def load_claims(path: Path) -> list[dict[str, Any]]:
@@ -88,6 +90,28 @@ def load_claims(path: Path) -> list[dict[str, Any]]:
             f"{path}: claim names repeat: {sorted(n for n in set(names) if names.count(n) > 1)}"
         )
     return claims
+
+
+def posting_order(claims: Sequence[_Claim]) -> list[_Claim]:
+    """The claims in file order, except that a positive control of the file (``requires:
+    [{control: NAME}]``) is posted before the first claim that names it, so that claim's
+    verdict is served with its control's verdict on the same data."""
+    by_name = {str(c["name"]): c for c in claims}
+    order: list[_Claim] = []
+    seen: set[str] = set()
+
+    def visit(claim: _Claim) -> None:
+        if claim["name"] in seen:
+            return
+        seen.add(str(claim["name"]))
+        for requirement in claim.get("requires") or ():
+            if isinstance(requirement, dict) and requirement.get("control") in by_name:
+                visit(by_name[requirement["control"]])
+        order.append(claim)
+
+    for claim in claims:
+        visit(claim)
+    return order
 
 
 def _fmt(value: float | None) -> str:
@@ -198,7 +222,7 @@ def _check(args: argparse.Namespace) -> int:
     # a refused claim or a lost service (ServiceRefused / ServiceError) is exit 2, via main
     with connect(args, retries=args.retries) as client:
         client.health()
-        for claim in claims:
+        for claim in posting_order(claims):
             try:
                 verdict = client.post("/claims", f"claim {claim['name']}", claim)
             except ServiceRefused as exc:

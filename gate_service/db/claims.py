@@ -236,11 +236,15 @@ def experiment_entities(
 
 
 def latest_with_verdicts(
-    session: Session, *, family: str | None = None, experiment: str | None = None
+    session: Session,
+    *,
+    family: str | None = None,
+    experiment: str | None = None,
+    names: Collection[str] | None = None,
 ) -> list[tuple[StoredClaim, StoredVerdict | None]]:
     """The latest version of every claim, by name, each with its newest verdict (or None),
     in one query. With `family`, only the claims of that family; with `experiment`, only
-    the claims on that experiment."""
+    the claims on that experiment; with `names`, only the claims of those names."""
     newer = aliased(ClaimRow)
     # correlated through the indexes on claims.name and verdicts.claim_id, so that a
     # filter (experiment, family) reads only the claims it keeps
@@ -264,6 +268,8 @@ def latest_with_verdicts(
     )
     if experiment is not None:
         query = query.where(ClaimRow.experiment == experiment)
+    if names is not None:
+        query = query.where(ClaimRow.name.in_(sorted(names)))
     if family is not None:
         # a prefilter on the stored JSON (a superset: names cannot hold a quote); the
         # parsed spec decides

@@ -3,11 +3,12 @@ pass regions, and the cached plots.
 
 Plot cache. A plot is cached in-process (LRU) under a hash of what it draws:
 the histogram under its *verdict hash*, the sha256 of the verdict's canonical
-JSON without the fields that depend on the moment (`stale`, `family`); that hash
+JSON without the fields that depend on the moment (`stale`, `family`, and the positive
+controls' `control` with what it changed, `controls.as_evaluated`); that hash
 names one stored evaluation (its spec, data and time), whose draws never change.
 A stale verdict is not recomputed at all (its data are gone). The forest plot is
-cached under the hash of its rows (each row's verdict hash, staleness and pass
-region), so it is redrawn exactly when a plotted verdict changes.
+cached under the hash of its rows (each row's verdict hash, staleness, verdict as shown
+and pass region), so it is redrawn exactly when a plotted verdict changes.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from typing import Any
 
 from schemas import ClaimSpec, Verdict
 
+from ..controls import as_evaluated
 from ..db.engine import Database
 from ..hashing import content_hash
 from .distribution import recompute
@@ -129,7 +131,8 @@ def pass_rule(spec: ClaimSpec | None) -> str:
 
 def verdict_hash(verdict: Verdict) -> str:
     """The identity of one stored evaluation (see the module docstring)."""
-    return content_hash(verdict.model_dump(mode="json", exclude={"stale", "family"}))
+    evaluated = as_evaluated(verdict)  # the positive controls' overlay taken off
+    return content_hash(evaluated.model_dump(mode="json", exclude={"stale", "family", "control"}))
 
 
 # ---------------------------------------------------------------- dashboard
@@ -223,7 +226,7 @@ def forest(rows: Sequence[Row]) -> str | None:
         return None
     key = content_hash(
         [
-            [verdict_hash(r.verdict), r.verdict.stale, repr(pass_region(r.spec))]
+            [verdict_hash(r.verdict), r.verdict.stale, r.verdict.verdict, repr(pass_region(r.spec))]
             for r in rows
             if r.plotted
         ]
