@@ -20,7 +20,7 @@ from tests.utils.server import LiveServer
 
 DATA = REPO / "data"
 #: every claim of claims/paper.yaml (a refused one counts: its refusal is expected)
-EXPECTED_CLAIMS = 38
+EXPECTED_CLAIMS = 42
 
 
 @pytest.fixture

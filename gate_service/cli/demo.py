@@ -24,7 +24,15 @@ from producers.client import GateClient, ServiceRefused
 from schemas import Entity
 
 from ..settings import Settings
-from .check import REFUSED_STATUS, judged, line, load_claims, refusal_text, refused_line
+from .check import (
+    REFUSED_STATUS,
+    judged,
+    line,
+    load_claims,
+    posting_order,
+    refusal_text,
+    refused_line,
+)
 from .import_csv import read_csv_rows
 
 CLAIMS_FILE = Path(__file__).resolve().parent / "claims" / "paper.yaml"
@@ -73,7 +81,7 @@ def _claims(
     client: GateClient, claims: list[dict[str, Any]], *, check_expect: bool
 ) -> list[dict[str, Any]]:
     verdicts = []
-    for claim in claims:
+    for claim in posting_order(claims):  # a claim's positive control first
         try:
             verdict = client.post("/claims", f"claim {claim['name']}", claim)
         except ServiceRefused as exc:  # a guard shown at work: gate check's expect: refused

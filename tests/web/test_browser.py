@@ -37,7 +37,7 @@ from tests.utils.server import LiveServer, start_server
 LOOPBACK = {"127.0.0.1", "localhost", "::1"}
 #: its random-forest leave-one-out fits take ~15 s on two cores; tests/test_paper_claims.py
 #: checks it, and the browser sees the same kind in distance-beats-target-prior
-SLOW_CLAIMS = {"oracle-beats-class-bit"}
+SLOW_CLAIMS = {"oracle-beats-class-bit", *(f"oracle-beats-class-bit-seed{k}" for k in range(1, 5))}
 
 
 def _chromium() -> str | None:

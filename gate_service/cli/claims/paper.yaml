@@ -3,6 +3,10 @@
 #   (gate demo posts it by default; it ships in the package so a wheel install has it)
 # Each `expect` is what the committed full data in data/ give (see data/README.md);
 # CI loads those data and runs this file, so a regression in the gate or the data shows.
+# Every negative claim (the paper reports it failing) names the assay's positive control,
+# the 4.6 same-body contrast samebody-per-seed (`requires: [{control: ...}]`): its fail
+# reads inconclusive until that control passes on current data. On the committed data the
+# control fails, so each of those claims, a fail as evaluated, expects inconclusive.
 defaults:
   seed: 0
   n_boot: 10000
@@ -17,7 +21,8 @@ claims:
     baselines: [target_prior, scratch_only, class_bit]
     metric: spearman
     bootstrap: {scheme: cluster, keys: [target]}
-    expect: fail
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
   - name: oracle-beats-class-bit
     hypothesis: the 13 morphology features of a held-out body predict its few-shot transfer gain better than the arm/not-arm bit (paper 4.2)
     kind: beats_baseline
@@ -27,7 +32,56 @@ claims:
     baselines: [class_bit, scratch_only, within_class]
     metric: spearman
     bootstrap: {scheme: iid, keys: []}
-    expect: fail
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
+  - name: oracle-beats-class-bit-seed1
+    seed: 1
+    hypothesis: the 13 morphology features of a held-out body predict its few-shot transfer gain better than the arm/not-arm bit (paper 4.2; random-forest seed 1, and bootstrap seed 1; the report gives the oracle over five forest seeds)
+    kind: beats_baseline
+    experiment: embodiment.loo.v1
+    outcome: transfer_gain
+    predictor: {model: random_forest, features: target, cv: leave_one_unit_out}
+    baselines: [class_bit, scratch_only, within_class]
+    metric: spearman
+    bootstrap: {scheme: iid, keys: []}
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
+  - name: oracle-beats-class-bit-seed2
+    seed: 2
+    hypothesis: the 13 morphology features of a held-out body predict its few-shot transfer gain better than the arm/not-arm bit (paper 4.2; random-forest seed 2, and bootstrap seed 2; the report gives the oracle over five forest seeds)
+    kind: beats_baseline
+    experiment: embodiment.loo.v1
+    outcome: transfer_gain
+    predictor: {model: random_forest, features: target, cv: leave_one_unit_out}
+    baselines: [class_bit, scratch_only, within_class]
+    metric: spearman
+    bootstrap: {scheme: iid, keys: []}
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
+  - name: oracle-beats-class-bit-seed3
+    seed: 3
+    hypothesis: the 13 morphology features of a held-out body predict its few-shot transfer gain better than the arm/not-arm bit (paper 4.2; random-forest seed 3, and bootstrap seed 3; the report gives the oracle over five forest seeds)
+    kind: beats_baseline
+    experiment: embodiment.loo.v1
+    outcome: transfer_gain
+    predictor: {model: random_forest, features: target, cv: leave_one_unit_out}
+    baselines: [class_bit, scratch_only, within_class]
+    metric: spearman
+    bootstrap: {scheme: iid, keys: []}
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
+  - name: oracle-beats-class-bit-seed4
+    seed: 4
+    hypothesis: the 13 morphology features of a held-out body predict its few-shot transfer gain better than the arm/not-arm bit (paper 4.2; random-forest seed 4, and bootstrap seed 4; the report gives the oracle over five forest seeds)
+    kind: beats_baseline
+    experiment: embodiment.loo.v1
+    outcome: transfer_gain
+    predictor: {model: random_forest, features: target, cv: leave_one_unit_out}
+    baselines: [class_bit, scratch_only, within_class]
+    metric: spearman
+    bootstrap: {scheme: iid, keys: []}
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
   - name: pairwise-law-distance
     hypothesis: morphologically closer pairs transfer better (negative Spearman of distance and transfer gain, paper 4.3)
     kind: association
@@ -37,14 +91,16 @@ claims:
     metric: spearman
     direction: negative
     bootstrap: {scheme: crossed, keys: [source, target]}
-    expect: fail
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
   - name: sources-differ-beyond-noise
     hypothesis: within a target, transfer success varies across its sources more than binomial evaluation noise (paper 4.3)
     kind: overdispersion
     experiment: embodiment.pairwise.v1
     outcome: success_transfer
     group_by: target
-    expect: fail
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
   - name: transfer-gain-variance
     hypothesis: how transfer-gain variance splits into target, source and pair shares (paper 4.3, Figure 1b)
     kind: variance_components
@@ -64,7 +120,8 @@ claims:
     baselines: [target_prior]
     metric: spearman
     bootstrap: {scheme: iid, keys: []}
-    expect: fail
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
   - name: campaign-distance-target-clusters
     hypothesis: the same comparison with the interval resampling whole targets (paper 4.1, the target-cluster sensitivity reading)
     kind: beats_baseline
@@ -74,7 +131,8 @@ claims:
     baselines: [target_prior]
     metric: spearman
     bootstrap: {scheme: cluster, keys: [target]}
-    expect: fail
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
   - name: campaign-distance-morphology-clusters
     hypothesis: the same comparison with the interval resampling morphologies, one multiplicity per body shared by its source and target roles (paper 4.1, the morphology-cluster sensitivity reading)
     kind: beats_baseline
@@ -84,7 +142,8 @@ claims:
     baselines: [target_prior]
     metric: spearman
     bootstrap: {scheme: shared, keys: [source, target]}
-    expect: fail
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
   - name: campaign-distance-seeds-as-units
     hypothesis: the same comparison with the 126 pair-seed rows counted as independent units (paper 4.1, the independent-units rule; compare its interval with campaign-distance-beats-target-prior's)
     kind: beats_baseline
@@ -96,7 +155,8 @@ claims:
     bootstrap: {scheme: iid, keys: []}
     unit: [source, target, seed]
     unit_exception: "the independent-units demonstration of paper 4.1: seeds of one pair share its source and target, so these 126 rows are not independent; evaluated only to show the narrower (wrong) interval beside the 42-pair one"
-    expect: fail
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
   - name: campaign-seeds-as-units-refused
     hypothesis: the same comparison on pair-seed rows without a stated exception, which the gate must refuse (paper 4.1, the independent-units rule)
     kind: beats_baseline
@@ -119,7 +179,8 @@ claims:
     baselines: [class_bit, scratch_only, within_class]
     metric: spearman
     bootstrap: {scheme: iid, keys: []}
-    expect: fail
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
   - name: oracle-knn-beats-class-bit
     hypothesis: kNN on the 13 morphology features of a held-out body predicts its transfer gain better than the arm/not-arm bit (paper 4.2, Table 2 notes)
     kind: beats_baseline
@@ -129,7 +190,8 @@ claims:
     baselines: [class_bit, scratch_only, within_class]
     metric: spearman
     bootstrap: {scheme: iid, keys: []}
-    expect: fail
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
   - name: oracle-gbr-beats-class-bit
     hypothesis: gradient boosting on the 13 morphology features of a held-out body predicts its transfer gain better than the arm/not-arm bit (paper 4.2, Table 2 notes)
     kind: beats_baseline
@@ -139,7 +201,8 @@ claims:
     baselines: [class_bit, scratch_only, within_class]
     metric: spearman
     bootstrap: {scheme: iid, keys: []}
-    expect: fail
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
   # Three regressors x three feature sets over the 14 arms (paper 4.2, Table 2 "within-arm,
   # best of nine"): all 13 features; the nine scalar descriptors (no base-type one-hot);
   # and a kinematic subset chosen here (the paper does not list its sets): degrees of
@@ -165,7 +228,8 @@ claims:
       - {label: ridge-kinematic5, model: ridge, features: [target.dof, target.action_dim, target.chain_depth, target.workspace_volume, target.max_joint_velocity]}
       - {label: knn-kinematic5, model: knn, features: [target.dof, target.action_dim, target.chain_depth, target.workspace_volume, target.max_joint_velocity]}
       - {label: rf-kinematic5, model: random_forest, features: [target.dof, target.action_dim, target.chain_depth, target.workspace_volume, target.max_joint_velocity]}
-    expect: fail
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
 
   # ---- 4.3 row 3 in full on the 812 pairs: each predictor against raw transfer gain and
   # against the pair-interaction residual, each with the crossed bootstrap
@@ -178,7 +242,8 @@ claims:
     metric: spearman
     direction: positive
     bootstrap: {scheme: crossed, keys: [source, target]}
-    expect: fail
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
   - name: pairwise-law-target-learnability
     hypothesis: the target's from-scratch success predicts a pair's transfer gain (Spearman nonzero, paper 4.3 and 4.8 "target trainability does not predict the gain")
     kind: association
@@ -188,7 +253,8 @@ claims:
     metric: spearman
     direction: nonzero
     bootstrap: {scheme: crossed, keys: [source, target]}
-    expect: fail
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
   - name: pairwise-residual-distance
     hypothesis: closer pairs transfer better beyond the target and source main effects (negative Spearman of distance and the pair-interaction residual, paper 4.3, Figure 1c)
     kind: association
@@ -199,7 +265,8 @@ claims:
     metric: spearman
     direction: negative
     bootstrap: {scheme: crossed, keys: [source, target]}
-    expect: fail
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
   - name: pairwise-residual-class-match
     hypothesis: same-class pairs transfer better beyond the target and source main effects (positive Spearman of class match and the pair-interaction residual, paper 4.3, Figure 1c)
     kind: association
@@ -210,7 +277,8 @@ claims:
     metric: spearman
     direction: positive
     bootstrap: {scheme: crossed, keys: [source, target]}
-    expect: fail
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
 
   # ---- 4.4 diversity at fixed volume (Table 4 row 4, Table 3) on embodiment.diversity.v1:
   # seven held-out bodies; controlled rows split a total source budget t over k sources,
@@ -227,7 +295,8 @@ claims:
     direction: greater
     volume_control: {budget: total_episodes}
     bootstrap: {scheme: iid, keys: []}
-    expect: fail
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
   - name: breadth-minus-depth-t30
     hypothesis: at a total source budget of 30 episodes, six sources beat one (paper 4.4, Table 3's T = 30 row)
     kind: contrast
@@ -240,7 +309,8 @@ claims:
     direction: greater
     volume_control: {budget: total_episodes}
     bootstrap: {scheme: iid, keys: []}
-    expect: fail
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
   - name: breadth-minus-depth-t120
     hypothesis: at a total source budget of 120 episodes, six sources beat one (paper 4.4, Table 3's T = 120 row)
     kind: contrast
@@ -253,7 +323,8 @@ claims:
     direction: greater
     volume_control: {budget: total_episodes}
     bootstrap: {scheme: iid, keys: []}
-    expect: fail
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
   - name: uncontrolled-curve-flatness
     hypothesis: few-shot success rises with the number of source bodies k when each source brings 20 episodes, a scaling law rather than a ceiling (paper 4.4, Table 4 row 5; flat range 0.06, allowance one third)
     kind: flatness
@@ -265,7 +336,8 @@ claims:
     flat_range: 0.06
     allowance: 0.3333
     bootstrap: {scheme: iid, keys: []}
-    expect: fail
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
   - name: diversity-without-volume-control-refused
     hypothesis: six sources beat one on the uncontrolled rows, with no volume control declared; the gate must refuse it as volume-confounded (paper 4.4)
     kind: contrast
@@ -341,7 +413,8 @@ claims:
     metric: spearman
     direction: negative
     bootstrap: {scheme: iid, keys: []}
-    expect: fail
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
   - name: locomotion-transfer-gain-variance
     hypothesis: whether pair-level signal in transfer gain exceeds seed noise (variance components over 12 pairs x 3 seeds, the one-way F test; paper 4.5's F(11, 24))
     kind: variance_components
@@ -446,7 +519,8 @@ claims:
     unit: [heldout, seed]
     unit_exception: "the paper's per-seed analysis (4.7): `where` keeps one training seed, so each unit is one held-out arm (13 independent arms), not a seed"
     requires_measure: success_zero_shot
-    expect: fail
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
   - name: graph-zero-shot-nn-distance-seed1
     hypothesis: held-out arms closer to the training arms get more zero-shot success from the graph policy (negative Spearman of distance to the nearest training arm and zero-shot success, training seed 1, 13 arms; paper 4.7, Figure 3d)
     kind: association
@@ -485,4 +559,5 @@ claims:
     direction: negative
     bootstrap: {scheme: iid, keys: []}
     requires_measure: success_zero_shot
-    expect: fail
+    requires: [morphology_varies, {control: samebody-per-seed}]
+    expect: inconclusive
