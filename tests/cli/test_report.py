@@ -17,7 +17,15 @@ import yaml
 from gate_service.cli.demo import load_data
 from gate_service.cli.errors import CommandError
 from gate_service.cli.report import VALUES_FILE, Evidence, Ours, build_report, load_values
-from gate_service.cli.report.agree import AGREE, DIFFERS, NOT_RUN, agreement, rule_text
+from gate_service.cli.report.agree import (
+    AGREE,
+    DIFFERS,
+    NO_VERDICT,
+    NOT_RUN,
+    agreement,
+    rule_text,
+    trivial,
+)
 from gate_service.cli.report.sources import (
     curve_spearmans,
     level_differences,
@@ -440,10 +448,14 @@ def test_markdown_is_deterministic_and_says_why_an_entry_differs() -> None:
     assert (
         "| T9 row 1: a gap | -0.383, [-0.698, -0.123], n = 42, fail | -0.100, [-0.300, 0.100], "
         "n = 42 | fail | differs (rule: same verdict, paper in our CI) | the paper's value is outside "
-        "our interval; our bodies differ |"
+        "our interval; the paper's interval excludes 0, ours does not; our bodies differ |"
     ) in text
     assert "| T9 row 2: later | 0.354 | — | — | not run | issue 14 |" in text
-    assert "**0 agree, 1 differ, 1 not run.**" in text
+    assert (
+        "**0 agree (0 of them trivially), 1 differ, 0 no verdict (control not passed), "
+        "1 not run.**"
+    ) in text
+    assert "- T9 row 1, a gap: paper -0.383, [-0.698, -0.123], n = 42, fail; ours -0.100, " in text
     assert "| c | e | fail | fail | -0.100 [-0.300, 0.100] | 42 | r |" in text
 
 
@@ -556,7 +568,8 @@ def test_report_from_a_running_service(live_server: LiveServer, tmp_path: Path) 
                             {
                                 "ref": "9",
                                 "label": "law",
-                                "paper": {"value": 0.039, "verdict": "fail"},
+                                # the sign of ours (-0.029): an opposite sign never agrees
+                                "paper": {"value": -0.039, "verdict": "fail"},
                                 "ours": {"claim": "law", "field": "estimate"},
                                 "agree": {"verdict": "same"},
                             },
@@ -621,9 +634,143 @@ def test_report_from_a_running_service(live_server: LiveServer, tmp_path: Path) 
     arms = sum(sum(g) / len(g) for g in gains.values()) / len(gains)
     assert f"| 9: arms' gain | 0.39 | {arms:.3f}, n = 14 | — |" in text
     assert re.search(
-        r"\| 9: law \| 0\.039, fail \| -?0\.\d{3}, \[-?0\.\d{3}, -?0\.\d{3}\], "
+        r"\| 9: law \| -0\.039, fail \| -0\.\d{3}, \[-?0\.\d{3}, -?0\.\d{3}\], "
         r"n = 812 \| fail \| agree \(rule: same verdict\) \|",
         text,
     )
     assert "| 9: unknown | 1 | — | — | not run | no rows of nowhere.v1 in the data |" in text
     assert "| seeds | embodiment.pairwise.v1 | refused | refused | — | — | unit_exception:" in text
+
+
+# ---- the report's own rules (issue 26): one verdict, signs, the null, the control -------
+
+
+def _controlled(met: bool, evaluated: str = "fail") -> dict[str, Any]:
+    """The Ours fields of a verdict whose positive control passed (`met`) or has not."""
+    return {
+        "verdict": evaluated if met else "inconclusive",
+        "evaluated_verdict": evaluated,
+        "control_met": met,
+        "control_text": None if met else "the positive control c has not passed (fail)",
+    }
+
+
+@pytest.mark.parametrize(
+    ("rule", "paper", "ours", "outcome"),
+    [
+        # the paper gives a verdict: ours must be it, whatever the entry's rule says
+        ({"n": "equal"}, Paper(n=12, verdict="fail"), Ours(value=0.1, n_units=12,
+                                                            verdict="pass"), DIFFERS),
+        # opposite signs never agree, even inside the interval
+        ({"value": "in_interval"}, Paper(value=0.354),
+         Ours(value=-0.36, ci=(-0.77, 0.4)), DIFFERS),
+        ({"value": "in_interval"}, Paper(value=0.354, sign_unknown=True),
+         Ours(value=-0.36, ci=(-0.77, 0.4)), AGREE),
+        ({"value": "within", "tolerance": 0.05}, Paper(value=0.0), Ours(value=-0.01), AGREE),
+        # the paper's interval excludes 0: ours must exclude it too, on the same side
+        ({"verdict": "same"}, Paper(ci=(-0.7, -0.12), verdict="fail"),
+         Ours(value=-0.06, ci=(-0.42, 0.23), verdict="fail"), DIFFERS),
+        ({"verdict": "same"}, Paper(ci=(-0.7, -0.12), verdict="fail"),
+         Ours(value=-0.3, ci=(-0.5, -0.1), verdict="fail"), AGREE),
+        ({"verdict": "same"}, Paper(ci=(-0.7, -0.12), verdict="fail"),
+         Ours(verdict="fail"), DIFFERS),
+        # an agreement on fail needs the claim's control to have passed
+        ({"verdict": "same"}, Paper(verdict="fail"), Ours(**_controlled(True)), AGREE),
+        ({"verdict": "same"}, Paper(verdict="fail"), Ours(**_controlled(False)), NO_VERDICT),
+        # ... and a difference stays a difference
+        ({"verdict": "same", "n": "equal"}, Paper(n=42, verdict="fail"),
+         Ours(n_units=126, **_controlled(False)), DIFFERS),
+        # a pass is not held back by the control
+        ({"verdict": "same"}, Paper(verdict="pass"),
+         Ours(verdict="pass", evaluated_verdict="pass", control_met=False), AGREE),
+    ],
+)
+def test_the_report_rules(rule: dict[str, Any], paper: Paper, ours: Ours, outcome: str) -> None:
+    assert agreement(rule, paper, ours)[0] == outcome
+
+
+def test_a_fail_without_its_control_says_so() -> None:
+    outcome, why = agreement({"verdict": "same"}, Paper(verdict="fail"), Ours(**_controlled(False)))
+    assert outcome == NO_VERDICT == "no verdict: control not passed"
+    assert why == "the positive control c has not passed (fail)"
+
+
+@pytest.mark.parametrize(
+    ("rule", "paper", "ours", "stated", "label"),
+    [
+        ({"value": "within", "tolerance": 0.1}, Paper(value=0.039), Ours(value=-0.0), None,
+         "both near 0"),
+        ({"value": "within", "tolerance": 0.1}, Paper(value=0.3), Ours(value=0.33), None, None),
+        ({"verdict": "same"}, Paper(ci=(-0.3, 0.1), verdict="fail"),
+         Ours(value=0.2, ci=(-0.1, 0.4)), None, "both intervals contain 0"),
+        ({"value": "equal"}, Paper(value=783), Ours(value=783), "by design", "by design"),
+        # a threshold rule compares sides, not values: p-values near 0 are no trivial match
+        ({"value": "same_side", "threshold": 0.05}, Paper(value=0.001), Ours(value=0.002), None,
+         None),
+    ],
+)
+def test_trivial_agreements_are_labelled(
+    rule: dict[str, Any], paper: Paper, ours: Ours, stated: str | None, label: str | None
+) -> None:
+    assert trivial(rule, paper, ours, stated) == label
+
+
+def test_a_number_has_one_status_wherever_it_appears() -> None:
+    answer = {**VERDICT, "estimate": 0.015, "ci": [-0.005, 0.036], "n_units": 7}
+    same = {"claim": "c", "field": "estimate"}
+    strict = Entry("Table 3", "delta", Paper(value=-0.024, ci=(-0.12, 0.06), n=7,
+                                             verdict="fail"),
+                   same, {"verdict": "same", "value": "in_interval"}, None, 3)
+    loose = Entry("Table 4 row 4", "delta", Paper(value=-0.026, n=7, verdict="fail"), same,
+                  {"verdict": "same", "n": "equal"}, None, 3)
+    other = Entry("4.4", "another number", Paper(value=0.3), {"claim": "c", "field": "metric"},
+                  {"value": "within", "tolerance": 0.2}, None, 3)
+    ev = Evidence({"c": {"name": "c", "experiment": "e"}}, {"c": answer}, {"e": GRID}, {})
+    alone = [agreement(e.agree, e.paper, ours_for(e, ev))[0] for e in (strict, loose, other)]
+    # opposite signs (+0.015 against -0.024 and -0.026) differ already; the interval too
+    assert alone == [DIFFERS, DIFFERS, AGREE]
+    sections = (Section("Table 9", None, (strict, loose, other)),)
+    text = build_report(sections, ev, source="test")
+    rows = [line for line in text.splitlines() if line.startswith("| Table") or
+            line.startswith("| 4.4")]
+    assert [("differs" in r, "agree" in r) for r in rows] == [(True, False), (True, False),
+                                                               (False, True)]
+    # a row that would agree alone is told where the same number differs
+    lenient = Entry("Table 4 row 4", "delta", Paper(n=7, verdict="fail"), same,
+                    {"verdict": "same", "n": "equal"}, None, 3)
+    text = build_report((Section("Table 9", None, (strict, lenient)),), ev, source="test")
+    row = next(line for line in text.splitlines() if line.startswith("| Table 4 row 4"))
+    assert "differs" in row and "as where this number also appears (Table 3:" in row
+
+
+def test_the_oracle_over_seeds_and_the_plain_class_bit() -> None:
+    answers = {
+        f"s{k}": {**VERDICT, "metric": {"name": "spearman", "value": v}}
+        for k, v in enumerate((0.21, 0.33, 0.25))
+    }
+    ev = Evidence({n: {"name": n, "experiment": "e"} for n in answers}, answers, {"e": GRID}, {})
+    ours = ours_for(entry({"claims": list(answers), "field": "metric_range"}), ev)
+    assert ours.value == pytest.approx((0.21 + 0.33 + 0.25) / 3)
+    assert ours.text == "mean of 3; 0.210 to 0.330"
+    # the plain leave-one-out ridge fit of the class bit against a direct refit per unit
+    import numpy as np
+    from scipy import stats as scipy_stats
+    from sklearn.linear_model import Ridge
+
+    from gate_service.claims.predictors import RIDGE_ALPHA
+
+    units = [unit(y, target=f"t{i}", cls=c) for i, (y, c) in enumerate(
+        [(0.1, "arm"), (0.3, "arm"), (0.2, "leg"), (0.6, "leg"), (0.4, "arm"), (0.0, "leg")]
+    )]
+    spec = {"compute": "loo_fit", "experiment": "e", "measure": "y", "feature": "cls",
+            "equals": "arm", "model": "ridge", "seed": 0}
+    got = ours_for(entry(spec), evidence(units))
+    x = np.array([[1.0 if u["covariates"]["cls"] == "arm" else 0.0] for u in units])
+    x = (x - x.mean()) / x.std()
+    y = np.array([u["measures"]["y"] for u in units])
+    held_out = [
+        Ridge(alpha=RIDGE_ALPHA).fit(np.delete(x, i, 0), np.delete(y, i)).predict(x[i : i + 1])[0]
+        for i in range(len(y))
+    ]
+    assert got.n_units == 6
+    assert got.value == pytest.approx(float(scipy_stats.spearmanr(held_out, y).statistic))

@@ -29,8 +29,17 @@
 #                paper prints them to 0.01-0.001; our substrate differs, see below), 0.10
 #                for a correlation or a share without an interval; an interval the paper
 #                gives is compared with "paper in our CI".
+#                Every entry is also held to the report's own rules (report/agree.py):
+#                the same verdict wherever the paper gives one (ours as evaluated); no
+#                agreement across opposite signs (paper.sign_unknown: true where the
+#                paper's text lost the sign); where the paper's interval excludes 0, ours
+#                must too; an agreement on fail counts only when the claim's positive
+#                control passed ("no verdict: control not passed"); and a number shown
+#                in several entries has one status in all of them.
 #   why_differs  a difference that is known or likely (printed where the entry differs)
 #   digits       decimals of our value (default 3)
+#   trivial      why an agreement holds by construction (printed as "agree, trivially");
+#                "both near 0" and "both intervals contain 0" are found by themselves
 #
 # Known differences of the substrate, which most entries share: our reach task runs with
 # gravity and contacts off (docs/policy.md), so from-scratch success and transfer gain
@@ -48,6 +57,12 @@ sections:
         ours: {claim: oracle-beats-class-bit, field: metric}
         agree: {value: within, tolerance: 0.10}
         why_differs: our held-out transfer gains are near zero in every class (mean about -0.01 for arms), so there is little for any predictor to rank; the paper's arms gain 0.39 (reach substrate with gravity and contacts off)
+      - ref: Table 2 row 1
+        label: "the same over five random-forest seeds (0-4; each seed is one claim, its forest and its bootstrap): the mean, and the range"
+        paper: {value: 0.762}
+        ours: {claims: [oracle-beats-class-bit, oracle-beats-class-bit-seed1, oracle-beats-class-bit-seed2, oracle-beats-class-bit-seed3, oracle-beats-class-bit-seed4], field: metric_range}
+        agree: {value: within, tolerance: 0.10}
+        why_differs: "as for seed 0; the forest's seed alone moves our held-out rho over the range shown"
       - ref: Table 2 row 1 note
         label: ridge, held-out Spearman rho
         paper: {value: 0.749}
@@ -73,11 +88,17 @@ sections:
         agree: {value: within, tolerance: 0.10}
         why_differs: our transfer gain does not track scratch difficulty (the paper's mechanism, gain = ceiling minus scratch, needs the gains our substrate does not produce)
       - ref: Table 2 row 3
-        label: arm/not-arm class bit, held-out Spearman rho (strongest trivial baseline)
+        label: "arm/not-arm class bit, held-out Spearman rho (strongest trivial baseline), scored by the gate's sign rule: a model of one two-valued feature can only orient it, so each held-out body gets the bit times the sign the model fitted without it gives the bit (predictors.oriented); the plain leave-one-out predictions of such a model order the bodies inside a class by minus their own outcomes, an artefact of the held-out unit, not information (next row)"
         paper: {value: 0.834}
         ours: {claim: oracle-beats-class-bit, field: baseline, name: class_bit}
         agree: {value: within, tolerance: 0.10}
         why_differs: in our data the arms do not gain more than the locomotors (both near zero), so the class bit ranks little
+      - ref: Table 2 row 3
+        label: "the class bit as a plain leave-one-out fit (the same random forest, seed 0, on the bit alone, its own out-of-fold predictions; descriptive, not the gate's decision)"
+        paper: {value: 0.834}
+        ours: {compute: loo_fit, experiment: embodiment.loo.v1, measure: transfer_gain, feature: target_class, equals: arm, model: random_forest, seed: 0}
+        agree: {value: within, tolerance: 0.10}
+        why_differs: "the plain fit's predictions inside each class fall as the held-out body's own gain rises (the artefact above), so on gains this flat it ranks against the outcome"
       - ref: Table 2 row 4
         label: within-arm, full features (random forest), Spearman rho over the 14 arms (sign restored from "vanishes or reverses")
         paper: {value: -0.19, n: 14}
@@ -189,11 +210,13 @@ sections:
         agree: {verdict: same, n: equal}
       - ref: "4.1 para 2"
         label: seeds as units without a stated exception (the independent-units rule; the paper states the rule, the gate refuses)
+        trivial: "the gate's own rule: a unit other than the experiment's needs a stated exception"
         paper: {verdict: refused}
         ours: {claim: campaign-seeds-as-units-refused, field: verdict}
         agree: {verdict: same}
       - ref: "4.1 para 2"
         label: "collapsing to the 42 pairs widens the interval (width ratio, 42 pairs over 126 rows)"
+        trivial: "expected by construction: a third as many units, each a mean of three seeds"
         paper: {text: "wider; verdict unchanged"}
         ours: {claims: [campaign-distance-beats-target-prior, campaign-distance-seeds-as-units], field: ci_width_ratio}
         agree: {ours_above: 1.0}
@@ -257,6 +280,7 @@ sections:
         why_differs: "follows the variance ratio (our spread is nearer binomial noise)"
       - ref: "4.3 para 3"
         label: "degrees of freedom (29 targets x 27)"
+        trivial: "by design: 29 targets with 28 sources each"
         paper: {value: 783}
         digits: 0
         ours: {claim: sources-differ-beyond-noise, field: test, path: [overdispersion, df]}
@@ -276,10 +300,10 @@ sections:
       - {ref: "4.3 para 3, Figure 1b", label: "variance share: source main effect", paper: {value: 0.034}, ours: {claim: transfer-gain-variance, field: test, path: [variance_components, shares, source]}, agree: {value: within, tolerance: 0.10}}
       - {ref: "4.3 para 3, Figure 1b", label: "variance share: pair interaction with single-seed noise", paper: {value: 0.612}, ours: {claim: transfer-gain-variance, field: test, path: [variance_components, shares, residual]}, agree: {value: within, tolerance: 0.10}, why_differs: "the target share is larger here, so the rest is smaller"}
       - {ref: "4.3 para 4", label: "distance against transfer gain, Spearman rho (crossed bootstrap)", paper: {value: 0.039, ci: [-0.034, 0.110], n: 812, verdict: fail}, ours: {claim: pairwise-law-distance, field: estimate}, agree: {verdict: same, value: in_interval}}
-      - {ref: "4.3 para 4", label: "class match against transfer gain, Spearman rho (sign of 0.003 not readable)", paper: {value: 0.003, ci: [-0.058, 0.083], n: 812, verdict: fail}, ours: {claim: pairwise-law-class-match, field: estimate}, agree: {verdict: same, value: in_interval}}
+      - {ref: "4.3 para 4", label: "class match against transfer gain, Spearman rho (sign of 0.003 not readable)", paper: {value: 0.003, sign_unknown: true, ci: [-0.058, 0.083], n: 812, verdict: fail}, ours: {claim: pairwise-law-class-match, field: estimate}, agree: {verdict: same, value: in_interval}}
       - {ref: "4.3 para 4", label: "target learnability (scratch success) against transfer gain, Spearman rho", paper: {value: 0.061, ci: [-0.012, 0.139], n: 812, verdict: fail}, ours: {claim: pairwise-law-target-learnability, field: estimate}, agree: {verdict: same, value: in_interval}}
-      - {ref: "4.3 para 4", label: "distance against the pair-interaction residual, Spearman rho (sign not readable)", paper: {value: 0.005, n: 812, verdict: fail}, ours: {claim: pairwise-residual-distance, field: estimate}, agree: {verdict: same, value: in_interval}}
-      - {ref: "4.3 para 4", label: "class match against the pair-interaction residual, Spearman rho (sign not readable)", paper: {value: 0.039, n: 812, verdict: fail}, ours: {claim: pairwise-residual-class-match, field: estimate}, agree: {verdict: same, value: in_interval}}
+      - {ref: "4.3 para 4", label: "distance against the pair-interaction residual, Spearman rho (sign not readable)", paper: {value: 0.005, sign_unknown: true, n: 812, verdict: fail}, ours: {claim: pairwise-residual-distance, field: estimate}, agree: {verdict: same, value: in_interval}}
+      - {ref: "4.3 para 4", label: "class match against the pair-interaction residual, Spearman rho (sign not readable)", paper: {value: 0.039, sign_unknown: true, n: 812, verdict: fail}, ours: {claim: pairwise-residual-class-match, field: estimate}, agree: {verdict: same, value: in_interval}}
 
   - title: "Section 4.4. Pretraining diversity is a data-volume effect"
     note: "embodiment.diversity.v1: seven held-out bodies (ur5e, ur10e, panda, go2, anymal_c, spot, g1). Per-body and per-class changes are descriptive: (k = 6) - (k = 1) of the seed-mean few-shot success, then averaged over the bodies of a class (and, where stated, over T). Why ours differ: on our substrate (reach, gravity and contacts off) multi-source pretraining does not move few-shot success: in the committed data each held-out body's few-shot success stays at its from-scratch level (about 0.3 on average, transfer gain about 0) in every cell, whatever T and k, so neither volume nor diversity has an effect to show."
@@ -322,11 +346,13 @@ sections:
         why_differs: "pretraining does not move our few-shot success (see the note above)"
       - ref: "4.4 para 2"
         label: "the guard: a diversity contrast on the uncontrolled rows without volume control"
+        trivial: "the gate's own rule: a diversity contrast must declare volume control"
         paper: {verdict: refused, text: "volume confounds diversity (the paper's point; the gate refuses)"}
         ours: {claim: diversity-without-volume-control-refused, field: verdict}
         agree: {verdict: same}
       - ref: "4.4 para 2"
         label: "the guard: volume control declared on the uncontrolled rows, whose budgets grow with k (20 against 120 episodes)"
+        trivial: "the gate's own rule: the compared arms must have equal budgets"
         paper: {verdict: refused, text: "not in the paper; the gate refuses an unequal budget"}
         ours: {claim: diversity-uncontrolled-budget-refused, field: verdict}
         agree: {verdict: same}
@@ -358,8 +384,8 @@ sections:
       - {ref: "4.5", label: "variance components, p of the F test", paper: {value: 0.145}, ours: {claim: locomotion-transfer-gain-variance, field: test, path: [anova, p]}, agree: {value: same_side, threshold: 0.05}, why_differs: "the pairs into anymal_c and from anymal_c into go2 lose at every seed while the Unitree targets sit at the ceiling: pair-level signal is large against seed noise on our data"}
       - {ref: "4.5", label: "minimum detectable |rho| at n = 12, 80% power", paper: {value: 0.73, n: 12}, ours: {claim: locomotion-distance-law, field: power}, agree: {value: within, tolerance: 0.05}, why_differs: "our minimum detectable effect comes from the bootstrap standard error of our estimate (0.256 at r = -0.36); the paper's 0.73 is the iid Fisher-z value at n = 12"}
       - {ref: "4.5", label: "the same association over the 36 pair-seed rows (under a stated unit_exception): the paper's interval excludes 0", paper: {n: 36, text: "excludes 0"}, ours: {claim: locomotion-distance-law-seeds-as-units, field: estimate}, agree: {n: equal}}
-      - {ref: "4.5", label: "pair-seed rows as units without a stated exception (the independent-units rule; the gate refuses)", paper: {verdict: refused}, ours: {claim: locomotion-seeds-as-units-refused, field: verdict}, agree: {verdict: same}}
-      - {ref: "4.5", label: "collapsing to the 12 pairs widens the interval (width ratio, 12 pairs over 36 rows)", paper: {text: "wider: excludes 0 on rows, not on pairs"}, ours: {claims: [locomotion-distance-law, locomotion-distance-law-seeds-as-units], field: ci_width_ratio}, agree: {ours_above: 1.0}}
+      - {ref: "4.5", label: "pair-seed rows as units without a stated exception (the independent-units rule; the gate refuses)", trivial: "the gate's own rule: a unit other than the experiment's needs a stated exception", paper: {verdict: refused}, ours: {claim: locomotion-seeds-as-units-refused, field: verdict}, agree: {verdict: same}}
+      - {ref: "4.5", label: "collapsing to the 12 pairs widens the interval (width ratio, 12 pairs over 36 rows)", trivial: "expected by construction: a third as many units, each a mean of three seeds", paper: {text: "wider: excludes 0 on rows, not on pairs"}, ours: {claims: [locomotion-distance-law, locomotion-distance-law-seeds-as-units], field: ci_width_ratio}, agree: {ours_above: 1.0}}
 
   - title: "Section 4.6. The assay detects transfer when it is there (the same-body control)"
     note: "embodiment.samebody.v1: ur5e, ur10e, panda, all nine ordered pairs including X -> X, ten seeds (90 rows), n_adapt 5. Same- and cross-body means are over the collapsed [source, target] units; the per-morphology differences are X -> X minus the mean of the two other arms into X. Why ours differ: at n_adapt 5 our reach policies sit at the floor whether or not the source is the same body (in the committed data mean success after transfer 0.023 and from scratch 0.015 for both), so the control cannot show a same-body bonus on this substrate (gravity and contacts off)."
@@ -403,6 +429,7 @@ sections:
         agree: {verdict: same, value: same_side, threshold: 0.05, n: equal}
       - ref: "4.6"
         label: "the morphology-level contrast cannot pass at n = 3: the smallest attainable exact sign-flip p"
+        trivial: "by construction: 2 / 2^3 at n = 3, whatever the data"
         paper: {n: 3, text: "not stated; 2 / 2^3 = 0.25 two-sided"}
         ours: {claim: samebody-per-morphology, field: test, path: [sign_flip, min_attainable_p]}
         agree: {ours_above: 0.05}
@@ -411,7 +438,7 @@ sections:
     note: "embodiment.graphpolicy.v1: one message-passing weight set over the kinematic tree (policies/graph.py), cloned on 12 of the 13 fixed-base arms (the suite's arms without the wheeled stanford_tidybot), zero-shot on the 13th, three seeds (39 rows, 13 units). The per-morphology baseline has no encoder for an unseen body: exactly 0. Signs restored where the sentence gives them (the per-seed correlations are read as negative except the explicit +0.16)."
     entries:
       - {ref: "4.7", label: "zero-shot success on held-out arms, three-seed mean", paper: {value: 0.120}, ours: {compute: mean, experiment: embodiment.graphpolicy.v1, measure: success_zero_shot}, agree: {value: within, tolerance: 0.05}, why_differs: "our graph policy reaches the held-out arm's goal only where a near twin trained (the Franka family, ur5e); elsewhere zero-shot success is 0"}
-      - {ref: "4.7", label: "the per-morphology baseline on an unseen arm (no encoder exists)", paper: {value: 0}, ours: {compute: mean, experiment: embodiment.graphpolicy.v1, measure: success_baseline}, agree: {value: within, tolerance: 0.0}}
+      - {ref: "4.7", label: "the per-morphology baseline on an unseen arm (no encoder exists)", trivial: "0 by construction", paper: {value: 0}, ours: {compute: mean, experiment: embodiment.graphpolicy.v1, measure: success_baseline}, agree: {value: within, tolerance: 0.0}}
       - {ref: "4.7", label: "zero-shot success, seed 0 (paper per seed 0.142, 0.113, 0.104)", paper: {value: 0.142}, ours: {compute: mean, experiment: embodiment.graphpolicy.v1, measure: success_zero_shot, rows: true, where: {replicate: 0}}, agree: {value: within, tolerance: 0.05}, why_differs: "our graph policy reaches the held-out arm's goal only where a near twin trained (the Franka family, ur5e); elsewhere zero-shot success is 0"}
       - {ref: "4.7", label: "zero-shot success, seed 1 (paper per seed 0.142, 0.113, 0.104)", paper: {value: 0.113}, ours: {compute: mean, experiment: embodiment.graphpolicy.v1, measure: success_zero_shot, rows: true, where: {replicate: 1}}, agree: {value: within, tolerance: 0.05}, why_differs: "our graph policy reaches the held-out arm's goal only where a near twin trained (the Franka family, ur5e); elsewhere zero-shot success is 0"}
       - {ref: "4.7", label: "zero-shot success, seed 2 (paper per seed 0.142, 0.113, 0.104)", paper: {value: 0.104}, ours: {compute: mean, experiment: embodiment.graphpolicy.v1, measure: success_zero_shot, rows: true, where: {replicate: 2}}, agree: {value: within, tolerance: 0.05}, why_differs: "our graph policy reaches the held-out arm's goal only where a near twin trained (the Franka family, ur5e); elsewhere zero-shot success is 0"}

@@ -20,18 +20,23 @@ Where ours comes from (an entry's ``ours``, `.sources`):
   ``verdict`` (the verdict alone: a refusal shows as ``refused``), ``n_units``.
 - ``claims`` + ``field``: several claims at once: ``max_abs_estimate`` (with how many
   intervals contain 0), ``max_estimate``, ``ci_width_ratio`` (the first's interval width
-  over the second's).
+  over the second's), ``metric_range`` (the mean of their metrics, with the range: e.g.
+  one claim per random-forest seed).
 - ``compute``: a descriptive computation on an experiment's unit table (`.values.COMPUTATIONS`):
   ``mean``, ``median``, ``se``, ``fraction_above``, ``count_above``, ``level_difference``
   (per group of ``by``, the mean at ``levels[0]`` minus the mean at ``levels[1]`` of
   ``factor``; then their mean, or with ``statistic: positive`` how many are positive),
   ``mean_spearman`` (per group, Spearman of ``x`` and the measure; then their mean);
-  ``replicate_difference`` reads the stored rows instead, per replicate (seed), as does any
+  ``loo_fit`` (Spearman of the measure against a model's plain leave-one-unit-out
+  predictions from one indicator, ``feature`` == ``equals``: the class bit without the
+  gate's orientation rule); ``replicate_difference`` reads the stored rows instead, per replicate (seed), as does any
   computation with ``rows: true`` (e.g. a mean at one seed, ``where: {replicate: 0}``).
 - ``not_run``: a stated reason (e.g. section 4.5, which is issue 14).
 
-Whether ours agrees with the paper's is `.agree.agreement` under the entry's own rule; the
-Markdown is `.markdown.build_report`.
+Whether ours agrees with the paper's is `.agree.agreement` under the entry's own rule and
+the report's (one verdict, no opposite signs, the paper's excluded null excluded, a fail
+only with its positive control); the Markdown is `.markdown.build_report`, which gives a
+number one status wherever it appears and labels trivial agreements.
 """
 
 from __future__ import annotations
@@ -45,7 +50,7 @@ from typing import Any
 
 from producers.client import GateClient, ServiceRefused
 
-from ..check import REFUSED_STATUS, judged, load_claims, refusal_text
+from ..check import REFUSED_STATUS, judged, load_claims, posting_order, refusal_text
 from ..connection import add_connection_args, connect
 from ..errors import CommandError
 from .agree import agreement
@@ -94,7 +99,7 @@ def gather(
             units[name] = []
     rows = {name: _rows(client, name) for name in sorted(row_experiments) if units.get(name)}
     answers: dict[str, Mapping[str, Any]] = {}
-    for claim in claims:
+    for claim in posting_order(claims):
         name = str(claim["name"])
         if not units.get(str(claim["experiment"])):
             answers[name] = {"not_run": True}

@@ -6,10 +6,12 @@ data give the same text, byte for byte.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
+from dataclasses import dataclass, replace
 
 from ..check import judged
-from .agree import AGREE, DIFFERS, NOT_RUN, agreement, rule_text
+from .agree import AGREE, DIFFERS, NO_VERDICT, NOT_RUN, agreement, rule_text, trivial
 from .sources import Evidence, Ours, ours_for
 from .values import Entry, Paper, Section
 
@@ -65,15 +67,68 @@ def ours_cell(ours: Ours, digits: int) -> str:
 def verdict_cell(ours: Ours) -> str:
     if ours.verdict == "refused":
         return _cell(f"refused: {ours.text}")
+    if ours.evaluated_verdict and ours.evaluated_verdict != ours.verdict:
+        return f"{ours.verdict} ({ours.evaluated_verdict} as evaluated; control not passed)"
     return ours.verdict or "—"
 
 
 HEADER = ("what", "paper", "ours (value, interval, n units)", "verdict", "agree?", "why")
 
 
-def _row(entry: Entry, evidence: Evidence) -> tuple[list[str], str]:
+@dataclass(frozen=True)
+class Judged:
+    """One entry with our value and its agreement, before a number's places are joined."""
+
+    entry: Entry
+    ours: Ours
+    outcome: str
+    failed: str
+
+
+def _judge(entry: Entry, evidence: Evidence) -> Judged:
     ours = ours_for(entry, evidence)
     outcome, failed = agreement(entry.agree, entry.paper, ours)
+    return Judged(entry, ours, outcome, failed)
+
+
+def number_key(entry: Entry, ours: Ours) -> str:
+    """What identifies one of our numbers, whatever the entry's label or rule: the claim(s)
+    it comes from and its value as printed (so a verdict's estimate and the same gap read
+    from its baselines are one number), else where it comes from (the computation)."""
+    source = entry.ours.get("claim") or entry.ours.get("claims")
+    if source is not None and ours.value is not None:
+        return json.dumps([source, _num(float(ours.value), entry.digits)], default=str)
+    return json.dumps(entry.ours, sort_keys=True, default=str)
+
+
+def one_status(judged: Sequence[Judged]) -> list[Judged]:
+    """Each entry with one status for every entry that shows the same number (`number_key`):
+    differs where any of them differs (saying where), else no verdict where any has none,
+    else agree."""
+    places: dict[str, list[Judged]] = {}
+    for j in judged:
+        places.setdefault(number_key(j.entry, j.ours), []).append(j)
+    out = []
+    for j in judged:
+        group = places[number_key(j.entry, j.ours)]
+        if len(group) == 1 or j.outcome == NOT_RUN:
+            out.append(j)
+            continue
+        others = [g for g in group if g is not j]
+        differing = [g for g in others if g.outcome == DIFFERS]
+        if j.outcome != DIFFERS and differing:
+            where = "; ".join(f"{g.entry.ref}: {g.failed}" for g in differing)
+            out.append(replace(j, outcome=DIFFERS, failed=f"as where this number also appears ({where})"))
+        elif j.outcome == AGREE and any(g.outcome == NO_VERDICT for g in others):
+            blocked = next(g for g in others if g.outcome == NO_VERDICT)
+            out.append(replace(j, outcome=NO_VERDICT, failed=blocked.failed))
+        else:
+            out.append(j)
+    return out
+
+
+def _row(j: Judged) -> list[str]:
+    entry, ours, outcome, failed = j.entry, j.ours, j.outcome, j.failed
     if outcome == NOT_RUN:
         why = ours.missing or ""
     elif outcome == DIFFERS:
@@ -83,18 +138,24 @@ def _row(entry: Entry, evidence: Evidence) -> tuple[list[str], str]:
         if entry.why:
             bits.append(entry.why)
         why = "; ".join(b for b in bits if b)
+    elif outcome == NO_VERDICT:
+        why = failed
     else:
         why = ""
     label = f"{entry.ref}: {entry.label}"
+    status = outcome
+    if outcome == AGREE:
+        note = trivial(entry.agree, entry.paper, ours, entry.trivial)
+        status = f"agree, trivially: {note}" if note else AGREE
     cells = [
         label,
         paper_cell(entry.paper),
         ours_cell(ours, entry.digits),
         verdict_cell(ours),
-        f"{outcome} (rule: {rule_text(entry.agree)})" if outcome != NOT_RUN else outcome,
+        f"{status} (rule: {rule_text(entry.agree)})" if outcome != NOT_RUN else outcome,
         why,
     ]
-    return [_cell(c) for c in cells], outcome
+    return [_cell(c) for c in cells]
 
 
 def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
@@ -136,12 +197,16 @@ def _claims_table(evidence: Evidence) -> list[str]:
             continue
         ci = answer.get("ci")
         est = answer.get("estimate")
+        shown = judged(answer)
+        control = answer.get("control")
+        if control and control.get("verdict") != answer.get("verdict"):
+            shown = f"{shown} ({control['verdict']} as evaluated; control not passed)"
         rows.append(
             [
                 name,
                 claim["experiment"],
                 expect,
-                judged(answer),
+                shown,
                 "—"
                 if est is None
                 else _num(float(est), 3)
@@ -158,16 +223,21 @@ def _claims_table(evidence: Evidence) -> list[str]:
 def build_report(sections: Sequence[Section], evidence: Evidence, *, source: str) -> str:
     """The Markdown report: deterministic in its inputs (no time, path or version)."""
     body: list[str] = []
-    counts = {AGREE: 0, DIFFERS: 0, NOT_RUN: 0}
+    counts = {AGREE: 0, DIFFERS: 0, NO_VERDICT: 0, NOT_RUN: 0}
+    judged_entries = one_status([_judge(e, evidence) for s in sections for e in s.entries])
+    by_entry = iter(judged_entries)
+    n_trivial = 0
     for section in sections:
         body += ["", f"## {section.title}", ""]
         if section.note:
             body += [" ".join(str(section.note).split()), ""]
         rows = []
-        for entry in section.entries:
-            cells, outcome = _row(entry, evidence)
-            counts[outcome] += 1
-            rows.append(cells)
+        for _ in section.entries:
+            j = next(by_entry)
+            counts[j.outcome] += 1
+            if j.outcome == AGREE and trivial(j.entry.agree, j.entry.paper, j.ours, j.entry.trivial):
+                n_trivial += 1
+            rows.append(_row(j))
         body += _table(HEADER, rows)
     data = [
         f"`{name}` {len(units)} units" for name, units in sorted(evidence.units.items()) if units
@@ -185,10 +255,49 @@ def build_report(sections: Sequence[Section], evidence: Evidence, *, source: str
         "Data: " + (", ".join(data) if data else "none") + ".",
         "",
         '"agree?" applies the entry\'s rule, stated beside the outcome: all of its conditions '
-        'must hold. "not run": the claim, the experiment or its data are not in this '
-        "project yet (the reason says which).",
+        "must hold, and four more hold everywhere: where the paper gives a verdict, ours "
+        "(as evaluated) must be it; values of opposite signs never agree (unless the "
+        "paper's sign is not readable); where the paper's interval excludes 0, ours must "
+        "exclude it on the same side; and an agreement on fail counts only when the "
+        "claim's positive control passed, else it reads \"no verdict: control not "
+        'passed". A number that appears in several places has one status in all of them '
+        "(the strictest). An agreement that says little is labelled \"agree, trivially\" "
+        'with why ("both near 0": both within 0.05 of 0; "both intervals contain 0"; or '
+        'an agreement by construction). "not run": the claim, the experiment or its data '
+        "are not in this project yet (the reason says which).",
         "",
-        f"**{counts[AGREE]} agree, {counts[DIFFERS]} differ, {counts[NOT_RUN]} not run.**",
+        f"**{counts[AGREE]} agree ({n_trivial} of them trivially), {counts[DIFFERS]} differ, "
+        f"{counts[NO_VERDICT]} no verdict (control not passed), {counts[NOT_RUN]} not run.**",
     ]
     tail = ["", "## Every claim of the claim file", ""] + _claims_table(evidence)
-    return "\n".join(head + body + tail) + "\n"
+    return "\n".join(head + body + tail + _closing(sections, judged_entries)) + "\n"
+
+
+def _closing(sections: Sequence[Section], judged_entries: Sequence[Judged]) -> list[str]:
+    """The closing note: every Table 2-4 number and verdict beside the paper's, one line
+    each, with its one status."""
+    by_entry = iter(judged_entries)
+    lines = [
+        "",
+        "## Closing note: Tables 2-4, ours beside the paper's",
+        "",
+        "Whatever the verdicts, this is what the committed data give for each number of the "
+        "paper's Tables 2-4 (the tables above say why each differs).",
+        "",
+    ]
+    for section in sections:
+        shown = section.title.startswith("Table")
+        for _ in section.entries:
+            j = next(by_entry)
+            if not shown:
+                continue
+            status = j.outcome
+            if status == AGREE:
+                note = trivial(j.entry.agree, j.entry.paper, j.ours, j.entry.trivial)
+                status = f"agree, trivially: {note}" if note else AGREE
+            lines.append(
+                f"- {_cell(j.entry.ref)}, {_cell(j.entry.label)}: paper "
+                f"{paper_cell(j.entry.paper)}; ours {ours_cell(j.ours, j.entry.digits)} "
+                f"({verdict_cell(j.ours)}): **{status}**."
+            )
+    return lines

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import statistics
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from scipy import stats
@@ -35,6 +35,12 @@ class Ours:
     text: str | None = None
     missing: str | None = None
     ran: bool = True
+    #: the verdict as evaluated, before the positive-control precondition (None: as shown)
+    evaluated_verdict: str | None = None
+    #: whether the claim's positive controls passed; None where it names none
+    control_met: bool | None = None
+    #: why the control has not passed (the verdict's reason), where it has not
+    control_text: str | None = None
 
 
 @dataclass(frozen=True)
@@ -160,10 +166,30 @@ def _compute(spec: Mapping[str, Any], units: Sequence[Mapping[str, Any]]) -> Our
         return _summary(diffs, spec.get("statistic", "mean"))
     if kind == "mean_spearman":
         return _summary(curve_spearmans(chosen, measure, spec["x"], spec["by"]), "mean")
+    if kind == "loo_fit":
+        return _loo_fit(spec, chosen)
     if kind == "replicate_difference":
         diffs = level_differences(chosen, measure, spec["factor"], spec["levels"], ["replicate"])
         return _summary(diffs, spec.get("statistic", "mean"))
     raise AssertionError(kind)
+
+
+def _loo_fit(spec: Mapping[str, Any], units: Sequence[Mapping[str, Any]]) -> Ours:
+    """Spearman of ``measure`` against the plain leave-one-unit-out predictions of ``model``
+    (seed ``seed``) fitted on one indicator, ``feature`` == ``equals``: each unit's
+    prediction is the model's own, fitted on the other units (no orientation rule)."""
+    import numpy as np
+
+    from ...claims.predictors import _out_of_fold
+
+    y = np.array(_values(units, spec["measure"]), dtype=np.float64)
+    bit = np.array(
+        [[float(_norm(_field(u, spec["feature"])) == _norm(spec["equals"]))] for u in units]
+    )
+    folds = np.arange(len(units), dtype=np.int64)
+    predictions = _out_of_fold(spec["model"], bit, y, folds, int(spec.get("seed", 0)))
+    rho = float(stats.spearmanr(predictions, y).statistic)
+    return Ours(value=rho, n_units=len(units))
 
 
 def _dig(tree: Any, path: Sequence[Any]) -> Any:
@@ -181,7 +207,31 @@ def _ci(value: Any) -> tuple[float, float] | None:
     return (float(value[0]), float(value[1])) if value else None
 
 
+def _control(answers: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """The positive-control fields of `Ours` for these verdicts (every control must pass)."""
+    controls = [a["control"] for a in answers if a.get("control")]
+    if not controls:
+        return {}
+    unmet = [s for c in controls for s in c["controls"] if not s["passed"]]
+    text = None
+    if unmet:
+        names = ", ".join(sorted({s["claim"] for s in unmet}))
+        statuses = "; ".join(sorted({s["status"] for s in unmet}))
+        text = f"the positive control {names} has not passed (its verdict: {statuses})"
+    out: dict[str, Any] = {"control_met": not unmet, "control_text": text}
+    if len(controls) == len(answers):  # the verdicts as evaluated, before the precondition
+        evaluated = sorted({str(c["verdict"]) for c in controls})
+        out["evaluated_verdict"] = "/".join(evaluated)
+    return out
+
+
 def _from_verdict(spec: Mapping[str, Any], answer: Mapping[str, Any]) -> Ours:
+    ours = _from_verdict_fields(spec, answer)
+    control = _control([answer])
+    return replace(ours, **control) if control else ours
+
+
+def _from_verdict_fields(spec: Mapping[str, Any], answer: Mapping[str, Any]) -> Ours:
     field = spec["field"]
     verdict = judged(answer)
     n: int | None = answer.get("n_units")
@@ -238,9 +288,26 @@ def _checked(ours: Ours, answer: Mapping[str, Any], missing: str | None = None) 
 
 
 def _from_claims(spec: Mapping[str, Any], answers: list[Mapping[str, Any]]) -> Ours:
+    ours = _from_claims_fields(spec, answers)
+    control = _control(answers)
+    return replace(ours, **control) if control else ours
+
+
+def _from_claims_fields(spec: Mapping[str, Any], answers: list[Mapping[str, Any]]) -> Ours:
     field = spec["field"]
     verdicts = sorted({judged(a) for a in answers})
     verdict = verdicts[0] if len(verdicts) == 1 else "/".join(verdicts)
+    if field == "metric_range":  # the claims' metric (e.g. one per random-forest seed)
+        metrics = [(a.get("metric") or {}).get("value") for a in answers]
+        if any(m is None for m in metrics):
+            return Ours(verdict=verdict, missing="a claim gave no metric")
+        values = [float(m) for m in metrics if m is not None]
+        return Ours(
+            value=statistics.fmean(values),
+            n_units=answers[0].get("n_units"),
+            verdict=verdict,
+            text=f"mean of {len(values)}; {min(values):.3f} to {max(values):.3f}",
+        )
     estimates = [a.get("estimate") for a in answers]
     if any(e is None for e in estimates):
         return Ours(verdict=verdict, missing="a claim gave no estimate")

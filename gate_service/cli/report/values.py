@@ -2,8 +2,9 @@
 
 Each entry names where in the paper it is (``ref``), what it is (``label``), the paper's
 value (`Paper`), where ours comes from (``ours``, see `.sources`), the rule that decides
-"agree" (``agree``, see `.agree`), why a difference is known or likely (``why_differs``)
-and how many decimals ours is printed with (``digits``). A malformed file is one
+"agree" (``agree``, see `.agree`), why a difference is known or likely (``why_differs``),
+how many decimals ours is printed with (``digits``) and, for an agreement that holds by
+construction, why (``trivial``). A malformed file is one
 `CommandError` line before anything is posted.
 """
 
@@ -36,7 +37,7 @@ AGREE_KEYS = frozenset(
 VALUE_RULES = frozenset({"in_interval", "within", "in_interval_or_within", "equal", "same_side"})
 #: The descriptive computations `.sources` implements (an entry's ``ours.compute``).
 SIMPLE = frozenset({"mean", "median", "se", "fraction_above", "count_above"})
-COMPUTATIONS = SIMPLE | {"level_difference", "mean_spearman", "replicate_difference"}
+COMPUTATIONS = SIMPLE | {"level_difference", "mean_spearman", "replicate_difference", "loo_fit"}
 
 
 @dataclass(frozen=True)
@@ -48,6 +49,8 @@ class Paper:
     n: int | None = None
     verdict: str | None = None
     text: str | None = None
+    #: the paper's text lost the sign: an opposite sign is not a difference
+    sign_unknown: bool = False
 
 
 @dataclass(frozen=True)
@@ -59,6 +62,8 @@ class Entry:
     agree: Mapping[str, Any]
     why: str | None
     digits: int
+    #: why an agreement here holds by construction (printed beside "agree")
+    trivial: str | None = None
 
 
 @dataclass(frozen=True)
@@ -103,11 +108,13 @@ def _entry(raw: Any, where: str) -> Entry:
             n=paper.get("n"),
             verdict=paper.get("verdict"),
             text=paper.get("text"),
+            sign_unknown=bool(paper.get("sign_unknown", False)),
         ),
         ours=ours,
         agree=agree,
         why=raw.get("why_differs"),
         digits=int(raw.get("digits", 3)),
+        trivial=raw.get("trivial"),
     )
 
 
