@@ -335,6 +335,13 @@ RULES: tuple[Rule, ...] = (
         "cli starts the service and talks to it with the client, never claims or stats "
         "(but `gate plan`'s closed-form units-needed formulas, which need no data)",
     ),
+    Rule(
+        f"{GS}.cli.report",
+        ("schemas", "producers", f"{GS}.cli", f"{GS}.server", f"{GS}.settings", f"{GS}.errors",
+         f"{GS}.claims.predictors", GS),
+        "the report talks to the service like the cli; its one descriptive plain-fit row "
+        "(Table 2 row 3) refits the gate's own model definitions (claims.predictors)",
+    ),
     Rule(f"{GS}.server", (f"{GS}.api", f"{GS}.db", f"{GS}.settings", f"{GS}.errors"),
          "server runs the app"),
     Rule(f"{GS}.units", ("schemas", f"{GS}.hashing"), "units collapses rows to units"),

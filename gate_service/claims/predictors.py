@@ -205,7 +205,7 @@ def cross_validated(
     """
     if orientation_only(model, matrix):
         return oriented(model, matrix, y, fold_ids, seed)
-    return _out_of_fold(model, matrix, y, fold_ids, seed)
+    return out_of_fold(model, matrix, y, fold_ids, seed)
 
 
 def orientation_only(model: str, matrix: FloatArray) -> bool:
@@ -274,7 +274,7 @@ def _check_training(n_train: int) -> None:
         )
 
 
-def _out_of_fold(
+def out_of_fold(
     model: str, matrix: FloatArray, y: FloatArray, fold_ids: IntArray, seed: int
 ) -> FloatArray:
     x = standardise(matrix)

@@ -28,7 +28,14 @@ from producers.client import GateClient, ServiceRefused
 from schemas import Entity
 
 from ..settings import Settings
-from .check import REFUSED_STATUS, judged, line, load_claims, refusal_text, refused_line
+from .check import (
+    REFUSED_STATUS,
+    judged,
+    line,
+    load_claims,
+    refusal_text,
+    refused_line,
+)
 from .import_csv import read_csv_rows
 
 CLAIMS_FILE = Path(__file__).resolve().parent / "claims" / "paper.yaml"
@@ -91,13 +98,23 @@ def _claims(
     side by side), then print them in the file's order: one line each, then its reason."""
     done = 0
     answers: list[dict[str, Any] | str] = [""] * len(claims)
+    # a positive control is answered before the claims that name it (their verdicts are
+    # served with its verdict): the controls first, then everything else, side by side
+    named = {
+        r["control"] for c in claims for r in c.get("requires") or () if isinstance(r, dict)
+    }
+    waves = [
+        [i for i, c in enumerate(claims) if c["name"] in named],
+        [i for i, c in enumerate(claims) if c["name"] not in named],
+    ]
     with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
-        futures = {pool.submit(_post, client, claim): i for i, claim in enumerate(claims)}
-        for future in as_completed(futures):
-            answers[futures[future]] = future.result()
-            done += 1
-            if done % 5 == 0 or done == len(claims):
-                print(f"gate demo: {done} of {len(claims)} claims evaluated", flush=True)
+        for wave in waves:
+            futures = {pool.submit(_post, client, claims[i]): i for i in wave}
+            for future in as_completed(futures):
+                answers[futures[future]] = future.result()
+                done += 1
+                if done % 5 == 0 or done == len(claims):
+                    print(f"gate demo: {done} of {len(claims)} claims evaluated", flush=True)
     verdicts = []
     for claim, answer in zip(claims, answers, strict=True):
         if isinstance(answer, str):
