@@ -77,8 +77,9 @@ class StoredKeys(WireModel):
 class Health(WireModel):
     """``GET /healthz``: liveness and database reachability."""
 
-    status: Literal["ok", "fault"] = Field(
-        description="ok, or fault when the store cannot serve (see store_fault; a 503)"
+    status: Literal["ok"] = Field(
+        description="ok whenever the service and its store answer (a store at fault is a "
+        "503 whose detail says how)"
     )
     database: str = Field(description="the database dialect, sqlite or postgresql")
     schema_revision: str | None = Field(description="the migration the database is at")
@@ -88,11 +89,6 @@ class Health(WireModel):
         default=None,
         description="the most seconds one claim's evaluation may take, reading its rows "
         "included (GATE_CLAIM_TIME_LIMIT_S); a client waits at least this long for a claim",
-    )
-    store_fault: str | None = Field(
-        default=None,
-        description="what is wrong with the store: unreachable, its disk full (under 1 MiB "
-        "free), or a fault a request met in the last minute; null when healthy",
     )
 
 

@@ -36,6 +36,12 @@ _ANSWERS: dict[int, tuple[str, Any]] = {
         "The request body is over the service's limit (or a batch over 10,000 rows)",
         "request body exceeds the limit of 33554432 bytes",
     ),
+    503: (
+        "The store is at fault (a full disk, a lost database connection): nothing was "
+        "stored; the Retry-After header says when to try again",
+        "the SQLite store failed: database or disk is full; nothing of this request was "
+        "stored, retry later",
+    ),
     422: (
         "Invalid input, each error located by its path (body, query or path); an unknown "
         "query parameter is one too. Nothing was written",

@@ -181,10 +181,13 @@ class BatchDecoder:
         # texts (`_ObjectTexts`) are only taken without an exponent, so all below 1e16;
         # the %-formatted ones look for such a literal where a real column reaches 1e18
         # (`_formatted`): the body's scan, skipped for the usual batch.
+        counted = raw
         if b"\\" in raw:
-            # an escape: NUL (\\u0000, refused) or a key that `_keys_counted` cannot count;
-            # the slow way checks both (`schemas.jsonbody.json_body_errors`)
-            return None
+            if b"\\u0000" in raw:  # NUL (refused): the slow way locates it
+                return None
+            # without escaped backslashes and quotes no string holds a quote, as
+            # `_keys_counted` needs (what is removed is inside strings only)
+            counted = raw.replace(b"\\\\", b"").replace(b'\\"', b"")
         try:
             batch = self._decoder.decode(raw)
         except (msgspec.ValidationError, msgspec.DecodeError):
@@ -192,7 +195,7 @@ class BatchDecoder:
         rows = batch.rows
         n = len(rows)
         producer_column = list(map(_producer_of, rows))
-        if not self._keys_counted(raw, n, producer_column.count(None)):
+        if not self._keys_counted(counted, n, producer_column.count(None)):
             return None
         unit_rows = list(map(astuple, map(_unit_of, rows)))
         if _PLAIN.fullmatch("".join(map("".join, unit_rows))):
@@ -251,13 +254,14 @@ class BatchDecoder:
     def _keys_counted(self, raw: bytes, n: int, no_producer: int) -> bool:
         """Whether the body holds exactly the keys its decoded rows account for, so that no
         object repeated a key (msgspec, like ``json``, keeps the last of a repeated key).
+        ``raw`` is the body without its escaped backslashes and quotes.
 
         The decoded rows need at least ``expected`` keys (the optional fields counted where
         present: a null replicate or producer by ``":null``, an empty covariates object of
         an experiment without covariates by its own text), and every key is followed by a
         colon: as many colons as that, and no key repeats. Otherwise (a string holds a
-        colon) the keys are counted as the ``":`` that end them: without a backslash no
-        string holds a quote, so each ends a key, and a key with a space before its colon
+        colon) the keys are counted as the ``":`` that end them: no string holds a quote
+        now, so each ends a key, and a key with a space before its colon
         (which that misses) sends the batch the slow way.
         """
         expected = 1 + n * self._keys_per_row

@@ -100,7 +100,7 @@ def test_disk_full_is_a_503_and_nothing_is_half_stored(small_disk: Path) -> None
         assert "disk" in answer.json()["detail"] and "full" in answer.json()["detail"]
         health = client.get("/healthz")
         assert health.status_code == 503
-        assert health.json()["status"] == "fault" and "full" in health.json()["store_fault"]
+        assert "disk is full" in health.json()["detail"]
         # reads still answer, and hold exactly the acknowledged batches
         info = client.get(f"/experiments/{EXP}")
         assert info.status_code == 200 and info.json()["n_rows"] == acknowledged

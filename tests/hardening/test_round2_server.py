@@ -103,8 +103,7 @@ def test_an_unreachable_postgresql_is_a_503_with_retry_after() -> None:
             assert "unreachable" in answer.json()["detail"]
         health = client.get("/healthz")
         assert health.status_code == 503
-        assert health.json()["status"] == "fault"
-        assert "unreachable" in health.json()["store_fault"]
+        assert "unreachable" in health.json()["detail"]
     database.dispose()
 
 

@@ -248,12 +248,16 @@ def test_the_last_token_revoked_does_not_open_a_non_loopback_service(database: D
             http.get("/experiments", headers={"authorization": f"Bearer {admin}"}).status_code
             == 200
         )
-    # on loopback (or unbound, in process) the old rule holds: no token, open
+    # on loopback, revoking the last token keeps the store closed (issue 24, D14) until
+    # an admin releases it (`gate token open-mode --confirm`): then it is open
     loopback = Settings(database_url=database.url, bind_host="127.0.0.1")
     with database.session() as session:
         for info in tokens.list_tokens(session):
             tokens.revoke(session, info.id)
     with TestClient(create_app(loopback, database)) as http:
+        assert http.get("/experiments", headers={"host": "127.0.0.1"}).status_code == 401
+        with database.session() as session:
+            tokens.release_open_mode(session)
         assert http.get("/experiments", headers={"host": "127.0.0.1"}).status_code == 200
 
 

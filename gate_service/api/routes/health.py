@@ -40,12 +40,16 @@ def free_space_fault(engine: Any) -> str | None:
     return None
 
 
-@router.get("/healthz", responses={503: {"model": Health, "description": "the store is at fault"}})
+@router.get(
+    "/healthz",
+    response_model=Health,
+    responses=errors(503, notes={503: "The store is at fault: detail says how (see above)"}),
+)
 def healthz(request: Request, session: SessionDep) -> Any:
     """Liveness and the store's health (no auth): the database answers ``SELECT 1``, a
     SQLite file's disk has at least 1 MiB free, and no request met a store fault (a full
-    disk, a lost connection) in the last minute with no successful write since. A fault is a 503 whose ``store_fault``
-    says what it is."""
+    disk, a lost connection) in the last minute with no successful write since. A fault
+    is a 503 whose ``detail`` says what it is."""
     bind = session.get_bind()
     revision: str | None = None
     fault: str | None = None
@@ -57,19 +61,17 @@ def healthz(request: Request, session: SessionDep) -> Any:
         if fault is None:
             raise
     fault = fault or free_space_fault(bind) or request.app.state.store_faults.recent()
-    health = Health(
-        status="fault" if fault else "ok",
+    if fault is not None:
+        return JSONResponse(
+            {"detail": f"the store is at fault: {fault}"},
+            status_code=503,
+            headers={"Retry-After": str(STORE_RETRY_AFTER_S)},
+        )
+    return Health(
+        status="ok",
         database=bind.dialect.name,
         schema_revision=revision,
         schema_current=revision == head_revision(),
         gate_version=__version__,
         claim_time_limit_s=request.app.state.settings.claim_time_limit_s,
-        store_fault=fault,
-    )
-    if fault is None:
-        return health
-    return JSONResponse(
-        health.model_dump(mode="json"),
-        status_code=503,
-        headers={"Retry-After": str(STORE_RETRY_AFTER_S)},
     )
