@@ -83,7 +83,7 @@ def dashboard(
             for entry in current
             if entry.verdict is None and (experiment is None or entry.spec.experiment == experiment)
         )
-    counts = {key: 0 for key in ("pass", "fail", "inconclusive", "descriptive")}
+    counts = {key: 0 for key in ("pass", "fail", "inconclusive", "descriptive", "interim")}
     for item in kept:
         counts[item.verdict] += 1
     summary = DashboardSummary.model_validate(

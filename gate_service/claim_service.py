@@ -22,6 +22,7 @@ The store (`db.claims`) hands back domain objects; nothing here touches ORM rows
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import TYPE_CHECKING, Any, Protocol
@@ -144,6 +145,23 @@ def _evaluate(spec: ClaimSpec, data: ClaimData, evaluator: Evaluator) -> Evaluat
     return outcome
 
 
+def _evaluate_look(
+    spec: ClaimSpec, snapshot: Snapshot, looks: Sequence[Verdict], evaluator: Evaluator
+) -> Evaluation | TimedOut:
+    """The evaluation as a look after the version's stored verdicts `looks`
+    (`gate_service.sequential`: the level each look is tested at)."""
+    from .sequential import evaluate_look
+
+    outcome: Evaluation | TimedOut = evaluate_look(
+        spec,
+        snapshot.data,
+        looks,
+        snapshot.data_hash,
+        lambda at: _evaluate(at, snapshot.data, evaluator),  # type: ignore[arg-type]
+    )
+    return outcome
+
+
 def timed_out(spec: ClaimSpec, data: ClaimData, limit_s: float) -> Evaluation:
     """The answer to an evaluation stopped at the time limit: inconclusive, saying so."""
     from .claims.base import Report
@@ -237,7 +255,7 @@ def submit(
         return Registration(claim=stored.name, claim_version=stored.version, preregistered=True)
     snapshot = _snapshot(database, spec)
     version = (current.version + 1) if current else 1
-    outcome = _evaluate(spec, snapshot.data, evaluator)
+    outcome = _evaluate_look(spec, snapshot, (), evaluator)  # a new version: its first look
     evaluation = (
         timed_out(spec, snapshot.data, outcome.limit_s)
         if isinstance(outcome, TimedOut)
@@ -271,6 +289,11 @@ def evaluate(database: Database, name: str, evaluator: Evaluator = IN_PROCESS) -
         if claim is None:
             raise NotFound(f"claim {name!r} is not registered")
         stored = claim_store.latest_verdict(session, claim.id)
+        looks = [
+            stored_verdict(v.body)
+            for c, v in claim_store.verdict_history(session, name)
+            if c.id == claim.id
+        ]
     snapshot = _snapshot(database, claim.spec)
     if stored is not None and (stored.data_hash, stored.data_state) == (
         snapshot.data_hash,
@@ -278,7 +301,7 @@ def evaluate(database: Database, name: str, evaluator: Evaluator = IN_PROCESS) -
     ):
         verdict = stored_verdict(stored.body)
         return with_overlays(database, verdict, claim.spec, snapshot.state)
-    outcome = _evaluate(claim.spec, snapshot.data, evaluator)
+    outcome = _evaluate_look(claim.spec, snapshot, looks, evaluator)
     evaluation = (
         timed_out(claim.spec, snapshot.data, outcome.limit_s)
         if isinstance(outcome, TimedOut)
@@ -392,7 +415,7 @@ def dashboard(database: Database) -> Dashboard:
     """``GET /verdicts``: the latest verdict of every claim, with a summary."""
     current = current_verdicts(database)
     verdicts = tuple(c.verdict for c in current if c.verdict is not None)
-    counts = {key: 0 for key in ("pass", "fail", "inconclusive", "descriptive")}
+    counts = {key: 0 for key in ("pass", "fail", "inconclusive", "descriptive", "interim")}
     for verdict in verdicts:
         counts[verdict.verdict] += 1
     summary = DashboardSummary.model_validate(

@@ -117,6 +117,90 @@ class VolumeControl(WireModel):
     budget: Name = Field(description="the measure or covariate holding each arm's budget")
 
 
+#: The most looks a group-sequential claim may plan, and the most units a plan may name.
+MAX_LOOKS, MAX_PLANNED_UNITS = 100, 10_000_000
+SpendingName = Literal["obrien_fleming", "pocock"]
+
+
+class PlanSpec(WireModel):
+    """The planned size of a claim's data (docs/sequential.md): before it is reached an
+    evaluation is ``interim``; the information fraction of a look is the share reached."""
+
+    units: int | None = Field(
+        default=None,
+        ge=2,
+        le=MAX_PLANNED_UNITS,
+        description="the planned number of independent units (the claim's own: pairs for a "
+        "contrast by levels)",
+    )
+    per_key: dict[Name, Annotated[int, Field(ge=2, le=MAX_PLANNED_UNITS)]] | None = Field(
+        default=None,
+        min_length=1,
+        max_length=2,
+        description="the planned number of levels of one or two keys, e.g. {target: 7, "
+        "source: 6}; the information fraction is the smallest share reached",
+    )
+
+    @model_validator(mode="after")
+    def _exactly_one(self) -> PlanSpec:
+        if (self.units is None) == (self.per_key is None):
+            raise ValueError("plan: give exactly one of units or per_key")
+        return self
+
+
+class FutilitySpec(WireModel):
+    """Non-binding beta-spending futility: a look below the lower boundary fails, final."""
+
+    beta: float = Field(
+        default=0.2,
+        ge=0.01,
+        le=0.5,
+        allow_inf_nan=False,
+        description="the type II error spent, at the drift where the single test has "
+        "power 1 - beta",
+    )
+    spending: SpendingName = Field(
+        default="obrien_fleming", description="obrien_fleming | pocock: how beta is spent"
+    )
+
+
+class SequentialSpec(WireModel):
+    """How looks at growing data are tested (docs/sequential.md)."""
+
+    method: Literal["group", "anytime"] = Field(
+        default="group",
+        description="group: Lan-DeMets alpha spending over `looks`; anytime: a betting "
+        "confidence sequence (a contrast of outcomes in [0, 1]), valid at any stopping time",
+    )
+    looks: int | None = Field(
+        default=None,
+        ge=1,
+        le=MAX_LOOKS,
+        description="group: the planned number of looks, 1 for a single test on data "
+        "declared complete",
+    )
+    spending: SpendingName = Field(
+        default="obrien_fleming", description="group: obrien_fleming | pocock (Lan-DeMets)"
+    )
+    futility: FutilitySpec | None = Field(
+        default=None, description="group: optional beta-spending futility"
+    )
+
+    @model_validator(mode="after")
+    def _method_fields(self) -> SequentialSpec:
+        if self.method == "group" and self.looks is None:
+            raise ValueError("sequential.looks: a group-sequential claim needs looks (1 or more)")
+        if self.method == "anytime" and (self.looks is not None or self.futility is not None):
+            raise ValueError("sequential.method: anytime takes no looks or futility")
+        if self.futility is not None and self.looks == 1:
+            raise ValueError("sequential.futility: a single look has no early stop")
+        return self
+
+
+def _omitted(value: object) -> bool:
+    return value is None
+
+
 class ClaimBase(WireModel):
     """The fields every claim kind shares (DESIGN §4)."""
 
@@ -171,6 +255,32 @@ class ClaimBase(WireModel):
     family_correction: Literal["holm", "bh"] | None = Field(
         default=None, description="holm (default) or bh"
     )
+    plan: PlanSpec | None = Field(
+        default=None,
+        exclude_if=_omitted,
+        description="the planned size: {units: N} or {per_key: {key: levels}}; evaluations "
+        "before it is reached are interim (omitted: no plan; the spec's hash is as before)",
+    )
+    sequential: SequentialSpec | None = Field(
+        default=None,
+        exclude_if=_omitted,
+        description="{looks: K, spending, futility?}, {looks: 1} or {method: anytime}; "
+        "omitted (and no plan): each evaluation on new data is a look k tested at "
+        "6 alpha / (pi^2 k^2) (docs/sequential.md)",
+    )
+
+    @model_validator(mode="after")
+    def _sequential_fits(self) -> ClaimBase:
+        kind = getattr(self, "kind", None)
+        method = None if self.sequential is None else self.sequential.method
+        if method == "anytime" and kind != "contrast":
+            raise ValueError(
+                f"sequential.method: anytime is for a contrast of outcomes in [0, 1], "
+                f"not a {kind} claim"
+            )
+        if method == "anytime" and self.plan is not None:
+            raise ValueError("plan: an anytime-valid claim needs no plan (it may stop at any look)")
+        return self
 
 
 class BeatsBaselineClaim(ClaimBase):

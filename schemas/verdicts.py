@@ -16,7 +16,7 @@ from pydantic import ConfigDict, Field
 from ._base import WireModel
 from .claims import Expect, Scheme
 
-VerdictName = Literal["pass", "fail", "inconclusive", "descriptive"]
+VerdictName = Literal["pass", "fail", "inconclusive", "descriptive", "interim"]
 IntervalName = Literal["percentile", "bca", "t", "cluster_t", "cluster_t_and_crossed"]
 
 
@@ -129,13 +129,74 @@ class FamilyAdjustment(WireModel):
     )
 
 
+class SequentialLook(WireModel):
+    """The rule a look at growing data was tested under (docs/sequential.md)."""
+
+    rule: Literal["open_ended", "group_sequential", "single", "anytime", "planned"] = Field(
+        description="open_ended (no plan, no sequential: look k at 6 alpha/(pi^2 k^2)), "
+        "group_sequential (Lan-DeMets spending), single (sequential: {looks: 1}), anytime "
+        "(betting confidence sequence), planned (a plan without sequential: one test once "
+        "the plan is reached)"
+    )
+    look: int = Field(description="this look's number, from 1 (evaluations on new data)")
+    looks: int | None = Field(description="the planned looks; null where open-ended")
+    information_fraction: float | None = Field(
+        description="units (or levels) reached / planned, capped at 1; null without a plan"
+    )
+    spending: str | None = Field(default=None, description="the spending function, if any")
+    alpha: float = Field(description="the claim's alpha (two-sided intervals at 1 - alpha)")
+    alpha_spent: float = Field(
+        description="the one-sided alpha spent up to and including this look"
+    )
+    look_alpha: float = Field(
+        description="the alpha this look's decision used: the interval is at 1 - look_alpha "
+        "(two-sided), p < look_alpha; 0 where no crossing is possible at this look"
+    )
+    boundary: float | None = Field(
+        description="the efficacy boundary on the z scale (one-sided nominal level "
+        "look_alpha / 2); null where open-ended or anytime"
+    )
+    futility_boundary: float | None = Field(
+        default=None, description="the futility boundary on the z scale, if any"
+    )
+    final: bool = Field(
+        description="the claim is decided: a crossing, futility, or the last look; later data "
+        "do not reopen it (a new version of the claim starts new looks)"
+    )
+    decided_at_look: int | None = Field(
+        default=None, description="the look that decided it, where final"
+    )
+    decision: Literal["pass", "fail"] | None = Field(
+        default=None, description="the decided verdict, where final"
+    )
+    counted: bool = Field(
+        default=True,
+        description="false where the evaluation added no information (no more units than "
+        "the previous look) and so was no look",
+    )
+    order_digest: str | None = Field(
+        default=None,
+        description="anytime: a digest of the units' order, so that the next look can check "
+        "that its units extend this look's",
+    )
+    units_seen: int = Field(description="the units (or smallest level count) at this look")
+    prior_looks: tuple[float, ...] = Field(
+        default=(),
+        description="the information fractions (group) or unit counts of the earlier looks",
+    )
+    note: str = Field(default="", description="how the rule applied at this look")
+
+
 class Evaluation(WireModel):
     """Every field that a claim's evaluation decides, and nothing else (one list).
 
     All numbers are finite; undefined values are null.
     """
 
-    verdict: VerdictName = Field(description="pass | fail | inconclusive | descriptive")
+    verdict: VerdictName = Field(
+        description="pass | fail | inconclusive | descriptive | interim (a look before the "
+        "plan or the boundary is reached: it neither passes nor fails)"
+    )
     reason: str = Field(description="one sentence: why this verdict")
     metric: MetricValue | None = Field(default=None, description="the claim's metric")
     baselines: tuple[BaselineResult, ...] = Field(
@@ -187,6 +248,12 @@ class Evaluation(WireModel):
         default=(),
         description="problems of the claim's design the gate worked around, e.g. a one-way "
         "cluster bootstrap on a crossed design (and what to declare instead)",
+    )
+    sequential: SequentialLook | None = Field(
+        default=None,
+        exclude_if=lambda value: value is None,
+        description="the look this evaluation was and the rule it was tested under; absent "
+        "in a verdict stored before looks were counted",
     )
 
 
@@ -288,6 +355,7 @@ class DashboardSummary(WireModel):
     fail: int = Field(description="verdicts that fail")
     inconclusive: int = Field(description="inconclusive verdicts")
     descriptive: int = Field(description="descriptive verdicts (variance components)")
+    interim: int = Field(default=0, description="interim verdicts (before the plan or boundary)")
     stale: int = Field(description="verdicts whose rows or entities have changed since")
     unevaluated: tuple[str, ...] = Field(
         description="claims with no verdict yet (preregistered, awaiting data)"

@@ -211,6 +211,16 @@ def _by_measures(spec: ContrastClaim, frame: Frame) -> tuple[FloatArray, Frame, 
     return frame.numeric(a) - frame.numeric(b), frame, tests
 
 
+def paired_differences(spec: ContrastClaim, data: ClaimData) -> tuple[FloatArray, list[str]]:
+    """The paired differences d (n,) in the pairs' table order, and each pair's name
+    (an anytime-valid claim's sequence, `gate_service.sequential`)."""
+    frame = build_frame(spec, data)
+    d, pairs, _ = (
+        _by_measures(spec, frame) if spec.measures is not None else _by_levels(spec, frame)
+    )
+    return d, [pairs.unit_name(labels) for labels in pairs.labels]
+
+
 def evaluate(spec: ContrastClaim, data: ClaimData, report: Report) -> Evaluation:
     frame = build_frame(spec, data)
     if spec.measures is not None:
@@ -279,9 +289,7 @@ def evaluate(spec: ContrastClaim, data: ClaimData, report: Report) -> Evaluation
         if low > 0.0 or high < 0.0:
             wrong = "above" if low > 0.0 else "below"
             stated = "above" if spec.direction == "greater" else "below"
-            return report.build(
-                "fail", f"{head} lies {wrong} 0, not {stated} as claimed{hopeless}"
-            )
+            return report.build("fail", f"{head} lies {wrong} 0, not {stated} as claimed{hopeless}")
         return report.build("fail", f"{head} includes 0{hopeless}")
     test = "exact sign-flip" if flip.exact else "Monte Carlo sign-flip"
     if flip.p >= spec.alpha:

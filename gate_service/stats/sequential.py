@@ -14,7 +14,7 @@ spacing of the looks. The probabilities are computed exactly by recursive
 numerical integration of the sub-density of S on the continuation region
 (Armitage, McPherson and Rowe 1969; Jennison and Turnbull 2000, ch. 19):
 Simpson's rule on a grid of step sqrt(t_k - t_(k-1)) / `GRID_PER_SD`, the tails
-beyond `TAIL_SD` standard deviations dropped (< 1e-15).
+beyond `TAIL_SD` standard deviations dropped (about 1e-15).
 
 Spending functions (one-sided alpha):
 - O'Brien-Fleming type: alpha(t) = 2 - 2 Phi(z_(1-alpha/2) / sqrt(t));
@@ -67,10 +67,11 @@ from .validation import FloatArray
 
 SpendingName = Literal["obrien_fleming", "pocock"]
 SPENDING_NAMES: tuple[str, ...] = ("obrien_fleming", "pocock")
-#: grid points per standard deviation of an increment (Jennison and Turnbull use ~18)
-GRID_PER_SD = 24
-#: the density is integrated over the mean +- this many standard deviations
-TAIL_SD = 9.0
+#: grid points per standard deviation of an increment (12 and 24 agree to 1e-6 on the
+#: boundaries of the tests; Jennison and Turnbull's grid uses about 18 on theirs)
+GRID_PER_SD = 12
+#: the density is integrated over the mean +- this many standard deviations (1e-15 beyond)
+TAIL_SD = 8.0
 #: a look may spend less than this: no boundary is needed (it cannot be crossed)
 _NEGLIGIBLE = 1e-300
 _Z_MAX = 38.0
