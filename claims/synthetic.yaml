@@ -29,6 +29,10 @@ claims:
     paired_by: [heldout]
     direction: greater
     volume_control: {budget: total_episodes}
+    # the planted plan holds 7 held-out bodies: interim until all 7 pairs are in, then one
+    # test at alpha (without a plan, look 1 would be tested at 6 alpha / pi^2, and 7 pairs
+    # cannot reach an exact sign-flip p below 0.030: docs/sequential.md)
+    plan: {units: 7}
     expect: pass
   - name: synthetic-same-body
     kind: contrast

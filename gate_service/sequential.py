@@ -343,8 +343,8 @@ def evaluate_look(
         record["decided_at_look"] = record["look"]
         record["decision"] = "pass" if crossed else "fail"
     note = record["note"]
-    if crossed:
-        return _with(outcome, record, reason=f"{outcome.reason} ({note}, look alpha {level:.3g})")
+    if crossed:  # the rule is on the record (`sequential`); the reason is the kind's own
+        return _with(outcome, record)
     if futile:
         return _with(
             outcome,
@@ -357,7 +357,7 @@ def evaluate_look(
         return _with(
             outcome, record, verdict="interim", reason=f"interim ({note}): {outcome.reason}"
         )
-    return _with(outcome, record, verdict=verdict, reason=f"{outcome.reason} ({note})")
+    return _with(outcome, record, verdict=verdict)
 
 
 # ---------------------------------------------------------------- anytime

@@ -28,7 +28,7 @@ Scheme = Literal["iid", "cluster", "crossed", "stratified", "shared"]
 Metric = Literal["spearman", "pearson"]
 Baseline = Literal["target_prior", "scratch_only", "class_bit", "within_class"]
 #: ``refused``: gate check expects POST /claims to refuse the claim (422) and prints why.
-Expect = Literal["pass", "fail", "inconclusive", "descriptive", "refused"]
+Expect = Literal["pass", "fail", "inconclusive", "descriptive", "interim", "refused"]
 FeatureSet = Literal["pair_difference", "target", "source"]
 ModelName = Literal["ridge", "knn", "random_forest", "gradient_boosting"]
 

@@ -2,7 +2,11 @@
 
 Exit status: 0 when every verdict equals its ``expect`` (or passes where none is
 given), 1 when one does not, 2 when the file, the connection, a claim or an output
-path is invalid. A claim in a family is judged by its family-adjusted verdict.
+path is invalid, 3 when none differs but at least one is ``interim`` (its plan or its
+sequential boundary is not reached yet: it neither passes nor fails, so it is neither
+as expected nor not; run the check again when more data are in). A claim that
+expects ``interim`` is judged like any other verdict. Exit 1 wins over 3. A claim in
+a family is judged by its family-adjusted verdict.
 
 A fail or an inconclusive is followed by its explanation, indented (the reason, and for
 an underpowered fail "not shown (underpowered: MDE ...)", see `check_report`).
@@ -45,7 +49,12 @@ CLAIMS: TypeAdapter[ClaimSpec] = TypeAdapter(ClaimSpec)
 #: What gate check raises for a bad file, claim, path or service: ``main`` gives each its
 #: one line and exit 2. Anything else is a bug (see `check`).
 USER_FACING = (CommandError, ServiceError, ServiceRefused, OSError, ValidationError)
-EXIT_OK, EXIT_MISMATCH, EXIT_INVALID = 0, 1, 2
+EXIT_OK, EXIT_MISMATCH, EXIT_INVALID, EXIT_INTERIM = 0, 1, 2, 3
+
+
+def undecided(verdict: dict[str, Any], claim: dict[str, Any]) -> bool:
+    """An interim verdict of a claim that expects a decision: not judged yet (exit 3)."""
+    return judged(verdict) == "interim" and (claim.get("expect") or "pass") != "interim"
 
 
 def load_claims(path: Path) -> list[dict[str, Any]]:
@@ -100,13 +109,15 @@ def _mde(verdict: dict[str, Any]) -> str:
     return "—" if mde is None else f"{mde:.3f}"
 
 
-def line(verdict: dict[str, Any], ok: bool | None) -> str:
-    """One claim's line; ``ok`` None when no expectation is being checked."""
+def line(verdict: dict[str, Any], ok: bool | None, *, waiting: bool = False) -> str:
+    """One claim's line; ``ok`` None when no expectation is being checked; ``waiting``
+    for an interim verdict of a claim that expects a decision (``wait``)."""
     ci = verdict.get("ci")
     interval = f"[{ci[0]:+.3f}, {ci[1]:+.3f}]" if ci else "—"
     expect = verdict.get("expect") or "pass"
+    mark = "wait" if waiting else "    " if ok is None else "ok  " if ok else "FAIL"
     return (
-        f"{'    ' if ok is None else 'ok  ' if ok else 'FAIL'} {verdict['claim']:<36} {judged(verdict):<12} "
+        f"{mark} {verdict['claim']:<36} {judged(verdict):<12} "
         f"est {_fmt(verdict.get('estimate')):>7} CI {interval:<18} mde {_mde(verdict):>5} "
         f"vs {verdict.get('strongest_baseline') or '—':<13}"
         + ("" if ok is None else f" expect {expect}")
@@ -195,6 +206,7 @@ def _check(args: argparse.Namespace) -> int:
         if path is not None:
             writable(path, option)
     outcomes: list[Outcome] = []
+    pending = 0
     # a refused claim or a lost service (ServiceRefused / ServiceError) is exit 2, via main
     with connect(args, retries=args.retries) as client:
         client.health()
@@ -214,9 +226,12 @@ def _check(args: argparse.Namespace) -> int:
                 print(f"reg  {claim['name']:<36} registered (version {verdict['claim_version']})")
                 outcomes.append(Outcome(claim, verdict, None))
                 continue
-            ok = judged(verdict) == (claim.get("expect") or "pass")
+            waiting = undecided(verdict, claim)
+            ok = waiting or judged(verdict) == (claim.get("expect") or "pass")
             outcomes.append(Outcome(claim, verdict, ok))
-            print(line(verdict, ok))
+            print(line(verdict, ok, waiting=waiting))
+            if waiting:
+                pending += 1
             if claim.get("expect") == "refused":
                 print(*wrapped("expected the service to refuse this claim (422); it gave a verdict"),
                       sep="\n")
@@ -237,8 +252,14 @@ def _check(args: argparse.Namespace) -> int:
             _write(summary_path, f"${STEP_SUMMARY}", text, append=True)
     judged_ = [o for o in outcomes if o.judged]
     mismatches = sum(not o.ok for o in judged_)
-    print(f"{len(judged_) - mismatches} of {len(judged_)} verdicts as expected", file=sys.stderr)
-    return EXIT_MISMATCH if mismatches else EXIT_OK
+    tail = f"; {pending} interim, not decided yet (exit 3)" if pending else ""
+    print(
+        f"{len(judged_) - mismatches - pending} of {len(judged_)} verdicts as expected{tail}",
+        file=sys.stderr,
+    )
+    if mismatches:
+        return EXIT_MISMATCH
+    return EXIT_INTERIM if pending else EXIT_OK
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

@@ -144,7 +144,7 @@ def explained_lines(verdict: Mapping[str, Any], claim: Mapping[str, Any]) -> lis
     """The indented lines under a claim's line: the explanation of a fail or an
     inconclusive, and every warning whatever the verdict (a pass can carry one too)."""
     texts = warnings(verdict)
-    if judged(verdict) in ("fail", "inconclusive"):
+    if judged(verdict) in ("fail", "inconclusive", "interim"):
         parts = [underpowered(verdict, claim), _family_note(verdict), verdict.get("reason")]
         texts = ["; ".join(str(p) for p in parts if p), *texts]
     return [

@@ -34,8 +34,15 @@ VERDICT_COLOURS = {
     "fail": "#D55E00",  # vermillion
     "inconclusive": "#E69F00",  # orange
     "descriptive": "#0072B2",  # blue
+    "interim": "#999999",  # grey: not decided yet
 }
-VERDICT_MARKERS = {"pass": "o", "fail": "s", "inconclusive": "D", "descriptive": "^"}
+VERDICT_MARKERS = {
+    "pass": "o",
+    "fail": "s",
+    "inconclusive": "D",
+    "descriptive": "^",
+    "interim": "v",
+}
 PASS_SHADE = "#009E73"
 INK = "#222222"
 MUTED = "#6b6b6b"
@@ -202,7 +209,7 @@ def forest_svg(rows: Sequence[ForestRow], *, width: float = 8.0) -> str:
                 color=VERDICT_COLOURS[v],
                 label=v,
             )[0]
-            for v in ("pass", "fail", "inconclusive")
+            for v in ("pass", "fail", "inconclusive", "interim")
             if any(r.verdict == v for r in rows)
         ]
         if handles:

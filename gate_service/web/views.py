@@ -25,7 +25,7 @@ from ..hashing import content_hash
 from .distribution import recompute
 from .plots import ForestRow, LruCache, Region, forest_svg, histogram_svg, note_svg
 
-VERDICTS = ("pass", "fail", "inconclusive", "descriptive")
+VERDICTS = ("pass", "fail", "inconclusive", "descriptive", "interim")
 SORT_KEYS = ("name", "experiment", "kind", "verdict", "estimate", "mde", "units", "stale")
 INF = math.inf
 

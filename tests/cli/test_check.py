@@ -441,3 +441,20 @@ def test_a_refusal_not_expected_is_still_exit_2(
     done = check(server.url, write(tmp_path / "claims.yaml", [claim]))
     assert done.returncode == 2, done.stdout + done.stderr
     assert "422" in done.stderr and "volume-confounded" in done.stderr
+
+
+def test_interim_is_exit_3_unless_expected(server: LiveServer, tmp_path: Path) -> None:
+    """A claim whose plan is not reached is interim: 'wait', exit 3 (not 0, not 1); a file
+    that expects interim exits 0; a mismatch elsewhere still exits 1."""
+    planned = {**CLAIM, "name": "same-body-planned", "plan": {"units": 1000}}
+    result = check(server.url, write(tmp_path / "c.yaml", [planned]))
+    assert result.returncode == 3, result.stdout + result.stderr
+    first = result.stdout.splitlines()[0]
+    assert first.startswith("wait same-body-planned") and " interim " in first
+    assert "before the plan is reached" in result.stdout
+    assert "1 interim, not decided yet (exit 3)" in result.stderr
+    expects = check(server.url, write(tmp_path / "d.yaml", [{**planned, "expect": "interim"}]))
+    assert expects.returncode == 0, expects.stdout + expects.stderr
+    wrong = {**CLAIM, "name": "same-body-wrong", "expect": "fail", "sequential": {"looks": 1}}
+    both = check(server.url, write(tmp_path / "e.yaml", [planned, wrong]))
+    assert both.returncode == 1, both.stdout + both.stderr
