@@ -30,6 +30,7 @@ from schemas.experiments import ExperimentProtocol
 
 from .base import Producer, WorkItem
 from .client import GateClient, ServiceRefused
+from .deciding import UntilDecided
 from .executors import make_executor
 from .protocol import plan_protocols
 from .registry import load_producer
@@ -52,6 +53,9 @@ class RunSummary:
     interrupted: str | None = None
     #: the signal's number, for the exit status 128 + n
     signum: int | None = None
+    #: why the run stopped before the plan ran out because its claims were decided
+    #: (``--until-decided``); the items left were not run for that reason
+    decided: str | None = None
 
     @property
     def items_left(self) -> int:
@@ -68,6 +72,8 @@ class RunSummary:
                 f"\ninterrupted: {self.items_run} items stored; run again to resume "
                 f"({self.items_left} items left)"
             )
+        if self.decided is not None:
+            text += f"\ndecided: {self.items_left} items not run: {self.decided}"
         return text
 
 
@@ -266,11 +272,15 @@ def run_producer(
     progress: bool = True,
     stream: TextIO | None = None,
     stop: threading.Event | None = None,
+    until_decided: UntilDecided | None = None,
 ) -> RunSummary:
     """Run ``plan`` of a registered producer against a service; returns what happened.
 
     ``stop`` (set by SIGINT/SIGTERM in the main thread, or by the caller) ends the run
     early: no new item starts, finished items are posted, the summary is ``interrupted``.
+    ``until_decided`` is asked before the first item and after each posted batch; once
+    it gives a reason (every claim final) no new item starts, finished items are
+    posted, and the summary's ``decided`` holds the reason the rest were not run.
     """
     started = time.monotonic()
     stop = stop or threading.Event()
@@ -286,6 +296,18 @@ def run_producer(
         for entity in producer.entities(plan):
             client.put_entity(entity)
         todo, skipped = pending_items(client, items)
+        decided: list[str] = []
+
+        def ask() -> None:
+            if until_decided is None or decided or stop.is_set():
+                return
+            reason = until_decided.check()
+            if reason is not None:
+                decided.append(reason)
+                stop.set()
+
+        if todo:
+            ask()
         if todo and not stop.is_set():  # a finished plan needs no executor (nor a cluster)
             runner = make_executor(
                 executor, workers, ray_address=ray_address, resources=item_resources(producer)
@@ -302,10 +324,11 @@ def run_producer(
                     bar=Progress(
                         len(todo), f"{producer.name}/{plan}", stream=out, enabled=progress
                     ),
+                    after_batch=ask,
                 )
             finally:
                 runner.close()
-    interrupted = stop.is_set() and counts.items < len(todo)
+    interrupted = stop.is_set() and counts.items < len(todo) and not decided
     return RunSummary(
         producer=producer.name,
         plan=plan,
@@ -319,6 +342,7 @@ def run_producer(
         wall_s=time.monotonic() - started,
         interrupted=(signals.signal_name or "stopped") if interrupted else None,
         signum=signals.signum if interrupted else None,
+        decided=decided[0] if decided else None,
     )
 
 
@@ -340,6 +364,7 @@ def _post_all(
     batch_rows: int,
     flush_seconds: float,
     bar: Progress,
+    after_batch: Callable[[], None] | None = None,
 ) -> None:
     """Post the rows of ``finished`` items in batches, each item's rows in one batch;
     ``counts`` is updated after every batch, so it is right even if a post fails."""
@@ -357,6 +382,8 @@ def _post_all(
             counts.inserted += answer.inserted
             counts.duplicates += answer.duplicates
         counts.items += n_items
+        if rows and after_batch is not None:
+            after_batch()
 
     for item, rows in finished:
         stamped = [r if r.producer else r.model_copy(update={"producer": stamp}) for r in rows]

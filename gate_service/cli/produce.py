@@ -1,6 +1,8 @@
 """``gate produce``: run a producer's plan against a service (HTTP only).
 
-Exit status: 0 when the plan ran out; 2 for a refusal, a lost service or an unknown
+Exit status: 0 when the plan ran out, or when ``--until-decided FILE`` stopped it
+because every claim of the file is final (the items left are not run, and the summary
+says why); 2 for a refusal, a lost service or an unknown
 producer or plan (via ``main``); 128 + the signal's number when SIGINT (130) or SIGTERM
 (143) stopped the run, after the finished items were posted (the shell's convention,
 so a script tells an interrupted run from a finished one).
@@ -16,6 +18,7 @@ from .errors import CommandError
 
 
 def produce(args: argparse.Namespace) -> int:
+    from producers.deciding import UntilDecided
     from producers.executors import ExecutorUnavailable
     from producers.registry import load_producer
     from producers.runner import register as register_producer
@@ -27,6 +30,14 @@ def produce(args: argparse.Namespace) -> int:
             register_producer(client, load_producer(args.name), args.plan)
             print(f"{args.name}: experiments and the entities of plan {args.plan} registered")
             return 0
+        until = None
+        if args.until_decided is not None:
+            from pathlib import Path
+
+            from .check import load_claims
+
+            claims = load_claims(Path(args.until_decided))
+            until = UntilDecided(client, claims, args.until_decided)
         try:
             summary = run_producer(
                 args.name,
@@ -37,6 +48,7 @@ def produce(args: argparse.Namespace) -> int:
                 ray_address=args.ray_address,
                 batch_rows=args.batch_rows,
                 progress=not args.quiet,
+                until_decided=until,
             )
         except ExecutorUnavailable as unavailable:
             raise CommandError(str(unavailable)) from None
@@ -74,6 +86,14 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "default: $RAY_ADDRESS, else a new local cluster",
     )
     p.add_argument("--batch-rows", type=int, default=1000)
+    p.add_argument(
+        "--until-decided",
+        default=None,
+        metavar="FILE",
+        help="a claim file: after each posted batch its claims are posted (each evaluation "
+        "on new data a look), and the run stops once every one is final "
+        "(docs/sequential.md); the items left are not run",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--retries", type=int, default=5, help="per request, with backoff")
     p.add_argument(
