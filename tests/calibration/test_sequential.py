@@ -1,0 +1,33 @@
+"""Peeking (issue 27): re-evaluating a null association after each of 10 batches of 8
+units passes about 0.10 of datasets under the old rule, and at most the one-sided 0.025
+(plus the Monte Carlo slack of 300 datasets) under the open-ended default and under each
+spending function (`gate_service.calibration.sequential`). Pocock is run on a paired
+contrast: on the association its early looks meet the percentile bootstrap's small-n
+undercoverage (0.053 of null datasets, module docstring), a limit of that interval,
+not of the spending."""
+
+from __future__ import annotations
+
+import pytest
+
+from gate_service.calibration import run
+from gate_service.calibration.sequential import BOUND, SCENARIOS
+
+BY_NAME = {scenario.name: scenario for scenario in SCENARIOS}
+
+
+def test_peeking_at_alpha_lifts_the_false_pass_rate() -> None:
+    before = BY_NAME["sequential.peeking.before"]
+    rate = run(before, before.fast_datasets, seed=0)
+    print(rate.line())
+    assert rate.low > before.nominal  # the exact 95% interval lies above 0.025
+    assert rate.rate > BOUND
+
+
+@pytest.mark.parametrize("rule", ["open_ended", "obrien_fleming", "contrast.pocock"])
+def test_counted_looks_hold_the_level(rule: str) -> None:
+    scenario = BY_NAME[f"sequential.peeking.{rule}"]
+    assert scenario.fast_datasets >= 200
+    rate = run(scenario, scenario.fast_datasets, seed=0)
+    print(rate.line())
+    assert rate.rate <= scenario.bound
