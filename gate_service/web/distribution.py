@@ -61,6 +61,10 @@ def recompute(database: Database, spec: ClaimSpec, verdict: Verdict) -> Draws | 
         return f"the claim's data cannot be read: {exc.detail}"
     if snapshot.data_hash != verdict.data_hash:
         return "the unit table differs from the one this verdict used"
+    look = verdict.sequential
+    if look is not None and 0.0 < look.look_alpha < spec.alpha:
+        # the look was decided at its own level (gate_service.sequential): its interval too
+        spec = spec.model_copy(update={"alpha": look.look_alpha})
     with recording_bootstraps() as recorded:
         try:
             evaluate_claim(spec, snapshot.data)

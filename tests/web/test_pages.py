@@ -152,9 +152,11 @@ def test_the_histogram_is_the_verdicts_own_bootstrap_recomputed_and_cached(
     draws = recompute(database, spec, verdict)
     assert isinstance(draws, Draws) and draws.distribution.shape == (verdict.bootstrap.n_boot,)  # type: ignore[union-attr]
     finite = draws.distribution[np.isfinite(draws.distribution)]
-    # the stored interval is the percentile interval of exactly these draws
-    assert verdict.ci is not None
-    assert np.allclose(np.percentile(finite, [2.5, 97.5]), verdict.ci, rtol=0, atol=1e-12)
+    # the stored interval is the percentile interval of exactly these draws, at the level
+    # its look was tested at (gate_service.sequential: look 1 of an open-ended claim)
+    assert verdict.ci is not None and verdict.sequential is not None
+    tail = 50.0 * verdict.sequential.look_alpha
+    assert np.allclose(np.percentile(finite, [tail, 100.0 - tail]), verdict.ci, rtol=0, atol=1e-12)
 
     before = len(views.HISTOGRAM_CACHE)
     first = pages.get(f"/claims/{name}/bootstrap.svg")
