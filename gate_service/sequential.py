@@ -315,30 +315,31 @@ def evaluate_look(
     plan = _plan_rule(spec, looks, units)
     record = dict(plan.record)
     level = plan.look_alpha
-    if level < MIN_LOOK_ALPHA:
-        record.update(look_alpha=0.0, final=False)
+    outcome: Any = first
+    uncrossable = level < MIN_LOOK_ALPHA
+    if uncrossable:
+        record["look_alpha"] = 0.0
         if level > 0.0:
             record["note"] += (
                 f"; its level {level:.2g} is below {MIN_LOOK_ALPHA:g}, which no interval "
                 "of the claim resolves: it cannot cross"
             )
-        verdict = "interim" if rule != "open_ended" else "fail"
-        return _with(first, record, verdict=verdict, reason=f"{record['note']}: {first.reason}")
-    record["look_alpha"] = level
-    outcome: Any = first
-    if level < spec.alpha and first.verdict == "pass":
-        outcome = evaluate(spec.model_copy(update={"alpha": level}))
-        if not isinstance(outcome, Evaluation):
-            return outcome
-    crossed = outcome.verdict == "pass"
+    else:
+        record["look_alpha"] = level
+        if level < spec.alpha and first.verdict == "pass":
+            outcome = evaluate(spec.model_copy(update={"alpha": level}))
+            if not isinstance(outcome, Evaluation):
+                return outcome
+    crossed = not uncrossable and outcome.verdict == "pass"
     futile = False
     lower = record.get("futility_boundary")
-    if not crossed and lower is not None and not plan.last:
+    counted = record.get("counted", True)
+    if not crossed and lower is not None and not plan.last and counted:
         z = _z(spec, outcome)
         futile = z is not None and z <= lower
     final = crossed or futile or plan.last
     record["final"] = final and rule != "open_ended" or crossed
-    verdict = outcome.verdict
+    verdict = "fail" if uncrossable else outcome.verdict
     if record["final"]:
         record["decided_at_look"] = record["look"]
         record["decision"] = "pass" if crossed else "fail"
@@ -357,7 +358,8 @@ def evaluate_look(
         return _with(
             outcome, record, verdict="interim", reason=f"interim ({note}): {outcome.reason}"
         )
-    return _with(outcome, record, verdict=verdict)
+    reason = f"{note}: {outcome.reason}" if uncrossable else None
+    return _with(outcome, record, verdict=verdict, reason=reason)
 
 
 # ---------------------------------------------------------------- anytime
