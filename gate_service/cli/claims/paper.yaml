@@ -7,6 +7,9 @@ defaults:
   seed: 0
   n_boot: 10000
   requires: [morphology_varies]
+  # the committed data are complete (each experiment's full plan): one test at alpha, not
+  # a look of a growing dataset (docs/sequential.md)
+  sequential: {looks: 1}
 claims:
   - name: distance-beats-target-prior
     hypothesis: a regressor on the feature difference of a pair predicts its transfer gain better than the target's features alone (paper 4.1)
