@@ -256,6 +256,9 @@ def test_the_service_adjusts_a_family_on_the_deciding_p(client: TestClient) -> N
             "where": {"arm": name},
             "family": "three",
             "n_boot": 1000,
+            # one test at alpha: 6 pairs' exact sign-flip p (2/64) cannot reach the
+            # open-ended default's first look, 6 alpha / pi^2 (docs/sequential.md)
+            "sequential": {"looks": 1},
         }
         answer = client.post("/claims", json=claim)
         assert answer.status_code == 200, answer.text
