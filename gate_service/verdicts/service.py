@@ -23,6 +23,7 @@ The store (`db.claims`) hands back domain objects; nothing here touches ORM rows
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol
 
@@ -195,6 +196,27 @@ def replay_bootstraps(
     return recorded
 
 
+def _evaluate_look(
+    spec: ClaimSpec,
+    snapshot: Snapshot,
+    looks: Sequence[Verdict],
+    evaluator: Evaluator,
+    budget_s: float | None = None,
+) -> Evaluation | TimedOut:
+    """The evaluation as a look after the version's stored verdicts `looks`
+    (`verdicts.sequential`: the level each look is tested at)."""
+    from .sequential import evaluate_look
+
+    outcome: Evaluation | TimedOut = evaluate_look(
+        spec,
+        snapshot.data,
+        looks,
+        snapshot.data_hash,
+        lambda at: _evaluate(at, snapshot.data, evaluator, budget_s),  # type: ignore[arg-type]
+    )
+    return outcome
+
+
 def timed_out(spec: ClaimSpec, data: ClaimData, limit_s: float) -> Evaluation:
     """The answer to an evaluation stopped at the time limit: inconclusive, saying so."""
     from ..claims.base import Report
@@ -288,7 +310,7 @@ def submit(
         return Registration(claim=stored.name, claim_version=stored.version, preregistered=True)
     snapshot, budget_s = _timed_snapshot(database, spec, evaluator)
     version = (current.version + 1) if current else 1
-    outcome = _evaluate(spec, snapshot.data, evaluator, budget_s)
+    outcome = _evaluate_look(spec, snapshot, (), evaluator, budget_s)  # a new version: its first look
     evaluation = (
         timed_out(spec, snapshot.data, outcome.limit_s)
         if isinstance(outcome, TimedOut)
@@ -322,6 +344,11 @@ def evaluate(database: Database, name: str, evaluator: Evaluator = IN_PROCESS) -
         if claim is None:
             raise NotFound(f"claim {name!r} is not registered")
         stored = claim_store.latest_verdict(session, claim.id)
+        looks = [
+            board.stored_verdict(v.body)
+            for c, v in claim_store.verdict_history(session, name)
+            if c.id == claim.id
+        ]
     snapshot, budget_s = _timed_snapshot(database, claim.spec, evaluator)
     if stored is not None and (stored.data_hash, stored.data_state) == (
         snapshot.data_hash,
@@ -329,7 +356,7 @@ def evaluate(database: Database, name: str, evaluator: Evaluator = IN_PROCESS) -
     ):
         verdict = board.stored_verdict(stored.body)
         return board.with_overlays(database, verdict, claim.spec, snapshot.state)
-    outcome = _evaluate(claim.spec, snapshot.data, evaluator, budget_s)
+    outcome = _evaluate_look(claim.spec, snapshot, looks, evaluator, budget_s)
     evaluation = (
         timed_out(claim.spec, snapshot.data, outcome.limit_s)
         if isinstance(outcome, TimedOut)

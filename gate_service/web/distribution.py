@@ -76,6 +76,10 @@ def recompute(
         return f"the claim's data cannot be read: {exc.detail}"
     if snapshot.data_hash != verdict.data_hash:
         return "the unit table differs from the one this verdict used"
+    look = verdict.sequential
+    if look is not None and 0.0 < look.look_alpha < spec.alpha:
+        # the look was decided at its own level (verdicts.sequential): its interval too
+        spec = spec.model_copy(update={"alpha": look.look_alpha})
     try:
         recorded = service.replay_bootstraps(spec, snapshot.data, evaluator)
     except Invalid as exc:  # refused by the evaluator, or by its cost over the time limit
