@@ -152,6 +152,7 @@ def timed_out(spec: ClaimSpec, data: ClaimData, limit_s: float) -> Evaluation:
     report = Report(
         unit=effective_unit(spec, data.experiment),
         unit_exception=spec.unit_exception,
+        scheme_exception=spec.scheme_exception,
         ci_level=1.0 - spec.alpha,
     )
     return report.build(

@@ -44,16 +44,20 @@ MIN_FLAT_RANGE, MAX_FLAT_RANGE = 1e-9, 1e9
 class BootstrapSpec(WireModel):
     """How the bootstrap resamples the independent units (DESIGN §5)."""
 
-    scheme: Scheme = Field(
-        default="iid",
-        description="iid | cluster (by one key) | crossed (two keys, e.g. source and target) | "
+    scheme: Scheme | None = Field(
+        default=None,
+        description="null (the default): the scheme the experiment's units imply (DESIGN §5: "
+        "ordered pairs over one entity set -> shared, two roles over different sets -> "
+        "crossed, several units per entity -> cluster by it, else iid); or "
+        "iid | cluster (by one key) | crossed (two keys, e.g. source and target) | "
         "stratified (within the levels of one key) | shared (two keys whose levels come from "
         "one set, e.g. source and target morphologies: one multiplicity per level, a unit "
         "weighted by the product of its two levels')",
     )
     keys: tuple[Name, ...] = Field(
         default=(),
-        description="the scheme's keys: 0 for iid, 1 for cluster/stratified, 2 for crossed/shared",
+        description="the scheme's keys: 0 for iid or no scheme, 1 for cluster/stratified, 2 for "
+        "crossed/shared",
     )
     interval: Literal["percentile", "bca"] = Field(
         default="percentile", description="percentile or bca interval"
@@ -61,7 +65,9 @@ class BootstrapSpec(WireModel):
 
     @model_validator(mode="after")
     def _keys_match_scheme(self) -> BootstrapSpec:
-        need = {"iid": 0, "cluster": 1, "crossed": 2, "stratified": 1, "shared": 2}[self.scheme]
+        need = {None: 0, "iid": 0, "cluster": 1, "crossed": 2, "stratified": 1, "shared": 2}[
+            self.scheme
+        ]
         if len(self.keys) != need:
             raise ValueError(
                 f"bootstrap.keys: scheme {self.scheme!r} needs exactly {need} key(s), "
@@ -150,6 +156,12 @@ class ClaimBase(WireModel):
     )
     unit_exception: str | None = Field(
         default=None, max_length=1_000, description="why a unit other than the default is used"
+    )
+    scheme_exception: str | None = Field(
+        default=None,
+        max_length=1_000,
+        description="why a stated bootstrap.scheme weaker than the one the units imply is used "
+        "(iid on pairs, one-way on a crossed or shared design, crossed on a shared one)",
     )
     requires: tuple[Literal["morphology_varies"], ...] = Field(
         default=(), description="guards: morphology_varies (the target's measure must differ)"

@@ -69,6 +69,15 @@ class BootstrapReport(WireModel):
         "cluster_t_and_crossed (a one-way cluster scheme on a crossed design: the wider of "
         "cluster_t and the crossed bootstrap's interval)"
     )
+    chosen_by: Literal["spec", "design"] | None = Field(
+        default=None,
+        description="spec: the claim stated the scheme; design: the claim named none and the "
+        "scheme is the one its units imply; null on verdicts stored before the rule",
+    )
+    design: str | None = Field(
+        default=None,
+        description="the scheme the units imply, with its reason (DESIGN §5)",
+    )
 
 
 class PowerReport(WireModel):
@@ -171,6 +180,10 @@ class Evaluation(WireModel):
     unit: tuple[str, ...] = Field(default=(), description="the keys of one independent unit")
     unit_exception: str | None = Field(
         default=None, description="the stated reason for a unit other than the experiment's"
+    )
+    scheme_exception: str | None = Field(
+        default=None,
+        description="the stated reason for a bootstrap scheme weaker than the design's",
     )
     bootstrap: BootstrapReport | None = Field(
         default=None, description="the resampling scheme of the interval"

@@ -100,7 +100,8 @@ def test_committed_data_give_the_expected_verdicts(live_server: LiveServer, tmp_
     # the pair-interaction residual: target and source main effects fitted once, held fixed
     assert residual["tests"]["residualize"]["held_fixed"] is True
     assert residual["tests"]["residualize"]["n_parameters"] == 1 + 28 + 28
-    assert residual["n_units"] == 812 and residual["bootstrap"]["scheme"] == "crossed"
+    assert residual["n_units"] == 812 and residual["bootstrap"]["scheme"] == "shared"
+    assert residual["bootstrap"]["chosen_by"] == "design"
     # best of nine over the 14 arms, decided at the Bonferroni level 1 - 0.05 / 9
     selection = best["tests"]["selection"]
     assert best["n_units"] == 14 and selection["m"] == 9

@@ -216,7 +216,7 @@ def old_rule_passes(spec: BeatsBaselineClaim, data: ClaimData, *, averaged: bool
 
 
 def _scheme(spec: BeatsBaselineClaim, frame: Frame) -> Any:
-    if spec.bootstrap.scheme == "iid":
+    if spec.bootstrap.scheme in (None, "iid"):
         return make_scheme("iid", n=frame.n)
     return make_scheme(spec.bootstrap.scheme, [frame.codes(k) for k in spec.bootstrap.keys])
 

@@ -76,6 +76,7 @@ def evaluate_claim(spec: ClaimBase, data: ClaimData) -> Evaluation:
     report = Report(
         unit=effective_unit(spec, data.experiment),
         unit_exception=spec.unit_exception,
+        scheme_exception=spec.scheme_exception,
         ci_level=1.0 - spec.alpha,
     )
     guard_reason: str | None = None

@@ -57,7 +57,7 @@ def validate(spec: FlatnessClaim, experiment: ExperimentSpec, unit: tuple[str, .
         raise ClaimRefused("curve_by: must differ from x")
     if experiment.covariates.get(spec.x) == "category":
         raise ClaimRefused(f"x: covariate {spec.x!r} is a category, not an ordered number")
-    if spec.bootstrap.scheme != "iid":
+    if spec.bootstrap.scheme not in (None, "iid"):
         raise ClaimRefused(
             "bootstrap.scheme: a flatness claim resamples whole curves iid; "
             f"scheme {spec.bootstrap.scheme!r} is not supported"

@@ -46,7 +46,7 @@ import math
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from contextvars import ContextVar
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -67,7 +67,8 @@ from gate_service.stats import (
 from schemas.claims import ClaimBase
 from schemas.verdicts import BootstrapReport, IntervalName, PowerReport
 
-from .base import Inconclusive, Report, finite
+from .base import ClaimRefused, Inconclusive, Report, finite
+from .design import Design, design_scheme, weaker
 from .frame import FloatArray, Frame, IntArray
 
 MIN_CORRELATION_UNITS = 5
@@ -110,13 +111,28 @@ class Resampling:
         report.warnings = tuple(dict.fromkeys((*report.warnings, *self.warnings)))
 
 
-def bootstrap_report(spec: ClaimBase, *, iid: bool = False) -> BootstrapReport:
+def bootstrap_report(
+    spec: ClaimBase,
+    *,
+    iid: bool = False,
+    kind: str | None = None,
+    keys: Sequence[str] = (),
+    design: Design | None = None,
+) -> BootstrapReport:
+    """The verdict's bootstrap report: the scheme used, who chose it, and the design's."""
+    stated = spec.bootstrap.scheme
+    if iid:
+        kind, keys = "iid", ()
+    elif kind is None:
+        kind, keys = stated or "iid", tuple(spec.bootstrap.keys)
     return BootstrapReport(
-        scheme="iid" if iid else spec.bootstrap.scheme,
-        keys=() if iid else tuple(spec.bootstrap.keys),
+        scheme=kind,  # type: ignore[arg-type]
+        keys=tuple(keys),
         n_boot=spec.n_boot,
         seed=spec.seed,
         interval=spec.bootstrap.interval,
+        chosen_by=None if iid else ("design" if stated is None else "spec"),
+        design=None if design is None else design.text(),
     )
 
 
@@ -125,6 +141,47 @@ def require_units(n: int, minimum: int, what: str) -> None:
         raise Inconclusive(
             f"{n} independent unit{'s' if n != 1 else ''}: {what} needs at least {minimum}"
         )
+
+
+def chosen_scheme(spec: ClaimBase, frame: Frame) -> tuple[str, tuple[str, ...], Design]:
+    """The scheme to run: the spec's, or the design's where it names none (`design` module).
+
+    Raises:
+        ClaimRefused: a stated scheme weaker than the design's without a scheme_exception.
+        Inconclusive: a key of the design's scheme has fewer than `MIN_CLUSTERS` levels
+            (no interval over so few levels holds its level, whichever scheme is stated).
+    """
+    design = design_scheme(frame)
+    stated = spec.bootstrap.scheme
+    if stated is None:
+        kind, names = design.kind, design.keys
+    else:
+        kind, names = stated, tuple(spec.bootstrap.keys)
+        if weaker(kind, names, design) and not (spec.scheme_exception or "").strip():
+            stated_text = f"{kind} over {list(names)}" if names else kind
+            raise ClaimRefused(
+                f"bootstrap.scheme: {stated_text} is weaker than the scheme the units imply, "
+                f"{design.text()}; omit bootstrap.scheme to use it, or state why in "
+                "scheme_exception"
+            )
+    counts: list[tuple[str, int]] = []
+    if design.kind == "shared":
+        counts = [
+            (
+                f"shared by {design.keys[0]!r} and {design.keys[1]!r}",
+                shared_codes(frame, design.keys)[2],
+            )
+        ]
+    elif design.kind in ("cluster", "crossed"):
+        counts = [(f"of {name!r}", int(frame.codes(name).max()) + 1) for name in design.keys]
+    for what, count in counts:
+        if count < MIN_CLUSTERS:
+            raise Inconclusive(
+                f"{count} level{'s' if count != 1 else ''} {what}: the design is "
+                f"{design.text()}, and no interval over fewer than {MIN_CLUSTERS} levels "
+                "of a key holds its level"
+            )
+    return kind, names, design
 
 
 def resampling(
@@ -136,7 +193,10 @@ def resampling(
     keys: Sequence[str] | None = None,
     iid: bool = False,
 ) -> Resampling:
-    """The scheme of `spec.bootstrap` over the frame's units, after the minimum counts.
+    """The claim's scheme over the frame's units, after the minimum counts.
+
+    The scheme is `spec.bootstrap`'s, or, where it names none, the one the
+    units imply (`chosen_scheme`); the report records which and why.
 
     Args:
         keys: override the scheme's keys (default `spec.bootstrap.keys`).
@@ -144,12 +204,30 @@ def resampling(
 
     Raises:
         Inconclusive: too few units, clusters or stratum members.
+        ClaimRefused: a stated scheme weaker than the design's (`chosen_scheme`).
     """
     n = frame.n
     require_units(n, minimum, what)
-    kind = "iid" if iid else spec.bootstrap.scheme
-    names = tuple(spec.bootstrap.keys if keys is None else keys)
-    report = bootstrap_report(spec, iid=iid)
+    if iid:
+        return Resampling(make_scheme("iid", n=n), None, bootstrap_report(spec, iid=True))
+    kind, names, design = chosen_scheme(spec, frame)
+    if keys is not None:
+        names = tuple(keys)
+    report = bootstrap_report(spec, kind=kind, keys=names, design=design)
+    warnings: tuple[str, ...] = ()
+    if spec.bootstrap.scheme is not None and weaker(kind, names, design):
+        warnings = (
+            f"bootstrap: the stated {kind} scheme is weaker than the design's, "
+            f"{design.text()}; used because of the scheme_exception",
+        )
+    out = _scheme(frame, kind, names, report)
+    if warnings:
+        out = replace(out, warnings=(*out.warnings, *warnings))
+    return out
+
+
+def _scheme(frame: Frame, kind: str, names: tuple[str, ...], report: BootstrapReport) -> Resampling:
+    n = frame.n
     if kind == "iid":
         return Resampling(make_scheme("iid", n=n), None, report)
     if kind == "shared":
@@ -192,7 +270,7 @@ def resampling(
                 f"stratified bootstrap needs at least {MIN_STRATUM} units in every stratum"
             )
         n_clusters = levels[0]
-    return Resampling(make_scheme(kind, codes), n_clusters, report)
+    return Resampling(make_scheme(kind, codes), n_clusters, report)  # type: ignore[arg-type]
 
 
 def shared_codes(frame: Frame, names: Sequence[str]) -> tuple[IntArray, IntArray, int]:

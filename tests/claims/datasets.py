@@ -149,6 +149,8 @@ def distance_law(**fields: Any) -> ClaimBase:
         direction="negative",
         n_boot=1000,
         bootstrap=CROSSED,
+        # the tests read the pairs crossed on purpose (the design's scheme is shared)
+        scheme_exception="the test exercises this scheme on the synthetic pairs",
     )
     return claim(**{**base, **fields})
 

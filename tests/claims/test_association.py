@@ -122,7 +122,9 @@ def test_one_way_cluster_on_a_crossed_design_warns_and_reports_the_wider_interva
     evaluation = evaluate_claim(distance_law(bootstrap=by_target), data)
     assert evaluation.bootstrap is not None
     assert evaluation.bootstrap.interval == "cluster_t_and_crossed"
-    assert len(evaluation.warnings) == 1
+    # the crossing warning, then the scheme_exception's (the design is shared)
+    assert len(evaluation.warnings) == 2
+    assert "used because of the scheme_exception" in evaluation.warnings[1]
     warning = evaluation.warnings[0]
     assert warning.startswith(
         "bootstrap: a one-way cluster bootstrap by 'target' on a crossed design (8 levels of "
@@ -164,6 +166,11 @@ def test_cluster_on_nested_units_is_the_cluster_t_interval_without_a_warning() -
 def test_crossed_and_iid_schemes_keep_the_bootstrap_interval() -> None:
     evaluation = evaluate_claim(distance_law(), distance_world(-0.8))
     assert evaluation.bootstrap is not None and evaluation.bootstrap.interval == "percentile"
-    assert evaluation.warnings == ()
+    assert evaluation.warnings == (
+        "bootstrap: the stated crossed scheme is weaker than the design's, shared over "
+        "['source', 'target'] (units are pairs of 'source' and 'target', two roles over one "
+        "entity set (synthetic_body): a unit's two entities each recur in other units in "
+        "either role); used because of the scheme_exception",
+    )
     iid = evaluate_claim(distance_law(bootstrap={"scheme": "iid"}), distance_world(-0.8))
     assert iid.bootstrap is not None and iid.bootstrap.interval == "percentile"

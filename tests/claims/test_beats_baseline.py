@@ -24,6 +24,7 @@ def _distance(**fields):
         predictor={"covariate": "distance", "sign": -1},
         n_boot=N_BOOT,
         bootstrap={"scheme": "cluster", "keys": ["target"]},
+        scheme_exception="the test exercises this scheme on the synthetic pairs",
     )
     return claim(**{**base, **fields})
 

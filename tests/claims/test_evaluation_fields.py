@@ -36,7 +36,9 @@ def test_verdict_is_identity_then_evaluation_then_provenance() -> None:
 def test_the_report_is_an_evaluation_and_builds_every_field() -> None:
     assert issubclass(Report, Evaluation)
     assert list(Report.model_fields) == list(Evaluation.model_fields)
-    report = Report(unit=("source", "target"), unit_exception="why", ci_level=0.9)
+    report = Report(
+        unit=("source", "target"), unit_exception="why", scheme_exception="because", ci_level=0.9
+    )
     report.metric = MetricValue(name="spearman", value=0.5)
     report.baselines = (BaselineResult(name="b", value=0.25),)
     report.strongest_baseline = "b"
@@ -73,7 +75,16 @@ def test_the_report_is_an_evaluation_and_builds_every_field() -> None:
         "n_clusters": 4,
         "unit": ["source", "target"],
         "unit_exception": "why",
-        "bootstrap": {"scheme": "iid", "keys": [], "n_boot": 100, "seed": 0, "interval": "bca"},
+        "scheme_exception": "because",
+        "bootstrap": {
+            "scheme": "iid",
+            "keys": [],
+            "n_boot": 100,
+            "seed": 0,
+            "interval": "bca",
+            "chosen_by": None,
+            "design": None,
+        },
         "tests": {"t": {"p": 0.5, "values": [1.0, None]}},
         "power": {"mde": 0.5, "power": 0.8, "note": "n", "standard_error": None},
         "warnings": ["bootstrap: a warning"],

@@ -81,9 +81,17 @@ def test_crossed_mde_exceeds_iid_mde_on_the_same_data() -> None:
         direction="negative",
         n_boot=1000,
     )
-    iid = evaluate_claim(claim(**common), data)
+    exception = "the test compares schemes on the same pairs"
+    iid = evaluate_claim(
+        claim(**common, bootstrap={"scheme": "iid"}, scheme_exception=exception), data
+    )
     crossed = evaluate_claim(
-        claim(**common, bootstrap={"scheme": "crossed", "keys": ["source", "target"]}), data
+        claim(
+            **common,
+            bootstrap={"scheme": "crossed", "keys": ["source", "target"]},
+            scheme_exception=exception,
+        ),
+        data,
     )
     assert iid.estimate == crossed.estimate and iid.n_units == crossed.n_units == 90
     assert iid.power is not None and crossed.power is not None

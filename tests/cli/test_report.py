@@ -537,7 +537,7 @@ def test_report_from_a_running_service(live_server: LiveServer, tmp_path: Path) 
         "x": {"covariate": "distance"},
         "metric": "spearman",
         "direction": "negative",
-        "bootstrap": {"scheme": "crossed", "keys": ["source", "target"]},
+        "bootstrap": {"scheme": "shared", "keys": ["source", "target"]},
         "n_boot": 500,
         "seed": 0,
         "expect": "fail",

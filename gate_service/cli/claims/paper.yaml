@@ -16,7 +16,6 @@ claims:
     predictor: {model: ridge, features: pair_difference, cv: leave_one_unit_out}
     baselines: [target_prior, scratch_only, class_bit]
     metric: spearman
-    bootstrap: {scheme: cluster, keys: [target]}
     expect: fail
   - name: oracle-beats-class-bit
     hypothesis: the 13 morphology features of a held-out body predict its few-shot transfer gain better than the arm/not-arm bit (paper 4.2)
@@ -36,7 +35,6 @@ claims:
     x: {covariate: distance}
     metric: spearman
     direction: negative
-    bootstrap: {scheme: crossed, keys: [source, target]}
     expect: fail
   - name: sources-differ-beyond-noise
     hypothesis: within a target, transfer success varies across its sources more than binomial evaluation noise (paper 4.3)
@@ -64,6 +62,7 @@ claims:
     baselines: [target_prior]
     metric: spearman
     bootstrap: {scheme: iid, keys: []}
+    scheme_exception: "the paper's own verdict resamples the 42 ordered pairs iid (paper 4.1, Table 4 row 1); the design's shared reading is campaign-distance-morphology-clusters"
     expect: fail
   - name: campaign-distance-target-clusters
     hypothesis: the same comparison with the interval resampling whole targets (paper 4.1, the target-cluster sensitivity reading)
@@ -74,6 +73,7 @@ claims:
     baselines: [target_prior]
     metric: spearman
     bootstrap: {scheme: cluster, keys: [target]}
+    scheme_exception: "the paper's target-cluster sensitivity reading (paper 4.1); the design's shared reading is campaign-distance-morphology-clusters"
     expect: fail
   - name: campaign-distance-morphology-clusters
     hypothesis: the same comparison with the interval resampling morphologies, one multiplicity per body shared by its source and target roles (paper 4.1, the morphology-cluster sensitivity reading)
@@ -94,6 +94,7 @@ claims:
     baselines: [target_prior]
     metric: spearman
     bootstrap: {scheme: iid, keys: []}
+    scheme_exception: "the independent-units demonstration of paper 4.1 resamples the pair-seed rows iid on purpose"
     unit: [source, target, seed]
     unit_exception: "the independent-units demonstration of paper 4.1: seeds of one pair share its source and target, so these 126 rows are not independent; evaluated only to show the narrower (wrong) interval beside the 42-pair one"
     expect: fail
@@ -177,7 +178,6 @@ claims:
     x: {covariate: class_match}
     metric: spearman
     direction: positive
-    bootstrap: {scheme: crossed, keys: [source, target]}
     expect: fail
   - name: pairwise-law-target-learnability
     hypothesis: the target's from-scratch success predicts a pair's transfer gain (Spearman nonzero, paper 4.3 and 4.8 "target trainability does not predict the gain")
@@ -187,7 +187,6 @@ claims:
     x: {measure: success_scratch}
     metric: spearman
     direction: nonzero
-    bootstrap: {scheme: crossed, keys: [source, target]}
     expect: fail
   - name: pairwise-residual-distance
     hypothesis: closer pairs transfer better beyond the target and source main effects (negative Spearman of distance and the pair-interaction residual, paper 4.3, Figure 1c)
@@ -198,7 +197,6 @@ claims:
     residualize: [target, source]
     metric: spearman
     direction: negative
-    bootstrap: {scheme: crossed, keys: [source, target]}
     expect: fail
   - name: pairwise-residual-class-match
     hypothesis: same-class pairs transfer better beyond the target and source main effects (positive Spearman of class match and the pair-interaction residual, paper 4.3, Figure 1c)
@@ -209,7 +207,6 @@ claims:
     residualize: [target, source]
     metric: spearman
     direction: positive
-    bootstrap: {scheme: crossed, keys: [source, target]}
     expect: fail
 
   # ---- 4.4 diversity at fixed volume (Table 4 row 4, Table 3) on embodiment.diversity.v1:
@@ -333,15 +330,14 @@ claims:
   # The 12 pairs' interval spans 0; the 36 pair-seed rows' excludes it (the paper's
   # independent-units demonstration, reproduced).
   - name: locomotion-distance-law
-    hypothesis: on a task where the body matters, morphologically closer quadruped pairs transfer better (negative Spearman of distance and transfer gain over the 12 collapsed pairs, pairs resampled; paper 4.5, Table 4 row 6)
+    hypothesis: on a task where the body matters, morphologically closer quadruped pairs transfer better (negative Spearman of distance and transfer gain over the 12 collapsed pairs, bodies resampled in both roles; paper 4.5, Table 4 row 6)
     kind: association
     experiment: embodiment.locomotion.v1
     outcome: transfer_gain
     x: {covariate: distance}
     metric: spearman
     direction: negative
-    bootstrap: {scheme: iid, keys: []}
-    expect: fail
+    expect: inconclusive  # 4 bodies: too few levels for the shared design (issue 25)
   - name: locomotion-transfer-gain-variance
     hypothesis: whether pair-level signal in transfer gain exceeds seed noise (variance components over 12 pairs x 3 seeds, the one-way F test; paper 4.5's F(11, 24))
     kind: variance_components
@@ -358,9 +354,10 @@ claims:
     metric: spearman
     direction: negative
     bootstrap: {scheme: iid, keys: []}
+    scheme_exception: "the independent-units demonstration of paper 4.5 resamples the pair-seed rows iid on purpose"
     unit: [source, target, seed]
     unit_exception: "the independent-units demonstration of paper 4.5: the three seeds of a pair share its source and target, so these 36 rows are not independent; evaluated only to show the (wrongly) narrower interval beside the 12-pair one"
-    expect: pass
+    expect: inconclusive  # 4 bodies: too few levels for the shared design (issue 25)
   - name: locomotion-seeds-as-units-refused
     hypothesis: the same association on the 36 pair-seed rows without a stated exception, which the gate must refuse (paper 4.5, the independent-units rule)
     kind: association
