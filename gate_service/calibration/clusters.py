@@ -94,6 +94,8 @@ def _association(**fields: Any) -> Any:
         metric="spearman",
         direction="negative",
         bootstrap={"scheme": "cluster", "keys": ["target"]},
+        # the design's scheme is crossed: the stated one-way scheme is run on purpose
+        scheme_exception="calibration of the one-way cluster scheme on a crossing",
         n_boot=N_BOOT,
         **fields,
     )

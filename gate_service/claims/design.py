@@ -11,8 +11,8 @@ The rule, over the claim's units after `where` (a frame):
 - Two grouping roles *cross* when a level of each recurs with two or more
   levels of the other (a source paired with several targets and a target with
   several sources). The first crossing pair, in unit-key order, decides:
-  both roles over one entity set (the same entity kind; where no kinds are
-  declared, when the two keys share level names) -> ``shared``, one
+  both roles over one entity set (not declared of different kinds, and some
+  entity occurs in both roles) -> ``shared``, one
   multiplicity per entity used in both roles (the dyadic bootstrap); over
   different sets -> ``crossed``.
 - Otherwise, a grouping role -> ``cluster`` by it (the one with the fewest
@@ -74,9 +74,15 @@ def _crosses(first: IntArray, second: IntArray) -> bool:
 
 
 def _one_set(frame: Frame, first: str, second: str) -> bool:
+    """Both roles draw from one set: no kinds declared apart, and an entity in both roles.
+
+    Disjoint levels (4 source bodies never targets, 12 targets never sources) are two
+    sets even of one kind: a shared multiplicity over their union would leave the
+    number of drawn sources random and the source effect's variance under-counted.
+    """
     kinds = frame.experiment.entities
-    if first in kinds and second in kinds:
-        return kinds[first] == kinds[second]
+    if first in kinds and second in kinds and kinds[first] != kinds[second]:
+        return False
     return bool(set(frame.keys(first)) & set(frame.keys(second)))
 
 

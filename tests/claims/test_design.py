@@ -173,3 +173,9 @@ def test_the_inferred_scheme_is_deterministic() -> None:
     data = _data(PAIRS, _pairs(8))
     first = evaluate_claim(_association(), data).model_dump_json()
     assert evaluate_claim(_association(), data).model_dump_json() == first
+
+
+def test_disjoint_roles_of_one_kind_are_crossed_not_shared() -> None:
+    # 4 source bodies that are never targets, 12 targets that are never sources
+    design = _design(PAIRS, _pairs(4, 12))
+    assert (design.kind, design.keys) == ("crossed", ("source", "target"))
