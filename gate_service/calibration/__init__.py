@@ -98,4 +98,13 @@ def scenarios() -> list[Scenario]:
 
 
 #: One module per decision rule; each defines ``SCENARIOS: list[Scenario]``.
-MODULES: list[str] = ["families", "power", "beats_baseline", "clusters", "contrasts"]
+MODULES: list[str] = [
+    "families",
+    "power",
+    "beats_baseline",
+    "clusters",
+    "contrasts",
+    "schemes",
+    "rare",
+    "skew",
+]

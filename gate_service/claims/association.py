@@ -15,9 +15,16 @@ holds fitted models fixed; `tests["residualize"]` says so.
 
 from __future__ import annotations
 
-from gate_service.stats import bootstrap_correlation, two_way_residuals
+import numpy as np
+
+from gate_service.stats import (
+    bootstrap_correlation,
+    permutation_correlation_test,
+    two_way_residuals,
+)
 from schemas import ExperimentSpec
 from schemas.claims import AssociationClaim
+from schemas.verdicts import VerdictName
 
 from .base import (
     ClaimData,
@@ -28,16 +35,24 @@ from .base import (
     interval,
     level_text,
     metric_value,
+    p_text,
+    pvalue,
     signed,
 )
 from .checks import in_unit, label, measure, numeric_covariate
-from .frame import build_frame
+from .frame import FloatArray, build_frame
 from .resampling import (
     MIN_CORRELATION_UNITS,
     bootstrap_interval,
     correlation_power,
     resampling,
 )
+
+#: An outcome whose most common value holds most units and at most this many units
+#: differ from it is near-degenerate (its events are those units).
+RARE_EVENTS = 10
+#: Monte Carlo permutations of the conditional test where C(n, k) is too many to list.
+PERMUTATIONS = 10_000
 
 #: the unit table is enough (see `registry.ClaimKind`)
 NEEDS_ROWS = False
@@ -91,6 +106,14 @@ def evaluate(spec: AssociationClaim, data: ClaimData, report: Report) -> Evaluat
     for name, values in ((y_name, y), (x_name, x)):
         if float(values.min()) == float(values.max()):
             raise Inconclusive(f"{name} is constant over the {frame.n} units: no correlation")
+    rare = None if spec.residualize is not None else rare_outcome(y)
+    if rare is not None and scheme.scheme.kind != "iid":
+        raise Inconclusive(
+            f"{rare} events: too few for a {scheme.scheme.kind} bootstrap of a correlation "
+            f"with a binary or near-degenerate {spec.outcome} (at most {RARE_EVENTS} units "
+            "off its most common value): resamples without an event leave it undefined, and "
+            "no test conditional on the event count holds under the dependence"
+        )
     result, reported = bootstrap_interval(
         spec,
         scheme,
@@ -114,6 +137,10 @@ def evaluate(spec: AssociationClaim, data: ClaimData, report: Report) -> Evaluat
         f"{spec.metric}({x_name}, {y_name}) {signed(result.estimate)}, "
         f"{level_text(spec.alpha)} CI {interval(reported.ci)}"
     )
+    if rare is not None or _binary(y):
+        verdict, why = _permutation_decides(spec, x, y, holds, report)
+        if verdict is not None:
+            return report.build(verdict, f"{head}; {why}")
     if holds:
         return report.build(
             "pass", f"{head} lies {side}" if spec.direction != "nonzero" else f"{head} excludes 0"
@@ -121,3 +148,63 @@ def evaluate(spec: AssociationClaim, data: ClaimData, report: Report) -> Evaluat
     if spec.direction == "nonzero":
         return report.build("fail", f"{head} includes 0")
     return report.build("fail", f"{head} does not lie wholly {side}")
+
+
+def _binary(values: FloatArray) -> bool:
+    return int(np.unique(values).size) == 2
+
+
+def rare_outcome(y: FloatArray) -> int | None:
+    """The count of units off y's most common value where that value holds more than half
+    of the units and the rest are at most `RARE_EVENTS` (the events of a rare outcome);
+    None otherwise."""
+    _, counts = np.unique(y, return_counts=True)
+    off = int(y.size - counts.max())
+    return off if 2 * int(counts.max()) > y.size and off <= RARE_EVENTS else None
+
+
+def _permutation_decides(
+    spec: AssociationClaim, x: FloatArray, y: FloatArray, holds: bool, report: Report
+) -> tuple[VerdictName | None, str]:
+    """For a binary or near-degenerate outcome on iid units: the permutation test of the
+    correlation conditional on the observed values (the event count) decides with the
+    interval; too few events for any p below the level make the claim inconclusive.
+
+    Returns (verdict, why): verdict None where the interval alone decides as usual.
+    """
+    one_sided = spec.direction != "nonzero"
+    level = spec.alpha / 2.0 if one_sided else spec.alpha
+    test = permutation_correlation_test(
+        x,
+        y,
+        kind=spec.metric,
+        rng=np.random.default_rng([spec.seed, 2]),
+        n_resamples=PERMUTATIONS,
+    )
+    p = {"positive": test.p_greater, "negative": test.p_less, "nonzero": test.p_two_sided}[
+        spec.direction
+    ]
+    smallest = test.min_attainable_p * (1.0 if one_sided else 2.0)
+    report.tests["permutation"] = {
+        "p": p,
+        "exact": test.exact,
+        "events": test.events,
+        "n_permutations": test.n_permutations,
+        "min_attainable_p": smallest,
+        "level": level,
+        "note": "conditional on the observed outcome values (the event count): "
+        "exact over every choice of the event units where they can be listed",
+    }
+    events = test.events if test.events is not None else rare_outcome(y)
+    what = f"{events} event{'s' if events != 1 else ''}" if events is not None else "the outcome"
+    if test.exact and smallest >= level:
+        return "inconclusive", (
+            f"{what}: too few: at n = {test.n} the smallest attainable exact permutation p "
+            f"is {pvalue(smallest)} >= {level:g}"
+        )
+    name = "exact permutation" if test.exact else "Monte Carlo permutation"
+    if holds and p < level:
+        return "pass", f"and the {name} {p_text(p)} < {level:g} ({what})"
+    if holds:
+        return "fail", f"but the {name} {p_text(p)} >= {level:g} ({what})"
+    return None, ""

@@ -401,9 +401,19 @@ class ReportedInterval:
     entry: dict[str, Any]
 
     def record(self, report: Report) -> None:
-        """Put ci, p_boot, the bootstrap report and tests["bootstrap"] on the report."""
+        """Put ci, p_boot, the bootstrap report and tests["bootstrap"] on the report, and
+        a warning where draws with an undefined statistic were left out of the interval
+        (no draw is dropped silently)."""
         report.ci, report.p_boot, report.bootstrap = self.ci, self.p, self.bootstrap
         report.tests["bootstrap"] = self.entry
+        dropped = int(self.entry.get("n_degenerate") or 0)
+        if dropped:
+            warning = (
+                f"bootstrap: {dropped} of {self.bootstrap.n_boot} draws had an undefined "
+                "statistic (no variation in the resample) and are left out of the interval "
+                f"(refused above {MAX_DEGENERATE_FRACTION:g} of the draws)"
+            )
+            report.warnings = tuple(dict.fromkeys((*report.warnings, warning)))
 
 
 def _t_p(estimate: float, standard_error: float, df: float, null: float) -> float:

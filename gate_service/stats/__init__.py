@@ -31,6 +31,7 @@ from .intervals import (
     t_interval,
 )
 from .overdispersion import GroupDispersion, OverdispersionResult, overdispersion_test
+from .permutation import PermutationResult, permutation_correlation_test
 from .power import PowerResult, minimum_detectable_correlation, minimum_detectable_mean_difference
 from .ranks import TieStructure, WeightedMidranks, tie_structure, weighted_midranks
 from .residuals import TwoWayResiduals, two_way_residuals
@@ -77,6 +78,7 @@ __all__ = [
     "MeanStatistic",
     "OverdispersionResult",
     "PairedTResult",
+    "PermutationResult",
     "PowerResult",
     "ResamplingScheme",
     "SchemeKind",
@@ -113,6 +115,7 @@ __all__ = [
     "paired_difference_statistic",
     "paired_t_test",
     "percentile_interval",
+    "permutation_correlation_test",
     "proportion_homogeneity_test",
     "sign_flip_test",
     "t_interval",
