@@ -281,6 +281,11 @@ class ContrastClaim(ClaimBase):
     direction: Literal["greater", "less", "nonzero"] = Field(
         default="nonzero", description="the side of 0 the interval must lie on"
     )
+    estimand: Literal["mean"] = Field(
+        default="mean",
+        description="what the contrast estimates: mean (the mean paired difference; below "
+        "60 iid pairs a skewness beyond the calibrated limit makes it inconclusive)",
+    )
     volume_control: VolumeControl | None = Field(
         default=None, description="required over a diversity factor: the budget held equal"
     )

@@ -181,6 +181,8 @@ def _association(name: str, experiment: ExperimentSpec, bootstrap: dict[str, obj
         metric="spearman",
         direction="positive",
         bootstrap=bootstrap,
+        # the crossed mde is what is calibrated here (the pairs' design scheme is shared)
+        scheme_exception="calibration of the stated scheme's mde",
         n_boot=N_BOOT,
         name=name,
     )

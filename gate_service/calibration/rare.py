@@ -122,16 +122,17 @@ def _scenarios() -> list[Scenario]:
                     fast_datasets=datasets,
                 )
             )
-    for name, draw, text in (
+    settings: tuple[tuple[str, object, str], ...] = (
         ("bernoulli", _bernoulli, "40 iid units, y ~ Bernoulli(0.05)"),
         ("grid", _grid, "1-10 events (uniform) at n in (20, 40, 100, 200)"),
-    ):
+    )
+    for name, sampler, text in settings:
         for rule, datasets in (("before", 200), ("after", 500)):
             out.append(
                 Scenario(
                     f"rare.{name}.{rule}",
                     f"{text}, null association, nonzero: two-sided false pass; {rule}",
-                    _trial(draw, rule),
+                    _trial(sampler, rule),
                     nominal=0.05,
                     bound=0.075,
                     fast_datasets=datasets,

@@ -34,6 +34,7 @@ import math
 from typing import Any
 
 import numpy as np
+from scipy import stats
 
 from gate_service.stats import (
     bootstrap_mean,
@@ -62,7 +63,7 @@ from .base import (
 from .checks import in_unit, label, measure
 from .frame import FloatArray, Frame, build_frame, normalise
 from .names import is_diversity_contrast
-from .resampling import MIN_PAIRS, bootstrap_interval, resampling
+from .resampling import MIN_PAIRS, T_INTERVAL_BELOW, bootstrap_interval, resampling
 
 #: the unit table is enough (see `registry.ClaimKind`)
 NEEDS_ROWS = False
@@ -263,6 +264,8 @@ def evaluate(spec: ContrastClaim, data: ClaimData, report: Report) -> Evaluation
         mean_of=d,
     )
     reported.record(report)
+    if scheme.scheme.kind == "iid" and SKEW_GUARD_FROM <= n < T_INTERVAL_BELOW:
+        skew_guard(d, spec.direction, report)  # after the interval: the verdict shows it
     low, high = reported.ci
     head = f"{label} {signed(mean)}, {level_text(spec.alpha)} CI {interval(reported.ci)}"
     side_ok = {"greater": low > 0.0, "less": high < 0.0, "nonzero": low > 0.0 or high < 0.0}[
@@ -279,9 +282,7 @@ def evaluate(spec: ContrastClaim, data: ClaimData, report: Report) -> Evaluation
         if low > 0.0 or high < 0.0:
             wrong = "above" if low > 0.0 else "below"
             stated = "above" if spec.direction == "greater" else "below"
-            return report.build(
-                "fail", f"{head} lies {wrong} 0, not {stated} as claimed{hopeless}"
-            )
+            return report.build("fail", f"{head} lies {wrong} 0, not {stated} as claimed{hopeless}")
         return report.build("fail", f"{head} includes 0{hopeless}")
     test = "exact sign-flip" if flip.exact else "Monte Carlo sign-flip"
     if flip.p >= spec.alpha:
@@ -297,3 +298,45 @@ def evaluate(spec: ContrastClaim, data: ClaimData, report: Report) -> Evaluation
     return report.build(
         "pass", f"{head} excludes 0 and the {test} {p_text(flip.p)} < {spec.alpha:g}"
     )
+
+
+#: The skewness guard's range: from 10 pairs (below, a sample skewness says nothing
+#: calibrated, and the sign-flip test's smallest p already bounds n <= 5) to the t
+#: interval's `T_INTERVAL_BELOW`.
+SKEW_GUARD_FROM = 10
+
+
+def skew_limit(n: int) -> float:
+    """The largest |sample skewness| of n iid differences a mean contrast accepts below
+    `T_INTERVAL_BELOW` pairs: 0.3 ((n - 7) / 3)^0.6 from n = 10 (0.30 at 10, 0.72 at
+    20, 1.26 at 40). Fitted so that lognormal(0, 1) nulls, one-sided on their
+    skewed side, pass at most about 0.025 with the t interval (40,000 simulated datasets
+    per n: 0.023 at n = 10, 0.019 at 20; `gate_service.calibration.skew` checks it)."""
+    return 0.3 * ((max(n, 10) - 7) / 3.0) ** 0.6
+
+
+def skew_guard(d: FloatArray, direction: str, report: Report) -> None:
+    """Refuse a mean of few iid differences skewed against the side it would pass on.
+
+    A sample that misses a long right tail has a low mean and a low sd, so right skew
+    (g1 > 0) inflates passes below 0 (``less``, or ``nonzero`` with a negative mean),
+    and left skew passes above 0; skew toward the claimed side makes the t test
+    conservative (0.001 of lognormal nulls passed ``greater`` at n = 10), so it is let
+    through.
+
+    Raises:
+        Inconclusive: the sample skewness (adjusted Fisher-Pearson, scipy.stats.skew with
+            bias=False) lies beyond `skew_limit(n)` against the side of the claim.
+    """
+    n = int(d.size)
+    skewness = float(stats.skew(d, bias=False)) if n >= 3 else 0.0
+    limit = skew_limit(n)
+    side = {"greater": 1.0, "less": -1.0}.get(direction, 1.0 if float(np.mean(d)) >= 0 else -1.0)
+    report.tests["skewness"] = {"g1": finite(skewness), "limit": limit, "n": n}
+    if math.isfinite(skewness) and side * skewness < -limit:
+        raise Inconclusive(
+            f"the {n} paired differences are skewed against the claimed side (sample "
+            f"skewness {skewness:+.2f}, beyond {limit:.2f} at n = {n}): the t interval and "
+            "the sign-flip test of a mean assume symmetry (they passed 0.149 of skewed "
+            "nulls at n = 10, nominal 0.025); add pairs"
+        )

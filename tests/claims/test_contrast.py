@@ -268,3 +268,28 @@ def test_three_pairs_say_that_no_contrast_can_pass(differences: list[float], end
 def test_at_six_pairs_nothing_is_said_about_the_attainable_p() -> None:
     evaluation = evaluate_claim(_same_body(), _seeds([0.3, -0.1, 0.2, -0.2, 0.1, 0.05]))
     assert evaluation.reason.endswith("includes 0"), evaluation.reason
+
+
+def test_a_skewed_mean_of_few_pairs_is_inconclusive_with_its_skewness() -> None:
+    from gate_service.calibration.contrasts import PAIRED, _paired_data
+    from gate_service.claims.contrast import skew_limit
+
+    d = np.array([-0.5, -0.4, -0.45, -0.5, -0.42, -0.48, -0.41, -0.5, -0.47, 3.0])
+    spec = claim(
+        kind="contrast", experiment=PAIRED.name, measures=["a", "b"], direction="less",
+        n_boot=200,
+    )
+    evaluation = evaluate_claim(spec, _paired_data(d))
+    g1 = stats.skew(d, bias=False)
+    assert evaluation.verdict == "inconclusive"
+    assert f"sample skewness {g1:+.2f}, beyond 0.30 at n = 10" in evaluation.reason
+    # right skew makes a claim of a positive mean conservative: not refused for it
+    greater = evaluate_claim(spec.model_copy(update={"direction": "greater"}), _paired_data(d))
+    assert greater.verdict == "fail"
+    assert evaluation.tests["skewness"]["g1"] == pytest.approx(g1)
+    assert skew_limit(10) == pytest.approx(0.3) and skew_limit(20) == pytest.approx(
+        0.3 * (13 / 3) ** 0.6
+    )
+    # a symmetric sample of the same size is decided as before
+    sym = -np.array([0.9, 1.1, 1.0, 0.95, 1.05, 0.98, 1.02, 0.97, 1.03, 1.0])
+    assert evaluate_claim(spec, _paired_data(sym)).verdict == "pass"
