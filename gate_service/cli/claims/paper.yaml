@@ -457,7 +457,7 @@ claims:
     unit: [heldout, seed]
     unit_exception: "the paper's per-seed analysis (4.7): `where` keeps one training seed, so each unit is one held-out arm (13 independent arms), not a seed"
     requires_measure: success_zero_shot
-    expect: pass
+    expect: fail  # 3 events among 13 arms: the conditional permutation p = 0.075 (issue 25)
   - name: graph-zero-shot-nn-distance-seed2
     hypothesis: held-out arms closer to the training arms get more zero-shot success from the graph policy (negative Spearman of distance to the nearest training arm and zero-shot success, training seed 2, 13 arms; paper 4.7, Figure 3d)
     kind: association
@@ -471,7 +471,7 @@ claims:
     unit: [heldout, seed]
     unit_exception: "the paper's per-seed analysis (4.7): `where` keeps one training seed, so each unit is one held-out arm (13 independent arms), not a seed"
     requires_measure: success_zero_shot
-    expect: pass
+    expect: fail  # 3 events among 13 arms: the conditional permutation p = 0.075 (issue 25)
   - name: graph-zero-shot-nn-distance
     hypothesis: the same over the three-seed mean per held-out arm (13 independent units; paper 4.7)
     kind: association
