@@ -12,7 +12,6 @@ claims:
     x: {covariate: distance}
     metric: spearman
     direction: negative
-    bootstrap: {scheme: crossed, keys: [source, target]}
     expect: pass
   - name: synthetic-sources-differ
     kind: overdispersion

@@ -264,8 +264,6 @@ def evaluate(spec: ContrastClaim, data: ClaimData, report: Report) -> Evaluation
         mean_of=d,
     )
     reported.record(report)
-    if scheme.scheme.kind == "iid" and SKEW_GUARD_FROM <= n < T_INTERVAL_BELOW:
-        skew_guard(d, spec.direction, report)  # after the interval: the verdict shows it
     low, high = reported.ci
     head = f"{label} {signed(mean)}, {level_text(spec.alpha)} CI {interval(reported.ci)}"
     side_ok = {"greater": low > 0.0, "less": high < 0.0, "nonzero": low > 0.0 or high < 0.0}[
@@ -295,6 +293,9 @@ def evaluate(spec: ContrastClaim, data: ClaimData, report: Report) -> Evaluation
             "fail",
             f"{head} excludes 0, but the {test} {p_text(flip.p)} >= {spec.alpha:g} ({attainable})",
         )
+    if scheme.scheme.kind == "iid" and SKEW_GUARD_FROM <= n < T_INTERVAL_BELOW:
+        # only a pass is in question: the interval and mde stay on the verdict
+        skew_guard(d, spec.direction, report)
     return report.build(
         "pass", f"{head} excludes 0 and the {test} {p_text(flip.p)} < {spec.alpha:g}"
     )

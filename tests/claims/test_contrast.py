@@ -274,7 +274,7 @@ def test_a_skewed_mean_of_few_pairs_is_inconclusive_with_its_skewness() -> None:
     from gate_service.calibration.contrasts import PAIRED, _paired_data
     from gate_service.claims.contrast import skew_limit
 
-    d = np.array([-0.5, -0.4, -0.45, -0.5, -0.42, -0.48, -0.41, -0.5, -0.47, 3.0])
+    d = np.array([-1.0, -0.9, -0.95, -1.0, -0.92, -0.98, -0.91, -1.0, -0.97, -0.5])
     spec = claim(
         kind="contrast", experiment=PAIRED.name, measures=["a", "b"], direction="less",
         n_boot=200,
@@ -284,9 +284,13 @@ def test_a_skewed_mean_of_few_pairs_is_inconclusive_with_its_skewness() -> None:
     assert evaluation.verdict == "inconclusive"
     assert f"sample skewness {g1:+.2f}, beyond 0.30 at n = 10" in evaluation.reason
     # right skew makes a claim of a positive mean conservative: not refused for it
-    greater = evaluate_claim(spec.model_copy(update={"direction": "greater"}), _paired_data(d))
-    assert greater.verdict == "fail"
+    shifted = d + 2.0  # the same right skew, all positive
+    greater = evaluate_claim(
+        spec.model_copy(update={"direction": "greater"}), _paired_data(shifted)
+    )
+    assert greater.verdict == "pass"
     assert evaluation.tests["skewness"]["g1"] == pytest.approx(g1)
+    assert evaluation.ci is not None and evaluation.ci[1] < 0.0  # it would have passed
     assert skew_limit(10) == pytest.approx(0.3) and skew_limit(20) == pytest.approx(
         0.3 * (13 / 3) ** 0.6
     )

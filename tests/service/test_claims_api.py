@@ -29,12 +29,13 @@ CLAIMS: dict[str, dict[str, Any]] = {
         "outcome": "transfer_gain", "predictor": {"covariate": "distance", "sign": -1},
         "baselines": ["target_prior", "scratch_only", "class_bit"], "metric": "spearman",
         "bootstrap": {"scheme": "cluster", "keys": ["target"]}, "n_boot": 1000,
+        "scheme_exception": "the tests read the synthetic pairs with this scheme on purpose",
     },
     "association": {
         "name": "pairwise-law-distance", "kind": "association", "experiment": PAIRWISE,
         "outcome": "transfer_gain", "x": {"covariate": "distance"}, "metric": "spearman",
         "direction": "negative", "bootstrap": {"scheme": "crossed", "keys": ["source", "target"]},
-        "n_boot": 1000,
+        "n_boot": 1000, "scheme_exception": "the tests read the synthetic pairs with this scheme on purpose",
     },
     "contrast": {
         "name": "diversity-helps-at-fixed-budget", "kind": "contrast", "experiment": DIVERSITY,

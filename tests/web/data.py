@@ -33,18 +33,21 @@ CLAIMS: dict[str, dict[str, Any]] = {
         "predictor": {"covariate": "distance", "sign": -1},
         "baselines": ["target_prior", "scratch_only", "class_bit"], "metric": "spearman",
         "bootstrap": {"scheme": "cluster", "keys": ["target"]},
+        "scheme_exception": "the tests read the synthetic pairs with this scheme on purpose",
     },
     "pairwise-law-distance": {
         "kind": "association", "experiment": PAIRWISE, "outcome": "transfer_gain",
         "hypothesis": "morphologically closer pairs transfer better",
         "x": {"covariate": "distance"}, "metric": "spearman", "direction": "negative",
         "bootstrap": {"scheme": "crossed", "keys": ["source", "target"]},
+        "scheme_exception": "the tests read the synthetic pairs with this scheme on purpose",
     },
     "closer-transfers-worse": {
         "kind": "association", "experiment": PAIRWISE, "outcome": "transfer_gain",
         "hypothesis": "the wrong sign on purpose: a fail",
         "x": {"covariate": "distance"}, "metric": "spearman", "direction": "positive",
         "bootstrap": {"scheme": "crossed", "keys": ["source", "target"]},
+        "scheme_exception": "the tests read the synthetic pairs with this scheme on purpose",
     },
     "law-within-one-target": {
         "kind": "association", "experiment": PAIRWISE, "outcome": "transfer_gain",

@@ -26,7 +26,6 @@ claims:
     x: {covariate: distance}
     metric: spearman
     direction: negative
-    bootstrap: {scheme: crossed, keys: [source, target]}
     n_boot: 500
     expect: fail
 """
