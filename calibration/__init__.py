@@ -105,4 +105,7 @@ MODULES: list[str] = [
     "clusters",
     "contrasts",
     "sequential",
+    "schemes",
+    "rare",
+    "skew",
 ]

@@ -23,7 +23,6 @@ claims:
     predictor: {model: ridge, features: pair_difference, cv: leave_one_unit_out}
     baselines: [target_prior, scratch_only, class_bit]
     metric: spearman
-    bootstrap: {scheme: cluster, keys: [target]}
     requires: [morphology_varies, {control: samebody-per-seed}]
     expect: inconclusive
   - name: oracle-beats-class-bit
@@ -93,7 +92,6 @@ claims:
     x: {covariate: distance}
     metric: spearman
     direction: negative
-    bootstrap: {scheme: crossed, keys: [source, target]}
     requires: [morphology_varies, {control: samebody-per-seed}]
     expect: inconclusive
   - name: sources-differ-beyond-noise
@@ -123,6 +121,7 @@ claims:
     baselines: [target_prior]
     metric: spearman
     bootstrap: {scheme: iid, keys: []}
+    scheme_exception: "the paper's own verdict resamples the 42 ordered pairs iid (paper 4.1, Table 4 row 1); the design's shared reading is campaign-distance-morphology-clusters"
     requires: [morphology_varies, {control: samebody-per-seed}]
     expect: inconclusive
   - name: campaign-distance-target-clusters
@@ -134,6 +133,7 @@ claims:
     baselines: [target_prior]
     metric: spearman
     bootstrap: {scheme: cluster, keys: [target]}
+    scheme_exception: "the paper's target-cluster sensitivity reading (paper 4.1); the design's shared reading is campaign-distance-morphology-clusters"
     requires: [morphology_varies, {control: samebody-per-seed}]
     expect: inconclusive
   - name: campaign-distance-morphology-clusters
@@ -156,6 +156,7 @@ claims:
     baselines: [target_prior]
     metric: spearman
     bootstrap: {scheme: iid, keys: []}
+    scheme_exception: "the independent-units demonstration of paper 4.1 resamples the pair-seed rows iid on purpose"
     unit: [source, target, seed]
     unit_exception: "the independent-units demonstration of paper 4.1: seeds of one pair share its source and target, so these 126 rows are not independent; evaluated only to show the narrower (wrong) interval beside the 42-pair one"
     requires: [morphology_varies, {control: samebody-per-seed}]
@@ -244,7 +245,6 @@ claims:
     x: {covariate: class_match}
     metric: spearman
     direction: positive
-    bootstrap: {scheme: crossed, keys: [source, target]}
     requires: [morphology_varies, {control: samebody-per-seed}]
     expect: inconclusive
   - name: pairwise-law-target-learnability
@@ -255,7 +255,6 @@ claims:
     x: {measure: success_scratch}
     metric: spearman
     direction: nonzero
-    bootstrap: {scheme: crossed, keys: [source, target]}
     requires: [morphology_varies, {control: samebody-per-seed}]
     expect: inconclusive
   - name: pairwise-residual-distance
@@ -267,7 +266,6 @@ claims:
     residualize: [target, source]
     metric: spearman
     direction: negative
-    bootstrap: {scheme: crossed, keys: [source, target]}
     requires: [morphology_varies, {control: samebody-per-seed}]
     expect: inconclusive
   - name: pairwise-residual-class-match
@@ -279,7 +277,6 @@ claims:
     residualize: [target, source]
     metric: spearman
     direction: positive
-    bootstrap: {scheme: crossed, keys: [source, target]}
     requires: [morphology_varies, {control: samebody-per-seed}]
     expect: inconclusive
 
@@ -408,16 +405,15 @@ claims:
   # The 12 pairs' interval spans 0; the 36 pair-seed rows' excludes it (the paper's
   # independent-units demonstration, reproduced).
   - name: locomotion-distance-law
-    hypothesis: on a task where the body matters, morphologically closer quadruped pairs transfer better (negative Spearman of distance and transfer gain over the 12 collapsed pairs, pairs resampled; paper 4.5, Table 4 row 6)
+    hypothesis: on a task where the body matters, morphologically closer quadruped pairs transfer better (negative Spearman of distance and transfer gain over the 12 collapsed pairs, bodies resampled in both roles; paper 4.5, Table 4 row 6)
     kind: association
     experiment: embodiment.locomotion.v1
     outcome: transfer_gain
     x: {covariate: distance}
     metric: spearman
     direction: negative
-    bootstrap: {scheme: iid, keys: []}
     requires: [morphology_varies, {control: samebody-per-seed}]
-    expect: inconclusive
+    expect: inconclusive  # 4 bodies: too few levels for the shared design (issue 25)
   - name: locomotion-transfer-gain-variance
     hypothesis: whether pair-level signal in transfer gain exceeds seed noise (variance components over 12 pairs x 3 seeds, the one-way F test; paper 4.5's F(11, 24))
     kind: variance_components
@@ -434,9 +430,10 @@ claims:
     metric: spearman
     direction: negative
     bootstrap: {scheme: iid, keys: []}
+    scheme_exception: "the independent-units demonstration of paper 4.5 resamples the pair-seed rows iid on purpose"
     unit: [source, target, seed]
     unit_exception: "the independent-units demonstration of paper 4.5: the three seeds of a pair share its source and target, so these 36 rows are not independent; evaluated only to show the (wrongly) narrower interval beside the 12-pair one"
-    expect: pass
+    expect: inconclusive  # 4 bodies: too few levels for the shared design (issue 25)
   - name: locomotion-seeds-as-units-refused
     hypothesis: the same association on the 36 pair-seed rows without a stated exception, which the gate must refuse (paper 4.5, the independent-units rule)
     kind: association
@@ -537,7 +534,10 @@ claims:
     unit: [heldout, seed]
     unit_exception: "the paper's per-seed analysis (4.7): `where` keeps one training seed, so each unit is one held-out arm (13 independent arms), not a seed"
     requires_measure: success_zero_shot
-    expect: pass
+    requires: [{control: samebody-per-seed}]
+    # a fail by the event test (3 events among 13 arms: the conditional permutation
+    # p = 0.075, issue 25), which reads inconclusive while the control has not passed
+    expect: inconclusive
   - name: graph-zero-shot-nn-distance-seed2
     hypothesis: held-out arms closer to the training arms get more zero-shot success from the graph policy (negative Spearman of distance to the nearest training arm and zero-shot success, training seed 2, 13 arms; paper 4.7, Figure 3d)
     kind: association
@@ -551,7 +551,10 @@ claims:
     unit: [heldout, seed]
     unit_exception: "the paper's per-seed analysis (4.7): `where` keeps one training seed, so each unit is one held-out arm (13 independent arms), not a seed"
     requires_measure: success_zero_shot
-    expect: pass
+    requires: [{control: samebody-per-seed}]
+    # a fail by the event test (3 events among 13 arms: the conditional permutation
+    # p = 0.075, issue 25), which reads inconclusive while the control has not passed
+    expect: inconclusive
   - name: graph-zero-shot-nn-distance
     hypothesis: the same over the three-seed mean per held-out arm (13 independent units; paper 4.7)
     kind: association
