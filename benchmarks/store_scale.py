@@ -66,6 +66,8 @@ def experiment(name: str) -> ExperimentSpec:
             "measures": {"transfer_gain": {"type": "real"}, "success_scratch": {"type": "real"}},
             "covariates": {"distance": "real"},
             "entities": {"source": KIND, "target": KIND},
+            "roles": {"target": "target", "source": "source", "scratch": "success_scratch",
+                      "class": "class"},
         }
     )
 
@@ -121,6 +123,9 @@ def claim(name: str, experiment_name: str, n_boot: int = 1000) -> dict[str, Any]
         "baselines": ["target_prior", "scratch_only", "class_bit"],
         "metric": "spearman",
         "bootstrap": {"scheme": "iid"},
+        # iid on pairs is weaker than the design's shared scheme (issue 25): stated, so the
+        # figures stay comparable with the earlier runs of this benchmark
+        "scheme_exception": "a store-scale benchmark: what it times is the store, not the scheme",
         "n_boot": n_boot,
         "seed": 0,
     }

@@ -166,6 +166,8 @@ def pairs_claim(rule: str) -> BeatsBaselineClaim:
         n_boot=N_BOOT,
         # the outcome has no source or target effect: the pairs are independent units
         bootstrap={"scheme": "iid"},
+        scheme_exception="the simulated outcome has no source or target effect, so the pairs "
+        "are independent units: a calibration of the baselines' protocol, not of the scheme",
     )
     if CV[rule] is not None:
         fields["baseline_cv"] = CV[rule]

@@ -44,4 +44,7 @@ claims:
     direction: greater
     requires: []
     bootstrap: {scheme: iid, keys: []}
-    expect: pass
+    # 95% CI [+0.009, +0.050] on the committed rows, but the 10 paired differences are
+    # skewed against the claimed side (g1 -0.52, beyond the small-n limit 0.30 of issue 25),
+    # so the gate reads it inconclusive, not pass
+    expect: inconclusive

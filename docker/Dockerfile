@@ -39,6 +39,7 @@ RUN /opt/gate/bin/pip install $PIP_INSTALL_ARGS --require-hashes -r /src/require
 COPY pyproject.toml /src/pyproject.toml
 COPY README.md /src/README.md
 COPY schemas /src/schemas
+COPY gate_client /src/gate_client
 COPY gate_service /src/gate_service
 COPY producers /src/producers
 COPY migrations /src/migrations

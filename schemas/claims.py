@@ -257,6 +257,7 @@ class ClaimBase(WireModel):
     )
     scheme_exception: str | None = Field(
         default=None,
+        exclude_if=_omitted,  # unset: the spec's hash is as before the field existed
         max_length=1_000,
         description="why a stated bootstrap.scheme weaker than the one the units imply is used "
         "(iid on pairs, one-way on a crossed or shared design, crossed on a shared one)",
@@ -421,6 +422,7 @@ class ContrastClaim(ClaimBase):
         default="nonzero", description="the side of 0 the interval must lie on"
     )
     estimand: Literal["mean"] = Field(
+        exclude_if=lambda value: value == "mean",  # the default: the hash is as before
         default="mean",
         description="what the contrast estimates: mean (the mean paired difference; below "
         "60 iid pairs a skewness beyond the calibrated limit makes it inconclusive)",

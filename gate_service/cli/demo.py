@@ -30,9 +30,11 @@ from schemas import Entity
 from ..settings import Settings
 from .check import (
     REFUSED_STATUS,
+    claim_timeout,
     judged,
     line,
     load_claims,
+    post_claim,
     refusal_text,
     refused_line,
 )
@@ -81,9 +83,11 @@ def _produce(client: GateClient) -> None:
 
 
 def _post(client: GateClient, claim: dict[str, Any]) -> dict[str, Any] | str:
-    """The claim's verdict, or the service's reason for refusing it as the file expected."""
+    """The claim's verdict, or the service's reason for refusing it as the file expected.
+    Waited for as gate check waits (the server's limit; never posted twice)."""
+    wait_s = claim_timeout(client.health(), None)
     try:
-        verdict: dict[str, Any] = client.post("/claims", f"claim {claim['name']}", claim)
+        verdict: dict[str, Any] = post_claim(client, claim, wait_s, wait_s)
     except ServiceRefused as exc:  # a guard shown at work: gate check's expect: refused
         if exc.status != REFUSED_STATUS or claim.get("expect") != "refused":
             raise

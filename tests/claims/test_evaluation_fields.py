@@ -56,7 +56,9 @@ def test_the_report_is_an_evaluation_and_builds_every_field() -> None:
     unset = [
         name for name, info in Evaluation.model_fields.items() if getattr(built, name) == info.default
     ]
-    assert unset == []  # every field of the report reached the evaluation
+    # every field of the report reached the evaluation, but the look's rule, which the
+    # service sets after the claim's own evaluation (verdicts.sequential)
+    assert unset == ["sequential"]
     assert built.model_dump(mode="json") == {
         "verdict": "pass",
         "reason": "because",

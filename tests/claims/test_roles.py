@@ -45,6 +45,7 @@ def _claim(experiment: str):
         predictor={"covariate": "distance", "sign": -1},
         n_boot=N_BOOT,
         bootstrap={"scheme": "cluster", "keys": ["target"]},
+        scheme_exception="these tests are of the roles, not of the scheme",
     )
 
 

@@ -106,14 +106,14 @@ def test_a_token_lets_the_service_leave_loopback(sqlite_url: str, tmp_path: Path
 @pytest.mark.slow
 @pytest.mark.usefixtures("menagerie_root")  # the demo child loads robot models
 def test_demo_runs_the_smoke_plan_and_prints_verdicts() -> None:
-    done = gate("demo", timeout=900)
+    done = gate("demo", "--smoke", timeout=900)  # in the checkout ./data would be loaded
     assert done.returncode == 0, done.stderr
     assert "embodiment plan smoke: 20 items run" in done.stdout
     assert "embodiment.pairwise.v1: 12 units from 12 rows" in done.stdout
     for name in ("distance-beats-target-prior", "oracle-beats-class-bit", "pairwise-law-distance",
                  "sources-differ-beyond-noise", "transfer-gain-variance"):
         assert name in done.stdout
-    assert "gate demo: {" in done.stdout
+    assert re.search(r"^gate demo: \d+ claims in \d+ s: ", done.stdout, re.M), done.stdout
 
 
 def test_serve_on_a_port_in_use_is_one_line(sqlite_url: str) -> None:

@@ -22,12 +22,14 @@ import yaml
 
 from tests.utils.paths import REPO
 
-SOURCES = ("pyproject.toml", "README.md", "schemas", "gate_service", "producers", "migrations")
+SOURCES = (
+    "pyproject.toml", "README.md", "schemas", "gate_client", "gate_service", "producers", "migrations"
+)
 #: Research code and the checks beside the service: copied into the build's source tree
 #: too, so it is the package list of pyproject.toml, not the copy, that keeps them out.
 BESIDE = ("calibration", "benchmarks", "tests", "scripts")
 #: The top-level folders of the wheel: the service, its producers and migrations only.
-SHIPPED = {"schemas", "gate_service", "producers", "migrations"}
+SHIPPED = {"schemas", "gate_client", "gate_service", "producers", "migrations"}
 
 
 def _offline_backend() -> bool:

@@ -111,8 +111,8 @@ def test_the_section_has_an_example_of_every_field() -> None:
     headings = re.findall(r"^### (.+)$", section(), re.M)
     assert [h.split(":")[0] for h in headings] == [
         "`where`", "`unit` and `unit_exception`", "`requires` and `requires_measure`",
-        "`entities`", "`diversity` (contrast)", "`defaults`",
-    ]
+        "`requires", "`entities`", "`diversity` (contrast)", "`defaults`",
+    ]  # the fourth is "`requires: [{control: NAME}]`: ...", split at its first colon
     used = {key for f in claim_files() for c in f["claims"] for key in c}
     assert {"where", "unit", "unit_exception", "requires", "requires_measure",
             "diversity"} <= used

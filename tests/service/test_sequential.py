@@ -82,7 +82,9 @@ def test_open_ended_looks_count_new_data_only(client: TestClient) -> None:
 
 def test_a_plan_makes_early_looks_interim_and_a_crossing_final(client: TestClient) -> None:
     _setup(client)
-    rng = np.random.default_rng(1)
+    # seed 3: at seed 1 the first 12 normal differences happen to be skewed (g1 -1.69), and
+    # the small-n skew guard of issue 25 makes that look inconclusive (its power cost)
+    rng = np.random.default_rng(3)
     _post(client, _rows(0, 12, 3.0, rng))
     claim = _claim(plan={"units": 48}, sequential={"looks": 4, "spending": "pocock"})
     first = client.post("/claims", json=claim).json()
@@ -135,7 +137,9 @@ def test_single_look_keeps_the_single_test(client: TestClient) -> None:
 def test_a_claim_without_the_new_fields_keeps_its_hash(client: TestClient) -> None:
     _setup(client)
     _post(client, _rows(0, 8, 0.0, np.random.default_rng(4)))
-    client.post("/claims", json=_claim())
+    # the scheme stated: an omitted one now means the design's (issue 25), which changes the
+    # hash; ea967cb's default was iid, dumped the same as a stated iid
+    client.post("/claims", json=_claim(bootstrap={"scheme": "iid"}))
     info = client.get("/claims/lift").json()
     assert "plan" not in info["spec"] and "sequential" not in info["spec"]
     # the hash of the same claim computed before these fields existed (at ea967cb)

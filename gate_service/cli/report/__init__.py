@@ -50,7 +50,15 @@ from typing import Any
 
 from producers.client import GateClient, ServiceRefused
 
-from ..check import REFUSED_STATUS, judged, load_claims, posting_order, refusal_text
+from ..check import (
+    REFUSED_STATUS,
+    claim_timeout,
+    judged,
+    load_claims,
+    post_claim,
+    posting_order,
+    refusal_text,
+)
 from ..connection import add_connection_args, connect
 from ..errors import CommandError
 from .agree import agreement
@@ -99,6 +107,10 @@ def gather(
             units[name] = []
     rows = {name: _rows(client, name) for name in sorted(row_experiments) if units.get(name)}
     answers: dict[str, Mapping[str, Any]] = {}
+    # as gate check waits: the server's limit, and a claim without an answer is looked up,
+    # never posted twice (a retried POST of a claim still being evaluated is a 409)
+    health = client.health()
+    timeout, wait_s = claim_timeout(health, None), claim_timeout(health, None)
     for claim in posting_order(claims):
         name = str(claim["name"])
         if not units.get(str(claim["experiment"])):
@@ -106,7 +118,7 @@ def gather(
             log(f"gate report: {name}: not run (no rows of {claim['experiment']})")
             continue
         try:
-            answers[name] = client.post("/claims", f"claim {name}", dict(claim))
+            answers[name] = post_claim(client, dict(claim), timeout, wait_s)
         except ServiceRefused as exc:
             if exc.status != REFUSED_STATUS:
                 raise
