@@ -44,6 +44,7 @@ from producers.embodiment.sim.robots import ROBOTS, get_robot
 from producers.embodiment.sim.rollout import Array
 from producers.embodiment.sim.task_model import build_task_model
 from producers.embodiment.tasks.reach.task import ReachConfig, ReachTask
+from producers.embodiment.tasks.reach.task import observe as reach_observe
 
 #: Recorded in every experiment's protocol; bump it whenever a change here changes rows.
 TASK_VERSION = "arm.v1"
@@ -118,18 +119,10 @@ def make_task(robot: str, config: ArmConfig | None = None) -> ArmTask:
 def observe(
     task: ArmTask, qpos: Array, qvel: Array, effector: Array, goal: Array, xp: ModuleType = np
 ) -> Array:
-    """Observations ``(B, 2n + 9)`` from ``qpos, qvel (B, n)``, ``effector, goal (B, 3)``."""
+    """Observations ``(B, 2n + 9)`` from ``qpos, qvel (B, n)``, ``effector, goal (B, 3)``:
+    the reach task's ``(B, 2n + 6)`` and the goal in the base frame, over the reach."""
     b = task.body
-    mid = 0.5 * (b.joint_high + b.joint_low)
-    half = 0.5 * (b.joint_high - b.joint_low)
-    rot, scale = b.base_rot, 1.0 / b.reach
+    goal_in_base = ((goal - b.base_pos) @ b.base_rot) * (1.0 / b.reach)
     return xp.concatenate(
-        [
-            (qpos - mid) / half,
-            qvel * (task.control_dt / half),
-            ((goal - effector) @ rot) * scale,
-            ((effector - b.base_pos) @ rot) * scale,
-            ((goal - b.base_pos) @ rot) * scale,
-        ],
-        axis=-1,
+        [reach_observe(task, qpos, qvel, effector, goal, xp), goal_in_base], axis=-1
     )
