@@ -147,10 +147,17 @@ def test_a_trickled_body_is_cut_off(tmp_path: Path, path: str) -> None:
             assert b"connection: close" in answer.lower()
             sock.settimeout(5)
             rest = b""
+            reset = False
             try:
                 while chunk := sock.recv(65536):
                     rest += chunk
-            except (TimeoutError, ConnectionResetError):
+            except TimeoutError:
                 pytest.fail("the connection stayed open after the 408")
-        assert b"GATE_BODY_TIMEOUT_S" in answer + rest
+            except ConnectionResetError:
+                # The server closed with our trickled bytes unread, so the kernel sent a
+                # reset instead of a FIN: the connection is closed, and what of the body
+                # was still in flight is gone with it (seen once in CI).
+                reset = True
+        if not reset:
+            assert b"GATE_BODY_TIMEOUT_S" in answer + rest
         assert elapsed < 5, elapsed
