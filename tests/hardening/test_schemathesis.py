@@ -2,7 +2,9 @@
 
 Every operation of ``/openapi.json`` gets a bounded number of generated requests, valid
 ones (positive) and invalid ones (negative), on a store seeded with experiments, their
-rows, an entity and a claim, so the routes that name them reach their stores. Checks:
+rows, an entity and a claim, so the routes that name them reach their stores: at least
+``2 * EXAMPLES`` (100) per operation that takes input in each of the two server modes,
+200 to 440 over both, and the test fails if an operation got fewer. Checks:
 no 5xx (``not_a_server_error``), and every answer matches the documented status codes,
 content types and response schemas. Examples are derandomised (the same cases every
 run, hypothesis's fixed seed) and not shrunk, so the cost is fixed, hence ``slow``.
@@ -48,7 +50,7 @@ pytestmark = pytest.mark.slow
 
 #: Generated requests per operation and generation mode (positive, negative);
 #: ``GATE_FUZZ_EXAMPLES=200`` runs a deeper search locally.
-EXAMPLES = int(os.environ.get("GATE_FUZZ_EXAMPLES", "10"))
+EXAMPLES = int(os.environ.get("GATE_FUZZ_EXAMPLES", "50"))
 #: Generated batches per seeded experiment and mode, on its `results_hint` schema.
 RESULTS_EXAMPLES = int(os.environ.get("GATE_FUZZ_RESULTS_EXAMPLES", "60"))
 #: An experiment of the shape D1 was: covariates, and no replicate key.
@@ -63,6 +65,11 @@ NO_REPLICATE_COVARIATES: dict[str, Any] = {
     "covariates": {"family": "category", "legged": "bool", "mass": "real"},
 }
 SEEDED_EXPERIMENTS = (PAIRWISE, NO_REPLICATE_COVARIATES)
+#: Cases sent per operation ("METHOD /path") in the current test, counted as they run.
+CASES: dict[str, int] = {}
+#: The least cases each operation that takes input gets in one server mode (issue 24:
+#: a few hundred per operation over the two modes).
+MIN_CASES = 2 * EXAMPLES
 CHECKS = [
     not_a_server_error,
     status_code_conformance,
@@ -148,15 +155,35 @@ def _fuzz(server: LiveServer, headers: dict[str, str]) -> list[str]:
     failures: list[str] = _results(server, session, headers)
     for operation in operations:
         seeded = _seeded(operation.path)
-        for mode in (GenerationMode.POSITIVE, GenerationMode.NEGATIVE):
-            failures += _examples(server, session, headers, operation, mode, None)
+        # invalid cases first: an operation that has nothing to make invalid (a query of
+        # optional free strings) gets twice as many valid ones instead
+        valid = EXAMPLES
+        for mode in (GenerationMode.NEGATIVE, GenerationMode.POSITIVE):
+            try:
+                failures += _examples(server, session, headers, operation, mode, None, valid)
+            except Unsatisfiable:
+                valid = 2 * EXAMPLES
+                continue
             # again on the stored names, invalid bodies only where there is a body
             if seeded and (mode is GenerationMode.POSITIVE or len(operation.body) > 0):
                 failures += _examples(server, session, headers, operation, mode, seeded)
     covered = {operation.label for operation in operations}
     documented = _documented(server)
     assert covered == documented, f"not generated for: {sorted(documented - covered)}"
+    print("cases per operation:", dict(sorted(CASES.items())))
+    few = {
+        label: n
+        for label, n in CASES.items()
+        if n < MIN_CASES and _takes_input(operations, label)
+    }
+    assert not few, f"fewer than {MIN_CASES} cases: {few}"
     return failures
+
+
+def _takes_input(operations: list[Any], label: str) -> bool:
+    """Whether the operation has a parameter or a body to generate."""
+    operation = next(o for o in operations if o.label == label)
+    return bool(len(operation.body) or any(True for _ in operation.iter_parameters()))
 
 
 _MEASURE_SCHEMAS: dict[str, dict[str, Any]] = {
@@ -256,6 +283,7 @@ def _examples(
         suppress_health_check=list(HealthCheck),
     )
     def run(case: Any) -> None:
+        CASES[operation.label] = CASES.get(operation.label, 0) + 1
         try:
             case.call_and_validate(
                 base_url=server.url, session=session, headers=headers, checks=CHECKS
@@ -270,12 +298,14 @@ def _examples(
     try:
         run()
     except Unsatisfiable:
-        # nothing to make invalid (e.g. GET /healthz takes no input)
+        # nothing to make invalid (e.g. GET /healthz takes no input): the caller decides
         assert mode is GenerationMode.NEGATIVE, operation.label
+        raise
     return seen[:3]
 
 
 def test_schemathesis_open_mode(tmp_path: Path) -> None:
+    CASES.clear()
     with _server(f"sqlite:///{tmp_path / 'open.db'}", tmp_path / "open.log") as server:
         with server.client() as client:
             _seed(client)
@@ -285,6 +315,7 @@ def test_schemathesis_open_mode(tmp_path: Path) -> None:
 
 def test_schemathesis_token_mode(store: tuple[str, str], tmp_path: Path) -> None:
     url, token = store
+    CASES.clear()
     headers = {"authorization": f"Bearer {token}"}
     with _server(url, tmp_path / "token.log") as server:
         with server.client(token) as client:
