@@ -87,6 +87,18 @@ def run(scenario: Scenario, datasets: int, seed: int = 0) -> Rate:
     return Rate(scenario.name, hits, datasets, low, high, time.perf_counter() - started)
 
 
+def fast(name: str) -> tuple[Rate, Scenario]:
+    """The scenario called ``name`` (``module.setting.rule``) run at its fast size (the
+    tests'), from seed 0, its line printed with its bound; the rate and the scenario."""
+    from importlib import import_module
+
+    module = import_module(f"{__name__}.{name.split('.')[0]}")
+    scenario = next(s for s in module.SCENARIOS if s.name == name)
+    rate = run(scenario, scenario.fast_datasets)
+    print(rate.line(), f"(bound {scenario.bound:g}, nominal {scenario.nominal:g})")
+    return rate, scenario
+
+
 def scenarios() -> list[Scenario]:
     """Every registered scenario (modules imported lazily: they import the evaluators)."""
     from importlib import import_module

@@ -9,17 +9,7 @@ from __future__ import annotations
 
 import pytest
 
-from calibration import MODULES, Rate, Scenario, run
-from calibration.clusters import SCENARIOS
-
-BY_NAME = {scenario.name: scenario for scenario in SCENARIOS}
-
-
-def _rate(name: str) -> tuple[Rate, Scenario]:
-    scenario = BY_NAME[name]
-    rate = run(scenario, scenario.fast_datasets)
-    print(rate.line(), f"(bound {scenario.bound:g}, nominal {scenario.nominal:g})")
-    return rate, scenario
+from calibration import MODULES, fast
 
 
 def test_the_module_is_registered() -> None:
@@ -27,12 +17,12 @@ def test_the_module_is_registered() -> None:
 
 
 def _crossed(setting: str) -> None:
-    after, scenario = _rate(f"clusters.{setting}.after")
+    after, scenario = fast(f"clusters.{setting}.after")
     assert after.datasets >= 300 and after.rate <= scenario.bound
     # the old percentile rule, and a one-way cluster t alone, both over-pass
-    before, _ = _rate(f"clusters.{setting}.before")
+    before, _ = fast(f"clusters.{setting}.before")
     assert before.rate > scenario.bound
-    cluster_t, _ = _rate(f"clusters.{setting}.cluster_t")
+    cluster_t, _ = fast(f"clusters.{setting}.cluster_t")
     assert cluster_t.rate > scenario.bound
 
 
@@ -46,12 +36,12 @@ def test_one_way_cluster_on_812_crossed_pairs_holds_the_level() -> None:
 
 
 def test_seven_clusters_hold_the_level() -> None:
-    after, scenario = _rate("clusters.seven_clusters.after")
+    after, scenario = fast("clusters.seven_clusters.after")
     assert after.datasets >= 300 and after.rate <= scenario.bound
-    before, _ = _rate("clusters.seven_clusters.before")
+    before, _ = fast("clusters.seven_clusters.before")
     assert before.rate > scenario.bound
 
 
 def test_five_clusters_the_minimum_hold_the_level() -> None:
-    after, scenario = _rate("clusters.five_clusters.after")
+    after, scenario = fast("clusters.five_clusters.after")
     assert after.datasets >= 300 and after.rate <= scenario.bound

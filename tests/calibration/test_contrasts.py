@@ -9,17 +9,7 @@ from __future__ import annotations
 
 import pytest
 
-from calibration import MODULES, Rate, Scenario, run
-from calibration.contrasts import SCENARIOS
-
-BY_NAME = {scenario.name: scenario for scenario in SCENARIOS}
-
-
-def _rate(name: str) -> tuple[Rate, Scenario]:
-    scenario = BY_NAME[name]
-    rate = run(scenario, scenario.fast_datasets)
-    print(rate.line(), f"(bound {scenario.bound:g}, nominal {scenario.nominal:g})")
-    return rate, scenario
+from calibration import MODULES, fast
 
 
 def test_the_module_is_registered() -> None:
@@ -28,15 +18,15 @@ def test_the_module_is_registered() -> None:
 
 @pytest.mark.parametrize("setting", ["null_n21", "null_n25"])
 def test_null_contrasts_above_twenty_pairs_hold_the_level(setting: str) -> None:
-    after, scenario = _rate(f"contrasts.{setting}.after")
+    after, scenario = fast(f"contrasts.{setting}.after")
     assert after.datasets >= 300 and after.rate <= scenario.bound
-    before, _ = _rate(f"contrasts.{setting}.before")
+    before, _ = fast(f"contrasts.{setting}.before")
     assert before.rate > scenario.bound
 
 
 @pytest.mark.parametrize("setting", ["coverage_n5", "coverage_n10"])
 def test_small_n_intervals_cover(setting: str) -> None:
-    after, scenario = _rate(f"contrasts.{setting}.after")
+    after, scenario = fast(f"contrasts.{setting}.after")
     assert after.datasets >= 300 and after.rate <= scenario.bound
-    before, _ = _rate(f"contrasts.{setting}.before")
+    before, _ = fast(f"contrasts.{setting}.before")
     assert before.rate > scenario.bound

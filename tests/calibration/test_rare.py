@@ -10,17 +10,7 @@ from __future__ import annotations
 
 import pytest
 
-from calibration import MODULES, Rate, Scenario, run
-from calibration.rare import SCENARIOS
-
-BY_NAME = {scenario.name: scenario for scenario in SCENARIOS}
-
-
-def _rate(name: str) -> tuple[Rate, Scenario]:
-    scenario = BY_NAME[name]
-    rate = run(scenario, scenario.fast_datasets)
-    print(rate.line(), f"(bound {scenario.bound:g}, nominal {scenario.nominal:g})")
-    return rate, scenario
+from calibration import MODULES, fast
 
 
 def test_the_module_is_registered() -> None:
@@ -29,21 +19,21 @@ def test_the_module_is_registered() -> None:
 
 @pytest.mark.parametrize("events", [1, 2, 3])
 def test_exactly_k_events_in_40_units(events: int) -> None:
-    after, scenario = _rate(f"rare.events_{events}.after")
+    after, scenario = fast(f"rare.events_{events}.after")
     assert after.datasets >= 300 and after.rate <= scenario.bound
-    before, _ = _rate(f"rare.events_{events}.before")
+    before, _ = fast(f"rare.events_{events}.before")
     assert before.rate > scenario.bound
 
 
 def test_five_events_in_40_units() -> None:
     # the old rule's 0.10 is near the bound: only the gate's rate is asserted here
-    after, scenario = _rate("rare.events_5.after")
+    after, scenario = fast("rare.events_5.after")
     assert after.datasets >= 300 and after.rate <= scenario.bound
 
 
 @pytest.mark.parametrize("setting", ["bernoulli", "grid"])
 def test_bernoulli_and_the_whole_range(setting: str) -> None:
-    after, scenario = _rate(f"rare.{setting}.after")
+    after, scenario = fast(f"rare.{setting}.after")
     assert after.datasets >= 500 and after.rate <= scenario.bound
-    before, _ = _rate(f"rare.{setting}.before")
+    before, _ = fast(f"rare.{setting}.before")
     assert before.rate > scenario.bound

@@ -8,17 +8,7 @@ names no scheme was iid, and a one-way cluster on 4 sources ran unwarned).
 
 from __future__ import annotations
 
-from calibration import MODULES, Rate, Scenario, run
-from calibration.schemes import SCENARIOS
-
-BY_NAME = {scenario.name: scenario for scenario in SCENARIOS}
-
-
-def _rate(name: str) -> tuple[Rate, Scenario]:
-    scenario = BY_NAME[name]
-    rate = run(scenario, scenario.fast_datasets)
-    print(rate.line(), f"(bound {scenario.bound:g}, nominal {scenario.nominal:g})")
-    return rate, scenario
+from calibration import MODULES, fast
 
 
 def test_the_module_is_registered() -> None:
@@ -26,16 +16,16 @@ def test_the_module_is_registered() -> None:
 
 
 def _before_and_after(setting: str) -> None:
-    after, scenario = _rate(f"schemes.{setting}.after")
+    after, scenario = fast(f"schemes.{setting}.after")
     assert after.datasets >= 500 and after.rate <= scenario.bound
-    before, _ = _rate(f"schemes.{setting}.before")
+    before, _ = fast(f"schemes.{setting}.before")
     assert before.rate > scenario.bound
 
 
 def test_pairs_with_a_body_effect_in_both_roles_are_shared_7_bodies() -> None:
     # the old crossed rule's 0.075-0.085 at 7 bodies is near the bound: only the gate's
     # rate is asserted here (10 bodies shows the old rule over it)
-    after, scenario = _rate("schemes.dyadic_7.after")
+    after, scenario = fast("schemes.dyadic_7.after")
     assert after.datasets >= 500 and after.rate <= scenario.bound
 
 
@@ -48,8 +38,8 @@ def test_a_claim_naming_no_scheme_on_pairs_is_not_iid() -> None:
 
 
 def test_four_sources_are_too_few_for_any_scheme() -> None:
-    before, scenario = _rate("schemes.few_sources.before")
+    before, scenario = fast("schemes.few_sources.before")
     assert before.rate > scenario.bound
     for rule in ("after", "design"):
-        rate, _ = _rate(f"schemes.few_sources.{rule}")
+        rate, _ = fast(f"schemes.few_sources.{rule}")
         assert rate.hits == 0  # refused (stated cluster) or inconclusive (the design's crossed)
