@@ -25,6 +25,14 @@ Settings (each scenario named ``beats_baseline.<setting>.<rule>``):
   outcome is `PLANTED_SLOPE` x the pair's covariate + noise); counted: the
   claim does not pass (a miss; 1 - power).
 
+- ``own_feature_covariate`` / ``own_feature_fitted`` (issue 25 #1): every ordered
+  pair of 29 bodies with 2 features each; the outcome is the target's f0 + a
+  source effect + noise; the claim is f0 itself, read as a covariate or by a
+  ridge on ``target.f0``. It carries nothing beyond the target prior's inputs,
+  so a pass is a false pass. ``before``: the gate without its same-information
+  rule (the fitted prior loses to the bare feature on its fitting noise);
+  ``after``: the gate.
+
 `target_prior_spearman` gives the target prior's mean Spearman on the noise
 pairs under each of the three cross-validations (the study's second column).
 """
@@ -65,6 +73,8 @@ N_FEATURES = 13
 PLANTED_SLOPE = 1.0
 #: baseline_cv of each rule; "before" is leave-one-unit-out with the old tie averaging.
 CV = {"before": None, "after": None, "by_target": {"leave_one_group_out": "target"}}
+#: Issue 25 #1's design: every ordered pair of 29 bodies (812), two features a body.
+OWN_BODIES, OWN_FEATURES = 29, 2
 
 TIED = ExperimentSpec.model_validate(
     {
@@ -82,6 +92,21 @@ PAIRS = ExperimentSpec.model_validate(
         "unit_keys": ["source", "target"],
         "measures": {"transfer_gain": {"type": "real"}, "success_scratch": {"type": "real"}},
         "covariates": {"distance": "real"},
+        "entities": {"source": BODY, "target": BODY},
+        "roles": {
+            "source": "source",
+            "target": "target",
+            "scratch": "success_scratch",
+            "class": "class",
+        },
+    }
+)
+OWN = ExperimentSpec.model_validate(
+    {
+        "name": "calibration.own_feature.v1",
+        "unit_keys": ["source", "target"],
+        "measures": {"transfer_gain": {"type": "real"}, "success_scratch": {"type": "real"}},
+        "covariates": {"distance": "real", "target_f0": "real"},
         "entities": {"source": BODY, "target": BODY},
         "roles": {
             "source": "source",
@@ -142,6 +167,67 @@ def pairs_dataset(rng: np.random.Generator, slope: float = 0.0) -> ClaimData:
                 )
             )
     return claim_data(PAIRS, rows, entities)
+
+
+def own_feature_dataset(rng: np.random.Generator) -> ClaimData:
+    """Issue 25 #1: `OWN_BODIES` bodies, every ordered pair; outcome = the target's feature
+    f0 + a source effect + N(0, 1) noise (each sd 1); a pair covariate ``distance`` is noise.
+
+    Each body has `OWN_FEATURES` normal features (the target prior's inputs) and a class;
+    each row carries ``target_f0``, the target's f0 read as a covariate (constant within
+    the target: the target's own information, nothing about the pair).
+    """
+    bodies = [f"b{i:02d}" for i in range(OWN_BODIES)]
+    features = rng.normal(size=(OWN_BODIES, OWN_FEATURES))
+    effect = rng.normal(size=OWN_BODIES)
+    scratch = rng.uniform(0.0, 1.0, size=OWN_BODIES)
+    entities: dict[str, dict[str, Any]] = {
+        BODY: {
+            name: {
+                "class": "arm" if i % 2 == 0 else "legged",
+                "features": {f"f{k}": float(v) for k, v in enumerate(features[i])},
+            }
+            for i, name in enumerate(bodies)
+        }
+    }
+    rows = []
+    for i, s in enumerate(bodies):
+        for j, t in enumerate(bodies):
+            if i == j:
+                continue
+            distance = float(rng.normal())
+            gain = features[j, 0] + effect[i] + float(rng.normal())
+            rows.append(
+                (
+                    {"source": s, "target": t},
+                    None,
+                    {"transfer_gain": gain, "success_scratch": float(scratch[j])},
+                    {"distance": distance, "target_f0": float(features[j, 0])},
+                )
+            )
+    return claim_data(OWN, rows, entities)
+
+
+def own_claim(predictor: dict[str, Any]) -> BeatsBaselineClaim:
+    """A claim on the own-feature pairs with the default baselines, cv and scheme (the
+    design's: shared, ordered pairs of one body set)."""
+    spec = claim_spec(
+        kind="beats_baseline",
+        experiment=OWN.name,
+        outcome="transfer_gain",
+        predictor=predictor,
+        metric="spearman",
+        n_boot=N_BOOT,
+    )
+    assert isinstance(spec, BeatsBaselineClaim)
+    return spec
+
+
+#: The own-feature claims: the target's f0 read as a covariate, and a ridge on it.
+OWN_PREDICTORS: dict[str, dict[str, Any]] = {
+    "covariate": {"covariate": "target_f0"},
+    "fitted": {"model": "ridge", "features": ["target.f0"]},
+}
 
 
 def tied_claim() -> BeatsBaselineClaim:
@@ -224,6 +310,19 @@ def old_rule_passes(spec: BeatsBaselineClaim, data: ClaimData, *, averaged: bool
     return bool(result.ci[0] > spec.margin)
 
 
+def _own(rule: str, predictor: dict[str, Any]) -> Callable[[np.random.Generator], bool]:
+    """A pass of the own-feature claim; ``before``: the verdict the gate gives without its
+    same-information rule (``tests["same_information"]["verdict_without_rule"]``)."""
+
+    def trial(rng: np.random.Generator) -> bool:
+        evaluation = evaluate_claim(own_claim(predictor), own_feature_dataset(rng))
+        if rule == "before":
+            return bool(evaluation.tests["same_information"]["verdict_without_rule"] == "pass")
+        return evaluation.verdict == "pass"
+
+    return trial
+
+
 def _scheme(spec: BeatsBaselineClaim, frame: Frame) -> Any:
     if spec.bootstrap.scheme in (None, "iid"):
         return make_scheme("iid", n=frame.n)
@@ -298,55 +397,74 @@ def target_prior_spearman(rule: str, datasets: int, seed: int = 0) -> float:
     return float(np.nanmean(values))
 
 
+OWN_RULES = {
+    "before": "the gate without its same-information rule (before issue 25 #1)",
+    "after": "the gate",
+}
 RULES = {
     "before": "the old code (strongest baseline only; out-of-fold predictions averaged over ties)",
     "after": "the gate (every baseline; leave-one-unit-out, no averaging)",
     "by_target": "the gate with baseline_cv: {leave_one_group_out: target}",
 }
 
+
+def _rules(
+    kind: str,
+    description: str,
+    trial: Callable[[str], Callable[[np.random.Generator], bool]],
+    nominal: float,
+    bound: float,
+    rules: tuple[str, ...] = tuple(RULES),
+) -> list[Scenario]:
+    """One scenario of ``kind`` per rule, named ``beats_baseline.{kind}.{rule}``."""
+    return [
+        Scenario(
+            name=f"beats_baseline.{kind}.{rule}",
+            description=f"{description}; {RULES[rule]}",
+            trial=trial(rule),
+            nominal=nominal,
+            bound=bound,
+        )
+        for rule in rules
+    ]
+
+
 SCENARIOS: list[Scenario] = [
+    *_rules(
+        "tied_baseline",
+        "false pass of a claim tied with scratch_only and slightly better than the target "
+        "prior (400 targets)",
+        _tied, 0.025, 0.04, ("before", "after"),
+    ),
+    *_rules(
+        "noise_leak",
+        "the target prior's held-out predictions of pure noise (6 x 7 pairs) correlate with "
+        "it, CI above 0",
+        _leak, 0.025, 0.04,
+    ),
+    *_rules(
+        "noise_claim",
+        "false pass of a pair-level covariate on pure noise (6 x 7 pairs)",
+        _noise_claim, 0.025, 0.04,
+    ),
     *(
         Scenario(
-            name=f"beats_baseline.tied_baseline.{rule}",
-            description="false pass of a claim tied with scratch_only and slightly better than "
-            f"the target prior (400 targets); {RULES[rule]}",
-            trial=_tied(rule),
+            name=f"beats_baseline.own_feature_{kind}.{rule}",
+            description=f"false pass of the target's own feature f0 ({kind}: "
+            f"{OWN_PREDICTORS[kind]}) on {OWN_BODIES} x {OWN_BODIES - 1} pairs whose outcome "
+            "is f0 + a source effect + noise (issue 25 #1), default baselines, cv and scheme; "
+            + OWN_RULES[rule],
+            trial=_own(rule, OWN_PREDICTORS[kind]),
             nominal=0.025,
             bound=0.04,
+            fast_datasets=100 if rule == "after" else 20,
         )
-        for rule in ("before", "after")
+        for kind in OWN_PREDICTORS
+        for rule in OWN_RULES
     ),
-    *(
-        Scenario(
-            name=f"beats_baseline.noise_leak.{rule}",
-            description="the target prior's held-out predictions of pure noise (6 x 7 pairs) "
-            f"correlate with it, CI above 0; {RULES[rule]}",
-            trial=_leak(rule),
-            nominal=0.025,
-            bound=0.04,
-        )
-        for rule in RULES
+    *_rules(
+        "planted_pairs",
+        f"miss (1 - power) of a planted pair-level signal (slope {PLANTED_SLOPE}, 6 x 7 pairs)",
+        _planted_miss, 0.2, 0.3,
     ),
-    *(
-        Scenario(
-            name=f"beats_baseline.noise_claim.{rule}",
-            description=f"false pass of a pair-level covariate on pure noise (6 x 7 pairs); "
-            f"{RULES[rule]}",
-            trial=_noise_claim(rule),
-            nominal=0.025,
-            bound=0.04,
-        )
-        for rule in RULES
-    ),
-    *(
-        Scenario(
-            name=f"beats_baseline.planted_pairs.{rule}",
-            description=f"miss (1 - power) of a planted pair-level signal (slope "
-            f"{PLANTED_SLOPE}, 6 x 7 pairs); {RULES[rule]}",
-            trial=_planted_miss(rule),
-            nominal=0.2,
-            bound=0.3,
-        )
-        for rule in RULES
-    ),
-]
+]  # fmt: skip

@@ -348,6 +348,68 @@ def decide(
     return report.build("pass", f"{head} lies above the margin {signed(spec.margin)}; {binds}")
 
 
+def target_only_inputs(spec: BeatsBaselineClaim, frame: Frame, data: ClaimData) -> list[str] | None:
+    """The claim's inputs when every one is the target's own information, else None.
+
+    Applies where target_prior competes and some target has several units (pairs): then
+    an input is the target's when it is a feature of the target's entity
+    (``features: target``, ``target.*``) or a covariate constant within every target.
+    On one unit per target every input is "the target's" and the rule does not apply.
+    See docs/claims.md, "Same information".
+    """
+    key = target_key(data.experiment)
+    if "target_prior" not in spec.baselines or key is None or key not in frame.unit:
+        return None
+    codes = frame.codes(key)
+    if int(np.bincount(codes).max()) < 2:
+        return None
+
+    def constant_within_targets(covariate: str) -> bool:
+        return len(set(zip(codes.tolist(), frame.keys(covariate), strict=True))) == len(
+            set(codes.tolist())
+        )
+
+    predictor = spec.predictor
+    if isinstance(predictor, CovariatePredictor):
+        names: list[str] = [predictor.covariate]
+    elif predictor.features == "target":
+        return [f"{key}.*"]
+    elif isinstance(predictor.features, str):
+        return None  # pair_difference and source carry the source
+    else:
+        names = list(predictor.features)
+    for name in names:
+        if "." in name:
+            if name.split(".", 1)[0] != key:
+                return None
+        elif not constant_within_targets(name):
+            return None
+    return names
+
+
+def _same_information(
+    spec: BeatsBaselineClaim, inputs: list[str] | None, evaluation: Evaluation
+) -> Evaluation:
+    """A pass whose inputs are all the target's becomes a fail (docs/claims.md, "Same
+    information"); every verdict states the check in ``tests["same_information"]``."""
+    tests = dict(evaluation.tests)
+    tests["same_information"] = {
+        "target_only": inputs is not None,
+        "inputs": inputs,
+        "verdict_without_rule": evaluation.verdict,
+    }
+    update: dict[str, Any] = {"tests": tests}
+    if inputs is not None and evaluation.verdict == "pass":
+        update["verdict"] = "fail"
+        update["reason"] = (
+            f"the claim's inputs {inputs} are all the target's own information, which the "
+            "target prior stands for: it carries nothing beyond the target, so it cannot beat "
+            f"that baseline (a fitted prior loses to them only by its fitting noise); as "
+            f"evaluated: {evaluation.reason}"
+        )
+    return evaluation.model_copy(update=update)
+
+
 def _finite_ci(ci: tuple[float, float]) -> tuple[float, float] | None:
     low, high = finite(ci[0]), finite(ci[1])
     return None if low is None or high is None else (low, high)
@@ -382,4 +444,6 @@ def evaluate(spec: BeatsBaselineClaim, data: ClaimData, report: Report) -> Evalu
     nothing = nothing_applies(spec, standard)
     if nothing is not None:
         raise Inconclusive(nothing)
-    return decide(spec, claim, [*standard, zero], within, y, scheme, report)
+    inputs = target_only_inputs(spec, frame, data)
+    evaluation = decide(spec, claim, [*standard, zero], within, y, scheme, report)
+    return _same_information(spec, inputs, evaluation)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import pytest
 
-from calibration import Rate, Scenario, run
+from calibration import Rate, Scenario, fast, run
 from calibration.beats_baseline import SCENARIOS, target_prior_spearman
 
 BY_NAME = {scenario.name: scenario for scenario in SCENARIOS}
@@ -74,3 +74,18 @@ def test_the_planted_signal_is_found_under_leave_one_target_out_baselines() -> N
 def test_a_claim_on_noise_passes_at_most_at_the_nominal_rate(rule: str) -> None:
     rate = _rate(f"beats_baseline.noise_claim.{rule}")
     assert rate.rate <= BY_NAME[f"beats_baseline.noise_claim.{rule}"].bound
+
+
+@pytest.mark.parametrize("kind", ["covariate", "fitted"])
+def test_the_targets_own_feature_does_not_beat_the_target_prior(kind: str) -> None:
+    """Issue 25 #1: the claim carries nothing beyond the target prior's inputs; it
+    passed 40/40 before its own target part competed (fails on the code before)."""
+    after, scenario = fast(f"beats_baseline.own_feature_{kind}.after")
+    assert after.datasets >= 100 and after.rate <= scenario.bound
+    before, _ = fast(f"beats_baseline.own_feature_{kind}.before")
+    assert before.rate > scenario.bound
+
+
+def test_a_pair_signal_beside_the_targets_feature_is_still_found() -> None:
+    after, scenario = fast("beats_baseline.own_feature_planted.after")
+    assert after.rate <= scenario.bound

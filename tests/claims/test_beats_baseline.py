@@ -321,3 +321,107 @@ def test_baseline_cv_on_a_key_outside_the_unit_is_refused() -> None:
     )
     with pytest.raises(ClaimRefused, match=r"^baseline_cv\.leave_one_group_out"):
         validate_against_experiment(spec, _world(-0.8).experiment)
+
+
+def _own(predictor: dict, **fields):
+    from calibration.beats_baseline import OWN
+
+    return claim(
+        kind="beats_baseline",
+        experiment=OWN.name,
+        outcome="transfer_gain",
+        predictor=predictor,
+        metric="spearman",
+        n_boot=200,
+        **fields,
+    )
+
+
+#: 8 bodies, every ordered pair: (source, target, distance, target_f0, gain) per pair.
+_BODIES = [f"b{i}" for i in range(8)]
+
+
+def _own_table() -> list[tuple[str, str, float, float, float]]:
+    rng = np.random.default_rng(7)
+    f0 = dict(zip(_BODIES, rng.normal(size=len(_BODIES)), strict=True))
+    effect = dict(zip(_BODIES, rng.normal(size=len(_BODIES)), strict=True))
+    out = []
+    for s in _BODIES:
+        for t in _BODIES:
+            if s != t:
+                d = float(rng.normal())
+                out.append((s, t, d, float(f0[t]), float(f0[t] + effect[s] + rng.normal())))
+    return out
+
+
+def _own_world():
+    from calibration.beats_baseline import BODY, OWN
+
+    rows = [
+        (
+            {"source": s, "target": t},
+            None,
+            {"transfer_gain": g, "success_scratch": 0.1 * _BODIES.index(t)},
+            {"distance": d, "target_f0": f},
+        )
+        for s, t, d, f, g in _own_table()
+    ]
+    f0 = {t: f for _, t, _, f, _ in _own_table()}
+    entities = {
+        BODY: {
+            b: {
+                "class": "arm" if i % 2 else "legged",
+                "features": {"f0": f0[b], "f1": float(np.sin(i))},
+            }
+            for i, b in enumerate(_BODIES)
+        }
+    }
+    return from_rows(OWN, rows, entities)
+
+
+@pytest.mark.parametrize(
+    "predictor",
+    [
+        {"covariate": "target_f0"},
+        {"model": "ridge", "features": ["target.f0"]},
+        {"model": "ridge", "features": "target"},
+    ],
+)
+def test_a_claim_on_the_targets_own_information_fails(predictor: dict) -> None:
+    """Issue 25 #1: without the rule the covariate passes (the fitted target prior's gap
+    interval excludes 0); with it the verdict is a fail that says why."""
+    from calibration.beats_baseline import own_feature_dataset
+
+    data = own_feature_dataset(np.random.default_rng(0))  # 29 bodies, 812 pairs
+    evaluation = evaluate_claim(_own(predictor), data)
+    check = evaluation.tests["same_information"]
+    assert check["target_only"] is True
+    assert evaluation.verdict == "fail", evaluation.reason
+    if "covariate" in predictor:
+        assert check["verdict_without_rule"] == "pass"
+        assert "all the target's own information" in evaluation.reason
+        prior = next(b for b in evaluation.baselines if b.name == "target_prior")
+        assert prior.gap_ci is not None and prior.gap_ci[0] > 0.0
+
+
+@pytest.mark.parametrize(
+    ("predictor", "baselines"),
+    [
+        ({"covariate": "distance"}, None),  # varies within each target
+        ({"model": "ridge", "features": ["target.f0", "distance"]}, None),
+        ({"model": "ridge", "features": "pair_difference"}, None),
+        ({"covariate": "target_f0"}, ["scratch_only"]),  # the target prior does not compete
+    ],
+)
+def test_a_claim_with_information_beyond_the_target_is_not_flagged(predictor, baselines) -> None:
+    fields = {} if baselines is None else {"baselines": baselines}
+    evaluation = evaluate_claim(_own(predictor, **fields), _own_world())
+    check = evaluation.tests["same_information"]
+    assert check["target_only"] is False and check["inputs"] is None
+    assert check["verdict_without_rule"] == evaluation.verdict
+
+
+def test_one_unit_per_target_is_never_flagged() -> None:
+    """On a per-target table every input is the target's: the rule does not apply."""
+    evaluation = evaluate_claim(tied_claim(), tied_dataset(np.random.default_rng(0)))
+    assert evaluation.tests["same_information"]["target_only"] is False
