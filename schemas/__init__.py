@@ -4,7 +4,7 @@ A leaf package: it imports pydantic and nothing of the service or producers,
 so a producer in any language can validate against the exported JSON Schemas.
 """
 
-from ._base import NAME_PATTERN, Name, WireModel
+from ._base import NAME_PATTERN, Name, NoNul, WireModel
 from .canonical import canonical_json, decode_unit_key, encode_unit_key, unit_key_values
 from .claims import (
     AssociationClaim,
@@ -50,6 +50,7 @@ __all__ = [
     "IngestResponse",
     "MeasureSpec",
     "Name",
+    "NoNul",
     "OverdispersionClaim",
     "ProducerInfo",
     "Registration",

@@ -6,8 +6,9 @@ stored canonical form is the service's ingestion engine, ``gate_service.ingest``
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Any
 
+from annotated_types import Ge, Le
 from pydantic import ConfigDict, Field, StrictBool, StrictFloat, StrictInt, StringConstraints
 
 from ._base import Name, NoNul, WireModel
@@ -16,9 +17,26 @@ MAX_BATCH_ROWS = 10_000
 
 KeyValue = Annotated[str, StringConstraints(min_length=1, max_length=256), NoNul]
 MeasureValue = StrictInt | StrictFloat
-CovariateValue = (
-    StrictBool | StrictInt | StrictFloat | Annotated[str, StringConstraints(max_length=256), NoNul]
-)
+CategoryValue = Annotated[str, StringConstraints(max_length=256), NoNul]
+CovariateValue = StrictBool | StrictInt | StrictFloat | CategoryValue
+
+#: What a value of each declared measure type is (``ExperimentSpec.measures``): the
+#: bounds the ingest checks a row against, written here once; the ingest's compiled
+#: decoder is generated from them (``gate_service.ingest.wire_types``). A real must also
+#: be finite, which JSON cannot break but by a literal too large for a float.
+MEASURE_VALUES: dict[str, Any] = {
+    "count": Annotated[StrictInt, Ge(0)],
+    "proportion": Annotated[MeasureValue, Ge(0.0), Le(1.0)],
+    "real": MeasureValue,
+}
+#: A count measure that holds the trials of a proportion: positive.
+TRIALS_VALUE: Any = Annotated[StrictInt, Ge(1)]
+#: What a value of each declared covariate type is (``ExperimentSpec.covariates``).
+COVARIATE_VALUES: dict[str, Any] = {
+    "bool": StrictBool,
+    "category": CategoryValue,
+    "real": MeasureValue,
+}
 
 
 class ProducerInfo(WireModel):

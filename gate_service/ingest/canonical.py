@@ -13,6 +13,9 @@ from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 from schemas import ExperimentSpec, ResultRow, canonical_json, encode_unit_key
+from schemas.results import MEASURE_VALUES, TRIALS_VALUE
+
+from .wire_types import declared_bounds
 
 #: A row's producer as (name, version, run_id), None when the row names none.
 ProducerKey = tuple[str, str, str] | None
@@ -72,17 +75,33 @@ def _too_large(value: int) -> str:
 
 
 def _measure_error(kind: str, value: int | float) -> str | None:
+    # the bounds are the declarations' (``schemas.results``), read when a row is checked,
+    # as the fast decoder is generated from them
     if kind == "count":
-        if not isinstance(value, int) or value < 0:
+        if not isinstance(value, int) or value < declared_bounds(MEASURE_VALUES["count"])["ge"]:
             return f"a count must be a non-negative integer, got {value!r}"
         return None
     if isinstance(value, int) and not _fits_float(value):
         return _too_large(value)
     if not math.isfinite(value):
         return f"must be finite, got {value!r}"
-    if kind == "proportion" and not 0.0 <= value <= 1.0:
-        return f"a proportion must lie in [0, 1], got {value!r}"
+    if kind == "proportion":
+        bounds = declared_bounds(MEASURE_VALUES["proportion"])
+        if not bounds["ge"] <= value <= bounds["le"]:
+            return (
+                f"a proportion must lie in [{bounds['ge']:g}, {bounds['le']:g}], got {value!r}"
+            )
     return None
+
+
+def _too_few_trials(trials: int | float | None) -> bool:
+    """Whether trials that a count may hold are fewer than a proportion's trials may be
+    (by the declarations: 0). A whole float counts too (it also fails as a count)."""
+    if trials is None:
+        return False
+    least_count = declared_bounds(MEASURE_VALUES["count"])["ge"]
+    least_trials = declared_bounds(TRIALS_VALUE)["ge"]
+    return bool(least_count <= trials < least_trials and trials == int(trials))
 
 
 def _fits_float(value: int) -> bool:
@@ -150,7 +169,7 @@ def validate_row(spec: ExperimentSpec, row: ResultRow, index: int) -> list[RowEr
             errors.append(RowError((*base, "covariates", name), message, "value_error"))
     for measure_name, measure in spec.measures.items():
         trials = row.measures.get(measure.trials) if measure.trials else None
-        if measure.trials and trials == 0:
+        if measure.trials and _too_few_trials(trials):
             errors.append(
                 RowError(
                     (*base, "measures", measure.trials),

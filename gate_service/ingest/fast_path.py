@@ -2,7 +2,8 @@
 
 ``BatchDecoder(spec).decode(body)`` parses and checks a raw JSON batch in C (msgspec,
 with a struct type built from the experiment: exactly its unit keys, measures and
-covariates, each with its type and bounds), then turns every row into its canonical text
+covariates, each with the type and bounds ``schemas`` declares, generated from those
+declarations by ``wire_types``), then turns every row into its canonical text
 with a few string operations. It accepts a batch only when both the wire model
 (``ResultBatch``) and the experiment would, and then gives exactly what
 ``validate_row`` + ``canonical_row`` give; tests hold the two paths equal. Anything it
@@ -17,39 +18,45 @@ from functools import partial
 from itertools import repeat
 from operator import add, attrgetter
 from threading import Lock
-from typing import Annotated, Any
+from typing import Annotated, Any, Union, get_args
 
 import msgspec
 from msgspec import Meta
 from msgspec.structs import astuple
 
-from schemas import MAX_BATCH_ROWS, NAME_PATTERN, ExperimentSpec, canonical_json, encode_unit_key
-from schemas.jsonbody import MAX_JSON_INT, MIN_JSON_INT, may_hold_long_integer
+from schemas import (
+    ExperimentSpec,
+    ProducerInfo,
+    ResultBatch,
+    ResultRow,
+    canonical_json,
+    encode_unit_key,
+)
+from schemas.jsonbody import may_hold_long_integer
+from schemas.results import COVARIATE_VALUES, MEASURE_VALUES, TRIALS_VALUE
 
 from .canonical import CanonicalRow, ProducerKey, replicate_text
+from .wire_types import constraints, field_patterns, model_struct, msgspec_type
 
 #: Strings that ``json.dumps`` writes as themselves in quotes: printable ASCII but " and \\.
 _PLAIN = re.compile(r"[ !#-\[\]-~]*")
-#: NAME_PATTERN as pydantic means it: its ``$`` is the end of the text (a Rust regex), which
-#: in Python's ``re`` is ``\Z`` (``$`` would also accept a final newline).
-_NAME = NAME_PATTERN.removesuffix("$") + r"\Z"
 
-_KeyValue = Annotated[str, Meta(min_length=1, max_length=256)]
-#: integers the service takes (``schemas.jsonbody``: signed 64-bit)
-_Int = Annotated[int, Meta(ge=MIN_JSON_INT, le=MAX_JSON_INT)]
-_MEASURE_TYPES: dict[str, Any] = {
-    "count": Annotated[int, Meta(ge=0, le=MAX_JSON_INT)],
-    "proportion": Annotated[float, Meta(ge=0.0, le=1.0)],
-    "real": float,
-}
-_TRIALS = Annotated[int, Meta(ge=1, le=MAX_JSON_INT)]
+
+def _value_annotation(container: Any) -> Any:
+    """The value type of a ``dict[K, V]`` field's annotation (``V``)."""
+    return get_args(container)[1]
+
+
+def _required(optional: Any) -> Any:
+    """``X | None`` without its None: the type of a field the experiment requires."""
+    return Union[tuple(a for a in get_args(optional) if a is not type(None))]  # noqa: UP007
+
+
+#: Every wire type below is generated from the pydantic declarations (``wire_types``).
+_KeyValue = msgspec_type(_value_annotation(ResultRow.model_fields["unit"].annotation))
+_Replicate = msgspec_type(_required(ResultRow.model_fields["replicate"].annotation))
 #: The least value an integer literal of 19 digits reads as (JSON has no leading zeros).
 _LONG_LITERAL = 1e18
-_COVARIATE_TYPES: dict[str, Any] = {
-    "bool": bool,
-    "category": Annotated[str, Meta(max_length=256)],
-    "real": float,
-}
 _JSON_BOOL = ("false", "true")
 #: A key's closing quote, then white space before its colon (see `_keys_counted`).
 _SPACED_KEY = re.compile(rb'"[ \t\n\r]+:')
@@ -57,13 +64,13 @@ _SPACED_KEY = re.compile(rb'"[ \t\n\r]+:')
 
 # gc=False: instances hold only strings, numbers and other such structs (no cycles), so the
 # collector need not track the ~5 objects a row decodes into (it cost about a third).
-class _Producer(msgspec.Struct, forbid_unknown_fields=True, gc=False):
-    # The name's pattern is checked once per distinct producer after decoding
-    # (`_names_valid`), not by msgspec once per row: a batch has one producer or a few,
-    # and the per-row regex cost a third of the decode.
-    name: Annotated[str, Meta(min_length=1, max_length=128)]
-    version: Annotated[str, Meta(min_length=1, max_length=64)]
-    run_id: Annotated[str, Meta(min_length=1, max_length=128)]
+# The name's pattern is checked once per distinct producer after decoding (`_names_valid`),
+# not by msgspec once per row: a batch has one producer or a few, and the per-row regex
+# cost a third of the decode.
+_Producer = model_struct(ProducerInfo, "Producer")
+(_NAME,) = field_patterns(ProducerInfo)["name"]
+#: the batch's own bounds (1 to MAX_BATCH_ROWS rows)
+_ROWS_META = Meta(**constraints(ResultBatch.model_fields["rows"].metadata))
 
 
 _producer_key = attrgetter("name", "version", "run_id")
@@ -111,17 +118,19 @@ class BatchDecoder:
         covariate_names = sorted(spec.covariates)
         covariate_kinds: list[str] = [spec.covariates[n] for n in covariate_names]
         unit = _struct("Unit", [(k, _KeyValue) for k in self.unit_keys])
+        # the value types are generated when the decoder is built (once per experiment), so
+        # they follow the declarations of ``schemas.results`` as they are then
         measures = _struct(
             "Measures",
             [
-                (n, _TRIALS if n in trials else _MEASURE_TYPES[k])
+                (n, msgspec_type(TRIALS_VALUE if n in trials else MEASURE_VALUES[k]))
                 for n, k in zip(measure_names, measure_kinds, strict=True)
             ],
         )
         covariates = _struct(
             "Covariates",
             [
-                (n, _COVARIATE_TYPES[k])
+                (n, msgspec_type(COVARIATE_VALUES[k]))
                 for n, k in zip(covariate_names, covariate_kinds, strict=True)
             ],
         )
@@ -131,7 +140,7 @@ class BatchDecoder:
         fields: list[Any] = [("unit", unit), ("measures", measures)]
         optional: list[Any] = []
         if spec.replicate_key is not None:
-            fields.append(("replicate", _Int | _KeyValue))
+            fields.append(("replicate", _Replicate))
         else:
             optional.append(("replicate", None, None))
         if covariate_names:
@@ -143,7 +152,7 @@ class BatchDecoder:
         row = msgspec.defstruct("Row", fields, forbid_unknown_fields=True, gc=False)
         batch = msgspec.defstruct(
             "Batch",
-            [("rows", Annotated[list[row], Meta(min_length=1, max_length=MAX_BATCH_ROWS)])],  # type: ignore[valid-type]
+            [("rows", Annotated[list[row], _ROWS_META])],  # type: ignore[valid-type]
             forbid_unknown_fields=True,
         )
         self._decoder: msgspec.json.Decoder[Any] = msgspec.json.Decoder(batch)
