@@ -1,4 +1,10 @@
-"""Result ingestion (one transaction per batch, safe retries) and reading rows back."""
+"""Result ingestion (one transaction per batch, safe retries) and reading rows back.
+
+The ingest's statements are written by hand, one path per dialect (SQLite: multi-row
+VALUES on the sqlite3 connection; PostgreSQL: a batch as one JSON-array parameter): the
+same statements through SQLAlchemy Core took 1.7x (SQLite) and 1.9x (PostgreSQL) the
+store's time per batch (``benchmarks/ingest_sql.py``; docs/architecture.md has the figures).
+"""
 
 from __future__ import annotations
 
