@@ -14,16 +14,19 @@ Three rules are the decoder's, not the declarations', and are stated here once:
 - a union of an integer and a float (a JSON number) decodes as a float, the form the
   canonical row stores;
 - a string's ``pattern`` is not checked by msgspec (a regex per row cost a third of the
-  decode): `patterns` lists them, and the decoder checks each distinct value after
-  decoding; ``NoNul`` needs no check, as the decoder sends any body holding ``\\u0000``
-  the slow way.
+  decode): where the caller says it checks them (``patterns_checked``, the producer's
+  name), `patterns` lists them and the decoder checks each distinct value after
+  decoding; anywhere else a pattern is refused like any other constraint. ``NoNul``
+  needs no check, as the decoder sends any body holding ``\\u0000`` the slow way.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import types
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
+from functools import lru_cache
+from types import MappingProxyType
 from typing import Annotated, Any, Union, get_args, get_origin
 
 import annotated_types as at
@@ -54,15 +57,16 @@ def _union_members(annotation: Any) -> tuple[Any, ...] | None:
     return None
 
 
-def constraints(metadata: Iterable[Any]) -> dict[str, Any]:
+def constraints(metadata: Iterable[Any], *, patterns_checked: bool = False) -> dict[str, Any]:
     """The msgspec.Meta keywords of pydantic field metadata (``FieldInfo.metadata`` or an
-    ``Annotated`` type's extras); a TypeError names any metadata it cannot translate."""
+    ``Annotated`` type's extras); a TypeError names any metadata it cannot translate, and
+    a pattern unless the caller checks `patterns` itself (``patterns_checked``)."""
     meta: dict[str, Any] = {}
     for item in metadata:
         if isinstance(item, StringConstraints):
             for field in dataclasses.fields(item):
                 value = getattr(item, field.name)
-                if value is None or field.name in _STRING_DEFERRED:
+                if value is None or (patterns_checked and field.name in _STRING_DEFERRED):
                     continue
                 if field.name not in _STRING_LENGTHS:
                     raise TypeError(
@@ -74,7 +78,7 @@ def constraints(metadata: Iterable[Any]) -> dict[str, Any]:
             key = _BOUNDS[type(item)]
             meta[key] = getattr(item, key)
         elif isinstance(item, at.GroupedMetadata):  # Interval, Len: a group of the bounds
-            meta.update(constraints(item))
+            meta.update(constraints(item, patterns_checked=patterns_checked))
         elif isinstance(item, Strict) and item.strict:
             pass  # msgspec is strict: no str → int, no int → bool
         elif item == NoNul:
@@ -101,11 +105,14 @@ def _int64(meta: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def msgspec_type(annotation: Any, metadata: Iterable[Any] = ()) -> Any:
+def msgspec_type(
+    annotation: Any, metadata: Iterable[Any] = (), *, patterns_checked: bool = False
+) -> Any:
     """The msgspec type that accepts what the pydantic ``annotation`` (with the field's
-    ``metadata``) accepts, under the module's three rules."""
+    ``metadata``) accepts, under the module's three rules. A pattern is a TypeError unless
+    ``patterns_checked``: the caller then checks `patterns` of the values itself."""
     base, inner = _split(annotation)
-    meta = constraints([*inner, *metadata])
+    meta = constraints([*inner, *metadata], patterns_checked=patterns_checked)
     members = _union_members(base)
     if members is not None:
         parts = [_split(m) for m in members]
@@ -116,7 +123,7 @@ def msgspec_type(annotation: Any, metadata: Iterable[Any] = ()) -> Any:
         else:
             if meta:
                 raise TypeError(f"the fast decoder cannot bound the union {base!r}")
-            union = tuple(msgspec_type(m) for m in members)
+            union = tuple(msgspec_type(m, patterns_checked=patterns_checked) for m in members)
             return Union[union]  # noqa: UP007 (a runtime-built union)
     elif base is int:
         meta = _int64(meta)
@@ -137,21 +144,25 @@ def patterns(annotation: Any, metadata: Iterable[Any] = ()) -> list[str]:
     return [p.removesuffix("$") + r"\Z" for p in found]
 
 
-def declared_bounds(annotation: Any) -> dict[str, Any]:
+@lru_cache(maxsize=64)
+def declared_bounds(annotation: Any) -> Mapping[str, Any]:
     """The bounds ``annotation`` declares, as msgspec.Meta keywords (``{"ge": 0}``), without
-    the decoder's 64-bit rule: what the reference validator checks a value against."""
-    return constraints(_split(annotation)[1])
+    the decoder's 64-bit rule: what the reference validator checks a value against (kept
+    per annotation: it is asked once per value; a changed declaration is another key)."""
+    return MappingProxyType(constraints(_split(annotation)[1]))
 
 
 def model_struct(model: type[BaseModel], name: str) -> Any:
     """A msgspec struct of ``model``'s required fields, with exactly its JSON keys: gc
-    off (its fields hold strings and numbers only) and unknown fields refused."""
+    off (its fields hold strings and numbers only) and unknown fields refused. Its
+    patterns are not in it: the caller checks the `field_patterns` of ``model``."""
     fields = []
     for field_name, info in model.model_fields.items():
         if not info.is_required() or info.alias not in (None, field_name):
             raise TypeError(f"{model.__name__}.{field_name}: the fast decoder wants a plain "
                             "required field")
-        fields.append((field_name, msgspec_type(info.annotation, info.metadata)))
+        kind = msgspec_type(info.annotation, info.metadata, patterns_checked=True)
+        fields.append((field_name, kind))
     return msgspec.defstruct(name, fields, forbid_unknown_fields=True, gc=False)
 
 

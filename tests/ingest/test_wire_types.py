@@ -183,6 +183,8 @@ def test_a_changed_model_field_changes_its_struct() -> None:
         (Annotated[int, at.MultipleOf(2)], "MultipleOf"),
         (Annotated[str, StringConstraints(to_lower=True)], "to_lower"),
         (Annotated[StrictInt | str, at.Ge(0)], "union"),
+        # a pattern only where the caller says it checks patterns itself (the producer's)
+        (Annotated[str, StringConstraints(pattern=r"^a$")], "pattern"),
     ],
 )
 def test_a_constraint_the_decoder_cannot_check_is_refused(declaration: Any, named: str) -> None:
