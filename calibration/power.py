@@ -18,7 +18,10 @@ Designs (n_boot 1000 in the scenarios; the gate's decision rule is unchanged):
 - ``cluster``: 30 clusters of 10 units; x and y each with a cluster effect;
   association (Spearman, positive) under the cluster bootstrap.
 - ``contrast``: 20 iid paired differences d ~ N(delta, 1); a contrast (greater,
-  iid bootstrap, which also needs the exact sign-flip test).
+  the iid t interval, which also needs the sign-flip test and the skewness guard);
+  ``contrast15`` and ``contrast30`` the same at 15 and 30 pairs. Their mde is the
+  simulated one of `calibration.contrast_mde`, and its power must lie in [0.78,
+  0.85] (issue 25 #5): `CONTRAST_MISS` as a miss rate.
 
 ``.before`` plants the mde of the old formula instead (the iid Pearson Fisher-z
 tanh((z_0.975 + z_0.8) / sqrt(n - 3)) for correlations, (t_0.975 + t_0.8) sd / sqrt(n)
@@ -47,6 +50,8 @@ POWER = 0.8
 #: accepted power at the reported mde: [0.65, 0.92], as a miss rate [0.08, 0.35]
 MISS_BOUND = 0.35
 MISS_FLOOR = 0.08
+#: the contrast's honest-mde band (issue 25 #5): power in [0.78, 0.85] as a miss rate
+CONTRAST_MISS = (0.15, 0.22)
 PILOT_DATASETS = 60
 CALIBRATION_DATASETS = 200
 Z = float(stats.norm.ppf(0.975) + stats.norm.ppf(POWER))
@@ -151,10 +156,15 @@ PAIRED = ExperimentSpec.model_validate(
     }
 )
 PAIRS = 20
+#: The contrast designs' n: 20 (``contrast``), and 15 and 30 (``contrast15``, ``contrast30``).
+CONTRAST_PAIRS = (15, 20, 30)
 
 
-def _paired(rng: np.random.Generator, delta: float) -> Arrays:
-    return (rng.normal(delta, 1.0, PAIRS),)
+def _paired_of(pairs: int) -> Callable[[np.random.Generator, float], Arrays]:
+    def simulate(rng: np.random.Generator, delta: float) -> Arrays:
+        return (rng.normal(delta, 1.0, pairs),)
+
+    return simulate
 
 
 def _paired_data(arrays: Arrays) -> ClaimData:
@@ -188,8 +198,16 @@ def _association(name: str, experiment: ExperimentSpec, bootstrap: dict[str, obj
     )
 
 
-_T = float(stats.t.ppf(0.975, PAIRS - 1) + stats.t.ppf(POWER, PAIRS - 1))
 SMALL_BODIES = 12
+
+
+def _contrast_name(pairs: int) -> str:
+    return "contrast" if pairs == PAIRS else f"contrast{pairs}"
+
+
+def _t_formula(pairs: int) -> float:
+    """(t_0.975 + t_0.8) on pairs - 1 df: the old contrast mde in units of sd / sqrt(n)."""
+    return float(stats.t.ppf(0.975, pairs - 1) + stats.t.ppf(POWER, pairs - 1))
 
 
 def _crossed(name: str, bodies: int) -> Design:
@@ -211,22 +229,25 @@ DESIGNS = {
         _spearman,
         _fisher(CLUSTERS * PER_CLUSTER),
     ),
-    "contrast": Design(
-        "contrast",
-        PAIRS,
-        claim_spec(
-            kind="contrast",
-            experiment=PAIRED.name,
-            measures=["a", "b"],
-            direction="greater",
-            n_boot=N_BOOT,
-            name="contrast",
-        ),
-        _paired,
-        _paired_data,
-        _mean_difference,
-        _T / math.sqrt(PAIRS),
-    ),
+    **{
+        _contrast_name(pairs): Design(
+            _contrast_name(pairs),
+            pairs,
+            claim_spec(
+                kind="contrast",
+                experiment=PAIRED.name,
+                measures=["a", "b"],
+                direction="greater",
+                n_boot=N_BOOT,
+                name="contrast",
+            ),
+            _paired_of(pairs),
+            _paired_data,
+            _mean_difference,
+            _t_formula(pairs) / math.sqrt(pairs),
+        )
+        for pairs in CONTRAST_PAIRS
+    },
 }
 
 
@@ -241,7 +262,7 @@ def mean_estimate(design: Design, slope: float, datasets: int = CALIBRATION_DATA
 
 def slope_for(design: Design, effect: float) -> float:
     """The generating slope whose mean estimate equals `effect` (bisection)."""
-    if design.name == "contrast":
+    if design.name.startswith("contrast"):
         return effect  # the mean difference is unbiased for delta
     low, high = 0.0, 1.0
     while mean_estimate(design, high) < effect:
@@ -302,7 +323,11 @@ _TEXT = {
     "crossed": "812 crossed pairs of 29 bodies, Spearman under the crossed bootstrap",
     "crossed12": "132 crossed pairs of 12 bodies, Spearman under the crossed bootstrap",
     "cluster": "30 clusters of 10 units, Spearman under the cluster bootstrap",
-    "contrast": "20 iid paired differences, contrast (bootstrap interval and sign-flip)",
+    **{
+        _contrast_name(pairs): f"{pairs} iid paired differences, contrast (t interval, "
+        "sign-flip test and skewness guard)"
+        for pairs in CONTRAST_PAIRS
+    },
 }
 SCENARIOS: list[Scenario] = [
     Scenario(

@@ -11,6 +11,10 @@ pass (one-sided false pass, nominal 0.025).
 alpha (the stats core, as the old evaluator decided); ``after``: the gate (the
 same, and inconclusive where the sample skewness exceeds
 `contrast.skew_limit(n)`).
+
+``skew.median_<n>.<direction>``: the same lognormal centred at its median (0),
+``estimand: median``, directions less and greater: the sign test is exact under any
+shape, so the false pass is at most 0.025 (it is conservative: discrete).
 """
 
 from __future__ import annotations
@@ -57,16 +61,48 @@ def after(n: int) -> Trial:
     return trial
 
 
+def median(n: int, direction: str) -> Trial:
+    """``estimand: median`` on lognormal(0, 1) differences centred at their median (0)."""
+
+    def trial(rng: np.random.Generator) -> bool:
+        d = np.exp(rng.normal(size=n)) - 1.0
+        spec = claim_spec(
+            kind="contrast",
+            experiment=PAIRED.name,
+            measures=["a", "b"],
+            direction=direction,
+            estimand="median",
+        )
+        return evaluate_claim(spec, _paired_data(d)).verdict == "pass"
+
+    return trial
+
+
 SCENARIOS: list[Scenario] = [
-    Scenario(
-        f"skew.lognormal_{n}.{rule}",
-        f"{n} lognormal(0, 1) differences centred at their mean, direction less: "
-        f"one-sided false pass; {rule}",
-        make(n),
-        nominal=0.025,
-        bound=0.045,
-        fast_datasets=datasets,
-    )
-    for n in (10, 20, 40)
-    for rule, make, datasets in (("before", before, 200), ("after", after, 500))
+    *(
+        Scenario(
+            f"skew.lognormal_{n}.{rule}",
+            f"{n} lognormal(0, 1) differences centred at their mean, direction less: "
+            f"one-sided false pass; {rule}",
+            make(n),
+            nominal=0.025,
+            bound=0.045,
+            fast_datasets=datasets,
+        )
+        for n in (10, 20, 40)
+        for rule, make, datasets in (("before", before, 200), ("after", after, 500))
+    ),
+    *(
+        Scenario(
+            f"skew.median_{n}.{direction}",
+            f"{n} lognormal(0, 1) differences centred at their median, estimand median, "
+            f"direction {direction}: one-sided false pass of the exact sign test",
+            median(n, direction),
+            nominal=0.025,
+            bound=0.035,
+            fast_datasets=600,
+        )
+        for n in (10, 40)
+        for direction in ("less", "greater")
+    ),
 ]

@@ -421,11 +421,13 @@ class ContrastClaim(ClaimBase):
     direction: Literal["greater", "less", "nonzero"] = Field(
         default="nonzero", description="the side of 0 the interval must lie on"
     )
-    estimand: Literal["mean"] = Field(
+    estimand: Literal["mean", "median"] = Field(
         exclude_if=lambda value: value == "mean",  # the default: the hash is as before
         default="mean",
         description="what the contrast estimates: mean (the mean paired difference; below "
-        "60 iid pairs a skewness beyond the calibrated limit makes it inconclusive)",
+        "60 iid pairs a skewness beyond the calibrated limit makes it inconclusive) or "
+        "median (the exact sign test and its order-statistic interval: no symmetry assumed; "
+        "independent pairs only)",
     )
     volume_control: VolumeControl | None = Field(
         default=None, description="required over a diversity factor: the budget held equal"

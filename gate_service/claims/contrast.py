@@ -18,6 +18,9 @@ n = 20 the bootstrap interval alone passed 0.073 (n = 21) and 0.079
 sign-flip condition 0.046 and 0.049 (`calibration.contrasts`).
 The reason names the sign-flip test (exact or Monte Carlo) that decided.
 
+``estimand: median`` decides on the exact sign test and the order-statistic interval
+instead (`_median`), which hold under skew (independent pairs only).
+
 Zero variance: differences whose sd is at most 1e-9 * max(|mean|, tiny)
 (relative to their size, so that one ulp of rounding, e.g. ten differences
 of 0.05 against ten of 0.05000000000000002, cannot decide) make the claim
@@ -38,6 +41,7 @@ from scipy import stats
 
 from gate_service.stats import (
     bootstrap_mean,
+    median_test,
     minimum_detectable_mean_difference,
     paired_t_test,
     sign_flip_test,
@@ -235,6 +239,8 @@ def evaluate(spec: ContrastClaim, data: ClaimData, report: Report) -> Evaluation
     scheme = resampling(spec, pairs, minimum=MIN_PAIRS, what="a paired contrast")
     scheme.record(report)
     n = pairs.n
+    if spec.estimand == "median":
+        return _median(spec, d, scheme.scheme.kind, report)
     mean = float(np.mean(d))
     sd = float(np.std(d, ddof=1))
     report.metric = metric_value("mean_difference", mean)
@@ -309,6 +315,61 @@ def evaluate(spec: ContrastClaim, data: ClaimData, report: Report) -> Evaluation
     return report.build(
         "pass", f"{head} excludes 0 and the {test} {p_text(flip.p)} < {spec.alpha:g}"
     )
+
+
+def _median(spec: ContrastClaim, d: FloatArray, scheme: str, report: Report) -> Evaluation:
+    """``estimand: median``: the exact sign test and the order-statistic interval
+    (`stats.median_test`), which assume no symmetry, so skewed differences keep the level.
+
+    Passes iff the interval lies on the stated side of 0 and the two-sided sign-test
+    p < alpha. Independent pairs only: the signs are exchangeable coin flips only when
+    the pairs are independent, so another scheme is inconclusive.
+    """
+    n = int(d.size)
+    result = median_test(d, alpha=spec.alpha)
+    report.metric = metric_value("median_difference", result.median)
+    report.estimate = result.median
+    report.tests["differences_sd"] = finite(float(np.std(d, ddof=1))) if n >= 2 else None
+    report.tests["sign_test"] = {
+        "p": result.p,
+        "positive": result.positive,
+        "nonzero": result.nonzero,
+        "smallest_p": result.smallest_p,
+        "order_statistic": result.k,
+        "coverage": result.coverage,
+    }
+    if scheme != "iid":
+        raise Inconclusive(
+            f"estimand median: the sign test is exact for independent pairs only, and this "
+            f"design's scheme is {scheme}; state estimand: mean, or pairs that are independent"
+        )
+    if not np.any(d != 0.0):
+        raise Inconclusive(f"all {n} paired differences are 0: nothing to contrast")
+    if result.ci is None:
+        return report.build(
+            "fail",
+            f"median paired difference {signed(result.median)}: no median contrast of {n} "
+            f"pairs can pass at alpha = {spec.alpha:g} (the interval needs more pairs; the "
+            f"smallest attainable sign-test p is {pvalue(result.smallest_p)})",
+        )
+    assert result.k is not None and result.coverage is not None  # they come with the ci
+    report.ci = result.ci
+    low, high = result.ci
+    head = (
+        f"median paired difference {signed(result.median)}, order-statistic "
+        f"{result.coverage:.1%} CI {interval(result.ci)} (d_({result.k}) to "
+        f"d_({n - result.k + 1}) of {n})"
+    )
+    side_ok = {"greater": low > 0.0, "less": high < 0.0, "nonzero": low > 0.0 or high < 0.0}[
+        spec.direction
+    ]
+    test = f"the exact sign test ({result.positive} of {result.nonzero} nonzero positive)"
+    if not side_ok:
+        where = "includes 0" if low <= 0.0 <= high else "lies on the other side of 0"
+        return report.build("fail", f"{head} {where}")
+    if result.p >= spec.alpha:
+        return report.build("fail", f"{head} excludes 0, but {test} {p_text(result.p)}")
+    return report.build("pass", f"{head} excludes 0 and {test} {p_text(result.p)}")
 
 
 #: The skewness guard's range: from 10 pairs (below, a sample skewness says nothing

@@ -6,7 +6,8 @@ pass a member on the test that decided the member's own verdict.
 
 By kind (DESIGN §6; each kind's pass rule is in its module):
 - contrast: the bootstrap interval AND the sign-flip test must hold, so
-  p = max(p_boot, sign-flip p) (the intersection–union p);
+  p = max(p_boot, sign-flip p) (the intersection–union p); with ``estimand:
+  median``, the sign test's p;
 - association, beats_baseline: the bootstrap interval, p = p_boot; a
   beats_baseline that lists ``within_class`` also needs the within-class
   interval above 0, so p = max(p_boot, its p_boot) where that interval exists;
@@ -93,6 +94,13 @@ def decision_p(spec: ClaimBase, evaluation: Evaluation) -> DecisionP | None:
     if kind == "overdispersion":
         p = _p(evaluation.tests.get("overdispersion"))
         chosen = None if p is None else DecisionP(p=p, test="overdispersion")
+    elif kind == "contrast" and "sign_test" in evaluation.tests:  # estimand: median
+        p = _p(evaluation.tests["sign_test"])
+        if p is None or evaluation.estimate is None:
+            return None
+        if not _on_claimed_side(spec, kind, evaluation.estimate):
+            return DecisionP(p=1.0, test="direction")
+        chosen = DecisionP(p=p, test="sign_test")
     elif kind in INTERVAL_KINDS:
         if evaluation.p_boot is None or evaluation.estimate is None:
             return None

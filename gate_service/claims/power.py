@@ -43,11 +43,13 @@ from typing import Any
 
 from scipy import stats
 
+from gate_service.stats.median import median_power
 from gate_service.stats.power import minimum_detectable_effect, minimum_detectable_variance_ratio
 from schemas.claims import ClaimBase
 from schemas.verdicts import BootstrapReport, Evaluation, PowerReport
 
 from .base import finite
+from .contrast_mde import MULTIPLIERS
 
 POWER = 0.8
 #: the contrast's exact sign-flip test enumerates up to this n (contrast.MAX_EXACT_N)
@@ -202,6 +204,60 @@ def _overdispersion_power(alpha: float, evaluation: Evaluation) -> PowerReport:
     )
 
 
+def _median_power(evaluation: Evaluation, alpha: float) -> PowerReport:
+    """``estimand: median``: the shift of a normal sample, sd the differences' sample sd,
+    that the sign test and the interval detect 80% of the time (`stats.median_power`)."""
+    n = evaluation.n_units
+    sd = evaluation.tests.get("differences_sd")
+    mde = median_power(n, sd, alpha=alpha, power=POWER) if isinstance(sd, float) else None
+    if mde is None:
+        return PowerReport(
+            mde=None,
+            power=POWER,
+            note=f"no median shift is detected {POWER:.0%} of the time with {n} pairs "
+            f"at alpha = {alpha:g}",
+        )
+    return PowerReport(
+        mde=finite(mde),
+        power=POWER,
+        note=f"a median shift smaller than {mde:.3g} could not be detected with {n} pairs "
+        f"({POWER:.0%} power, two-sided alpha = {alpha:g}): the exact power of the sign test "
+        f"and its interval against a shift of a normal sample with sd {sd:.3g}",
+    )
+
+
+def _contrast_power(evaluation: Evaluation, alpha: float, scale: Scale) -> PowerReport | None:
+    """The mde of an iid contrast decided on its t interval (n < 60), from the simulated
+    multipliers of `contrast_mde` (the whole decision: t interval, sign-flip test and
+    skewness guard); None where the table has no entry (then the t formula stands)."""
+    entry = evaluation.tests.get("bootstrap")
+    if not isinstance(entry, dict) or entry.get("interval") != "t":
+        return None
+    n = evaluation.n_units
+    row = MULTIPLIERS.get(alpha)
+    if row is None or n not in row:
+        return None
+    m = row[n]
+    if m is None:
+        return PowerReport(
+            mde=None,
+            power=POWER,
+            note=f"no effect is detected {POWER:.0%} of the time with {n} pairs: the skewness "
+            "guard alone makes too many symmetric samples inconclusive at this n (simulated, "
+            "calibration/contrast_mde.py); add pairs, or state estimand: median",
+        )
+    mde = m * scale.standard_error
+    return PowerReport(
+        mde=finite(mde),
+        power=POWER,
+        standard_error=scale.standard_error,
+        note=f"an effect smaller than {mde:.3g} could not be detected with {n} pairs under the "
+        f"iid t interval ({POWER:.0%} power, two-sided alpha = {alpha:g}): {m:.3f} x "
+        f"{scale.standard_error:.3g}, {scale.source}; {m:.3f} is simulated for the whole "
+        "decision (t interval, sign-flip test and skewness guard; calibration/contrast_mde.py)",
+    )
+
+
 def design_power(spec: ClaimBase, evaluation: Evaluation) -> PowerReport | None:
     """The minimum detectable effect of `evaluation`'s claim at its n, for its own design."""
     kind: str = getattr(spec, "kind")  # noqa: B009 - ClaimBase itself declares no kind
@@ -222,7 +278,13 @@ def design_power(spec: ClaimBase, evaluation: Evaluation) -> PowerReport | None:
                 note=f"an effect of any size could not be detected with {n} {units}: the "
                 f"smallest attainable sign-flip p is {smallest:.3g} (>= alpha = {alpha:g})",
             )
+    if kind == "contrast" and "sign_test" in evaluation.tests:
+        return _median_power(evaluation, alpha)
     scale = deciding_scale(kind, evaluation, alpha)
+    if kind == "contrast" and scale is not None:
+        calibrated = _contrast_power(evaluation, alpha, scale)
+        if calibrated is not None:
+            return calibrated
     if scale is None:
         return PowerReport(
             mde=None,

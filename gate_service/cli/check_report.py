@@ -101,6 +101,22 @@ def _units(verdict: Mapping[str, Any]) -> str:
     return f"{verdict.get('n_units', 0)} {_UNITS.get(str(verdict.get('kind')), 'units')}"
 
 
+def _refuted(verdict: Mapping[str, Any], claim: Mapping[str, Any]) -> bool:
+    """Whether the verdict's interval lies wholly on the side of no effect opposite to
+    the claim's (a directional claim, or a beats_baseline below its margin)."""
+    ci = verdict.get("ci")
+    if not isinstance(ci, list | tuple) or len(ci) != 2 or None in ci:
+        return False
+    null = _null(verdict, claim)
+    kind = verdict.get("kind") or claim.get("kind")
+    direction = "greater" if kind == "beats_baseline" else claim.get("direction")
+    if direction in ("greater", "positive"):
+        return float(ci[1]) < null
+    if direction in ("less", "negative"):
+        return float(ci[0]) > null
+    return False
+
+
 def underpowered(verdict: Mapping[str, Any], claim: Mapping[str, Any]) -> str | None:
     """"not shown (underpowered: MDE ... at n units)" for an underpowered fail, else None."""
     if judged(verdict) != "fail":
@@ -110,7 +126,15 @@ def underpowered(verdict: Mapping[str, Any], claim: Mapping[str, Any]) -> str | 
         return None
     mde = power.get("mde")
     if mde is None:
-        return f"not shown (underpowered: no effect of any size is detectable at {_units(verdict)})"
+        if _refuted(verdict, claim):
+            return None  # the interval lies on the other side: the data decided it
+        note = str(power.get("note") or "")
+        if "any size" in note:
+            return (
+                f"not shown (underpowered: no effect of any size is detectable at "
+                f"{_units(verdict)})"
+            )
+        return f"not shown (underpowered: no effect is detected 80% of the time at {_units(verdict)})"
     estimate = verdict.get("estimate")
     if estimate is None:
         return None

@@ -30,6 +30,7 @@ from .intervals import (
     percentile_interval,
     t_interval,
 )
+from .median import MedianResult, median_power, median_test
 from .overdispersion import GroupDispersion, OverdispersionResult, overdispersion_test
 from .permutation import PermutationResult, permutation_correlation_test
 from .power import PowerResult, minimum_detectable_correlation, minimum_detectable_mean_difference
@@ -67,6 +68,9 @@ from .weights import (
 
 __all__ = [
     "AnovaResult",
+    "MedianResult",
+    "median_power",
+    "median_test",
     "BootstrapOptions",
     "BootstrapResult",
     "CorrelationKind",

@@ -28,3 +28,12 @@ def test_skewed_nulls_hold_the_level(n: int) -> None:
 def test_skewed_nulls_hold_the_level_at_40() -> None:
     after, scenario = fast("skew.lognormal_40.after")
     assert after.datasets >= 500 and after.rate <= scenario.bound
+
+
+@pytest.mark.parametrize("n", [10, 40])
+@pytest.mark.parametrize("direction", ["less", "greater"])
+def test_a_median_contrast_holds_the_level_under_skew(n: int, direction: str) -> None:
+    """Issue 25 #4: ``estimand: median`` (the exact sign test) keeps the one-sided level
+    on both sides of lognormal nulls, where the mean's rule passed 0.149 at n = 10."""
+    rate, scenario = fast(f"skew.median_{n}.{direction}")
+    assert rate.rate <= scenario.bound

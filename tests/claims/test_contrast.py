@@ -297,3 +297,71 @@ def test_a_skewed_mean_of_few_pairs_is_inconclusive_with_its_skewness() -> None:
     # a symmetric sample of the same size is decided as before
     sym = -np.array([0.9, 1.1, 1.0, 0.95, 1.05, 0.98, 1.02, 0.97, 1.03, 1.0])
     assert evaluate_claim(spec, _paired_data(sym)).verdict == "pass"
+
+
+# ---- estimand: median (issue 25 #4) ----------------------------------------------------
+
+
+def _median_claim(direction: str = "greater", **fields):
+    from calibration.contrasts import PAIRED
+
+    return claim(
+        kind="contrast",
+        experiment=PAIRED.name,
+        measures=["a", "b"],
+        direction=direction,
+        estimand="median",
+        **fields,
+    )
+
+
+def _differences(values):
+    from calibration.contrasts import _paired_data
+
+    return _paired_data(np.asarray(values, dtype=float))
+
+
+def test_a_median_contrast_by_hand() -> None:
+    """Ten differences, eight positive: the order-statistic interval is d_(2) to d_(9),
+    [-0.3, +2.5], and the sign test p = 112/1024: it fails; the same shifted up by 0.5
+    has interval [+0.2, +3.0], nine of ten positive (p = 22/1024), and passes."""
+    ten = [1.2, -0.3, 0.8, 2.5, 0.1, -1.1, 0.9, 1.7, 0.4, 3.0]
+    failed = evaluate_claim(_median_claim(), _differences(ten))
+    assert failed.verdict == "fail" and "includes 0" in failed.reason
+    assert failed.ci == (-0.3, 2.5)
+    assert failed.tests["sign_test"]["p"] == pytest.approx(112 / 1024)
+    shifted = evaluate_claim(_median_claim(), _differences(np.add(ten, 0.5)))
+    assert shifted.verdict == "pass", shifted.reason
+    assert shifted.ci == pytest.approx((0.2, 3.0))
+    assert shifted.estimate == pytest.approx(1.35)
+    assert shifted.decision_p is not None and shifted.decision_p.test == "sign_test"
+    assert shifted.decision_p.p == pytest.approx(22 / 1024)
+    assert shifted.power is not None and shifted.power.mde is not None
+
+
+def test_a_skewed_sample_the_mean_refuses_is_decided_by_its_median() -> None:
+    """Right-skewed differences: the mean's skewness guard makes a `less` claim
+    inconclusive; the median decides it."""
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        d = np.exp(rng.normal(size=12)) - 3.0
+        mean = evaluate_claim(_median_claim("less").model_copy(update={"estimand": "mean"}),
+                              _differences(d))
+        if mean.verdict == "inconclusive" and "skewed" in mean.reason:
+            break
+    else:
+        pytest.fail("no skewed sample found")
+    median = evaluate_claim(_median_claim("less"), _differences(d))
+    assert median.verdict in ("pass", "fail") and "sign test" in median.reason
+
+
+def test_too_few_pairs_for_a_median_contrast() -> None:
+    evaluation = evaluate_claim(_median_claim(), _differences([1.0, 2.0, 3.0, 4.0, 5.0]))
+    assert evaluation.verdict == "fail" and "no median contrast of 5 pairs" in evaluation.reason
+    assert evaluation.power is not None and evaluation.power.mde is None
+
+
+def test_the_median_estimand_is_in_the_spec_hash_and_the_mean_is_not() -> None:
+    median = _median_claim()
+    mean = median.model_copy(update={"estimand": "mean"})
+    assert "estimand" in median.model_dump() and "estimand" not in mean.model_dump()

@@ -73,10 +73,26 @@ def test_a_fail_whose_effect_is_below_the_mde_is_not_shown_underpowered() -> Non
 
 
 def test_no_detectable_effect_is_underpowered_at_any_estimate() -> None:
-    nothing = verdict(estimate=0.9, power={"mde": None, "note": "..."})
+    note = "an effect of any size could not be detected with 12 pairs: ..."
+    nothing = verdict(estimate=0.9, power={"mde": None, "note": note})
     assert underpowered(nothing, {}) == (
         "not shown (underpowered: no effect of any size is detectable at 12 pairs)"
     )
+    # no mde because no effect reaches 80% power (the skewness guard, issue 25 #5)
+    capped = verdict(estimate=0.9, power={"mde": None, "note": "no effect is detected 80% ..."})
+    assert underpowered(capped, {}) == (
+        "not shown (underpowered: no effect is detected 80% of the time at 12 pairs)"
+    )
+
+
+def test_an_interval_on_the_other_side_is_a_refutation_whatever_the_power() -> None:
+    capped = {"mde": None, "note": "no effect is detected 80% ..."}
+    below = verdict(estimate=-0.06, ci=[-0.09, -0.04], power=capped)
+    assert underpowered(below, {"direction": "greater"}) is None
+    assert underpowered(below, {"direction": "less"}) is not None  # the claimed side
+    assert underpowered(below, {"direction": "nonzero"}) is not None
+    gap = verdict(kind="beats_baseline", estimate=-0.2, ci=[-0.3, -0.1], power=capped)
+    assert underpowered(gap, {"margin": 0.0}) is None
 
 
 def test_the_null_is_the_margin_for_beats_baseline_and_a_ratio_of_1_for_overdispersion() -> None:
