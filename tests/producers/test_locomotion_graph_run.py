@@ -16,6 +16,7 @@ import pytest
 from gate_service.db.engine import Database
 from gate_service.db.migrate import upgrade
 from producers.embodiment.producer import GRAPHPOLICY, LOCOMOTION, LOCOMOTION_EXPERT
+from producers.embodiment.tasks.locomotion.task import make_task
 from tests.utils.paths import REPO
 from tests.utils.server import start_server
 
@@ -86,11 +87,13 @@ def test_locomotion_rows_are_the_two_ordered_pairs(stored: dict[str, Any]) -> No
 def test_the_locomotion_expert_is_recorded_per_body(stored: dict[str, Any]) -> None:
     got = {r["unit"]["robot"]: r["measures"] for r in stored[LOCOMOTION_EXPERT]}
     assert sorted(got) == ["go2", "unitree_a1"]
-    for measures in got.values():
-        assert measures["n_eval"] == 10 and measures["success_radius"] == 0.25
+    for robot, measures in got.items():
+        # locomotion.v2: the radius is the task's tolerance in the body's standing heights
+        radius = make_task(robot).success_radius
+        assert measures["n_eval"] == 10 and measures["success_radius"] == pytest.approx(radius)
         # the expert walks to the target (docs/locomotion.md: 1.00 on both over 50 episodes)
         assert measures["success"] >= 0.8
-        assert measures["mean_final_distance"] < 0.25
+        assert measures["mean_final_distance"] < radius
 
 
 @pytest.mark.slow

@@ -1,7 +1,8 @@
 """``embodiment.locomotion.v1``: frozen-core transfer on the locomotion task (paper §4.5).
 
-The four quadrupeds (``tasks.locomotion.task.QUADRUPEDS``), all 12 ordered pairs at
-three seeds (36 rows, 12 units). A row is computed exactly like a pairwise row
+The ``locomotion`` plan's four quadrupeds of paper §4.5 (go2, unitree_a1, unitree_go1,
+anymal_c), all 12 ordered pairs at three seeds (36 rows, 12 units); a plan may name any
+of the seven bodies the task is defined for (``BODIES``). A row is computed exactly like a pairwise row
 (``pairwise.pairwise_item``: the source actor cloned from its own demonstrations, its
 frozen core under a fresh target encoder and head cloned from ``n_adapt`` target
 demonstrations, against scratch on the same demonstrations), with the same policy code
@@ -22,13 +23,15 @@ from typing import Any
 from schemas import ExperimentSpec
 
 from ..policies import transfer
+from ..tasks.locomotion.task import QUADRUPEDS
 from . import KIND, SUCCESS, Triple, pairwise
 
 NAME = "embodiment.locomotion.v1"
 EXPERT_NAME = "embodiment.locomotion_expert.v1"
 TASK = "locomotion"  # the ``tasks.family`` name
-BODIES: tuple[str, ...] = ("go2", "unitree_a1", "unitree_go1", "anymal_c")
-"""The bodies the locomotion task is defined for (paper §4.5's four quadrupeds)."""
+BODIES: tuple[str, ...] = QUADRUPEDS
+"""The bodies the locomotion task is defined for: all seven quadrupeds (issue 22; paper
+§4.5's four, go2, unitree_a1, unitree_go1, anymal_c, are the ``locomotion`` plan's)."""
 
 SPEC = pairwise.pair_spec(
     NAME,

@@ -65,7 +65,9 @@ def test_expert_reaches_targets(robot: str) -> None:
     # The first 8 of seed 0's 50 evaluation targets; the full 50 are the slow test below.
     stats = episodes.run_expert_episodes(robot, 8, 0)
     assert stats.success_rate >= 0.75, stats
-    assert stats.env_steps == 8 * 400 and stats.physics_steps == 8 * 4000
+    task = make_task(robot)
+    assert stats.env_steps == 8 * task.horizon
+    assert stats.physics_steps == 8 * task.horizon * task.n_substeps
 
 
 @pytest.mark.parametrize("robot", QUADRUPEDS)

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from producers.embodiment.sim import backend_mujoco
-from producers.embodiment.sim.robots import ROBOT_NAMES
+from producers.embodiment.sim.robots import ROBOT_NAMES, get_robot
 from producers.embodiment.sim.rollout import ObservationPolicy
 from producers.embodiment.tasks.locomotion import task as loco
-from producers.embodiment.tasks.locomotion.body import PD_KP
+from producers.embodiment.tasks.locomotion.body import FOOT_RADIUS, PD_KP
 from producers.embodiment.tasks.locomotion.task import (
     QUADRUPEDS,
     TASK_VERSION,
@@ -27,8 +27,17 @@ pytestmark = [pytest.mark.mujoco, pytest.mark.usefixtures("menagerie")]
 
 def test_constants() -> None:
     assert TASK_VERSION == "locomotion.v1"
-    assert QUADRUPEDS == ("go2", "unitree_a1", "unitree_go1", "anymal_c")
-    assert set(QUADRUPEDS) <= set(ROBOT_NAMES)
+    assert QUADRUPEDS == (
+        "go2",
+        "unitree_a1",
+        "unitree_go1",
+        "anymal_c",
+        "anymal_b",
+        "spot",
+        "google_barkour_vb",
+    )
+    # Every quadruped of the registry (issue 22: the class task covers all seven).
+    assert set(QUADRUPEDS) == {r for r in ROBOT_NAMES if get_robot(r).robot_class == "quadruped"}
     c = LocomotionConfig()
     assert (c.control_hz, c.horizon, c.target_distance, c.success_radius) == (50.0, 400, 1.0, 0.25)
     assert (c.fall_height, c.fall_tilt_deg) == (0.5, 60.0)
@@ -52,9 +61,9 @@ def test_config_validation(field: str, value: float, message: str) -> None:
         LocomotionConfig(**{field: value})
 
 
-def test_only_the_four_quadrupeds() -> None:
-    with pytest.raises(ValueError, match="robot: 'spot' is not one of the locomotion bodies"):
-        make_task("spot")
+def test_only_the_quadrupeds() -> None:
+    with pytest.raises(ValueError, match="robot: 'unitree_h1' is not one of the locomotion bodies"):
+        make_task("unitree_h1")
     with pytest.raises(ValueError, match="not a whole number"):
         make_task("go2", LocomotionConfig(control_hz=30.0))
 
@@ -65,7 +74,9 @@ def test_model_and_shapes(robot: str) -> None:
     m = task.model
     assert make_task(robot) is task  # cached
     assert (m.nq, m.nv, m.nu) == (19, 18, 12)
-    assert task.n_substeps == 10 and task.control_dt == pytest.approx(0.02)
+    # barkour's scene steps at 1 ms, every other body's at 2 ms: 50 Hz control for all.
+    assert task.n_substeps == (20 if robot == "google_barkour_vb" else 10)
+    assert task.control_dt == pytest.approx(0.02)
     assert not m.opt.disableflags & int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
     assert m.opt.gravity[2] < 0
     assert task.obs_dim == 38 and task.action_dim == 12
@@ -87,9 +98,13 @@ def test_observation_at_home(robot: str) -> None:
     np.testing.assert_allclose(obs[:, 12:24], 0.0)
     np.testing.assert_allclose(obs[:, 24:27], [[0.0, 0.0, -1.0]] * 2, atol=1e-12)
     np.testing.assert_allclose(obs[:, 27:33], 0.0)
-    # The target 1 m along world +x, seen from the base: anymal_c's base faces -x.
-    facing = -1.0 if robot == "anymal_c" else 1.0
-    expected = [facing, 0.0, -b.standing_height]
+    # The target along world +x, seen from the base: the ANYmals' bases face -x.
+    facing = -1.0 if robot in ("anymal_c", "anymal_b") else 1.0
+    expected = [
+        facing / task.config.target_distance,
+        0.0,
+        -b.standing_height / task.config.target_distance,
+    ]
     np.testing.assert_allclose(obs[:, 33:36], [expected] * 2, atol=1e-12)
     np.testing.assert_allclose(obs[:, 36:], [[0.0, 1.0]] * 2, atol=1e-12)
     later = task.observe(qpos, qvel, qpos[:, :3], goal, t=7)
@@ -185,6 +200,30 @@ def test_pd_layer_holds_go2_standing() -> None:
     assert (heights > 0.9 * task.body.standing_height).all(), heights.min()
     assert not rollout.fell.any()
     np.testing.assert_allclose(rollout.qpos[:, -1, :2], 0.0, atol=0.02)
+
+
+def test_barkour_stands_on_the_added_foot_spheres() -> None:
+    # The mesh-stripped barkour has no collision geometry of its own (PROVENANCE.md):
+    # the task adds a sphere at each foot site, and the body stands on them.
+    task = make_task("google_barkour_vb")
+    m = task.model
+    robot_geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] != 0]
+    assert [m.geom(g).name for g in robot_geoms] == [
+        "gate_foot_front_left",
+        "gate_foot_hind_left",
+        "gate_foot_front_right",
+        "gate_foot_hind_right",
+    ]
+    np.testing.assert_allclose(m.geom_size[robot_geoms, 0], FOOT_RADIUS)
+    assert (m.geom_type[robot_geoms] == mujoco.mjtGeom.mjGEOM_SPHERE).all()
+    # Every other body keeps exactly its own upstream geoms.
+    assert make_task("spot").model.ngeom == 5 and make_task("go2").model.ngeom > 5
+    hold = task.home_action
+    goals = sample_goals(task, np.random.default_rng(0), 2)
+    policy = ObservationPolicy(lambda obs: np.broadcast_to(hold, (len(obs), 12)))
+    rollout = backend_mujoco.run(task, goals, policy, horizon=100)  # 2 s
+    assert (rollout.qpos[:, :, 2] > 0.85 * task.body.standing_height).all()
+    assert not rollout.fell.any()
 
 
 def test_the_module_functions_run_under_jax_numpy() -> None:

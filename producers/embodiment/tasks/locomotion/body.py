@@ -18,6 +18,16 @@ period: with leg inertias of ~0.05 kg m^2 a kp = 100 loop has ``omega ~ 45 rad/s
 ``omega T ~ 0.9`` at the control period, where a torque held constant for T lags by
 most of a radian of phase and rings; at the substep it is 0.09, as a motor driver
 (kHz) would run it.
+
+google_barkour_vb's feet. The Menagerie copy here is mesh-stripped
+(``MENAGERIE_ROOT``'s PROVENANCE.md): every barkour geom was a mesh, so the model has
+no collision geometry and falls through the floor. ``_foot_spheres`` gives it the one
+thing the task needs, a collision sphere at each of its four ``foot_*`` sites (the
+upstream foot frames, at the tip of each lower leg), radius ``FOOT_RADIUS`` = 0.0175 m:
+the height of those sites above the floor at its ``home`` keyframe, so the standing
+pose stands on them; friction 0.8, its own ``bkvb/foot`` class's. Nothing else of
+barkour collides (legs and torso pass through the floor), which the fall rule covers:
+a base that low has fallen. Only bodies with no collision geom at all get feet.
 """
 
 from __future__ import annotations
@@ -35,6 +45,8 @@ BASE_SITE = "gate_base"
 SCENE_ENTRY = "scene"  # every quadruped's Menagerie scene: the robot on a flat floor
 PD_KP = 100.0  # N m / rad, go2's PD layer (module docstring)
 PD_KD = 0.0  # N m s / rad on top of the joint's own damping
+FOOT_RADIUS = 0.0175  # m, google_barkour_vb's added foot spheres (module docstring)
+FOOT_FRICTION = 0.8  # its bkvb/foot class's sliding friction
 
 
 @dataclass(frozen=True, eq=False)
@@ -85,6 +97,33 @@ def _motors_to_pd(spec: mujoco.MjSpec, model: mujoco.MjModel) -> None:
         act.forcerange = [-torque, torque]
 
 
+def _foot_spheres(spec: mujoco.MjSpec, model: mujoco.MjModel, base: int) -> int:
+    """Collision spheres at the ``foot_*`` sites of a robot with no collision geom of its
+    own (module docstring); returns how many were added (0 for every other body)."""
+    robot_geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] != 0]
+    if robot_geoms:
+        return 0
+    feet = [s for s in range(model.nsite) if model.site(s).name.startswith("foot")]
+    if len(feet) != 4:
+        raise ValueError(
+            f"expected four foot sites on a body with no collision geoms, got {len(feet)}"
+        )
+    for s in feet:
+        body = spec.body(model.body(int(model.site_bodyid[s])).name)
+        body.add_geom(
+            name=f"gate_{model.site(s).name}",
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=[FOOT_RADIUS, 0.0, 0.0],
+            pos=model.site_pos[s].copy(),
+            friction=[FOOT_FRICTION, 0.02, 0.01],
+            contype=1,
+            conaffinity=1,
+            condim=3,
+            rgba=[0.23, 0.38, 0.71, 1.0],
+        )
+    return len(feet)
+
+
 def _legs(model: mujoco.MjModel, data: mujoco.MjData, base: int, joint_of: np.ndarray):
     """(4, 3) actuator ids by leg (FL, FR, HL, HR), each from the base outwards."""
     by_root: dict[int, list[int]] = {}
@@ -127,6 +166,7 @@ def _build(name: str, window: float) -> LocomotionBody:
         raise ValueError(f"{name}: expected one free joint, found {len(free)}")
     base = int(first.jnt_bodyid[free[0]])
     _motors_to_pd(spec, first)
+    _foot_spheres(spec, first, base)
     spec.body(first.body(base).name).add_site(name=BASE_SITE, size=[0.01, 0.01, 0.01])
     model = spec.compile()
     joint_of = model.actuator_trnid[:, 0].copy()

@@ -55,7 +55,7 @@ EPISODES: TaskEpisodes[LocomotionTask, LocomotionConfig, GaitParams] = TaskEpiso
     make_task=make_task,
     sample_goals=sample_goals,
     plan=plan,
-    success_radius=lambda task: task.config.success_radius,
+    success_radius=lambda task: task.success_radius,
     check_robot=_quadruped,
 )
 evaluation_goals = EPISODES.evaluation_goals

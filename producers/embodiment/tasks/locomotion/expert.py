@@ -6,8 +6,10 @@ the foot's position in the base frame there and the leg's 3x3 foot Jacobian ``J`
 (finite differences of MuJoCo's forward kinematics, once, at planning time). At
 control step ``t`` the gait clock of the observation gives the phase
 ``phi = 2 pi clock_hz t dt``; diagonal legs (FL with HR, FR with HL) take
-``phi_leg = phi`` and ``phi + pi``. With the target ``d`` in the base frame (the same
-numbers the observation holds) the commanded velocity is
+``phi_leg = phi`` and ``phi + pi``. With the target ``d`` in the base's heading
+frame (the horizontal offset turned by minus the base's yaw; v2: v1 used the full base
+frame, whose pitch tilts a near target's x into z, and go2's trot stalled 0.19 m short
+in 44% of episodes) the commanded velocity is
 
     v = d * min(v_max / |d|, 1 / settle)                 (m/s, horizontal)
     w = clip(k_yaw * heading, +-w_max)                   (rad/s)
@@ -50,7 +52,6 @@ from producers.embodiment.tasks.locomotion.task import (
     clock,
     gravity_in_base,
     joints_to_action,
-    to_base,
 )
 
 GAITS_PATH = Path(__file__).with_name("gaits.json")
@@ -70,8 +71,8 @@ class GaitParams:
     w_max: float = 0.8  # rad/s: the largest turn rate
     knee_bend: float = 0.0  # rad: the stance bends hip flexion by this, the knee by twice
     ramp: float = 0.4  # s from the standing pose to the gait
-    stop: float = 0.1  # m: inside this distance of the target the feet stand still
-    stop_band: float = 0.1  # m over which the gait fades out before ``stop``
+    stop: float = 0.03  # m: inside this distance of the target the feet stand still
+    stop_band: float = 0.07  # m over which the gait fades out before ``stop``
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -187,10 +188,10 @@ def trot_action(
     task, p = expert.task, expert.params
     b = task.body
     quat = qpos[:, 3:7]
-    d = to_base(quat, goal - qpos[:, 0:3], xp)[:, :2]
+    d = heading_frame(quat, goal[:, :2] - qpos[:, 0:2], xp)
     dist = xp.sqrt(xp.sum(d**2, axis=-1, keepdims=True))
     v_cmd = d * xp.minimum(p.v_max / xp.maximum(dist, 1e-9), 1.0 / p.settle)
-    v_base = to_base(quat, qvel[:, 0:3], xp)[:, :2]
+    v_base = heading_frame(quat, qvel[:, 0:2], xp)
     g = gravity_in_base(quat, xp)
     # Turn so that the target lies ahead or behind, whichever is nearer.
     heading = xp.arctan2(d[:, 1] * xp.sign(d[:, 0] + 1e-9), xp.abs(d[:, 0]))
@@ -213,6 +214,16 @@ def trot_action(
     blend = xp.minimum(task.control_dt * t / p.ramp, 1.0)
     q = expert.q_home + blend * (q - expert.q_home)
     return joints_to_action(task, q, xp)
+
+
+def heading_frame(quat: Array, v: Array, xp: ModuleType = np) -> Array:
+    """``(B, 2)`` horizontal world vectors ``v (B, 2)`` in the base's heading frame: rotated
+    by minus the base's yaw only, so a pitched base still sees a target on the floor at
+    its horizontal distance (the full base frame tilts a near target's x into z)."""
+    w, x, y, z = quat[:, 0], quat[:, 1], quat[:, 2], quat[:, 3]
+    yaw = xp.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y**2 + z**2))
+    c, s = xp.cos(yaw), xp.sin(yaw)
+    return xp.stack([c * v[:, 0] + s * v[:, 1], -s * v[:, 0] + c * v[:, 1]], axis=-1)
 
 
 def _scatter(per_leg: Array, legs: np.ndarray, nu: int, xp: ModuleType) -> Array:

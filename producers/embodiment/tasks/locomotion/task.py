@@ -1,12 +1,13 @@
 """The locomotion task: a quadruped walks to a target on the floor (paper §4.5).
 
-One definition for the four quadrupeds and both backends. An episode starts at the
-body's standing pose (its Menagerie ``home`` keyframe; anymal_c, which has none, at
-``qpos0``, legs straight) with zero velocity, on the Menagerie scene's flat floor with
+One definition for the seven quadrupeds and both backends. An episode starts at the
+body's standing pose (its Menagerie ``home`` keyframe; anymal_c and anymal_b, which have
+none, at ``qpos0``, legs straight) with zero velocity, on the Menagerie scene's flat floor with
 gravity and contacts on. The target is ``target_distance`` away from the start in a
 direction drawn uniformly on the circle. Every ``1 / control_hz`` seconds the policy
 sees an observation and sends an action; after ``horizon`` control steps the episode
-succeeds iff the base's horizontal distance to the target is within ``success_radius``
+succeeds iff the base's horizontal distance to the target is within the body's
+``success_radius`` = ``tolerance * standing height`` (v2; v1 had 0.25 m for every body)
 and the body never fell: at no control step was the base lower than
 ``fall_height * standing height`` or tilted more than ``fall_tilt_deg`` from upright.
 
@@ -41,9 +42,17 @@ from producers.embodiment.sim.rollout import Array
 from producers.embodiment.tasks.locomotion.body import LocomotionBody, build_body
 
 #: Recorded in every experiment's protocol: bump it whenever a change here changes rows.
-TASK_VERSION = "locomotion.v1"
+TASK_VERSION = "locomotion.v2"
 
-QUADRUPEDS: tuple[str, ...] = ("go2", "unitree_a1", "unitree_go1", "anymal_c")
+QUADRUPEDS: tuple[str, ...] = (
+    "go2",
+    "unitree_a1",
+    "unitree_go1",
+    "anymal_c",
+    "anymal_b",
+    "spot",
+    "google_barkour_vb",
+)
 
 
 @dataclass(frozen=True)
@@ -53,14 +62,14 @@ class LocomotionConfig:
     control_hz: float = 50.0
     horizon: int = 400  # control steps per episode: 8 s at 50 Hz
     target_distance: float = 1.0  # metres from the start, uniformly random direction
-    success_radius: float = 0.25  # metres, horizontal
+    tolerance: float = 0.4  # success radius in standing heights, horizontal
     fall_height: float = 0.5  # fraction of the standing base height
     fall_tilt_deg: float = 60.0  # degrees from upright
     action_window: float = 1.0  # rad either side of the standing pose (module docstring)
     clock_hz: float = 2.0  # gait clock of the observation
 
     def __post_init__(self) -> None:
-        for name in ("control_hz", "target_distance", "success_radius", "action_window"):
+        for name in ("control_hz", "target_distance", "tolerance", "action_window"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name}: must be positive, got {getattr(self, name)}")
         if self.horizon < 1:
@@ -71,6 +80,11 @@ class LocomotionConfig:
             raise ValueError(f"fall_tilt_deg: must be in (0, 180], got {self.fall_tilt_deg}")
         if self.clock_hz < 0:
             raise ValueError(f"clock_hz: must be non-negative, got {self.clock_hz}")
+
+
+#: The configuration ``make_task`` uses when given none (the frozen constants; the
+#: scratch calibration, ``scripts/locomotion_calibration.py``, replaces it for its run).
+DEFAULT_CONFIG = LocomotionConfig()
 
 
 @dataclass(frozen=True, eq=False)
@@ -106,6 +120,11 @@ class LocomotionTask:
         return self.config.horizon
 
     @property
+    def success_radius(self) -> float:
+        """Metres: ``tolerance`` standing heights (the success rule, module docstring)."""
+        return self.config.tolerance * self.body.standing_height
+
+    @property
     def home_action(self) -> np.ndarray:
         """``(nu,)`` the action that holds the standing pose."""
         b = self.body
@@ -138,7 +157,7 @@ class LocomotionTask:
         return fallen(self, qpos, xp)
 
     def is_success(self, final_distance: Array, fell: Array) -> Array:
-        return (final_distance <= self.config.success_radius) & ~fell
+        return (final_distance <= self.success_radius) & ~fell
 
 
 @functools.cache
@@ -158,7 +177,7 @@ def _make_task(name: str, config: LocomotionConfig) -> LocomotionTask:
 
 def make_task(robot: Robot | str, config: LocomotionConfig | None = None) -> LocomotionTask:
     """The locomotion task of ``robot`` (one of ``QUADRUPEDS``), built once per process."""
-    return _make_task(get_robot(robot).name, config or LocomotionConfig())
+    return _make_task(get_robot(robot).name, config or DEFAULT_CONFIG)
 
 
 def to_base(quat: Array, v: Array, xp: ModuleType = np) -> Array:
