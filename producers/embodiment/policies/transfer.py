@@ -249,8 +249,10 @@ def demonstrations(
     robot: str, seed: int, n: int, role: str, noise: float, task: str = "reach"
 ) -> pol.Dataset:
     """``n`` expert episodes of ``robot`` executed with ``noise`` and labelled with the clean
-    expert action; ``role`` ("source", "adapt") keys the goals and the noise."""
+    expert action; ``role`` ("source", "adapt") keys the goals and the noise. A task that
+    fixes its own DART noise (``TaskFamily.demo_noise``: locomotion.v2) uses that instead."""
     fam = family(task)
+    noise = noise if fam.demo_noise is None else fam.demo_noise
     env, layout = fam.make_task(robot), layout_of(robot, task)
     words = purpose_seed(fam.purpose(f"{role}-demos"), robot, seed)
     goal_seq, noise_seq = np.random.SeedSequence(words).spawn(2)

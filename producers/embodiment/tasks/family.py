@@ -58,6 +58,9 @@ class TaskFamily(Generic[TaskT]):
     # (start, stop) observation columns of a body-independent task frame, or None
     task_frame: Callable[[Any], tuple[int, int] | None] = _no_frame
     interface: int = 0  # the policy's body/core interface width (0: the budget's hidden)
+    # The task's own DART noise (std, normalised action units) for its demonstrations,
+    # replacing the budget's ``demo_noise``; None: the budget's (every task but locomotion)
+    demo_noise: float | None = None
 
     def run(self, task: TaskT, goals: np.ndarray, controller: Controller) -> Rollout:
         """One batch of episodes on the MuJoCo backend."""
@@ -106,6 +109,7 @@ def _locomotion() -> TaskFamily[LocomotionTask]:
         noise_actuators=lambda task: np.arange(task.action_dim),
         evaluation_goals=episodes.evaluation_goals,
         reference_body="go2",
+        demo_noise=loco.DEMO_NOISE,
     )
 
 

@@ -94,3 +94,17 @@ def test_standing_still_never_succeeds() -> None:
 def test_expert_meets_the_bar_over_50_episodes(robot: str) -> None:
     stats = episodes.run_expert_episodes(robot, 50, 0)
     assert stats.success_rate >= BAR, stats
+
+
+def test_the_task_fixes_its_own_demonstration_noise() -> None:
+    # locomotion.v2 demonstrations are the clean expert whatever the budget's demo_noise
+    # (docs/tasks.md, "Quadrupeds (7)"); every other task keeps the budget's.
+    from producers.embodiment.policies import transfer
+    from producers.embodiment.tasks.family import family
+    from producers.embodiment.tasks.locomotion import task as loco
+
+    assert loco.DEMO_NOISE == 0.0 and family("locomotion").demo_noise == 0.0
+    assert family("reach").demo_noise is None and family("arm").demo_noise is None
+    shaken = transfer.demonstrations("go2", 0, 1, "adapt", 0.1, "locomotion")
+    clean = transfer.demonstrations("go2", 0, 1, "adapt", 0.0, "locomotion")
+    np.testing.assert_array_equal(np.asarray(shaken.obs), np.asarray(clean.obs))

@@ -26,7 +26,7 @@ pytestmark = [pytest.mark.mujoco, pytest.mark.usefixtures("menagerie")]
 
 
 def test_constants() -> None:
-    assert TASK_VERSION == "locomotion.v1"
+    assert TASK_VERSION == "locomotion.v2"
     assert QUADRUPEDS == (
         "go2",
         "unitree_a1",
@@ -39,7 +39,11 @@ def test_constants() -> None:
     # Every quadruped of the registry (issue 22: the class task covers all seven).
     assert set(QUADRUPEDS) == {r for r in ROBOT_NAMES if get_robot(r).robot_class == "quadruped"}
     c = LocomotionConfig()
-    assert (c.control_hz, c.horizon, c.target_distance, c.success_radius) == (50.0, 400, 1.0, 0.25)
+    assert (c.control_hz, c.horizon, c.target_distance, c.tolerance) == (50.0, 400, 1.0, 0.4)
+    assert loco.DEMO_NOISE == 0.0
+    # The success radius is the tolerance in the body's standing heights (v2).
+    assert make_task("go2").success_radius == pytest.approx(0.4 * 0.27)
+    assert make_task("spot").success_radius == pytest.approx(0.4 * 0.46)
     assert (c.fall_height, c.fall_tilt_deg) == (0.5, 60.0)
 
 
@@ -49,7 +53,7 @@ def test_constants() -> None:
         ("control_hz", 0.0, "control_hz: must be positive"),
         ("horizon", 0, "horizon: must be at least 1"),
         ("target_distance", -1.0, "target_distance: must be positive"),
-        ("success_radius", 0.0, "success_radius: must be positive"),
+        ("tolerance", 0.0, "tolerance: must be positive"),
         ("fall_height", 1.0, r"fall_height: must be in \[0, 1\)"),
         ("fall_tilt_deg", 0.0, r"fall_tilt_deg: must be in \(0, 180\]"),
         ("action_window", 0.0, "action_window: must be positive"),
@@ -180,7 +184,8 @@ def test_falls_distance_and_success() -> None:
     assert task.fallen(qpos[None]).shape == (1, 4)
     dist = task.distance(np.array([[0.3, 0.4, 0.27]]), np.array([[0.0, 0.0, 0.0]]))
     np.testing.assert_allclose(dist, [0.5])
-    success = task.is_success(np.array([0.25, 0.26, 0.1]), np.array([False, False, True]))
+    r = 0.4 * h  # the success radius: tolerance 0.4 standing heights
+    success = task.is_success(np.array([r, r + 1e-9, 0.1]), np.array([False, False, True]))
     assert success.tolist() == [True, False, False]
 
 

@@ -62,7 +62,7 @@ class LocomotionConfig:
     control_hz: float = 50.0
     horizon: int = 400  # control steps per episode: 8 s at 50 Hz
     target_distance: float = 1.0  # metres from the start, uniformly random direction
-    tolerance: float = 0.4  # success radius in standing heights, horizontal
+    tolerance: float = 0.4  # success radius in standing heights, horizontal (docs/tasks.md)
     fall_height: float = 0.5  # fraction of the standing base height
     fall_tilt_deg: float = 60.0  # degrees from upright
     action_window: float = 1.0  # rad either side of the standing pose (module docstring)
@@ -81,6 +81,12 @@ class LocomotionConfig:
         if self.clock_hz < 0:
             raise ValueError(f"clock_hz: must be non-negative, got {self.clock_hz}")
 
+
+#: The DART noise of the task's demonstrations (std on every action, normalised units),
+#: replacing the budget's ``demo_noise`` (``tasks.family``): 0, the clean expert. Frozen
+#: 2026-12-22 on scratch runs alone (docs/tasks.md, "Quadrupeds (7)"): with the suite's
+#: 0.1 the cloned trot stays at 1.00 on go2 at every radius the expert meets.
+DEMO_NOISE = 0.0
 
 #: The configuration ``make_task`` uses when given none (the frozen constants; the
 #: scratch calibration, ``scripts/locomotion_calibration.py``, replaces it for its run).
