@@ -10,7 +10,8 @@ once clean and once with DART noise (std ``NOISE`` on every action), scored by
     score = success_clean + NOISY_WEIGHT * success_noisy - 0.1 * mean final distance (m)
 
 The best set is written to ``gaits.json`` with its score. Deterministic: the same
-command writes the same file. Run:
+command writes the same file. ``--refine N`` instead runs N more refinements around a
+body's cached gait (google_barkour_vb, docs/tasks.md). Run:
 
     MENAGERIE_ROOT=../shared/menagerie python -m producers.embodiment.tasks.locomotion.search [body ...]
 """
@@ -125,13 +126,48 @@ def search(robot: str) -> dict[str, object]:
     return best
 
 
+def refine(robot: str, n: int) -> dict[str, object]:
+    """``n`` more refinement candidates around ``robot``'s cached gait (gaits.json), on the
+    same targets and scores, drawn with ``default_rng([SEED, n])``; the cached gait stays
+    unless one scores higher. Deterministic given gaits.json and ``n``."""
+    task = make_task(robot)
+    goals = sample_goals(task, np.random.default_rng(SEARCH_SEED), N_EPISODES)
+    rng = np.random.default_rng([SEED, n])
+    box = ranges(task)
+    cached = json.loads(GAITS_PATH.read_text())["bodies"][robot]
+    best: dict[str, object] = {k: cached[k] for k in ("params", "search", "candidate", "wall_s")}
+    best_score = float(cached["search"]["score"])
+    first = N_CANDIDATES + N_REFINE
+    for i in range(first, first + n):
+        centre = best["params"]
+        assert isinstance(centre, dict)
+        moved = {
+            k: float(np.clip(centre[k] + REFINE_SCALE * (hi - lo) * rng.standard_normal(), lo, hi))
+            for k, (lo, hi) in box.items()
+        }
+        params = replace(GaitParams(**centre), **moved)
+        result = score(task, params, goals)
+        print(f"{robot} {i:2d} {result}", flush=True)
+        if result["score"] > best_score:
+            best_score = float(result["score"])
+            best = {"params": asdict(params), "search": result, "candidate": i}
+    return best | {"refined": n}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("bodies", nargs="*", default=list(QUADRUPEDS))
+    parser.add_argument(
+        "--refine", type=int, default=0, help="N more refinements around each cached gait"
+    )
     args = parser.parse_args(argv)
     for robot in args.bodies:
         began = time.perf_counter()
-        found = search(robot) | {"wall_s": round(time.perf_counter() - began, 1)}
+        if args.refine:
+            found = refine(robot, args.refine)
+            found["refine_wall_s"] = round(time.perf_counter() - began, 1)
+        else:
+            found = search(robot) | {"wall_s": round(time.perf_counter() - began, 1)}
         write(robot, found)
     return 0
 
