@@ -6,8 +6,10 @@ floating base's origin (the task's "effector": success measures where the base i
 and records each leg's actuators and every actuated joint's commandable range.
 
 The PD layer. go2's Menagerie actuators are torque motors (gain 1, ctrl in N m); the
-other three bodies have position servos (kp = 100 N m / rad). So that an action is a
-joint position target through each robot's own actuators for all four, go2's motors
+other six bodies have position servos (unitree_a1, unitree_go1, anymal_c, anymal_b:
+kp = 100 N m / rad; spot 500 with kd 40; google_barkour_vb 50 with kd 0.5, +-18 N m),
+used as they are. So that an action is a joint position target through each robot's
+own actuators for all seven, go2's motors
 are rewritten as ``tau = kp (q* - q) - kd qdot``, clipped to the motor's own torque
 range (``forcerange`` = its ctrlrange: +-23.7 N m hip and thigh, +-45.43 N m calf),
 with ``kp = PD_KP``, ``kd = PD_KD``: the gains of the Menagerie's own Unitree servos
