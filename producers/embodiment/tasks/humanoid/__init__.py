@@ -1,0 +1,1 @@
+"""Stand-and-reach for the humanoids and bipeds (docs/tasks.md)."""

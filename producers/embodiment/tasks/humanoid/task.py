@@ -1,0 +1,322 @@
+"""The humanoid task: stand and reach, for the 8 humanoids and bipeds (issue 22).
+
+One definition for both backends. An episode starts at the body's standing pose (its
+Menagerie ``home``/``stand`` keyframe; robotis_op3, which has none, at ``qpos0``) with
+zero velocity, on the Menagerie scene's floor with gravity and contacts on (the model
+of ``humanoid.body``: torque motors as PD servos, box soles for the feet whose
+collision meshes were stripped). The goal is a point for the left hand, drawn from
+the arm's reachable workspace in front of the body (``sample_goals``). Every
+``1 / control_hz`` seconds the policy sees an observation and sends an action.
+
+**Success rule.** After ``horizon`` control steps the episode succeeds iff the hand is
+within ``tolerance * reach`` of the goal (``reach``: shoulder to hand at home) and the
+body never fell: at no control step was the base lower than ``fall_height`` of its
+standing height or tilted more than ``fall_tilt_deg`` from upright. Balance matters:
+the arm's swing and load move the centre of mass, and the policy commands every joint,
+the legs included, so a policy that does not hold the stance falls.
+
+**Observation** (``2 nu + 16`` numbers, the last 9 a body-independent task frame)::
+
+    [(q - mid) / half, qdot * control_dt / half,                       joints (2 nu)
+     g_base, omega_base * control_dt, (z - h) / h,                     balance (7)
+     R^T (goal - hand) / reach, R^T (hand - base) / reach,
+     R^T (goal - base) / reach]                                        task frame (9)
+
+``g_base`` is the unit gravity vector in the base frame, ``R`` the base's world
+rotation, ``h`` the standing height. **Action**: one number in ``[-1, 1]`` per
+actuator, a joint position target over the joint's commandable range (its range,
+its servo's ctrlrange and ``+-action_window`` of the standing pose), as in locomotion.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from types import ModuleType
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from producers.embodiment.sim import welding
+from producers.embodiment.sim.robots import ROBOTS, Robot, get_robot
+from producers.embodiment.sim.rollout import Array, effector_distance
+from producers.embodiment.tasks.humanoid.body import HumanoidBody, build_body
+
+#: Recorded in every experiment's protocol: bump it whenever a change here changes rows.
+TASK_VERSION = "humanoid.v1"
+TASK_FRAME = 9  # the task frame's width: the last columns of the observation
+HUMANOIDS: tuple[str, ...] = tuple(r.name for r in ROBOTS if r.robot_class == "humanoid")
+_GOAL_TRIES = 200  # draws per goal before the sampler gives up
+
+
+@dataclass(frozen=True)
+class HumanoidConfig:
+    """Task constants shared by every body (module docstring; docs/tasks.md)."""
+
+    control_hz: float = 20.0
+    horizon: int = 60  # control steps per episode: 3 s at 20 Hz
+    tolerance: float = 0.15  # success radius, a fraction of the arm's reach
+    goal_spread: float = 0.5  # fraction of each arm joint's range around home
+    min_goal_distance: float = 2.0  # tolerances from the home hand
+    fall_height: float = 0.8  # fraction of the standing base height
+    fall_tilt_deg: float = 30.0  # degrees from upright
+    action_window: float = 1.0  # rad either side of the standing pose
+
+    def __post_init__(self) -> None:
+        for name in ("control_hz", "tolerance", "goal_spread", "action_window"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name}: must be positive, got {getattr(self, name)}")
+        if self.horizon < 1:
+            raise ValueError(f"horizon: must be at least 1, got {self.horizon}")
+        if self.min_goal_distance < 0:
+            raise ValueError(
+                f"min_goal_distance: must be non-negative, got {self.min_goal_distance}"
+            )
+        if not 0 <= self.fall_height < 1:
+            raise ValueError(f"fall_height: must be in [0, 1), got {self.fall_height}")
+        if not 0 < self.fall_tilt_deg <= 180:
+            raise ValueError(f"fall_tilt_deg: must be in (0, 180], got {self.fall_tilt_deg}")
+
+
+@dataclass(frozen=True, eq=False)
+class HumanoidTask:
+    """One body's stand-and-reach task: its model plus the task constants."""
+
+    body: HumanoidBody
+    config: HumanoidConfig
+    n_substeps: int  # physics steps per control step
+    coupling: np.ndarray  # (nv, nu) joint motion per actuated joint motion at home
+
+    @property
+    def robot(self) -> Robot:
+        return self.body.robot
+
+    @property
+    def model(self) -> mujoco.MjModel:
+        return self.body.model
+
+    @property
+    def obs_dim(self) -> int:
+        return 2 * self.body.nu + 7 + TASK_FRAME
+
+    @property
+    def action_dim(self) -> int:
+        return self.body.nu
+
+    @property
+    def task_frame(self) -> tuple[int, int]:
+        """``(start, stop)`` columns of the body-independent task frame."""
+        return self.obs_dim - TASK_FRAME, self.obs_dim
+
+    @property
+    def control_dt(self) -> float:
+        return self.n_substeps * float(self.model.opt.timestep)
+
+    @property
+    def horizon(self) -> int:
+        return self.config.horizon
+
+    @property
+    def tolerance_m(self) -> float:
+        """The success radius in metres."""
+        return self.config.tolerance * self.body.reach
+
+    @property
+    def home_action(self) -> np.ndarray:
+        """``(nu,)`` the action that holds the standing pose."""
+        b = self.body
+        return joints_to_action(self, b.home_qpos[b.joint_qpos][None], np)[0]
+
+    @property
+    def home_ctrl(self) -> np.ndarray:
+        return action_to_ctrl(self, self.home_action[None], np)[0]
+
+    # The backends' side of the task (``sim.rollout.Task``): the module functions below.
+    def observe(
+        self,
+        qpos: Array,
+        qvel: Array,
+        effector: Array,
+        goal: Array,
+        xp: ModuleType = np,
+        *,
+        t: Any = 0,  # a stand-and-reach has no clock
+    ) -> Array:
+        return observe(self, qpos, qvel, effector, goal, xp)
+
+    def action_to_ctrl(self, action: Array, xp: ModuleType = np) -> Array:
+        return action_to_ctrl(self, action, xp)
+
+    def distance(self, effector: Array, goal: Array, xp: ModuleType = np) -> Array:
+        return effector_distance(effector, goal, xp)
+
+    def fallen(self, qpos: Array, xp: ModuleType = np) -> Array:
+        return fallen(self, qpos, xp)
+
+    def is_success(self, final_distance: Array, fell: Array) -> Array:
+        return (final_distance <= self.tolerance_m) & ~fell
+
+
+DEFAULT_CONFIG = HumanoidConfig()
+"""What ``make_task`` builds without a config; only the scratch calibration
+(``scripts/humanoid_calibration.py``) replaces it, before any task is built."""
+
+
+@functools.cache
+def _make_task(name: str, config: HumanoidConfig) -> HumanoidTask:
+    body = build_body(name, config.action_window)
+    ratio = 1.0 / (config.control_hz * float(body.model.opt.timestep))
+    n_substeps = int(round(ratio))
+    if n_substeps < 1 or abs(ratio - n_substeps) > 1e-6:
+        raise ValueError(
+            f"control_hz: {config.control_hz} Hz is not a whole number of "
+            f"{body.model.opt.timestep} s timesteps for {name!r}"
+        )
+    coupling = welding.coupling_matrix(body.model, body.joint_dof, body.home_qpos)
+    return HumanoidTask(body, config, n_substeps, coupling)
+
+
+def make_task(robot: Robot | str, config: HumanoidConfig | None = None) -> HumanoidTask:
+    """The stand-and-reach task of ``robot`` (one of ``HUMANOIDS``), built once per
+    process and config."""
+    name = get_robot(robot).name
+    if name not in HUMANOIDS:
+        raise ValueError(f"robot: the humanoid task is for {HUMANOIDS}, not {name!r}")
+    return _make_task(name, config or DEFAULT_CONFIG)
+
+
+def to_base(quat: Array, v: Array, xp: ModuleType = np) -> Array:
+    """``R(quat)^T v``: world vectors ``v (..., 3)`` in the frame of unit quaternions
+    ``quat (..., 4)`` (w, x, y, z)."""
+    w, u = quat[..., :1], quat[..., 1:]
+    return v + 2.0 * xp.cross(u, xp.cross(u, v) - w * v)
+
+
+def joints_to_action(task: HumanoidTask, q: Array, xp: ModuleType = np) -> Array:
+    """Normalised actions ``(B, nu)`` for joint targets ``q (B, nu)`` (actuator order)."""
+    b = task.body
+    return xp.clip(2.0 * (q - b.low) / (b.high - b.low) - 1.0, -1.0, 1.0)
+
+
+def action_to_ctrl(task: HumanoidTask, action: Array, xp: ModuleType = np) -> Array:
+    """MuJoCo ``ctrl (B, nu)`` for normalised actions ``(B, nu)``, clipped to [-1, 1]."""
+    b = task.body
+    unit = 0.5 * (xp.clip(action, -1.0, 1.0) + 1.0)
+    return (b.low + unit * (b.high - b.low)) * b.ctrl_scale
+
+
+def observe(
+    task: HumanoidTask, qpos: Array, qvel: Array, hand: Array, goal: Array, xp: ModuleType = np
+) -> Array:
+    """Observations ``(B, obs_dim)`` from ``qpos (B, nq)``, ``qvel (B, nv)``, the hand and
+    goal ``(B, 3)`` (module docstring)."""
+    b = task.body
+    mid, half = 0.5 * (b.high + b.low), 0.5 * (b.high - b.low)
+    quat, base = qpos[:, 3:7], qpos[:, 0:3]
+    down = xp.zeros(quat.shape[:-1] + (3,)) + xp.asarray([0.0, 0.0, -1.0])
+    h, r = b.standing_height, 1.0 / b.reach
+    return xp.concatenate(
+        [
+            (qpos[:, b.joint_qpos] - mid) / half,
+            qvel[:, b.joint_dof] * (task.control_dt / half),
+            to_base(quat, down, xp),
+            qvel[:, 3:6] * task.control_dt,  # a free joint's angular velocity is in its frame
+            (qpos[:, 2:3] - h) / h,
+            to_base(quat, goal - hand, xp) * r,
+            to_base(quat, hand - base, xp) * r,
+            to_base(quat, goal - base, xp) * r,
+        ],
+        axis=-1,
+    )
+
+
+def fallen(task: HumanoidTask, qpos: Array, xp: ModuleType = np) -> Array:
+    """``(...)`` bool: base below ``fall_height`` of standing or tilted past
+    ``fall_tilt_deg``, for ``qpos (..., nq)``."""
+    c = task.config
+    quat = qpos[..., 3:7]
+    upright = 1.0 - 2.0 * (quat[..., 1] ** 2 + quat[..., 2] ** 2)  # R[2, 2], cos(tilt)
+    low = qpos[..., 2] < c.fall_height * task.body.standing_height
+    return low | (upright < np.cos(np.radians(c.fall_tilt_deg)))
+
+
+def pose_qpos(task: HumanoidTask, q_arm: np.ndarray, stand: np.ndarray | None = None) -> np.ndarray:
+    """``(nq,)`` the standing pose (or ``stand (nq,)``) with the arm's actuated joints at
+    ``q_arm (c,)``, the joints they drive through joint equalities moved with them
+    (``coupling``)."""
+    b = task.body
+    qpos = (b.home_qpos if stand is None else stand).copy()
+    dq = np.zeros(b.nu)
+    dq[b.arm] = q_arm - b.home_qpos[b.joint_qpos[b.arm]]
+    # Past the free joint (7 qpos, 6 dofs) every joint is a hinge: qpos = dof + 1.
+    qpos[7:] += (task.coupling @ dq)[6:]
+    return qpos
+
+
+def _arm_touches(model: mujoco.MjModel, data: mujoco.MjData, arm_bodies: set[int]) -> bool:
+    for c in data.contact[: data.ncon]:
+        if {int(model.geom_bodyid[c.geom1]), int(model.geom_bodyid[c.geom2])} & arm_bodies:
+            return True
+    return False
+
+
+def arm_bodies(task: HumanoidTask) -> set[int]:
+    """Bodies moved by the arm's joints (the arm links, the hand)."""
+    m, b = task.model, task.body
+    moved = np.abs(task.coupling[:, b.arm]).sum(axis=1) > 0
+    roots = {int(m.dof_bodyid[d]) for d in np.nonzero(moved)[0]}
+    out = set()
+    for x in range(1, m.nbody):
+        y = x
+        while y > 0 and y not in roots:
+            y = int(m.body_parentid[y])
+        if y in roots:
+            out.add(x)
+    return out
+
+
+def sample_goals(task: HumanoidTask, rng: np.random.Generator, n: int) -> np.ndarray:
+    """``(n, 3)`` hand goals: the arm's actuated joints uniform within ``goal_spread`` of
+    their commandable range around home (the rest of the body at home), through forward
+    kinematics; a draw is redrawn if the goal is behind the base, nearer than
+    ``min_goal_distance`` tolerances to the home hand, or the pose puts the arm in
+    contact with anything (the floor, the body)."""
+    if n < 0:
+        raise ValueError(f"n: must be non-negative, got {n}")
+    b, c, m = task.body, task.config, task.model
+    data = mujoco.MjData(m)
+    data.qpos[:] = b.home_qpos
+    mujoco.mj_kinematics(m, data)
+    home_hand = data.site_xpos[b.effector_site].copy()
+    base = b.home_qpos[0:3]
+    heading = data.xmat[b.base_body].reshape(3, 3)
+    q0 = b.home_qpos[b.joint_qpos[b.arm]]
+    lo, hi = b.low[b.arm], b.high[b.arm]
+    lo, hi = (
+        np.maximum(lo, q0 - c.goal_spread * (hi - lo) / 2),
+        np.minimum(hi, q0 + c.goal_spread * (hi - lo) / 2),
+    )
+    touching = arm_bodies(task)
+    goals = np.zeros((n, 3))
+    for i in range(n):
+        for _ in range(_GOAL_TRIES):
+            data.qpos[:] = pose_qpos(task, rng.uniform(lo, hi))
+            mujoco.mj_forward(m, data)
+            hand = data.site_xpos[b.effector_site].copy()
+            ahead = float((heading.T @ (hand - base))[0]) > 0.0
+            far = np.linalg.norm(hand - home_hand) >= c.min_goal_distance * task.tolerance_m
+            if ahead and far and not _arm_touches(m, data, touching):
+                goals[i] = hand
+                break
+        else:
+            raise ValueError(
+                f"goal_spread: no valid goal in {_GOAL_TRIES} draws on {b.robot.name!r}"
+            )
+    return goals
+
+
+def skip_pairs(task: HumanoidTask) -> list[tuple[int, int]]:
+    """``(observation column, actuator)``: each actuator skips from its own joint's
+    normalised position (column ``a`` of the observation is actuator ``a``'s joint)."""
+    return [(a, a) for a in range(task.action_dim)]
