@@ -7,7 +7,9 @@ actuators the DART perturbation of the demonstrations shakes, and a batch runner
 MuJoCo backend. ``family("reach")`` is the reach task of every experiment so far;
 ``family("locomotion")`` the quadrupeds' locomote-to-target task (paper §4.5);
 ``family("arm")`` the arms' reach with gravity on (``tasks/arm``, docs/tasks.md), whose
-observation ends in a body-independent task frame that the policy's trunk reads.
+observation ends in a body-independent task frame that the policy's trunk reads;
+``family("humanoid")`` the humanoids' and bipeds' stand-and-reach (``tasks/humanoid``,
+docs/tasks.md), with a task frame of the same form.
 
 Every random draw of the policy code is keyed by a purpose string; ``purpose`` prefixes
 it with the family's name for every family but reach, so the reach rows stay exactly
@@ -28,10 +30,11 @@ from producers.embodiment.sim.rollout import Controller, Rollout
 from producers.embodiment.tasks.episodes import TaskT
 
 if TYPE_CHECKING:
+    from producers.embodiment.tasks.humanoid.task import HumanoidTask
     from producers.embodiment.tasks.locomotion.task import LocomotionTask
     from producers.embodiment.tasks.reach.task import ReachTask
 
-FAMILIES: tuple[str, ...] = ("reach", "locomotion", "arm")
+FAMILIES: tuple[str, ...] = ("reach", "locomotion", "arm", "humanoid")
 INTERFACE = 16
 """The arm task's policy interface (docs/policy.md, "The task-frame core"): a 16-number
 body code from the encoder into the trunk and 16 trunk outputs into the head, so the
@@ -129,6 +132,26 @@ def _arm() -> TaskFamily:
     )
 
 
+def _humanoid() -> TaskFamily[HumanoidTask]:
+    from producers.embodiment.tasks.humanoid import episodes, expert
+    from producers.embodiment.tasks.humanoid import task as humanoid
+
+    return TaskFamily(
+        name="humanoid",
+        version=humanoid.TASK_VERSION,
+        make_task=humanoid.make_task,
+        sample_goals=humanoid.sample_goals,
+        plan=expert.plan,
+        skip_pairs=humanoid.skip_pairs,
+        # Every actuator: the legs' balance is part of what a clone must learn to recover.
+        noise_actuators=lambda task: np.arange(task.action_dim),
+        evaluation_goals=episodes.evaluation_goals,
+        reference_body="g1",
+        task_frame=lambda task: task.task_frame,
+        interface=INTERFACE,
+    )
+
+
 @functools.cache
 def family(name: str) -> TaskFamily[Any]:
     """The task family ``name`` (one of ``FAMILIES``), built once per process.
@@ -142,4 +165,6 @@ def family(name: str) -> TaskFamily[Any]:
         return _locomotion()
     if name == "arm":
         return _arm()
+    if name == "humanoid":
+        return _humanoid()
     raise ValueError(f"task: {name!r} is not one of {FAMILIES}")

@@ -130,7 +130,7 @@ def test_budget_validation() -> None:
 def test_task_families_key_their_draws_apart_and_leave_reach_unprefixed() -> None:
     from producers.embodiment.tasks.family import FAMILIES, family
 
-    assert FAMILIES == ("reach", "locomotion", "arm")
+    assert FAMILIES == ("reach", "locomotion", "arm", "humanoid")
     # reach's purposes are the ones every committed row was drawn with
     assert family("reach").purpose("source-demos") == "source-demos"
     assert family("locomotion").purpose("source-demos") == "locomotion/source-demos"
