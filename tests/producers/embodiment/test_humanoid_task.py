@@ -79,6 +79,20 @@ def test_the_stripped_feet_get_soles_that_touch_the_floor(robot: str) -> None:
     assert not rollout.fell.any()
 
 
+def test_the_arm_commands_a_wide_window_and_the_stance_a_narrow_one() -> None:
+    task = make_task("unitree_h1")
+    b, c = task.body, task.config
+    home = b.home_qpos[b.joint_qpos]
+    stance = np.setdiff1d(np.arange(b.nu), b.arm)
+    assert (
+        b.high - b.low <= 2 * np.where(np.isin(np.arange(b.nu), b.arm), 1.0, 0.25) + 1e-12
+    ).all()
+    np.testing.assert_allclose(b.high[stance] - home[stance], c.stance_window)
+    assert (b.high[b.arm] - b.low[b.arm] > 2 * c.stance_window).all()
+    # the home action holds the standing pose exactly
+    np.testing.assert_allclose(task.home_ctrl, home * b.ctrl_scale, atol=1e-12)
+
+
 def test_success_needs_the_hand_on_the_goal_and_no_fall() -> None:
     task = make_task("g1")
     tol = task.config.tolerance * task.body.reach

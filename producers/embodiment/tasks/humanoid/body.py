@@ -163,7 +163,7 @@ def _arm_chain(model: mujoco.MjModel, hand_body: int, joint_of: np.ndarray) -> l
 
 
 @functools.cache
-def _build(name: str, window: float) -> HumanoidBody:
+def _build(name: str, window: float, stance_window: float) -> HumanoidBody:
     robot = get_robot(name)
     if robot.robot_class != "humanoid":
         raise ValueError(f"robot: {name!r} is not a humanoid or biped")
@@ -189,6 +189,10 @@ def _build(name: str, window: float) -> HumanoidBody:
         raise ValueError(f"{name}: every actuator must drive a joint")
     joint_of = model.actuator_trnid[:, 0].copy()
     qadr, dadr = model.jnt_qposadr[joint_of], model.jnt_dofadr[joint_of]
+    hand_site = model.site(HAND_SITE).id
+    arm = _arm_chain(model, int(model.site_bodyid[hand_site]), joint_of)
+    if len(arm) < 2:
+        raise ValueError(f"{name}: the hand's arm chain has {len(arm)} actuated joints")
     scale, stiff = np.empty(model.nu), np.empty(model.nu)
     low, high = np.empty(model.nu), np.empty(model.nu)
     for a, j in enumerate(joint_of):
@@ -199,13 +203,9 @@ def _build(name: str, window: float) -> HumanoidBody:
         if model.actuator_ctrllimited[a]:
             c_lo, c_hi = sorted(model.actuator_ctrlrange[a] / s)
             lo, hi = max(lo, c_lo), min(hi, c_hi)
-        q = home[qadr[a]]
-        low[a], high[a], scale[a] = max(lo, q - window), min(hi, q + window), s
+        q, w = home[qadr[a]], window if a in arm else stance_window
+        low[a], high[a], scale[a] = max(lo, q - w), min(hi, q + w), s
         stiff[a] = float(model.actuator_gainprm[a, 0]) * s * float(model.actuator_gear[a, 0])
-    hand_site = model.site(HAND_SITE).id
-    arm = _arm_chain(model, int(model.site_bodyid[hand_site]), joint_of)
-    if len(arm) < 2:
-        raise ValueError(f"{name}: the hand's arm chain has {len(arm)} actuated joints")
     data = mujoco.MjData(model)
     data.qpos[:] = home
     mujoco.mj_kinematics(model, data)
@@ -231,7 +231,8 @@ def _build(name: str, window: float) -> HumanoidBody:
     )
 
 
-def build_body(robot: Robot | str, window: float) -> HumanoidBody:
+def build_body(robot: Robot | str, window: float, stance_window: float) -> HumanoidBody:
     """The stand-and-reach model of ``robot``, built once per process (treat as
-    read-only); ``window`` (rad) bounds each joint's commandable range around home."""
-    return _build(get_robot(robot).name, float(window))
+    read-only); ``window`` (rad) bounds each arm joint's commandable range around home,
+    ``stance_window`` every other joint's."""
+    return _build(get_robot(robot).name, float(window), float(stance_window))

@@ -4,16 +4,21 @@ The stand-and-reach task's `tasks.episodes.TaskEpisodes`. Deterministic given ``
 MuJoCo C by default, ``backend="mjx"`` runs the same episodes under MJX.
 
 ``python -m producers.embodiment.tasks.humanoid.episodes --expert [--episodes 50]
-[--seed 0] [bodies...]`` prints the expert's success per body (docs/tasks.md).
+[--seed 0] [--csv PATH] [bodies...]`` prints the expert's success per body, and with
+``--csv`` writes the table (``data/embodiment.humanoid_expert.v1.csv``, docs/tasks.md).
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
+import dataclasses
+import json
 
 from producers.embodiment.sim.episodes import Backend, Demonstrations, EpisodeStats
 from producers.embodiment.sim.robots import get_robot
 from producers.embodiment.tasks.episodes import TaskEpisodes
+from producers.embodiment.tasks.humanoid import task as humanoid
 from producers.embodiment.tasks.humanoid.expert import ExpertConfig, plan
 from producers.embodiment.tasks.humanoid.task import (
     HUMANOIDS,
@@ -58,10 +63,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--expert", action="store_true", help="run the expert (the only mode)")
     parser.add_argument("--episodes", type=int, default=50)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--csv", default=None, help="also write the table to this CSV file")
     parser.add_argument("bodies", nargs="*", default=list(HUMANOIDS))
     args = parser.parse_args(argv)
     if not args.expert:
         parser.error("nothing to do: pass --expert")
+    rows: list[dict[str, object]] = []
     print(
         "| body | episodes | seed | success | fell | mean final distance (m) | tolerance (m) | wall (s) |"
     )
@@ -77,6 +84,27 @@ def main(argv: list[str] | None = None) -> int:
             f"{s.wall_time:.1f} |",
             flush=True,
         )
+        rows.append(
+            {
+                "robot": s.robot,
+                "seed": args.seed,
+                "n_episodes": s.n_episodes,
+                "success": s.success_rate,
+                "fall_rate": s.fall_rate,
+                "mean_final_distance": s.mean_final_distance,
+                "tolerance": s.tolerance,
+                "backend": s.backend,
+                "robot_class": "humanoid",
+                "task_version": humanoid.TASK_VERSION,
+                "config": json.dumps(dataclasses.asdict(humanoid.DEFAULT_CONFIG)),
+                "wall_s": round(s.wall_time, 2),
+            }
+        )
+    if args.csv:
+        with open(args.csv, "w", newline="") as out:
+            writer = csv.DictWriter(out, fieldnames=list(rows[0]))
+            writer.writeheader()
+            writer.writerows(rows)
     return 0
 
 

@@ -2,8 +2,9 @@
 one arm, and a gravity lead.
 
 Planning (MuJoCo C, numpy): for each goal, damped-least-squares IK of the arm's
-actuated joints with the rest of the body at the standing pose turned by ``lean``
-about the ankles (where the balance below holds it; joints that the arm drives through joint equalities moved with them),
+actuated joints with the rest of the body where it comes to rest under this expert
+with the arm at home (``settled_stand``: on the floor, the servos sagged, turned by
+``lean`` about the ankles where the balance below holds it; joints that the arm drives through joint equalities moved with them),
 from home, ``ik_iterations`` steps; then at the solution ``q*`` with zero velocity the
 load each arm joint's servo must carry, ``g = qfrc_bias - qfrc_passive``, over the
 servo's stiffness ``K`` is the lead ``g / K`` by which the command must exceed the joint
@@ -38,6 +39,7 @@ from producers.embodiment.tasks.humanoid.task import HumanoidTask, joints_to_act
 
 __all__ = ["ExpertConfig", "HumanoidExpert", "ankle_axes", "plan", "solve_ik"]
 
+SETTLED_S = 1.0  # seconds of standing that `settled_stand` simulates
 SETTLE_S = 0.1  # seconds on the floor at the standing command before `lean` measures
 ANKLE_HEIGHT = 0.2  # standing heights: an actuated joint anchored lower is an ankle
 
@@ -49,31 +51,6 @@ class ExpertConfig:
     max_step: float = 0.15  # rad per control step the arm's command may lead the arm
     k_tilt: float = 1.0  # ankle command per radian of base tilt
     k_rate: float = 0.1  # ankle command per rad/s of base angular velocity (seconds)
-
-
-def leaned_stand(task: HumanoidTask, rotation: np.ndarray) -> np.ndarray:
-    """``(nq,)`` the standing pose with the body above the ankles turned by the small
-    rotation ``rotation (3,)`` about the mean ankle anchor (the feet stay flat, the
-    joints at home: what the arm's IK plans in)."""
-    b, m = task.body, task.model
-    data = mujoco.MjData(m)
-    data.qpos[:] = b.home_qpos
-    mujoco.mj_kinematics(m, data)
-    axes = ankle_axes(task)
-    joints = m.actuator_trnid[np.abs(axes).sum(axis=1) > 0, 0]
-    pivot = data.xanchor[joints].mean(axis=0) if len(joints) else b.home_qpos[:3] * 0
-    angle = float(np.linalg.norm(rotation))
-    turn = np.array([1.0, 0.0, 0.0, 0.0])
-    if angle > 0:
-        mujoco.mju_axisAngle2Quat(turn, rotation / angle, angle)
-    rot = np.zeros(9)
-    mujoco.mju_quat2Mat(rot, turn)
-    qpos = b.home_qpos.copy()
-    qpos[:3] = pivot + rot.reshape(3, 3) @ (qpos[:3] - pivot)
-    quat = np.zeros(4)
-    mujoco.mju_mulQuat(quat, turn, b.home_qpos[3:7])
-    qpos[3:7] = quat
-    return qpos
 
 
 def solve_ik(
@@ -104,14 +81,17 @@ def solve_ik(
     return out
 
 
-def gravity_lead(task: HumanoidTask, q_arm: np.ndarray) -> np.ndarray:
-    """``(B, c)`` command lead ``g / K`` that holds each arm configuration ``(B, c)``."""
+def gravity_lead(
+    task: HumanoidTask, q_arm: np.ndarray, stand: np.ndarray | None = None
+) -> np.ndarray:
+    """``(B, c)`` command lead ``g / K`` that holds each arm configuration ``(B, c)``
+    with the body at ``stand (nq,)`` (default: the standing pose)."""
     b, m = task.body, task.model
     data = mujoco.MjData(m)
     dofs = b.joint_dof[b.arm]
     lead = np.empty_like(np.asarray(q_arm, dtype=float))
     for i, q in enumerate(q_arm):
-        data.qpos[:] = pose_qpos(task, q)
+        data.qpos[:] = pose_qpos(task, q, stand)
         data.qvel[:] = 0.0
         mujoco.mj_forward(m, data)
         lead[i] = (data.qfrc_bias[dofs] - data.qfrc_passive[dofs]) / b.stiffness[b.arm]
@@ -205,13 +185,19 @@ def plan(
 ) -> HumanoidExpert:
     """The expert for ``goals (B, 3)``: IK and the gravity lead now, the rest at run time."""
     config = config or ExpertConfig()
-    rotation = lean(task)
-    q = solve_ik(task, goals, config, leaned_stand(task, rotation))
+    stand, rotation = settled_stand(task, config)
+    q = solve_ik(task, goals, config, stand)
+    return _expert(task, config, q, gravity_lead(task, q, stand), rotation)
+
+
+def _expert(
+    task: HumanoidTask, config: ExpertConfig, q: np.ndarray, lead: np.ndarray, rotation: np.ndarray
+) -> HumanoidExpert:
     b = task.body
     return HumanoidExpert(
         task,
         q,
-        gravity_lead(task, q),
+        lead,
         ankle_axes(task),
         b.home_qpos[b.joint_qpos].copy(),
         rotation,
@@ -219,3 +205,22 @@ def plan(
         config.k_tilt,
         config.k_rate,
     )
+
+
+def settled_stand(task: HumanoidTask, config: ExpertConfig) -> tuple[np.ndarray, np.ndarray]:
+    """``(nq,)`` where the body comes to rest under this expert with the arm at home
+    after ``SETTLED_S`` from the start (MuJoCo C), and the ``lean (3,)`` it holds: the
+    pose the arm's IK plans in, so that the drop onto the floor (robotis_op3's ``qpos0``
+    hovers 2 cm above it), the servos' sag and the lean do not offset the hand."""
+    b, m = task.body, task.model
+    rotation = lean(task)
+    home_arm = b.home_qpos[b.joint_qpos[b.arm]][None]
+    hold = _expert(task, config, home_arm, gravity_lead(task, home_arm), rotation)
+    data = mujoco.MjData(m)
+    data.qpos[:] = b.home_qpos
+    data.ctrl[:] = task.home_ctrl
+    for _ in range(int(round(SETTLED_S / task.control_dt))):
+        action = expert_action(hold, data.qpos[None], data.qvel[None])
+        data.ctrl[:] = task.action_to_ctrl(action)[0]
+        mujoco.mj_step(m, data, task.n_substeps)
+    return data.qpos.copy(), rotation

@@ -25,7 +25,10 @@ the legs included, so a policy that does not hold the stance falls.
 ``g_base`` is the unit gravity vector in the base frame, ``R`` the base's world
 rotation, ``h`` the standing height. **Action**: one number in ``[-1, 1]`` per
 actuator, a joint position target over the joint's commandable range (its range,
-its servo's ctrlrange and ``+-action_window`` of the standing pose), as in locomotion.
+its servo's ctrlrange and ``+-action_window`` of the standing pose for the arm's joints,
+``+-stance_window`` for every other joint), as in locomotion. The stance's window is
+narrow because standing needs little travel (the expert's ankle feedback moves a few
+hundredths of a radian) and a unit of action error then costs the balance less.
 """
 
 from __future__ import annotations
@@ -52,19 +55,22 @@ _GOAL_TRIES = 200  # draws per goal before the sampler gives up
 
 @dataclass(frozen=True)
 class HumanoidConfig:
-    """Task constants shared by every body (module docstring; docs/tasks.md)."""
+    """Task constants shared by every body, frozen by the scratch calibration of
+    docs/tasks.md (2026-12-22): ``tolerance`` 0.15, ``goal_spread`` 1.0,
+    ``stance_window`` 0.25 rad; the rest as first set."""
 
     control_hz: float = 20.0
     horizon: int = 60  # control steps per episode: 3 s at 20 Hz
     tolerance: float = 0.15  # success radius, a fraction of the arm's reach
-    goal_spread: float = 0.5  # fraction of each arm joint's range around home
+    goal_spread: float = 1.0  # fraction of each arm joint's commandable range around home
     min_goal_distance: float = 2.0  # tolerances from the home hand
     fall_height: float = 0.8  # fraction of the standing base height
     fall_tilt_deg: float = 30.0  # degrees from upright
-    action_window: float = 1.0  # rad either side of the standing pose
+    action_window: float = 1.0  # rad either side of the standing pose: the arm's joints
+    stance_window: float = 0.25  # rad either side of the standing pose: every other joint
 
     def __post_init__(self) -> None:
-        for name in ("control_hz", "tolerance", "goal_spread", "action_window"):
+        for name in ("control_hz", "tolerance", "goal_spread", "action_window", "stance_window"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name}: must be positive, got {getattr(self, name)}")
         if self.horizon < 1:
@@ -165,7 +171,7 @@ DEFAULT_CONFIG = HumanoidConfig()
 
 @functools.cache
 def _make_task(name: str, config: HumanoidConfig) -> HumanoidTask:
-    body = build_body(name, config.action_window)
+    body = build_body(name, config.action_window, config.stance_window)
     ratio = 1.0 / (config.control_hz * float(body.model.opt.timestep))
     n_substeps = int(round(ratio))
     if n_substeps < 1 or abs(ratio - n_substeps) > 1e-6:
@@ -248,7 +254,7 @@ def pose_qpos(task: HumanoidTask, q_arm: np.ndarray, stand: np.ndarray | None = 
     b = task.body
     qpos = (b.home_qpos if stand is None else stand).copy()
     dq = np.zeros(b.nu)
-    dq[b.arm] = q_arm - b.home_qpos[b.joint_qpos[b.arm]]
+    dq[b.arm] = q_arm - qpos[b.joint_qpos[b.arm]]
     # Past the free joint (7 qpos, 6 dofs) every joint is a hinge: qpos = dof + 1.
     qpos[7:] += (task.coupling @ dq)[6:]
     return qpos
