@@ -149,7 +149,7 @@ def test_goals_lie_ahead_and_away_from_the_home_hand() -> None:
 
 
 def test_expert_solves_the_task_on_one_body() -> None:
-    stats = episodes.run_expert_episodes("unitree_h1", 6, seed=0)
+    stats = episodes.run_expert_episodes("g1", 6, seed=0)
     assert stats.success_rate >= 0.8, stats
     assert stats.fall_rate == 0.0
 

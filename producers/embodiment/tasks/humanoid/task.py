@@ -56,12 +56,12 @@ _GOAL_TRIES = 200  # draws per goal before the sampler gives up
 @dataclass(frozen=True)
 class HumanoidConfig:
     """Task constants shared by every body, frozen by the scratch calibration of
-    docs/tasks.md (2026-12-22): ``tolerance`` 0.15, ``goal_spread`` 1.0,
-    ``stance_window`` 0.25 rad; the rest as first set."""
+    docs/tasks.md (2026-12-22): ``horizon`` 30, ``tolerance`` 0.12, ``goal_spread``
+    1.0, ``stance_window`` 0.25 rad; the rest as first set."""
 
     control_hz: float = 20.0
-    horizon: int = 60  # control steps per episode: 3 s at 20 Hz
-    tolerance: float = 0.15  # success radius, a fraction of the arm's reach
+    horizon: int = 30  # control steps per episode: 1.5 s at 20 Hz
+    tolerance: float = 0.12  # success radius, a fraction of the arm's reach
     goal_spread: float = 1.0  # fraction of each arm joint's commandable range around home
     min_goal_distance: float = 2.0  # tolerances from the home hand
     fall_height: float = 0.8  # fraction of the standing base height
