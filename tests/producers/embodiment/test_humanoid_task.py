@@ -155,11 +155,13 @@ def test_expert_solves_the_task_on_one_body() -> None:
 
 
 def test_without_its_balance_feedback_the_expert_falls() -> None:
-    # Balance matters: booster_t1's own servos (75 N m / rad) cannot hold it upright alone.
+    # Balance matters: booster_t1's own servos (75 N m / rad) cannot hold it upright
+    # alone; it topples within about 2.5 s, so the episodes here run 4 s.
+    long = HumanoidConfig(horizon=80)
     calm = expert.ExpertConfig(k_tilt=0.0, k_rate=0.0)
-    stats = episodes.run_expert_episodes("booster_t1", 4, seed=0, expert_config=calm)
+    stats = episodes.run_expert_episodes("booster_t1", 4, seed=0, config=long, expert_config=calm)
     assert stats.fall_rate >= 0.5, stats
-    assert episodes.run_expert_episodes("booster_t1", 4, seed=0).fall_rate == 0.0
+    assert episodes.run_expert_episodes("booster_t1", 4, seed=0, config=long).fall_rate == 0.0
 
 
 def test_holding_the_stance_fails_every_goal() -> None:
