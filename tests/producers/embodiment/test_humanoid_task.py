@@ -225,3 +225,15 @@ def test_config_validation() -> None:
         HumanoidConfig(fall_height=1.0)
     with pytest.raises(ValueError, match="horizon: must be at least 1"):
         HumanoidConfig(horizon=0)
+
+
+@pytest.mark.slow
+def test_mjx_runs_the_same_episodes() -> None:
+    # One definition for both backends: the expert's episodes agree under MJX (about 2 min
+    # on a CPU, mostly compilation).
+    pytest.importorskip("mujoco.mjx")
+    cpu = episodes.demonstrations("robotis_op3", 2, seed=0)
+    mjx = episodes.demonstrations("robotis_op3", 2, seed=0, backend="mjx")
+    np.testing.assert_array_equal(cpu.success, mjx.success)
+    np.testing.assert_allclose(mjx.final_distance, cpu.final_distance, atol=1e-3)
+    np.testing.assert_allclose(mjx.actions, cpu.actions, atol=0.05)
