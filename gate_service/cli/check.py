@@ -34,15 +34,17 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, TypeVar
 
+import httpx
 from pydantic import TypeAdapter, ValidationError
 
 from producers.client import GateClient, ServiceError, ServiceNoAnswer, ServiceRefused
 from schemas import ClaimSpec
 from schemas.messages import plain_message
 
+from . import check_compare
 from .check_report import Outcome, explained_lines, judged, markdown, write_junit
 from .claim_file import read_claim_file, where_problem
-from .connection import add_connection_args, connect
+from .connection import add_connection_args, connect, load_settings
 from .errors import CommandError
 
 __all__ = ["check", "judged", "line", "load_claims", "posting_order", "register"]
@@ -303,6 +305,40 @@ def post_claim(client: GateClient, claim: dict[str, Any], timeout: float, wait_s
         ) from exc
 
 
+def _origin(url: str) -> tuple[str, str, int | None]:
+    parsed = httpx.URL(url)
+    return parsed.scheme, parsed.host, parsed.port
+
+
+def _token_for(args: argparse.Namespace) -> str | None:
+    """The token to fetch a ``--compare`` URL with: the service's own, and only when the URL
+    is on the service's origin (scheme, host and port), so it never goes elsewhere."""
+    source = args.compare
+    if not source.startswith(("http://", "https://")):
+        return None
+    settings = load_settings()
+    url = args.url if args.url is not None else settings.url
+    token = args.token if args.token is not None else settings.token
+    try:
+        same = isinstance(url, str) and _origin(source) == _origin(url)
+    except (httpx.InvalidURL, ValueError):
+        return None
+    return token if same else None
+
+
+def read_stored(client: GateClient, claim: dict[str, Any]) -> dict[str, Any]:
+    """``--stored``: the verdict the service holds for exactly this claim spec on its
+    current data, read with GET only (a read token is enough); none is one error line."""
+    found = stored_verdict(client, claim, time.monotonic())
+    if found is None:
+        raise CommandError(
+            f"claim {claim['name']}: the service holds no current verdict for this spec (it is "
+            "not registered, its latest version differs from the file, or its verdict is "
+            "stale); an admin posts it with `gate check FILE` and an admin token"
+        )
+    return found
+
+
 def _check(args: argparse.Namespace) -> int:
     started = time.monotonic()
     claims = load_claims(Path(args.file))
@@ -310,15 +346,19 @@ def _check(args: argparse.Namespace) -> int:
         raise CommandError(f"--base-url: expected an http:// or https:// URL, got {args.base_url!r}")
     junit_path = Path(args.junit) if args.junit else None
     markdown_path = Path(args.markdown) if args.markdown else None
+    json_path = Path(args.json) if args.json else None
     summary = os.environ.get(STEP_SUMMARY) or None
     summary_path = Path(summary) if summary else None
     for path, option in (
         (junit_path, "--junit"),
         (markdown_path, "--markdown"),
+        (json_path, "--json"),
         (summary_path, f"${STEP_SUMMARY}"),
     ):
         if path is not None:
             writable(path, option)
+    # the baseline is read before any claim is posted: a bad one costs no claim version
+    baseline = None if args.compare is None else check_compare.load(args.compare, _token_for(args))
     outcomes: list[Outcome] = []
     pending = 0
     # a refused claim or a lost service (ServiceRefused / ServiceError) is exit 2, via main
@@ -327,7 +367,11 @@ def _check(args: argparse.Namespace) -> int:
         timeout, wait_s = claim_timeout(health, args.timeout), claim_timeout(health, None)
         for claim in posting_order(claims):
             try:
-                verdict = post_claim(client, claim, timeout, wait_s)
+                verdict = (
+                    read_stored(client, claim)
+                    if args.stored
+                    else post_claim(client, claim, timeout, wait_s)
+                )
             except ServiceRefused as exc:
                 if exc.status != REFUSED_STATUS or claim.get("expect") != "refused":
                     raise
@@ -360,13 +404,18 @@ def _check(args: argparse.Namespace) -> int:
         except OSError as exc:
             raise CommandError(f"--junit {junit_path}: {exc.strerror or exc}") from exc
     if markdown_path is not None or summary_path is not None:
-        text = markdown(outcomes, source=str(args.file), base_url=args.base_url)
+        text = markdown(
+            outcomes, source=str(args.file), base_url=args.base_url, compare=baseline
+        )
         if markdown_path is not None and not (
             summary_path is not None and _same_file(markdown_path, summary_path)
         ):
             _write(markdown_path, "--markdown", text)
         if summary_path is not None:
             _write(summary_path, f"${STEP_SUMMARY}", text, append=True)
+    if json_path is not None:
+        text = json.dumps(check_compare.verdict_set(outcomes), indent=2, ensure_ascii=False)
+        _write(json_path, "--json", text + "\n")
     judged_ = [o for o in outcomes if o.judged]
     mismatches = sum(not o.ok for o in judged_)
     tail = f"; {pending} interim, not decided yet (exit 3)" if pending else ""
@@ -396,6 +445,26 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         metavar="URL",
         help="in the Markdown, link each claim to its page under URL (the dashboard's "
         "address as readers reach it, e.g. https://gate.lab.example)",
+    )
+    c.add_argument(
+        "--compare",
+        default=None,
+        metavar="FILE|URL",
+        help="in the Markdown, compare with a baseline verdict set (what --json writes, or "
+        "GET /verdicts), from a file or an http(s) URL: verdict changes first, then the "
+        "unchanged ones; the exit code stays this run's",
+    )
+    c.add_argument(
+        "--json",
+        default=None,
+        metavar="FILE",
+        help="also write this run's verdicts as JSON here (a baseline for --compare)",
+    )
+    c.add_argument(
+        "--stored",
+        action="store_true",
+        help="post nothing: judge the verdicts the service already holds for exactly these "
+        "claim specs (GET only, so a read token is enough; one it lacks is exit 2)",
     )
     c.add_argument("--retries", type=int, default=3)
     c.add_argument(

@@ -19,12 +19,15 @@ import textwrap
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 from xml.etree import ElementTree as ET
 
 from schemas import NAME_PATTERN
 
 from . import units_needed
+
+if TYPE_CHECKING:
+    from .check_compare import Baseline
 
 NAME = re.compile(NAME_PATTERN)
 
@@ -216,9 +219,26 @@ def _with_units_needed(text: str, verdict: Mapping[str, Any], claim: Mapping[str
     return text if plan is None else f"{text} Units needed: {plan.text()}."
 
 
-def markdown(outcomes: Sequence[Outcome], *, source: str, base_url: str | None = None) -> str:
+def link(name: object, base_url: str | None) -> str | None:
+    """``{base_url}/claims/{name}``, the claim's page, for a valid claim name, else None."""
+    if base_url and isinstance(name, str) and NAME.fullmatch(name):
+        return f"{base_url.rstrip('/')}/claims/{name}"
+    return None
+
+
+def markdown(
+    outcomes: Sequence[Outcome],
+    *,
+    source: str,
+    base_url: str | None = None,
+    compare: Baseline | None = None,
+) -> str:
     """The PR-comment-ready summary: marker, a header line, and one table row per claim
-    (its name linked to ``{base_url}/claims/{name}`` when a base URL is given)."""
+    (its name linked to ``{base_url}/claims/{name}`` when a base URL is given).
+
+    With ``compare`` (a baseline verdict set, `check_compare`), the verdict changes and
+    the unchanged verdicts come first, and the full table follows folded in a
+    ``<details>`` block."""
     judged_ = [o for o in outcomes if o.judged]
     mismatches = sum(not o.ok for o in judged_)
     counts = {name: 0 for name in ("pass", "fail", "inconclusive", "descriptive")}
@@ -233,14 +253,31 @@ def markdown(outcomes: Sequence[Outcome], *, source: str, base_url: str | None =
         f"### {icon} gate check {outcome}: {len(judged_) - mismatches} of {len(judged_)} "
         f"verdicts as expected ({tally}{extra}) · `{' '.join(source.split()).replace('`', '')}`"
     )
-    lines = [MARKER, header, "", "| " + " | ".join(COLUMNS) + " |"]
+    lines = [MARKER, header, ""]
+    if compare is not None:
+        from .check_compare import section
+
+        links = {}
+        for o in outcomes:
+            url = link(o.claim.get("name"), base_url)
+            if url is not None:
+                links[str(o.claim["name"])] = url
+        for name in compare.entries:
+            url = link(name, base_url)
+            if url is not None:
+                links.setdefault(name, url)
+        lines += section(outcomes, compare, links)
+        lines += ["", f"<details><summary>All {len(outcomes)} claims of this run</summary>", ""]
+    lines.append("| " + " | ".join(COLUMNS) + " |")
     lines.append("|" + "|".join("---" for _ in COLUMNS) + "|")
     for o in outcomes:
         cells = [cell(c) for c in _row(o)]
-        name = o.claim.get("name")
-        if base_url and isinstance(name, str) and NAME.fullmatch(name):
-            cells[1] = f"[{cells[1]}]({base_url.rstrip('/')}/claims/{name})"
+        url = link(o.claim.get("name"), base_url)
+        if url is not None:
+            cells[1] = f"[{cells[1]}]({url})"
         lines.append("| " + " | ".join(cells) + " |")
+    if compare is not None:
+        lines += ["", "</details>"]
     return "\n".join(lines) + "\n"
 
 
