@@ -11,6 +11,14 @@
 #   the same table to the job's step summary by itself ($GITHUB_STEP_SUMMARY is set on
 #   every step by GitHub Actions).
 #
+# Baseline: the job also writes gate-verdicts.json (`gate check --json`) into its
+# artifact, and before the check it downloads that file from the latest successful run of
+# this workflow on the base branch (the PR's base, or the pushed branch itself) with `gh`,
+# which needs `actions: read`. `--compare` then lists the verdict changes since that run
+# first in gate-check.md (claim, base verdict -> this verdict, both intervals), then the
+# unchanged ones. With no such run yet (a first run, an expired artifact) the baseline is
+# an empty verdict set and every claim shows as new. The exit code is this run's alone.
+#
 # PR comment: on a pull request the last step posts gate-check.md as a comment, or edits
 # the comment it posted before. gate-check.md starts with the hidden marker
 # `<!-- gate-check -->`; the step looks for a comment by github-actions[bot] carrying
@@ -22,6 +30,7 @@ on: [push, pull_request]
 permissions:
   contents: read
   pull-requests: write
+  actions: read
 jobs:
   gate:
     runs-on: ubuntu-latest
@@ -39,8 +48,17 @@ jobs:
           gate wait "$GATE_URL" --timeout 60 || { cat gate.log; exit 1; }
       - name: run a producer
         run: gate produce synthetic --plan planted --workers 2 --quiet
+      - name: fetch the base branch's verdicts (an empty set when it has none yet)
+        env:
+          GH_TOKEN: ${{ github.token }}
+          BASE: ${{ github.base_ref || github.ref_name }}
+        run: |
+          mkdir -p base
+          run_id=$(gh run list --repo "$GITHUB_REPOSITORY" --workflow gate.yml --branch "$BASE" --event push --status success --limit 1 --json databaseId --jq '.[0].databaseId // empty') || run_id=
+          [ -z "$run_id" ] || gh run download "$run_id" --repo "$GITHUB_REPOSITORY" --name gate-report --dir base || true
+          [ -f base/gate-verdicts.json ] || echo '{"verdicts": []}' > base/gate-verdicts.json
       - name: gate the claims (JUnit, gate-check.md and the step summary)
-        run: gate check claims/synthetic.yaml --junit gate-report.xml --markdown gate-check.md
+        run: gate check claims/synthetic.yaml --junit gate-report.xml --markdown gate-check.md --json gate-verdicts.json --compare base/gate-verdicts.json
       - name: post or update the PR comment
         if: >-
           always() && github.event_name == 'pull_request'
@@ -71,4 +89,5 @@ jobs:
           path: |
             gate-report.xml
             gate-check.md
+            gate-verdicts.json
             gate.log
