@@ -404,8 +404,12 @@ def _check(args: argparse.Namespace) -> int:
         except OSError as exc:
             raise CommandError(f"--junit {junit_path}: {exc.strerror or exc}") from exc
     if markdown_path is not None or summary_path is not None:
-        text = markdown(
-            outcomes, source=str(args.file), base_url=args.base_url, compare=baseline
+        text = (
+            markdown(outcomes, source=str(args.file), base_url=args.base_url)
+            if baseline is None
+            else check_compare.compared_markdown(
+                outcomes, baseline, source=str(args.file), base_url=args.base_url
+            )
         )
         if markdown_path is not None and not (
             summary_path is not None and _same_file(markdown_path, summary_path)

@@ -22,7 +22,7 @@ from typing import Any
 
 import httpx
 
-from .check_report import Outcome, cell, judged
+from .check_report import Outcome, cell, judged, link, markdown
 from .errors import CommandError
 
 OPTION = "--compare"
@@ -193,6 +193,22 @@ def section(outcomes: Sequence[Outcome], baseline: Baseline, links: Mapping[str,
                 f"| {_ci(r.base)} → {_ci(r.this)} |"
             )
     return lines
+
+
+def compared_markdown(
+    outcomes: Sequence[Outcome], baseline: Baseline, *, source: str, base_url: str | None = None
+) -> str:
+    """`check_report.markdown` with the comparison first (each claim linked to its page
+    under ``base_url``, a removed one too), the full table folded after it."""
+    links: dict[str, str] = {}
+    for name in [*(o.claim.get("name") for o in outcomes), *baseline.entries]:
+        url = link(name, base_url)
+        if url is not None:
+            links.setdefault(str(name), url)
+    return markdown(
+        outcomes, source=source, base_url=base_url,
+        comparison=section(outcomes, baseline, links),
+    )
 
 
 def verdict_set(outcomes: Sequence[Outcome]) -> dict[str, Any]:

@@ -19,15 +19,12 @@ import textwrap
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 from xml.etree import ElementTree as ET
 
 from schemas import NAME_PATTERN
 
 from . import units_needed
-
-if TYPE_CHECKING:
-    from .check_compare import Baseline
 
 NAME = re.compile(NAME_PATTERN)
 
@@ -231,13 +228,13 @@ def markdown(
     *,
     source: str,
     base_url: str | None = None,
-    compare: Baseline | None = None,
+    comparison: Sequence[str] | None = None,
 ) -> str:
     """The PR-comment-ready summary: marker, a header line, and one table row per claim
     (its name linked to ``{base_url}/claims/{name}`` when a base URL is given).
 
-    With ``compare`` (a baseline verdict set, `check_compare`), the verdict changes and
-    the unchanged verdicts come first, and the full table follows folded in a
+    With ``comparison`` (the lines `check_compare.section` renders against a baseline
+    verdict set), those come first, and the full table follows folded in a
     ``<details>`` block."""
     judged_ = [o for o in outcomes if o.judged]
     mismatches = sum(not o.ok for o in judged_)
@@ -254,19 +251,8 @@ def markdown(
         f"verdicts as expected ({tally}{extra}) · `{' '.join(source.split()).replace('`', '')}`"
     )
     lines = [MARKER, header, ""]
-    if compare is not None:
-        from .check_compare import section
-
-        links = {}
-        for o in outcomes:
-            url = link(o.claim.get("name"), base_url)
-            if url is not None:
-                links[str(o.claim["name"])] = url
-        for name in compare.entries:
-            url = link(name, base_url)
-            if url is not None:
-                links.setdefault(name, url)
-        lines += section(outcomes, compare, links)
+    if comparison is not None:
+        lines += comparison
         lines += ["", f"<details><summary>All {len(outcomes)} claims of this run</summary>", ""]
     lines.append("| " + " | ".join(COLUMNS) + " |")
     lines.append("|" + "|".join("---" for _ in COLUMNS) + "|")
@@ -276,7 +262,7 @@ def markdown(
         if url is not None:
             cells[1] = f"[{cells[1]}]({url})"
         lines.append("| " + " | ".join(cells) + " |")
-    if compare is not None:
+    if comparison is not None:
         lines += ["", "</details>"]
     return "\n".join(lines) + "\n"
 

@@ -10,7 +10,15 @@ from typing import Any
 
 import pytest
 
-from gate_service.cli.check_compare import Baseline, Entry, load, parse, rows, verdict_set
+from gate_service.cli.check_compare import (
+    Baseline,
+    Entry,
+    compared_markdown,
+    load,
+    parse,
+    rows,
+    verdict_set,
+)
 from gate_service.cli.check_report import MARKER, Outcome, markdown
 from gate_service.cli.errors import CommandError
 
@@ -53,8 +61,8 @@ def test_changes_come_first_then_new_then_removed_then_unchanged() -> None:
 
 
 def test_the_markdown_lists_changes_first_with_both_intervals() -> None:
-    text = markdown(THIS, source="claims/x.yaml", base_url="https://gate.example/",
-                    compare=parse(BASE, "base.json"))
+    text = compared_markdown(THIS, parse(BASE, "base.json"), source="claims/x.yaml",
+                             base_url="https://gate.example/")
     lines = text.splitlines()
     assert lines[0] == MARKER
     assert lines[1].startswith("### ✅ gate check passed: 4 of 4 verdicts as expected")
@@ -90,7 +98,7 @@ def test_the_markdown_lists_changes_first_with_both_intervals() -> None:
 
 def test_no_change_says_so_and_without_compare_the_table_is_as_before() -> None:
     same = {"verdicts": [verdict("kept", "pass", [0.1, 0.3])]}
-    text = markdown(THIS[:1], source="x.yaml", compare=parse(same, "b.json"))
+    text = compared_markdown(THIS[:1], parse(same, "b.json"), source="x.yaml")
     assert "No verdict changed." in text.splitlines()
     assert "| kept | pass | [+0.100, +0.300] → [+0.120, +0.310] |" in text.splitlines()
     plain = markdown(THIS[:1], source="x.yaml").splitlines()
