@@ -8,6 +8,8 @@ as expected nor not; run the check again when more data are in). A claim that
 expects ``interim`` is judged like any other verdict. Exit 1 wins over 3. A claim in
 a family is judged by its family-adjusted verdict.
 
+A claim the service stores as a new version is followed by the fields that changed
+from its previous version (``version 2 (was 1): expect: "pass" → "fail"``, `spec_diff`).
 A fail or an inconclusive is followed by its explanation, indented (the reason, and for
 an underpowered fail "not shown (underpowered: MDE ...)", see `check_report`).
 
@@ -46,6 +48,7 @@ from .check_report import Outcome, explained_lines, judged, markdown, write_juni
 from .claim_file import read_claim_file, where_problem
 from .connection import add_connection_args, connect, load_settings
 from .errors import CommandError
+from .spec_diff import spec_diff
 
 __all__ = ["check", "judged", "line", "load_claims", "posting_order", "register"]
 
@@ -239,11 +242,38 @@ def claim_timeout(health: dict[str, Any], given: float | None) -> float:
     return DEFAULT_CLAIM_TIMEOUT_S
 
 
-def _same_spec(a: dict[str, Any], b: dict[str, Any]) -> bool:
-    def norm(spec: dict[str, Any]) -> Any:
-        return CLAIMS.validate_python(spec).model_dump(mode="json", exclude={"preregister"})
+def _normal(spec: Mapping[str, Any]) -> dict[str, Any]:
+    """A spec as the service stores and compares it: validated, defaults filled in."""
+    normal: dict[str, Any] = CLAIMS.validate_python(spec).model_dump(
+        mode="json", exclude={"preregister"}
+    )
+    return normal
 
-    return bool(norm(a) == norm(b))
+
+def _same_spec(a: dict[str, Any], b: dict[str, Any]) -> bool:
+    return _normal(a) == _normal(b)
+
+
+def latest_spec(client: GateClient, name: str) -> tuple[int, dict[str, Any]] | None:
+    """The claim's latest stored version and its spec, or None when it is not registered."""
+    try:
+        info = client.get(f"/claims/{name}", f"looking up claim {name}")
+    except ServiceRefused as exc:
+        if exc.status != 404:
+            raise
+        return None
+    return int(info["version"]), _normal(info["spec"])
+
+
+def bump_lines(
+    previous: tuple[int, dict[str, Any]] | None, claim: dict[str, Any], answer: Mapping[str, Any]
+) -> list[str]:
+    """Under a claim the service stored as a new version: which fields made it new."""
+    version = answer.get("claim_version")
+    if previous is None or not isinstance(version, int) or version <= previous[0]:
+        return []
+    changes = spec_diff(previous[1], _normal(claim)) or ["no field differs from the file"]
+    return wrapped(f"version {version} (was {previous[0]}): " + "; ".join(changes))
 
 
 def stored_verdict(
@@ -366,6 +396,7 @@ def _check(args: argparse.Namespace) -> int:
         health = client.health()
         timeout, wait_s = claim_timeout(health, args.timeout), claim_timeout(health, None)
         for claim in posting_order(claims):
+            previous = None if args.stored else latest_spec(client, claim["name"])
             try:
                 verdict = (
                     read_stored(client, claim)
@@ -383,12 +414,16 @@ def _check(args: argparse.Namespace) -> int:
                 continue
             if "verdict" not in verdict:  # preregistered only: nothing to judge yet
                 print(f"reg  {claim['name']:<36} registered (version {verdict['claim_version']})")
+                for extra in bump_lines(previous, claim, verdict):
+                    print(extra)
                 outcomes.append(Outcome(claim, verdict, None))
                 continue
             waiting = undecided(verdict, claim)
             ok = waiting or judged(verdict) == (claim.get("expect") or "pass")
             outcomes.append(Outcome(claim, verdict, ok))
             print(line(verdict, ok, waiting=waiting))
+            for extra in bump_lines(previous, claim, verdict):
+                print(extra)
             if waiting:
                 pending += 1
             if claim.get("expect") == "refused":

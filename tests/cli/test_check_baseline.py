@@ -186,3 +186,24 @@ def test_a_lab_server_is_read_with_a_read_token(database: Database, tmp_path: Pa
                     "--markdown", str(md), token=read)
         assert bare.returncode == 2
         assert bare.stderr == f"gate: error: --compare {other}: HTTP 401, expected 200\n"
+
+
+def test_a_new_version_shows_which_fields_changed(server: LiveServer, tmp_path: Path) -> None:
+    first = gate("check", str(write(tmp_path / "a.yaml", [KEPT])), "--url", server.url)
+    assert first.returncode == 0 and "version" not in first.stdout  # version 1: nothing to diff
+    again = gate("check", str(write(tmp_path / "a.yaml", [KEPT])), "--url", server.url)
+    assert again.stdout == first.stdout  # the same spec: no new version, no diff
+    changed = gate("check", str(write(tmp_path / "b.yaml", [{**KEPT, "expect": "fail"}])),
+                   "--url", server.url)
+    assert changed.returncode == 1  # the verdict is still pass
+    lines = changed.stdout.splitlines()
+    assert lines[0].startswith("FAIL kept") and lines[1] == (
+        '     version 2 (was 1): expect: "pass" → "fail"'
+    )
+    both = gate("check", str(write(tmp_path / "c.yaml", [{**KEPT, "n_boot": 2000, "alpha": 0.01}])),
+                "--url", server.url)
+    assert both.stdout.splitlines()[1] == (
+        "     version 3 (was 2): alpha: 0.05 → 0.01; expect: \"fail\" → \"pass\"; "
+        "n_boot: 1000 → 2000"
+    )
+    assert _versions(server.url) == {"kept": 3}
