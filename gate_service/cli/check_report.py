@@ -240,9 +240,26 @@ def _with_units_needed(text: str, verdict: Mapping[str, Any], claim: Mapping[str
     return text if plan is None else f"{text} Units needed: {plan.text()}."
 
 
-def markdown(outcomes: Sequence[Outcome], *, source: str, base_url: str | None = None) -> str:
+def link(name: object, base_url: str | None) -> str | None:
+    """``{base_url}/claims/{name}``, the claim's page, for a valid claim name, else None."""
+    if base_url and isinstance(name, str) and NAME.fullmatch(name):
+        return f"{base_url.rstrip('/')}/claims/{name}"
+    return None
+
+
+def markdown(
+    outcomes: Sequence[Outcome],
+    *,
+    source: str,
+    base_url: str | None = None,
+    comparison: Sequence[str] | None = None,
+) -> str:
     """The PR-comment-ready summary: marker, a header line, and one table row per claim
-    (its name linked to ``{base_url}/claims/{name}`` when a base URL is given)."""
+    (its name linked to ``{base_url}/claims/{name}`` when a base URL is given).
+
+    With ``comparison`` (the lines `check_compare.section` renders against a baseline
+    verdict set), those come first, and the full table follows folded in a
+    ``<details>`` block."""
     judged_ = [o for o in outcomes if o.judged]
     mismatches = sum(not o.ok for o in judged_)
     counts = {name: 0 for name in ("pass", "fail", "inconclusive", "descriptive")}
@@ -257,14 +274,20 @@ def markdown(outcomes: Sequence[Outcome], *, source: str, base_url: str | None =
         f"### {icon} gate check {outcome}: {len(judged_) - mismatches} of {len(judged_)} "
         f"verdicts as expected ({tally}{extra}) · `{' '.join(source.split()).replace('`', '')}`"
     )
-    lines = [MARKER, header, "", "| " + " | ".join(COLUMNS) + " |"]
+    lines = [MARKER, header, ""]
+    if comparison is not None:
+        lines += comparison
+        lines += ["", f"<details><summary>All {len(outcomes)} claims of this run</summary>", ""]
+    lines.append("| " + " | ".join(COLUMNS) + " |")
     lines.append("|" + "|".join("---" for _ in COLUMNS) + "|")
     for o in outcomes:
         cells = [cell(c) for c in _row(o)]
-        name = o.claim.get("name")
-        if base_url and isinstance(name, str) and NAME.fullmatch(name):
-            cells[1] = f"[{cells[1]}]({base_url.rstrip('/')}/claims/{name})"
+        url = link(o.claim.get("name"), base_url)
+        if url is not None:
+            cells[1] = f"[{cells[1]}]({url})"
         lines.append("| " + " | ".join(cells) + " |")
+    if comparison is not None:
+        lines += ["", "</details>"]
     return "\n".join(lines) + "\n"
 
 
