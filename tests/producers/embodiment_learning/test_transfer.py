@@ -135,7 +135,7 @@ def test_task_families_key_their_draws_apart_and_leave_reach_unprefixed() -> Non
     assert family("reach").purpose("source-demos") == "source-demos"
     assert family("locomotion").purpose("source-demos") == "locomotion/source-demos"
     assert family("reach").version == "reach.v1"
-    assert family("locomotion").version == "locomotion.v1"
+    assert family("locomotion").version == "locomotion.v2"
     assert family("arm").purpose("source-demos") == "arm/source-demos"
     assert family("arm").version == "arm.v1"
     # only the arm task's policy reads a task frame through a thin interface
