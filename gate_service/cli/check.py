@@ -262,7 +262,11 @@ def latest_spec(client: GateClient, name: str) -> tuple[int, dict[str, Any]] | N
         if exc.status != 404:
             raise
         return None
-    return int(info["version"]), _normal(info["spec"])
+    version = info.get("version") if isinstance(info, Mapping) else None
+    spec = info.get("spec") if isinstance(info, Mapping) else None
+    if not isinstance(version, int) or isinstance(version, bool) or not isinstance(spec, dict):
+        return None  # not a claim's record: no diff to show (the post then says what is wrong)
+    return version, _normal(spec)
 
 
 def bump_lines(

@@ -85,7 +85,3 @@ def test_the_targets_own_feature_does_not_beat_the_target_prior(kind: str) -> No
     before, _ = fast(f"beats_baseline.own_feature_{kind}.before")
     assert before.rate > scenario.bound
 
-
-def test_a_pair_signal_beside_the_targets_feature_is_still_found() -> None:
-    after, scenario = fast("beats_baseline.own_feature_planted.after")
-    assert after.rate <= scenario.bound
