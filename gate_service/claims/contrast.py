@@ -282,9 +282,7 @@ def evaluate(spec: ContrastClaim, data: ClaimData, report: Report) -> Evaluation
     reported.record(report)
     low, high = reported.ci
     head = f"{label} {signed(mean)}, {level_text(spec.alpha)} CI {interval(reported.ci)}"
-    side_ok = {"greater": low > 0.0, "less": high < 0.0, "nonzero": low > 0.0 or high < 0.0}[
-        spec.direction
-    ]
+    side_ok = on_claimed_side(spec.direction, low, high)
     # at a small n no sign pattern can reach alpha: say so whatever else failed
     hopeless = (
         f"; no contrast of {n} pairs can pass: the smallest attainable exact sign-flip p is "
@@ -315,6 +313,13 @@ def evaluate(spec: ContrastClaim, data: ClaimData, report: Report) -> Evaluation
     return report.build(
         "pass", f"{head} excludes 0 and the {test} {p_text(flip.p)} < {spec.alpha:g}"
     )
+
+
+def on_claimed_side(direction: str, low: float, high: float) -> bool:
+    """Whether the interval [low, high] lies on the side of 0 the contrast claims."""
+    return {"greater": low > 0.0, "less": high < 0.0, "nonzero": low > 0.0 or high < 0.0}[
+        direction
+    ]
 
 
 def _median(spec: ContrastClaim, d: FloatArray, scheme: str, report: Report) -> Evaluation:
@@ -360,9 +365,7 @@ def _median(spec: ContrastClaim, d: FloatArray, scheme: str, report: Report) -> 
         f"{result.coverage:.1%} CI {interval(result.ci)} (d_({result.k}) to "
         f"d_({n - result.k + 1}) of {n})"
     )
-    side_ok = {"greater": low > 0.0, "less": high < 0.0, "nonzero": low > 0.0 or high < 0.0}[
-        spec.direction
-    ]
+    side_ok = on_claimed_side(spec.direction, low, high)
     test = f"the exact sign test ({result.positive} of {result.nonzero} nonzero positive)"
     if not side_ok:
         where = "includes 0" if low <= 0.0 <= high else "lies on the other side of 0"
