@@ -24,7 +24,9 @@ grid cell (§4.4; the section's format in ``experiments/diversity.py``), ``locom
 defined for, ``experiments.locomotion.BODIES``), ``graphpolicy`` one item per held-out arm
 and seed, its training arms the plan's other bodies (§4.7; its bodies must be fixed-base
 arms, ``experiments.graphpolicy.ARMS``), ``samebody_arm`` as ``samebody`` on the arm task
-(``experiments.samebody_arm``; its bodies must be arms). Each item's
+(``experiments.samebody_arm``; its bodies must be arms), ``samebody_quadruped`` and
+``samebody_humanoid`` as ``samebody`` on those classes' tasks
+(``experiments.samebody_class``). Each item's
 ``params`` is JSON and carries everything ``run_item`` needs besides the morphology
 features. The registered plans ``campaign``, ``diversity`` and ``samebody`` each hold
 one of the three at the paper's size; ``paper-smoke`` all three at a tiny budget (tests).
@@ -57,6 +59,7 @@ from producers.embodiment.experiments import (
     samebody_arm,
 )
 from producers.embodiment.experiments.diversity import Grid as DiversityGrid
+from producers.embodiment.experiments.samebody_class import CONTROLS
 from producers.embodiment.policies import transfer
 from producers.embodiment.policies.transfer import BUDGETS, Budget
 from producers.embodiment.sim.robots import ROBOT_NAMES, get_robot
@@ -71,6 +74,7 @@ EXPERIMENTS: tuple[str, ...] = (
     "locomotion",
     "graphpolicy",
     "samebody_arm",
+    *CONTROLS,
 )
 _NEEDS_FEATURES = ("loo", "diversity")
 _PLAN_FIELDS = {"name", "description", "bodies", "experiments", "budget"}
@@ -94,6 +98,8 @@ class Plan:
     locomotion_seeds: tuple[int, ...] = ()
     graphpolicy_seeds: tuple[int, ...] = ()
     samebody_arm_seeds: tuple[int, ...] = ()
+    # the class controls' seeds by plan key (``samebody_class.CONTROLS``)
+    control_seeds: Mapping[str, tuple[int, ...]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -158,6 +164,13 @@ def parse_plan(data: Mapping[str, Any], *, default_name: str = "plan") -> Plan:
         if not set(bodies) <= set(ARMS):
             others = sorted(set(bodies) - set(ARMS))
             raise PlanError(f"bodies: the arm task is for the fixed-base arms only, not {others}")
+    for key, control in CONTROLS.items():
+        if seeds.get(key) and not set(bodies) <= set(control.allowed):
+            others = sorted(set(bodies) - set(control.allowed))
+            raise PlanError(
+                f"bodies: experiments.{key} runs the {control.task} task, defined for "
+                f"{list(control.allowed)} only, not {others}"
+            )
     grid = None
     if "diversity" in experiments:
         try:
@@ -177,6 +190,7 @@ def parse_plan(data: Mapping[str, Any], *, default_name: str = "plan") -> Plan:
         locomotion_seeds=seeds.get("locomotion", ()),
         graphpolicy_seeds=seeds.get("graphpolicy", ()),
         samebody_arm_seeds=seeds.get("samebody_arm", ()),
+        control_seeds={key: seeds[key] for key in CONTROLS if seeds.get(key)},
     )
 
 
@@ -257,6 +271,8 @@ def plan_items(plan: Plan) -> list[PlanItem]:
         triples += [("graphpolicy", t) for t in graph]
     arm_pairs = samebody_arm.items(plan.bodies, plan.samebody_arm_seeds, budget)
     triples += [("samebody_arm", t) for t in arm_pairs]
+    for key, control_seeds in plan.control_seeds.items():
+        triples += [(key, t) for t in CONTROLS[key].items(plan.bodies, control_seeds, budget)]
     items += [PlanItem(name, unit, seed, params) for name, (unit, seed, params) in triples]
     return items
 
@@ -281,6 +297,8 @@ def run_item(item: PlanItem, features: Mapping[str, Any] | None = None) -> dict[
         return locomotion.measures(item.unit, item.seed, budget)
     if item.experiment == "samebody_arm":
         return samebody_arm.measures(item.unit, item.seed, budget)
+    if item.experiment in CONTROLS:
+        return CONTROLS[item.experiment].measures(item.unit, item.seed, budget)
     if item.experiment == "graphpolicy":
         return graphpolicy.measures(item.unit, item.seed, budget, item.params["sources"])
     if item.experiment == "diversity":

@@ -15,6 +15,8 @@ Experiments:
   held-out fixed-base arm (§4.7).
 - ``embodiment.samebody.v2`` and ``embodiment.arm_expert.v1``: the same-body control on
   the arm task (reach with gravity on, ``tasks/arm``) and that task's expert per arm.
+- ``embodiment.samebody_quadruped.v1``, ``embodiment.samebody_humanoid.v1``: the same
+  control on the quadrupeds' and the humanoids' class tasks (``experiments/samebody_class``).
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ from .experiments import (
     samebody,
     samebody_arm,
 )
+from .experiments.samebody_class import CONTROLS
 from .sim.features import FEATURE_NAMES, feature_table, fit_normalisation
 from .sim.robots import ROBOT_NAMES, ROBOTS, get_robot
 
@@ -54,6 +57,7 @@ LOCOMOTION, LOCOMOTION_EXPERT = locomotion.NAME, locomotion.EXPERT_NAME
 GRAPHPOLICY = graphpolicy.NAME
 SAMEBODY_ARM, ARM_EXPERT = samebody_arm.NAME, samebody_arm.EXPERT_NAME
 _SUCCESS = {"type": "proportion", "trials": "n_eval"}
+_CONTROL_KEYS = {control.name: key for key, control in CONTROLS.items()}
 PHASE_LOG_ENV = "EMBODIMENT_PHASE_LOG"
 """When set to a file path, every worker appends one JSON line per item it finishes: its
 process id, the item, the item's seconds and the process's cumulative per-phase seconds
@@ -102,6 +106,7 @@ EXPERIMENTS = (
     graphpolicy.SPEC,
     samebody_arm.SPEC,
     samebody_arm.EXPERT_SPEC,
+    *(control.spec for control in CONTROLS.values()),
 )
 
 
@@ -195,6 +200,16 @@ class EmbodimentProducer:
                 "policy": dict(samebody_arm.protocol()),
             }
             out[ARM_EXPERT] = {**arm, "n_episodes": loaded.budget.n_eval}
+        for key in loaded.control_seeds:
+            from .tasks.family import family
+
+            control = CONTROLS[key]
+            out[control.name] = {
+                "task": family(control.task).version,
+                "version": VERSION,
+                "budget": loaded.budget.to_dict(),
+                "policy": control.protocol(),
+            }
         if loaded.graphpolicy_seeds:
             out[GRAPHPOLICY] = {
                 **common,
@@ -233,6 +248,7 @@ class EmbodimentProducer:
             "locomotion": LOCOMOTION,
             "graphpolicy": GRAPHPOLICY,
             "samebody_arm": SAMEBODY_ARM,
+            **{key: control.name for key, control in CONTROLS.items()},
         }
         if loaded.locomotion_seeds:
             items += [
@@ -279,6 +295,8 @@ class EmbodimentProducer:
             measures, covariates = self._samebody(item, "samebody_arm")
         elif item.experiment == ARM_EXPERT:
             measures, covariates = self._expert(item, "arm")
+        elif item.experiment in _CONTROL_KEYS:
+            measures, covariates = self._samebody(item, _CONTROL_KEYS[item.experiment])
         elif item.experiment == GRAPHPOLICY:
             measures, covariates = self._graphpolicy(item)
         else:

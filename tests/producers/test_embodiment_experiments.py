@@ -89,6 +89,43 @@ def test_the_arm_task_plans_arms_only() -> None:
         )
 
 
+@pytest.mark.parametrize(
+    ("plan_name", "key", "task", "bodies"),
+    [
+        ("samebody-quadruped", "samebody_quadruped", "locomotion.v2", ("go2", "anymal_c", "spot")),
+        (
+            "samebody-humanoid",
+            "samebody_humanoid",
+            "humanoid.v1",
+            ("g1", "robotis_op3", "fourier_n1"),
+        ),
+    ],
+)
+def test_class_control_plans_are_the_control_on_each_class_task(
+    plan_name: str, key: str, task: str, bodies: tuple[str, ...]
+) -> None:
+    from producers.embodiment.experiments.samebody_class import CONTROLS
+
+    plan = plans.load_plan(plan_name)
+    assert plan.bodies == bodies
+    assert plan.budget == Budget.from_dict({"n_adapt": 5}, FULL)
+    items = _items(plan_name, key)
+    pairs = Counter((i.unit["source"], i.unit["target"]) for i in items)
+    assert set(pairs) == set(itertools.product(bodies, repeat=2))
+    assert set(pairs.values()) == {10}
+    assert sorted({i.seed for i in items}) == list(range(10))
+    producer = EmbodimentProducer()
+    name = CONTROLS[key].name
+    protocol = producer.protocol(plan_name)
+    assert protocol[name]["task"] == task
+    assert protocol[name]["budget"]["n_adapt"] == 5
+    assert name in {spec.name for spec in producer.experiments()}
+    work = [w for w in producer.work(plan_name) if w.experiment == name]
+    assert len(work) == 90
+    with pytest.raises(plans.PlanError, match=f"experiments.{key} runs the"):
+        plans.parse_plan({"bodies": [bodies[0], "ur5e"], "experiments": {key: {"seeds": [0]}}})
+
+
 def test_diversity_plan_is_the_grid() -> None:
     plan = plans.load_plan("diversity")
     assert plan.bodies == PAPER_BODIES
