@@ -30,8 +30,10 @@ def detail_text(detail: Any) -> str:
     message and the first keys; anything else as JSON."""
     if isinstance(detail, str):
         return detail
-    if isinstance(detail, list) and detail and all(
-        isinstance(e, dict) and "loc" in e and "msg" in e for e in detail
+    if (
+        isinstance(detail, list)
+        and detail
+        and all(isinstance(e, dict) and "loc" in e and "msg" in e for e in detail)
     ):
         first = detail[0]
         where = ".".join(str(p) for p in first["loc"] if p != "body")

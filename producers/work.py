@@ -14,6 +14,7 @@ from .registry import load_producer
 #: How often a waiting executor looks at the stop flag (seconds).
 POLL_SECONDS = 0.2
 
+
 class ExecutorUnavailable(RuntimeError):
     """The executor cannot run here (an optional extra is missing, no cluster to join)."""
 

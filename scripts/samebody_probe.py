@@ -1,15 +1,19 @@
 """Decide the transfer path on the positive control only (docs/policy.md, issue 22).
 
-Runs the arm task's same-body control items (``experiments.samebody_arm``: the nine
-ordered pairs of ur5e, ur10e, panda, X -> X included) at the given seeds and budget,
+Runs a class's same-body control items (``--control``: ``samebody_arm``, the nine
+ordered pairs of ur5e, ur10e, panda, X -> X included; ``samebody_quadruped`` or
+``samebody_humanoid``, ``experiments.samebody_class``) at the given seeds and budget,
 here, in order, and prints each row and per seed the same-body bonus (mean same-body
 gain minus mean cross-body gain). Decision runs use seeds outside the committed
-control's 0-9, so the frozen choice is not fitted to the rows the gate then checks.
+controls' 0-9, so the frozen choice is not fitted to the rows the gate then checks.
 
     python scripts/samebody_probe.py --seeds 100 101 102 --budget '{"n_adapt": 5}'
+    python scripts/samebody_probe.py --control samebody_humanoid --frame-width 16
 
 ``--no-frame`` runs the variant whose trunk does not read the task frame (the old
-architecture on the new task), for comparison only.
+architecture on the new task), for comparison only. ``--frame-width W`` makes the last
+``W`` observation columns the task frame the trunk reads, and ``--interface K`` sets
+the body/core interface width: the variants a transfer path is chosen among.
 """
 
 from __future__ import annotations
@@ -26,24 +30,48 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[100, 101, 102])
     parser.add_argument("--budget", default="{}", help="Budget fields over full, as JSON")
     parser.add_argument("--no-frame", action="store_true")
+    parser.add_argument(
+        "--control",
+        default="samebody_arm",
+        choices=["samebody_arm", "samebody_quadruped", "samebody_humanoid"],
+    )
+    parser.add_argument("--frame-width", type=int, default=None)
+    parser.add_argument("--interface", type=int, default=None)
     args = parser.parse_args()
 
     from producers.embodiment.experiments import samebody_arm
+    from producers.embodiment.experiments.samebody_class import CONTROLS
     from producers.embodiment.policies import transfer
     from producers.embodiment.tasks import family as families
 
+    if args.control == "samebody_arm":
+        task, bodies, measures = "arm", samebody_arm.BODIES, samebody_arm.measures
+    else:
+        control = CONTROLS[args.control]
+        task, bodies, measures = control.task, control.bodies, control.measures
+    fam = families.family(task)
     if args.no_frame:
-        arm = families.family("arm")
-        object.__setattr__(arm, "task_frame", families._no_frame)
+        object.__setattr__(fam, "task_frame", families._no_frame)
         transfer.frame_width = lambda task: 0  # type: ignore[assignment]
+    if args.frame_width is not None:
+        width = args.frame_width
+
+        def frame(env: object) -> tuple[int, int] | None:
+            dim = int(env.obs_dim)  # type: ignore[attr-defined]
+            return (dim - width, dim) if width else None
+
+        object.__setattr__(fam, "task_frame", frame)
+    if args.interface is not None:
+        object.__setattr__(fam, "interface", args.interface)
     budget = transfer.Budget.from_dict({"n_adapt": 5, **json.loads(args.budget)})
-    print(json.dumps({"budget": budget.to_dict(), "no_frame": args.no_frame}), flush=True)
+    variant = {"frame_width": transfer.frame_width(task), "interface": fam.interface}
+    print(json.dumps({"budget": budget.to_dict(), "task": task, **variant}), flush=True)
     bonus = []
     for seed in args.seeds:
         same, cross = [], []
-        for unit, s, _ in samebody_arm.items(samebody_arm.BODIES, [seed], {}):
+        for unit, s, _ in samebody_arm.items(bodies, [seed], {}):
             t = time.perf_counter()
-            row = samebody_arm.measures(unit, s, budget)
+            row = measures(unit, s, budget)
             (same if unit["source"] == unit["target"] else cross).append(row["transfer_gain"])
             out = {**unit, "seed": s, **row, "s": round(time.perf_counter() - t, 1)}
             print(json.dumps(out), flush=True)

@@ -26,7 +26,8 @@ and seed, its training arms the plan's other bodies (§4.7; its bodies must be f
 arms, ``experiments.graphpolicy.ARMS``), ``samebody_arm`` as ``samebody`` on the arm task
 (``experiments.samebody_arm``; its bodies must be arms), ``samebody_quadruped`` and
 ``samebody_humanoid`` as ``samebody`` on those classes' tasks
-(``experiments.samebody_class``). Each item's
+(``experiments.samebody_class``), ``samebody_dose`` each arm X -> X with the source
+pretrained at three levels of demonstrations. Each item's
 ``params`` is JSON and carries everything ``run_item`` needs besides the morphology
 features. The registered plans ``campaign``, ``diversity`` and ``samebody`` each hold
 one of the three at the paper's size; ``paper-smoke`` all three at a tiny budget (tests).
@@ -57,9 +58,10 @@ from producers.embodiment.experiments import (
     pairwise,
     samebody,
     samebody_arm,
+    samebody_class,
 )
 from producers.embodiment.experiments.diversity import Grid as DiversityGrid
-from producers.embodiment.experiments.samebody_class import CONTROLS
+from producers.embodiment.experiments.samebody_class import CONTROLS, DOSE_KEY
 from producers.embodiment.policies import transfer
 from producers.embodiment.policies.transfer import BUDGETS, Budget
 from producers.embodiment.sim.robots import ROBOT_NAMES, get_robot
@@ -75,6 +77,7 @@ EXPERIMENTS: tuple[str, ...] = (
     "graphpolicy",
     "samebody_arm",
     *CONTROLS,
+    DOSE_KEY,
 )
 _NEEDS_FEATURES = ("loo", "diversity")
 _PLAN_FIELDS = {"name", "description", "bodies", "experiments", "budget"}
@@ -100,6 +103,7 @@ class Plan:
     samebody_arm_seeds: tuple[int, ...] = ()
     # the class controls' seeds by plan key (``samebody_class.CONTROLS``)
     control_seeds: Mapping[str, tuple[int, ...]] = field(default_factory=dict)
+    dose_seeds: tuple[int, ...] = ()  # the arm control's dose-response check
 
 
 @dataclass(frozen=True)
@@ -158,7 +162,7 @@ def parse_plan(data: Mapping[str, Any], *, default_name: str = "plan") -> Plan:
             f"bodies: the graph policy experiment is over the fixed-base arms "
             f"{list(graphpolicy.ARMS)} only, not {others}"
         )
-    if seeds.get("samebody_arm"):
+    if seeds.get("samebody_arm") or seeds.get(DOSE_KEY):
         from producers.embodiment.tasks.arm.task import ARMS
 
         if not set(bodies) <= set(ARMS):
@@ -191,6 +195,7 @@ def parse_plan(data: Mapping[str, Any], *, default_name: str = "plan") -> Plan:
         graphpolicy_seeds=seeds.get("graphpolicy", ()),
         samebody_arm_seeds=seeds.get("samebody_arm", ()),
         control_seeds={key: seeds[key] for key in CONTROLS if seeds.get(key)},
+        dose_seeds=seeds.get(DOSE_KEY, ()),
     )
 
 
@@ -273,6 +278,8 @@ def plan_items(plan: Plan) -> list[PlanItem]:
     triples += [("samebody_arm", t) for t in arm_pairs]
     for key, control_seeds in plan.control_seeds.items():
         triples += [(key, t) for t in CONTROLS[key].items(plan.bodies, control_seeds, budget)]
+    dose = samebody_class.dose_items(plan.bodies, plan.dose_seeds, budget)
+    triples += [(DOSE_KEY, t) for t in dose]
     items += [PlanItem(name, unit, seed, params) for name, (unit, seed, params) in triples]
     return items
 
@@ -299,6 +306,8 @@ def run_item(item: PlanItem, features: Mapping[str, Any] | None = None) -> dict[
         return samebody_arm.measures(item.unit, item.seed, budget)
     if item.experiment in CONTROLS:
         return CONTROLS[item.experiment].measures(item.unit, item.seed, budget)
+    if item.experiment == DOSE_KEY:
+        return samebody_class.dose_measures(item.unit, item.seed, budget)
     if item.experiment == "graphpolicy":
         return graphpolicy.measures(item.unit, item.seed, budget, item.params["sources"])
     if item.experiment == "diversity":

@@ -43,7 +43,7 @@ from .experiments import (
     samebody,
     samebody_arm,
 )
-from .experiments.samebody_class import CONTROLS
+from .experiments.samebody_class import CONTROLS, DOSE_KEY, DOSE_NAME, DOSE_SPEC
 from .sim.features import FEATURE_NAMES, feature_table, fit_normalisation
 from .sim.robots import ROBOT_NAMES, ROBOTS, get_robot
 
@@ -107,6 +107,7 @@ EXPERIMENTS = (
     samebody_arm.SPEC,
     samebody_arm.EXPERT_SPEC,
     *(control.spec for control in CONTROLS.values()),
+    DOSE_SPEC,
 )
 
 
@@ -210,6 +211,15 @@ class EmbodimentProducer:
                 "budget": loaded.budget.to_dict(),
                 "policy": control.protocol(),
             }
+        if loaded.dose_seeds:
+            from .tasks.family import family
+
+            out[DOSE_NAME] = {
+                "task": family("arm").version,
+                "version": VERSION,
+                "budget": loaded.budget.to_dict(),
+                "policy": dict(samebody_arm.protocol()),
+            }
         if loaded.graphpolicy_seeds:
             out[GRAPHPOLICY] = {
                 **common,
@@ -249,6 +259,7 @@ class EmbodimentProducer:
             "graphpolicy": GRAPHPOLICY,
             "samebody_arm": SAMEBODY_ARM,
             **{key: control.name for key, control in CONTROLS.items()},
+            DOSE_KEY: DOSE_NAME,
         }
         if loaded.locomotion_seeds:
             items += [
@@ -297,6 +308,8 @@ class EmbodimentProducer:
             measures, covariates = self._expert(item, "arm")
         elif item.experiment in _CONTROL_KEYS:
             measures, covariates = self._samebody(item, _CONTROL_KEYS[item.experiment])
+        elif item.experiment == DOSE_NAME:
+            measures, covariates = self._dose(item)
         elif item.experiment == GRAPHPOLICY:
             measures, covariates = self._graphpolicy(item)
         else:
@@ -384,6 +397,18 @@ class EmbodimentProducer:
             "target_class": pair["target_class"],
         }
         return measures, covariates
+
+    @staticmethod
+    def _dose(item: WorkItem) -> tuple[dict[str, Any], dict[str, Any]]:
+        from . import plans
+
+        measures = plans.run_item(
+            plans.PlanItem(DOSE_KEY, dict(item.unit), item.seed, dict(item.params))
+        )
+        return dict(measures), {
+            "n_source_demos": float(item.unit["n_source"]),
+            "target_class": get_robot(item.unit["target"]).robot_class,
+        }
 
     @staticmethod
     def _diversity(item: WorkItem) -> tuple[dict[str, Any], dict[str, Any]]:

@@ -126,6 +126,22 @@ def test_class_control_plans_are_the_control_on_each_class_task(
         plans.parse_plan({"bodies": [bodies[0], "ur5e"], "experiments": {key: {"seeds": [0]}}})
 
 
+def test_dose_plan_is_each_arm_to_itself_at_three_source_sizes() -> None:
+    from producers.embodiment.experiments.samebody_class import DOSE_LEVELS, DOSE_NAME
+
+    plan = plans.load_plan("samebody-dose")
+    items = _items("samebody-dose", "samebody_dose")
+    cells = Counter((i.unit["target"], i.unit["n_source"]) for i in items)
+    assert set(cells) == {(b, str(n)) for b in SAMEBODY_BODIES for n in DOSE_LEVELS}
+    assert set(cells.values()) == {10}
+    assert plan.budget == Budget.from_dict({"n_adapt": 5}, FULL)
+    producer = EmbodimentProducer()
+    assert producer.protocol("samebody-dose")[DOSE_NAME]["task"] == "arm.v1"
+    assert sum(w.experiment == DOSE_NAME for w in producer.work("samebody-dose")) == 90
+    with pytest.raises(plans.PlanError, match="the arm task is for the fixed-base arms"):
+        plans.parse_plan({"bodies": ["go2"], "experiments": {"samebody_dose": {"seeds": [0]}}})
+
+
 def test_diversity_plan_is_the_grid() -> None:
     plan = plans.load_plan("diversity")
     assert plan.bodies == PAPER_BODIES

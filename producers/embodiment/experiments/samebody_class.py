@@ -106,3 +106,49 @@ def _humanoid() -> ClassControl:
 
 CONTROLS: dict[str, ClassControl] = {c.key: c for c in (_quadruped(), _humanoid())}
 """The class controls by plan key."""
+
+
+DOSE_KEY = "samebody_dose"
+DOSE_NAME = "embodiment.samebody_dose.v1"
+DOSE_LEVELS: tuple[int, ...] = (50, 200, 800)
+"""The source's pretraining demonstrations at the three levels of the dose-response check
+(issue 22 #4): a quarter of the budget's 200, the budget's, and four times it."""
+
+DOSE_SPEC = ExperimentSpec.model_validate(
+    {
+        "name": DOSE_NAME,
+        "description": "dose-response of the same-body control on the arm task: X -> X "
+        "frozen-core transfer with the source pretrained on 50, 200 or 800 demonstrations, "
+        "n_adapt 5, ten seeds",
+        "unit_keys": ["target", "n_source"],
+        "replicate_key": "seed",
+        "measures": dict(pairwise.SPEC.model_dump()["measures"]),
+        "covariates": {"n_source_demos": "real", "target_class": "category"},
+        "entities": {"target": pairwise.KIND},
+    }
+)
+
+
+def dose_items(bodies: Sequence[str], seeds: Sequence[int], budget: dict[str, Any]) -> list[Triple]:
+    """Each body X -> X at each level of ``DOSE_LEVELS``, by seed, body, level."""
+    return [
+        ({"target": body, "n_source": str(level)}, seed, {"budget": budget})
+        for seed in seeds
+        for body in bodies
+        for level in DOSE_LEVELS
+    ]
+
+
+def dose_measures(
+    unit: Mapping[str, str], seed: int, budget: transfer.Budget
+) -> dict[str, float | int]:
+    """The same-body pair of ``unit["target"]`` on the arm task, the source pretrained on
+    ``unit["n_source"]`` demonstrations (the rest of ``budget`` as given)."""
+    import dataclasses
+
+    level = int(unit["n_source"])
+    if level not in DOSE_LEVELS:
+        raise ValueError(f"n_source: {level} is not one of the levels {DOSE_LEVELS}")
+    dosed = dataclasses.replace(budget, n_source=level)
+    body = unit["target"]
+    return pairwise.pairwise_item(body, body, seed, dosed, "arm")

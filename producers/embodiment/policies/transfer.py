@@ -270,7 +270,9 @@ def demonstrations(
 def evaluation_goals(target: str, seed: int, n_eval: int, task: str = "reach") -> np.ndarray:
     """``(n_eval, 3)`` goals keyed by ``(target, seed)`` only: the same for every policy."""
     fam = family(task)
-    goals = fam.evaluation_goals(target, n_eval, purpose_seed(fam.purpose("eval-goals"), target, seed))
+    goals = fam.evaluation_goals(
+        target, n_eval, purpose_seed(fam.purpose("eval-goals"), target, seed)
+    )
     goals.setflags(write=False)
     return goals
 
@@ -439,7 +441,9 @@ def pretrain_conditioned(
     datasets = [demonstrations(s, seed, n, "source", budget.demo_noise) for s in sources]
     config = budget.policy(conditioned=True)
     with timed_phase("loo_pretrain"):
-        bodies = [pol.init_body(purpose_key("loo-body", f"{heldout}/{s}", seed), config) for s in sources]
+        bodies = [
+            pol.init_body(purpose_key("loo-body", f"{heldout}/{s}", seed), config) for s in sources
+        ]
         params = {
             **pol.init_core(purpose_key("loo-core", heldout, seed), config),
             **pol.stack_bodies(bodies),
