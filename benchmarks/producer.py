@@ -20,9 +20,11 @@ The arm task (``tasks.arm``, reach with gravity on, the arms' class task): for e
 its control arms, a 50-episode run of its expert on the MuJoCo C backend beside a raw
 loop replaying the expert's own ctrl (the same moving, gravity-loaded physics) for the
 same number of physics steps, as a ratio; and the per-item cost of one control item at
-the control's budget is in data/README.md (phase logs), not here.
+the control's budget is in data/README.md (phase logs), not here. The humanoid task
+(``tasks.humanoid``, stand and reach on the floor) is measured the same way on its
+control's three bodies.
 
-Run: MENAGERIE_ROOT=../shared/menagerie python3 benchmarks/producer.py [--task reach|locomotion|arm|all]
+Run: MENAGERIE_ROOT=../shared/menagerie python3 benchmarks/producer.py [--task reach|locomotion|arm|humanoid|all]
 """
 
 from __future__ import annotations
@@ -215,14 +217,22 @@ def locomotion_main() -> None:
 
 
 ARM_BODIES = ("ur5e", "ur10e", "panda")  # the same-body control's arms
+HUMANOID_BODIES = ("g1", "robotis_op3", "fourier_n1")  # the humanoid same-body control's
 
 
-def arm_cpu_row(robot: str) -> str:
-    """The backend vs a raw loop replaying the expert's ctrl on the gravity-on model."""
-    task = arm.make_task(robot)
-    goals = sample_goals(task, np.random.default_rng(SEED), N_EPISODES)
+def arm_cpu_row(robot: str, family: str = "arm") -> str:
+    """The backend vs a raw loop replaying the expert's ctrl on the class task's model
+    (the arm task's gravity-on arm, or the humanoid task's body standing on the floor)."""
+    if family == "humanoid":
+        from producers.embodiment.tasks.humanoid import expert as hum_expert
+        from producers.embodiment.tasks.humanoid import task as hum
+
+        task, draw, plan_of = hum.make_task(robot), hum.sample_goals, hum_expert.plan
+    else:
+        task, draw, plan_of = arm.make_task(robot), sample_goals, arm_expert.plan
+    goals = draw(task, np.random.default_rng(SEED), N_EPISODES)
     start = time.perf_counter()
-    expert = arm_expert.plan(task, goals)
+    expert = plan_of(task, goals)
     planning = time.perf_counter() - start
     env_steps = N_EPISODES * task.horizon
     physics_steps = env_steps * task.n_substeps
@@ -254,9 +264,25 @@ def arm_main() -> None:
         print(arm_cpu_row(robot), flush=True)
 
 
+def humanoid_main() -> None:
+    print(
+        f"Humanoid task (stand and reach, floor and contacts on): {N_EPISODES}-episode expert "
+        f"run vs a raw mj_step loop replaying its ctrl, best of {REPEATS}\n"
+    )
+    print(
+        "| body | physics steps / env step | env-steps/s | physics steps/s "
+        "| raw mj_step/s, replaying | ratio | IK + stance plan s |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    for robot in HUMANOID_BODIES:
+        print(arm_cpu_row(robot, "humanoid"), flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description="The producer's simulation vs raw mj_step.")
-    parser.add_argument("--task", choices=("reach", "locomotion", "arm", "all"), default="all")
+    parser.add_argument(
+        "--task", choices=("reach", "locomotion", "arm", "humanoid", "all"), default="all"
+    )
     args = parser.parse_args()
     if args.task in ("reach", "all"):
         reach_main()
@@ -266,6 +292,9 @@ def main() -> None:
         print()
     if args.task in ("arm", "all"):
         arm_main()
+        print()
+    if args.task in ("humanoid", "all"):
+        humanoid_main()
 
 
 if __name__ == "__main__":
