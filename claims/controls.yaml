@@ -48,3 +48,21 @@ claims:
     # skewed against the claimed side (g1 -0.52, beyond the small-n limit 0.30 of issue 25),
     # so the gate reads it inconclusive, not pass
     expect: inconclusive
+  # ---- 4.6 on the humanoid task (stand and reach, tasks/humanoid): g1, robotis_op3,
+  # fourier_n1, all nine ordered pairs with X -> X, ten seeds, n_adapt 5, the arm task's
+  # transfer path (docs/policy.md). Rows: data/embodiment.samebody_humanoid.v1.csv.
+  - name: samebody-humanoid-per-seed
+    hypothesis: on the humanoid task, transferring a source back to its own body gains more than transferring it to another humanoid, per training seed (paper 4.6's design on the humanoid class)
+    kind: contrast
+    experiment: embodiment.samebody_humanoid.v1
+    outcome: transfer_gain
+    factor: same_body
+    levels: [true, false]
+    paired_by: [seed]
+    unit: [source, target, seed]
+    unit_exception: "assay sensitivity on a fixed three-humanoid suite (paper 4.6): each training seed's mean same-body gain paired with its mean cross-body gain; the seed, not the body, is the unit, a disclosed exception scoped to the control"
+    direction: greater
+    alpha: 0.01
+    requires: []
+    bootstrap: {scheme: iid, keys: []}
+    expect: pass

@@ -37,6 +37,12 @@ def main() -> None:
     )
     parser.add_argument("--frame-width", type=int, default=None)
     parser.add_argument("--interface", type=int, default=None)
+    parser.add_argument(
+        "--source-noise",
+        type=float,
+        default=None,
+        help="DART noise of the source's demonstrations only (default: the task's)",
+    )
     args = parser.parse_args()
 
     from producers.embodiment.experiments import samebody_arm
@@ -63,8 +69,26 @@ def main() -> None:
         object.__setattr__(fam, "task_frame", frame)
     if args.interface is not None:
         object.__setattr__(fam, "interface", args.interface)
+    if args.source_noise is not None:
+        demos, sigma = transfer.demonstrations, args.source_noise
+
+        def noised(robot: str, seed: int, n: int, role: str, noise: float, task: str = "reach"):
+            if role != "source":
+                return demos(robot, seed, n, role, noise, task)
+            own = fam.demo_noise
+            object.__setattr__(fam, "demo_noise", None)
+            try:
+                return demos(robot, seed, n, role, sigma, task)
+            finally:
+                object.__setattr__(fam, "demo_noise", own)
+
+        transfer.demonstrations = noised  # type: ignore[assignment]
     budget = transfer.Budget.from_dict({"n_adapt": 5, **json.loads(args.budget)})
-    variant = {"frame_width": transfer.frame_width(task), "interface": fam.interface}
+    variant = {
+        "frame_width": transfer.frame_width(task),
+        "interface": fam.interface,
+        "source_noise": args.source_noise,
+    }
     print(json.dumps({"budget": budget.to_dict(), "task": task, **variant}), flush=True)
     bonus = []
     for seed in args.seeds:
