@@ -66,3 +66,35 @@ claims:
     requires: []
     bootstrap: {scheme: iid, keys: []}
     expect: pass
+  # ---- The dose-response check (issue 22 #4): each control arm X -> X with the source
+  # cloned from 50, 200 or 800 demonstrations, ten seeds, n_adapt 5.
+  # Rows: data/embodiment.samebody_dose.v1.csv. The check holds if the same-body gain does
+  # not fall from 50 to 800 demonstrations: the claim that it falls must not pass.
+  - name: samebody-dose-falls
+    hypothesis: on the arm task, the same-body gain with the source pretrained on 800 demonstrations is below the gain with 50, per training seed (the dose-response check; it holds if this does not pass)
+    kind: contrast
+    experiment: embodiment.samebody_dose.v1
+    outcome: transfer_gain
+    factor: n_source
+    levels: ["800", "50"]
+    paired_by: [seed]
+    unit: [target, n_source, seed]
+    unit_exception: "assay sensitivity on the fixed three-arm control suite (paper 4.6): each training seed's mean same-body gain at one dose paired with its mean at the other; the seed, not the body, is the unit, a disclosed exception scoped to the control"
+    direction: less
+    requires: []
+    bootstrap: {scheme: iid, keys: []}
+    expect: fail
+  - name: samebody-dose-rises
+    hypothesis: on the arm task, the same-body gain with the source pretrained on 800 demonstrations exceeds the gain with 50, per training seed
+    kind: contrast
+    experiment: embodiment.samebody_dose.v1
+    outcome: transfer_gain
+    factor: n_source
+    levels: ["800", "50"]
+    paired_by: [seed]
+    unit: [target, n_source, seed]
+    unit_exception: "assay sensitivity on the fixed three-arm control suite (paper 4.6): each training seed's mean same-body gain at one dose paired with its mean at the other; the seed, not the body, is the unit, a disclosed exception scoped to the control"
+    direction: greater
+    requires: []
+    bootstrap: {scheme: iid, keys: []}
+    expect: fail

@@ -19,10 +19,17 @@ from producers.embodiment.producer import EmbodimentProducer
 
 DATA = Path(__file__).resolve().parents[2] / "data"
 
-# (csv, plan, unit, seed): a same-body item, two cross-body pairs, a locomotion item
+# (csv, plan, unit, seed): a same-body item and two cross-body pairs (no locomotion
+# item: no locomotion.v2 rows are committed yet, issue 26)
 CASES = [
     ("embodiment.samebody.v2", "samebody-arm", {"source": "ur5e", "target": "ur5e"}, 0),
     ("embodiment.samebody.v2", "samebody-arm", {"source": "ur10e", "target": "panda"}, 3),
+    (
+        "embodiment.samebody_humanoid.v1",
+        "samebody-humanoid",
+        {"source": "robotis_op3", "target": "fourier_n1"},
+        2,
+    ),
 ]
 
 pytestmark = [
