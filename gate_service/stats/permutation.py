@@ -13,19 +13,24 @@ counts permutations with T* at least as extreme as T:
   the rarer value): every choice of the k event units, p = count / C(n, k).
   This is the conditional test given the event count: a Fisher-type exact
   test of the correlation with a binary outcome.
+- Exact over all n! pairings where y is not binary, ``max_pairings`` > 0 and
+  n! <= ``max_pairings`` (off by default): p = count / n!, as
+  ``scipy.stats.permutation_test(..., permutation_type="pairings")`` with every
+  permutation listed.
 - Otherwise Monte Carlo: `n_resamples` permutations of y from `rng`,
   p = (1 + count) / (1 + n_resamples) (the observed pairing counts once),
   valid at any n.
 - "At least as extreme" allows a tolerance of 1e-12 * sum|a_i b_i|.
 - min_attainable_p (one-sided): exact 1 / C(n, k) for a binary y (the
-  single most extreme choice of events), Monte Carlo 1 / (1 + n_resamples).
+  single most extreme choice of events), 1 / n! over all pairings (ties can make the
+  attainable p larger), Monte Carlo 1 / (1 + n_resamples).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from itertools import chain, combinations
+from itertools import chain, combinations, permutations
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -45,9 +50,9 @@ class PermutationResult:
     Attributes:
         statistic: the correlation at unit weights.
         p_greater, p_less, p_two_sided: the p-values.
-        exact: True for full enumeration of the event sets.
+        exact: True for full enumeration (of the event sets, or of all n! pairings).
         n: units. events: the count of y's rarer value (None unless y is binary).
-        n_permutations: the arrangements counted (C(n, k) exact, else the draws).
+        n_permutations: the arrangements counted (C(n, k) or n! exact, else the draws).
         min_attainable_p: the smallest one-sided p this n and event count allow.
     """
 
@@ -74,6 +79,7 @@ def permutation_correlation_test(
     rng: np.random.Generator,
     n_resamples: int = 10_000,
     max_exact: int = MAX_EXACT,
+    max_pairings: int = 0,
 ) -> PermutationResult:
     """Permutation test of the correlation of x (n,) and y (n,), conditional on both margins.
 
@@ -87,6 +93,7 @@ def permutation_correlation_test(
     check_generator(rng, "rng")
     check_int(n_resamples, "n_resamples", minimum=1)
     check_int(max_exact, "max_exact", minimum=0)
+    check_int(max_pairings, "max_pairings", minimum=0)
     if a.shape != b.shape:
         raise ValueError(f"y: length {b.shape[0]} differs from x's {a.shape[0]}")
     n = a.shape[0]
@@ -117,6 +124,18 @@ def permutation_correlation_test(
         ).reshape(sets, events)
         totals = sa[chosen].sum(axis=1)
         t_star = step * totals
+        count = t_star.size
+        greater = int(np.count_nonzero(t_star >= observed - tolerance)) / count
+        less = int(np.count_nonzero(t_star <= observed + tolerance)) / count
+        minimum = 1.0 / count
+        exact = True
+    elif events is None and math.factorial(n) <= max_pairings:
+        orders = np.fromiter(
+            chain.from_iterable(permutations(range(n))),
+            dtype=np.int64,
+            count=math.factorial(n) * n,
+        ).reshape(-1, n)
+        t_star = sb[orders] @ sa
         count = t_star.size
         greater = int(np.count_nonzero(t_star >= observed - tolerance)) / count
         less = int(np.count_nonzero(t_star <= observed + tolerance)) / count

@@ -84,3 +84,43 @@ def test_deterministic_for_one_seed() -> None:
 def test_bad_input_names_the_problem(x: list[float], y: list[float], message: str) -> None:
     with pytest.raises(ValueError, match=message):
         permutation_correlation_test(x, y, rng=np.random.default_rng(0))
+
+
+def test_all_pairings_by_hand() -> None:
+    # y's ranks [1, 2, 4, 3]: Spearman 1 - 6 * 2 / 60 = 0.8; of the 24 pairings the identity
+    # (1.0) and the 3 adjacent swaps (sum d^2 = 2, 0.8) reach it: p_greater = 4 / 24
+    result = permutation_correlation_test(
+        [1.0, 2.0, 3.0, 4.0],
+        [10.0, 20.0, 40.0, 30.0],
+        kind="spearman",
+        rng=np.random.default_rng(0),
+        max_pairings=24,
+    )
+    assert result.exact and result.events is None and result.n_permutations == 24
+    assert result.statistic == pytest.approx(0.8)
+    assert result.p_greater == pytest.approx(4 / 24) and result.p_less == pytest.approx(23 / 24)
+    assert result.p_two_sided == pytest.approx(8 / 24)
+    assert result.min_attainable_p == pytest.approx(1 / 24)
+
+
+@pytest.mark.parametrize("kind", ["pearson", "spearman"])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_all_pairings_equal_scipy_full_enumeration(kind: str, seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    x = rng.normal(size=6)
+    y = rng.normal(size=6) + 0.5 * seed * x
+    result = permutation_correlation_test(
+        x, y, kind=kind, rng=np.random.default_rng(0), max_pairings=math.factorial(7)
+    )
+    assert result.exact and result.n_permutations == math.factorial(6)
+    for alternative, p in (("greater", result.p_greater), ("less", result.p_less)):
+        assert p == pytest.approx(_scipy(x, y, kind, alternative), abs=1e-12)
+
+
+def test_pairings_beyond_the_limit_are_drawn() -> None:
+    rng = np.random.default_rng(4)
+    x, y = rng.normal(size=8), rng.normal(size=8)
+    result = permutation_correlation_test(
+        x, y, kind="spearman", rng=np.random.default_rng(0), max_pairings=math.factorial(7)
+    )
+    assert not result.exact and result.n_permutations == 10_000
