@@ -5,6 +5,18 @@ wholly on the stated side of 0 (`nonzero`: excludes 0): the bootstrap's, or
 for a cluster scheme the cluster t interval (and on a crossed design the
 wider of it and the crossed bootstrap's; `resampling.reported_interval`).
 
+On iid units (without `residualize`) a pass also needs the permutation test of
+the correlation (x against y, every pairing equally likely under independence)
+at the same level: one-sided p < alpha / 2 on the claimed side (`nonzero`: the
+two-sided p < alpha). The percentile interval of a Spearman correlation at a
+few tens of units undercovers at the small levels of a sequential look (the
+Pocock looks of docs/sequential.md passed 0.053 of null datasets against
+0.025); the permutation p holds its level at every n and level, exactly where
+all n! pairings are listed (n <= 7) and by Monte Carlo with enough draws for
+the level (`permutation_draws`) beyond. Only clusters or crossed levels are
+exchangeable under the other schemes, and only where x is constant within
+them, so there the scheme's interval decides alone (docs/sequential.md).
+
 With `residualize: [key1, key2]` the outcome is first replaced by its
 residual after the additive main effects of the two keys (a two-way
 least-squares fit, `stats.two_way_residuals`, on the claim's units after
@@ -14,6 +26,8 @@ holds fitted models fixed; `tests["residualize"]` says so.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -137,17 +151,62 @@ def evaluate(spec: AssociationClaim, data: ClaimData, report: Report) -> Evaluat
         f"{spec.metric}({x_name}, {y_name}) {signed(result.estimate)}, "
         f"{level_text(spec.alpha)} CI {interval(reported.ci)}"
     )
+    also = ""
     if rare is not None or _binary(y):
         verdict, why = _permutation_decides(spec, x, y, holds, report)
         if verdict is not None:
             return report.build(verdict, f"{head}; {why}")
+    elif holds and scheme.scheme.kind == "iid" and spec.residualize is None:
+        independent, why = _independence_test(spec, x, y, report)
+        if not independent:
+            return report.build("fail", f"{head}; {why}")
+        also = f", {why}"
     if holds:
-        return report.build(
-            "pass", f"{head} lies {side}" if spec.direction != "nonzero" else f"{head} excludes 0"
-        )
+        text = f"{head} lies {side}" if spec.direction != "nonzero" else f"{head} excludes 0"
+        return report.build("pass", text + also)
     if spec.direction == "nonzero":
         return report.build("fail", f"{head} includes 0")
     return report.build("fail", f"{head} does not lie wholly {side}")
+
+
+def permutation_draws(level: float) -> int:
+    """Monte Carlo permutations for a test at `level`: `PERMUTATIONS`, or 20 / level where
+    that is more, so that the smallest attainable p (1 / (1 + draws)) is level / 20."""
+    return max(PERMUTATIONS, math.ceil(20.0 / level))
+
+
+def _independence_test(
+    spec: AssociationClaim, x: FloatArray, y: FloatArray, report: Report
+) -> tuple[bool, str]:
+    """The permutation test of a pass on iid units (module docstring): whether its p on
+    the claimed side is below the claim's level, and why in words; recorded in
+    ``tests["permutation"]``."""
+    one_sided = spec.direction != "nonzero"
+    level = spec.alpha / 2.0 if one_sided else spec.alpha
+    test = permutation_correlation_test(
+        x,
+        y,
+        kind=spec.metric,
+        rng=np.random.default_rng([spec.seed, 3]),
+        n_resamples=permutation_draws(level),
+        max_pairings=math.factorial(7),
+    )
+    p = {"positive": test.p_greater, "negative": test.p_less, "nonzero": test.p_two_sided}[
+        spec.direction
+    ]
+    name = "exact permutation" if test.exact else "Monte Carlo permutation"
+    holds = p < level
+    report.tests["permutation"] = {
+        "p": p,
+        "p_decision": min(1.0, p * spec.alpha / level),
+        "exact": test.exact,
+        "n_permutations": test.n_permutations,
+        "level": level,
+        "note": "iid units: every pairing of x with the outcome is equally likely under "
+        "independence; a pass needs the interval and this p below the level",
+    }
+    why = f"the {name} {p_text(p)} {'<' if holds else '>='} {level:g}"
+    return holds, f"and {why}" if holds else f"but {why}"
 
 
 def _binary(values: FloatArray) -> bool:
@@ -187,6 +246,7 @@ def _permutation_decides(
     smallest = test.min_attainable_p * (1.0 if one_sided else 2.0)
     report.tests["permutation"] = {
         "p": p,
+        "p_decision": min(1.0, p * spec.alpha / level),
         "exact": test.exact,
         "events": test.events,
         "n_permutations": test.n_permutations,

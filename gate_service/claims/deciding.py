@@ -8,7 +8,10 @@ By kind (DESIGN §6; each kind's pass rule is in its module):
 - contrast: the bootstrap interval AND the sign-flip test must hold, so
   p = max(p_boot, sign-flip p) (the intersection–union p); with ``estimand:
   median``, the sign test's p;
-- association, beats_baseline: the bootstrap interval, p = p_boot; a
+- association: the bootstrap interval, p = p_boot, and where a permutation test
+  must hold too (iid units, or a binary outcome) the larger of p_boot and its p on
+  the two-sided scale (``p_decision``);
+- beats_baseline: the bootstrap interval, p = p_boot; a
   beats_baseline that lists ``within_class`` also needs the within-class
   interval above 0, so p = max(p_boot, its p_boot) where that interval exists;
 - flatness: the interval of the mean within-curve Spearman (p_boot), and at
@@ -70,6 +73,9 @@ def _interval_parts(
     parts: list[tuple[str, float | None]] = [("bootstrap", evaluation.p_boot)]
     if kind == "contrast":
         parts.append(("sign_flip", _p(tests.get("sign_flip"))))
+    permutation = tests.get("permutation")
+    if kind == "association" and isinstance(permutation, dict) and "p_decision" in permutation:
+        parts.append(("permutation", finite(permutation["p_decision"])))
     if kind == "beats_baseline" and "within_class" in getattr(spec, "baselines", ()):
         within = tests.get("within_class")
         if isinstance(within, dict) and within.get("ci") is not None:

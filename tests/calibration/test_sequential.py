@@ -1,10 +1,10 @@
 """Peeking (issue 27): re-evaluating a null association after each of 10 batches of 8
 units passes about 0.10 of datasets under the old rule, and at most the one-sided 0.025
 (plus the Monte Carlo slack of 300 datasets) under the open-ended default and under each
-spending function (`calibration.sequential`). Pocock is run on a paired
-contrast: on the association its early looks meet the percentile bootstrap's small-n
-undercoverage (0.053 of null datasets, module docstring), a limit of that interval,
-not of the spending."""
+spending function (`calibration.sequential`), on the association and on a paired
+contrast. Pocock's early looks test at one-sided levels near 0.004 at 16-40 units,
+where the association's percentile interval alone undercovered (0.053 of null
+datasets); its pass now also needs the permutation p below the level."""
 
 from __future__ import annotations
 
@@ -24,7 +24,7 @@ def test_peeking_at_alpha_lifts_the_false_pass_rate() -> None:
     assert rate.rate > BOUND
 
 
-@pytest.mark.parametrize("rule", ["open_ended", "obrien_fleming", "contrast.pocock"])
+@pytest.mark.parametrize("rule", ["open_ended", "obrien_fleming", "pocock", "contrast.pocock"])
 def test_counted_looks_hold_the_level(rule: str) -> None:
     scenario = BY_NAME[f"sequential.peeking.{rule}"]
     assert scenario.fast_datasets >= 200

@@ -174,3 +174,81 @@ def test_crossed_and_iid_schemes_keep_the_bootstrap_interval() -> None:
     )
     iid = evaluate_claim(distance_law(bootstrap={"scheme": "iid"}), distance_world(-0.8))
     assert iid.bootstrap is not None and iid.bootstrap.interval == "percentile"
+
+
+def _noise_data(n: int, seed: int, slope: float = 0.0) -> ClaimData:
+    from calibration.data import claim_data
+    from calibration.sequential import NOISE
+
+    rng = np.random.default_rng(seed)
+    x, y = rng.standard_normal(n), rng.standard_normal(n)
+    y = y + slope * x
+    rows = [
+        ({"seed": f"{i:04d}"}, None, {"y": float(y[i])}, {"x": float(x[i])}) for i in range(n)
+    ]
+    return claim_data(NOISE, rows)
+
+
+def _scipy_exact_spearman_p(x: np.ndarray, y: np.ndarray) -> float:
+    ry = stats.rankdata(y) - (y.size + 1) / 2
+
+    def statistic(a: np.ndarray, axis: int = -1) -> np.ndarray:
+        return np.sum((stats.rankdata(a, axis=axis) - (a.shape[axis] + 1) / 2) * ry, axis=axis)
+
+    result = stats.permutation_test(
+        (x,), statistic, permutation_type="pairings", alternative="greater", vectorized=True,
+        n_resamples=np.inf,
+    )
+    return float(result.pvalue)
+
+
+def test_an_iid_pass_also_needs_the_permutation_p_below_the_level() -> None:
+    from calibration.sequential import peeking_spec
+    from gate_service.stats import permutation_correlation_test
+
+    # 8 null units at the open-ended first look's level (alpha 0.0304): the percentile
+    # interval lies above 0, but x permuted against y is not rare enough
+    spec = peeking_spec().model_copy(update={"alpha": 0.0304})
+    data = _noise_data(8, 133)
+    evaluation = evaluate_claim(spec, data)
+    assert evaluation.ci is not None and evaluation.ci[0] > 0.0
+    assert evaluation.verdict == "fail", evaluation.reason
+    x = np.array([u.covariates["x"] for u in data.table.units])
+    y = np.array([u.measures["y"] for u in data.table.units])
+    entry = evaluation.tests["permutation"]
+    again = permutation_correlation_test(
+        x, y, kind="spearman", rng=np.random.default_rng([spec.seed, 3]), n_resamples=10_000
+    )
+    assert entry["p"] == again.p_greater and entry["level"] == pytest.approx(0.0152)
+    assert entry["p"] >= entry["level"] and "but the Monte Carlo permutation" in evaluation.reason
+    # against scipy's exact test over all 8! pairings (Monte Carlo sd <= 0.0015)
+    assert abs(entry["p"] - _scipy_exact_spearman_p(x, y)) < 0.006
+    # the family adjusts the larger of the two p-values, on the two-sided scale
+    assert evaluation.decision_p is not None and evaluation.decision_p.test == "permutation"
+    assert evaluation.decision_p.p == pytest.approx(2 * entry["p"])
+
+
+def test_an_iid_pass_records_its_permutation_p_as_part_of_the_deciding_p() -> None:
+    from calibration.sequential import peeking_spec
+
+    evaluation = evaluate_claim(peeking_spec(), _noise_data(16, 42))
+    assert evaluation.verdict == "pass", evaluation.reason
+    entry = evaluation.tests["permutation"]
+    assert entry["p"] < entry["level"] == 0.025 and not entry["exact"]
+    assert entry["p_decision"] == pytest.approx(2 * entry["p"])
+    assert evaluation.decision_p is not None and evaluation.p_boot is not None
+    assert evaluation.decision_p.p == pytest.approx(max(evaluation.p_boot, entry["p_decision"]))
+
+
+def test_at_seven_units_every_pairing_is_listed() -> None:
+    from calibration.sequential import peeking_spec
+
+    data = _noise_data(7, 0, slope=5.0)
+    evaluation = evaluate_claim(peeking_spec(), data)
+    assert evaluation.verdict == "pass", evaluation.reason
+    entry = evaluation.tests["permutation"]
+    assert entry["exact"] and entry["n_permutations"] == 5040
+    x = np.array([u.covariates["x"] for u in data.table.units])
+    y = np.array([u.measures["y"] for u in data.table.units])
+    assert entry["p"] == pytest.approx(_scipy_exact_spearman_p(x, y), abs=1e-12)
+    assert "the exact permutation p" in evaluation.reason
