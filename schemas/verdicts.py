@@ -122,7 +122,9 @@ class FamilyAdjustment(WireModel):
         description="this claim's deciding p-value (its decision_p); null where it has none"
     )
     test: str | None = Field(default=None, description="the test p_raw comes from")
-    p_adjusted: float | None = Field(description="its adjusted p-value within the family")
+    p_adjusted: float | None = Field(
+        description="its adjusted p-value within the family, on alpha's scale (look_alpha)"
+    )
     m: int = Field(
         default=0,
         description="how many p-values were adjusted together: every member, one without a "
@@ -135,6 +137,12 @@ class FamilyAdjustment(WireModel):
     )
     verdict: VerdictName = Field(
         description="the verdict after adjustment: a pass whose adjusted p >= alpha fails"
+    )
+    look_alpha: float | None = Field(
+        default=None,
+        description="the level this member's look was decided at (docs/sequential.md); its "
+        "p entered the family as p x alpha / look_alpha, capped at 1 (1 where look_alpha "
+        "is 0); null for a verdict that is no look, whose p entered as it is",
     )
 
 

@@ -10,6 +10,15 @@ evaluator: for a contrast the larger of the bootstrap and the sign-flip p, since
 both must hold). A member without one (descriptive, inconclusive, or undefined)
 still counts in m, at p = 1, so that the correction does not shrink as members
 drop out; the family entry names those members (`without_p`).
+
+A member decided at a look (docs/sequential.md) was tested at its look's level,
+`look_alpha` (below alpha: 0.030 at an open-ended first look of alpha 0.05), not at
+alpha. It enters the family with p x alpha / look_alpha (capped at 1), its p on
+alpha's scale: a weighted Holm (or BH) with weights look_alpha / alpha <= 1, so a
+member passes the family only where its adjusted p would pass at its own look's
+level, and by Holm's step-down argument the family's false passes over all members
+and looks stay within the sum of the true nulls' look levels over m0 (at most alpha
+under the open-ended spending). A look that cannot cross (look_alpha 0) enters at 1.
 """
 
 from __future__ import annotations
@@ -84,14 +93,27 @@ def _p_or_one(deciding: DecisionP | None) -> float:
     return 1.0 if deciding is None else deciding.p
 
 
+def member_level(spec: ClaimSpec, verdict: Verdict) -> float:
+    """The level `verdict` was decided at: its look's `look_alpha` (0 where its look could
+    not cross), or `spec.alpha` for a verdict that is no look."""
+    record = verdict.sequential
+    return spec.alpha if record is None else min(record.look_alpha, spec.alpha)
+
+
+def _on_alpha_scale(p: float, alpha: float, level: float) -> float:
+    """A member's p as its family adjusts it: p x alpha / level, capped at 1."""
+    return 1.0 if level <= 0.0 else min(1.0, p * alpha / level)
+
+
 def family_adjustment(
     claims: Sequence[FamilyMember], spec: ClaimSpec, verdict: Verdict
 ) -> FamilyAdjustment | None:
     """`verdict` of the claim `spec` adjusted within its family (None outside any family).
 
     The family is every claim in `claims` with a verdict and the same `family`, plus
-    this one. Each enters with its deciding p; one without (descriptive, inconclusive,
-    undefined) enters at p = 1. A pass whose adjusted p is not below alpha becomes a fail.
+    this one. Each enters with its deciding p on its alpha's scale (module docstring); one
+    without (descriptive, inconclusive, undefined) enters at p = 1. A pass whose adjusted
+    p is not below alpha becomes a fail.
     """
     if spec.family is None:
         return None
@@ -104,7 +126,14 @@ def family_adjustment(
     for member in members:
         assert member.verdict is not None
         deciding[member.name] = deciding_p(member.spec, member.verdict)
-    raw = [_p_or_one(deciding[m.name]) for m in members]
+    levels: dict[str, float] = {}
+    for member in members:
+        assert member.verdict is not None
+        levels[member.name] = member_level(member.spec, member.verdict)
+    raw = [
+        _on_alpha_scale(_p_or_one(deciding[m.name]), m.spec.alpha, levels[m.name])
+        for m in members
+    ]
     adjusted = dict(zip([m.name for m in members], adjust(raw, method), strict=True))
     own = deciding[spec.name]
     p_adjusted = adjusted[spec.name]
@@ -121,4 +150,5 @@ def family_adjustment(
         m=len(members),
         without_p=tuple(m.name for m in members if deciding[m.name] is None),
         verdict=outcome,
+        look_alpha=levels[spec.name] if verdict.sequential is not None else None,
     )

@@ -21,7 +21,7 @@ from gate_service.verdicts.families import (
 )
 from gate_service.verdicts.service import make_verdict
 from schemas import ClaimEnvelope, ClaimSpec, ExperimentSpec, Verdict
-from schemas.verdicts import DecisionP
+from schemas.verdicts import DecisionP, SequentialLook
 from tests.claims.datasets import from_rows
 
 
@@ -100,6 +100,48 @@ def test_family_adjustment_by_hand() -> None:
     as_bh = _spec("a", family="paper", family_correction="bh")
     bh = family_adjustment(claims, as_bh, _verdict("a", "pass", 0.02))
     assert bh is not None and bh.correction == "bh" and bh.p_adjusted == pytest.approx(0.04)
+
+
+def _look(verdict: Verdict, look_alpha: float) -> Verdict:
+    record = SequentialLook(
+        rule="open_ended",
+        look=1,
+        looks=None,
+        information_fraction=None,
+        alpha=0.05,
+        alpha_spent=look_alpha / 2,
+        look_alpha=look_alpha,
+        boundary=None,
+        final=verdict.verdict == "pass",
+        units_seen=10,
+    )
+    return verdict.model_copy(update={"sequential": record})
+
+
+def test_a_member_decided_at_a_look_enters_at_its_look_level() -> None:
+    family = {"family": "f"}
+    a, b = _spec("a", **family), _spec("b", **family)
+    # a passed its look at 0.01 (p 0.004), b is no look (p 0.02): a enters as
+    # 0.004 x 0.05 / 0.01 = 0.02; Holm over (0.02, 0.02): 0.04 for both, both pass
+    own = _look(_verdict("a", "pass", 0.004), 0.01)
+    claims = [FamilyMember("a", a, own), FamilyMember("b", b, _verdict("b", "pass", 0.02))]
+    first = family_adjustment(claims, a, own)
+    assert first is not None and first.look_alpha == pytest.approx(0.01)
+    assert first.p_raw == pytest.approx(0.004) and first.p_adjusted == pytest.approx(0.04)
+    assert first.verdict == "pass"
+    other = family_adjustment(claims, b, _verdict("b", "pass", 0.02))
+    assert other is not None and other.look_alpha is None
+    assert other.p_adjusted == pytest.approx(0.04) and other.verdict == "pass"
+    # at look level 0.004 a enters as 0.05: Holm over (0.02, 0.05) gives a
+    # max(2 x 0.02, 0.05) = 0.05, not below alpha: it fails (its raw p passed alpha)
+    late = _look(_verdict("a", "pass", 0.004), 0.004)
+    adjusted = family_adjustment([FamilyMember("b", b, _verdict("b", "pass", 0.02))], a, late)
+    assert adjusted is not None and adjusted.p_adjusted == pytest.approx(0.05)
+    assert adjusted.verdict == "fail"
+    # a look that could not cross (look_alpha 0) enters at 1
+    shut = _look(_verdict("a", "fail", 0.004), 0.0)
+    closed = family_adjustment([FamilyMember("b", b, _verdict("b", "pass", 0.02))], a, shut)
+    assert closed is not None and closed.p_adjusted == pytest.approx(1.0)
 
 
 def test_a_member_without_a_deciding_p_counts_at_p_1() -> None:
