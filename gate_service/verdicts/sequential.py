@@ -90,26 +90,33 @@ def _looks(history: Sequence[Verdict]) -> list[_Look]:
     return sorted(seen.values(), key=lambda look: look.record.look)
 
 
-def _units_seen(spec: ClaimBase, data: Any, evaluation: Evaluation) -> int:
-    """The claim's own units at this look (pairs of a contrast), or the smallest level
-    count of the plan's keys."""
+def _level_counts(spec: ClaimBase, data: Any) -> dict[str, int] | None:
+    """The levels of each of the plan's keys reached at this look (None without per_key)."""
     plan = spec.plan
     if plan is None or plan.per_key is None:
-        return evaluation.n_units
+        return None
     from ..claims.frame import build_frame
 
     frame = build_frame(spec, data)
-    return min(len(set(frame.keys(key))) for key in plan.per_key)
+    return {key: len(set(frame.keys(key))) for key in plan.per_key}
 
 
-def _fraction(spec: ClaimBase, units: int) -> float | None:
+def _units_seen(evaluation: Evaluation, levels: dict[str, int] | None) -> int:
+    """The claim's own units at this look (pairs of a contrast), or the smallest level
+    count of the plan's keys."""
+    return evaluation.n_units if levels is None else min(levels.values())
+
+
+def _fraction(spec: ClaimBase, units: int, levels: dict[str, int] | None) -> float | None:
+    """units / planned units, or with per_key the smallest share of a key's planned levels
+    reached; capped at 1 (None without a plan)."""
     plan = spec.plan
     if plan is None:
         return None
     if plan.units is not None:
         return min(units / plan.units, 1.0)
-    assert plan.per_key is not None
-    return min(1.0, units / min(plan.per_key.values()))
+    assert plan.per_key is not None and levels is not None
+    return min(1.0, *(levels[key] / target for key, target in plan.per_key.items()))
 
 
 def _z(spec: ClaimBase, evaluation: Evaluation) -> float | None:
@@ -131,10 +138,12 @@ class _Rule:
     last: bool  # the last planned look (a non-crossing fails)
 
 
-def _plan_rule(spec: ClaimBase, looks: list[_Look], units: int) -> _Rule:
+def _plan_rule(
+    spec: ClaimBase, looks: list[_Look], units: int, levels: dict[str, int] | None = None
+) -> _Rule:
     rule = rule_of(spec)
     k = len(looks) + 1
-    fraction = _fraction(spec, units)
+    fraction = _fraction(spec, units, levels)
     half = spec.alpha / 2.0
     base: dict[str, Any] = {
         "rule": rule,
@@ -307,12 +316,13 @@ def evaluate_look(
     if same:  # the same data again: the same look, never a new one
         looks = [x for x in looks if x.record.look < same[0].record.look]
     decided = [x for x in looks if x.record.final]
-    units = _units_seen(spec, data, first)
+    levels = _level_counts(spec, data)
+    units = _units_seen(first, levels)
     if decided and rule != "single":
         return _carried(first, decided[0], units)
     if rule == "anytime":
         return _anytime(spec, data, first, looks)
-    plan = _plan_rule(spec, looks, units)
+    plan = _plan_rule(spec, looks, units, levels)
     record = dict(plan.record)
     level = plan.look_alpha
     outcome: Any = first

@@ -108,3 +108,24 @@ def test_anytime_refuses_outcomes_outside_0_1() -> None:
     claim = spec(sequential={"method": "anytime"})
     with pytest.raises(ClaimRefused, match="sequential.method: anytime needs outcomes in"):
         run_looks(claim, data)
+
+
+def test_per_key_fraction_is_the_smallest_share_of_a_keys_planned_levels() -> None:
+    from tests.claims.datasets import distance_law, distance_world
+
+    data = distance_world(-0.8)  # 8 sources and 8 targets
+    planned = distance_law(plan={"per_key": {"target": 16, "source": 8}})
+
+    def at_level(at: object) -> object:
+        return evaluate_claim(at, data)  # type: ignore[arg-type]
+
+    out = evaluate_look(planned, data, [], data.table.data_hash, at_level)
+    look = out.sequential
+    # target: 8 of 16 levels, source: 8 of 8: the plan is half reached, the look interim
+    assert look is not None and look.rule == "planned" and look.units_seen == 8
+    assert look.information_fraction == pytest.approx(0.5)
+    assert out.verdict == "interim" and not look.final
+    reached = distance_law(plan={"per_key": {"target": 8, "source": 8}})
+    done = evaluate_look(reached, data, [], data.table.data_hash, at_level)
+    assert done.sequential is not None and done.sequential.information_fraction == 1.0
+    assert done.verdict == "pass" and done.sequential.final
