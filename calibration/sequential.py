@@ -13,12 +13,14 @@ units (n = 8, 16, ..., 80). The counted event is a pass at any look.
   {looks: 10, spending: ...}``.
 
 Pocock spends alpha early, at n = 16 to 40, at one-sided levels near 0.004, where
-the association's percentile bootstrap interval of a Spearman correlation is too
-narrow (16/300 = 0.053 [0.031, 0.085] of null datasets passed, with 1,000 draws
-and with 10,000 alike): the spending is right, each look's test is not valid at
-its nominal level. ``contrast.pocock`` runs the same looks on a paired contrast
+the association's percentile bootstrap interval of a Spearman correlation alone is
+too narrow (16/300 = 0.053 [0.031, 0.085] of null datasets passed, with 1,000 draws
+and with 10,000 alike): the spending was right, each look's test was not valid at
+its nominal level. An iid association's pass now also needs its permutation p below
+the level (`gate_service.claims.association`), and Pocock holds the level here too
+(docs/sequential.md). ``contrast.pocock`` runs the same looks on a paired contrast
 (d ~ N(0, 1), direction greater), whose t interval and exact sign-flip test hold
-their level at every n: there Pocock holds the level.
+their level at every n.
 
 Each look is the service's own: `gate_service.verdicts.sequential.evaluate_look` on the
 claim version's earlier verdicts, exactly as `claim_service.evaluate` calls it;
