@@ -21,7 +21,10 @@ Every look is the service's own (`gate_service.verdicts.sequential.evaluate_look
 rate (with its exact 95% interval), power, and the mean items run under each rule,
 and the saving of the sequential rule as a ratio of the fixed plan's items.
 
-    python benchmarks/sequential.py [--datasets 500] [--designs iid,cluster,crossed]
+    python -m benchmarks.sequential [--datasets 500] [--designs iid,cluster,crossed]
+
+(as a module from the repository root: run as a file, ``benchmarks/calibration.py``
+would shadow the ``calibration`` package it imports)
 """
 
 from __future__ import annotations
@@ -97,6 +100,8 @@ def _pair_spec(scheme: str) -> Callable[[dict[str, object]], ClaimSpec]:
             direction="negative",
             n_boot=N_BOOT,
             bootstrap={"scheme": scheme, "keys": keys},
+            # the pairs' design is shared; the benchmark measures these two rules on them
+            scheme_exception=f"the benchmark measures the {scheme} rule on the pairs",
             **extra,
         )
 
