@@ -96,6 +96,19 @@ class Task(Protocol):
     def is_success(self, final_distance: Array, fell: Array) -> Array: ...  # (B,) bool
 
 
+def control_substeps(name: str, control_hz: float, model: mujoco.MjModel) -> int:
+    """``n_substeps``: the physics steps of ``model`` in one control period of
+    ``control_hz``; raises ValueError unless it is a whole number (``name``: the body)."""
+    ratio = 1.0 / (control_hz * float(model.opt.timestep))
+    n_substeps = int(round(ratio))
+    if n_substeps < 1 or abs(ratio - n_substeps) > 1e-6:
+        raise ValueError(
+            f"control_hz: {control_hz} Hz is not a whole number of "
+            f"{model.opt.timestep} s timesteps for {name!r}"
+        )
+    return n_substeps
+
+
 def effector_distance(effector: Array, goal: Array, xp: ModuleType = np) -> Array:
     """Euclidean distance ``(B,)`` between ``effector`` and ``goal`` ``(B, 3)``."""
     return xp.sqrt(xp.sum((effector - goal) ** 2, axis=-1))

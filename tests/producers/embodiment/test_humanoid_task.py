@@ -9,6 +9,7 @@ import pytest
 from producers.embodiment.policies.frozen_core import ACT_PAD, OBS_PAD
 from producers.embodiment.sim.episodes import run_controller
 from producers.embodiment.sim.rollout import ObservationPolicy
+from producers.embodiment.tasks import floating
 from producers.embodiment.tasks.humanoid import episodes, expert
 from producers.embodiment.tasks.humanoid import task as hum
 from producers.embodiment.tasks.humanoid.body import FOOT_BOXES
@@ -203,7 +204,7 @@ def test_the_module_functions_run_under_jax_numpy() -> None:
         jnp.asarray(qpos), jnp.asarray(qvel), jnp.asarray(hand), jnp.asarray(goal), jnp
     )
     np.testing.assert_allclose(np.asarray(got), want, atol=1e-5)
-    assert bool(jnp.all(hum.fallen(task, jnp.asarray(qpos), jnp) == task.fallen(qpos)))
+    assert bool(jnp.all(floating.fallen(task, jnp.asarray(qpos), jnp) == task.fallen(qpos)))
     action = rng.uniform(-1.2, 1.2, size=(2, task.action_dim))
     np.testing.assert_allclose(
         np.asarray(task.action_to_ctrl(jnp.asarray(action), jnp)),

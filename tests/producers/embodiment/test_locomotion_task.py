@@ -9,14 +9,14 @@ import pytest
 from producers.embodiment.sim import backend_mujoco
 from producers.embodiment.sim.robots import ROBOT_NAMES, get_robot
 from producers.embodiment.sim.rollout import ObservationPolicy
+from producers.embodiment.tasks import floating
+from producers.embodiment.tasks.floating import action_to_ctrl, joints_to_action
 from producers.embodiment.tasks.locomotion import task as loco
 from producers.embodiment.tasks.locomotion.body import FOOT_RADIUS, PD_KP
 from producers.embodiment.tasks.locomotion.task import (
     QUADRUPEDS,
     TASK_VERSION,
     LocomotionConfig,
-    action_to_ctrl,
-    joints_to_action,
     make_task,
     sample_goals,
     skip_pairs,
@@ -241,4 +241,4 @@ def test_the_module_functions_run_under_jax_numpy() -> None:
         jnp.asarray(qpos), jnp.zeros((2, 18)), jnp.asarray(qpos[:, :3]), jnp.asarray(goal), jnp, t=7
     )
     np.testing.assert_allclose(np.asarray(got), want, atol=1e-5)
-    assert bool(jnp.all(loco.fallen(task, jnp.asarray(qpos), jnp) == task.fallen(qpos)))
+    assert bool(jnp.all(floating.fallen(task, jnp.asarray(qpos), jnp) == task.fallen(qpos)))

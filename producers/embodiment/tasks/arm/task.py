@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from producers.embodiment.sim.robots import ROBOTS, get_robot
-from producers.embodiment.sim.rollout import Array
+from producers.embodiment.sim.rollout import Array, control_substeps
 from producers.embodiment.sim.task_model import build_task_model
 from producers.embodiment.tasks.reach.task import ReachConfig, ReachTask
 from producers.embodiment.tasks.reach.task import observe as reach_observe
@@ -98,13 +98,7 @@ DEFAULT_CONFIG = ArmConfig()
 @functools.cache
 def _make_task(name: str, config: ArmConfig) -> ArmTask:
     body = build_task_model(name, gravity=True)
-    ratio = 1.0 / (config.control_hz * float(body.model.opt.timestep))
-    n_substeps = int(round(ratio))
-    if n_substeps < 1 or abs(ratio - n_substeps) > 1e-6:
-        raise ValueError(
-            f"control_hz: {config.control_hz} Hz is not a whole number of "
-            f"{body.model.opt.timestep} s timesteps for {name!r}"
-        )
+    n_substeps = control_substeps(name, config.control_hz, body.model)
     return ArmTask(body, config, n_substeps)
 
 

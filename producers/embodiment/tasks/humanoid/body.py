@@ -36,10 +36,10 @@ import numpy as np
 
 from producers.embodiment.sim import welding
 from producers.embodiment.sim.robots import Robot, get_robot
+from producers.embodiment.tasks import floating
+from producers.embodiment.tasks.floating import BASE_SITE, FloatingBody
 
-BASE_SITE = "gate_base"
 HAND_SITE = "gate_hand"
-SCENE_ENTRY = "scene"
 PD_STIFFNESS = 2.0  # kp in units of M g h per radian (module docstring)
 PD_DAMPING_S = 0.05  # kd = PD_DAMPING_S * kp, seconds
 FOOT_LENGTH = 0.30  # box foot, standing heights
@@ -55,18 +55,9 @@ FOOT_BOXES: dict[str, tuple[str, ...]] = {
 
 
 @dataclass(frozen=True, eq=False)
-class HumanoidBody:
+class HumanoidBody(FloatingBody):
     """A humanoid on the floor: ``nu`` actuators, each driving one hinge."""
 
-    robot: Robot
-    model: mujoco.MjModel
-    home_qpos: np.ndarray  # (nq,) the standing pose
-    standing_height: float  # base height of home_qpos, metres
-    joint_qpos: np.ndarray  # (nu,) qpos address of the joint each actuator drives
-    joint_dof: np.ndarray  # (nu,) its dof address
-    low: np.ndarray  # (nu,) commandable range: action -1
-    high: np.ndarray  # (nu,) action +1
-    ctrl_scale: np.ndarray  # (nu,) ctrl = ctrl_scale * joint target
     stiffness: np.ndarray  # (nu,) servo stiffness at the joint, N m / rad
     arm: np.ndarray  # (c,) actuator ids of the hand's arm chain, base outwards
     effector_site: int  # the hand site
@@ -74,41 +65,11 @@ class HumanoidBody:
     base_body: int
     reach: float  # shoulder to hand at home, metres (_build)
 
-    @property
-    def nu(self) -> int:
-        return int(self.model.nu)
-
-
-def _scene_spec(robot: Robot) -> mujoco.MjSpec:
-    import mujoco_menagerie
-
-    return mujoco_menagerie.get(robot.registry).spec(SCENE_ENTRY)
-
-
-def _motors_to_pd(spec: mujoco.MjSpec, model: mujoco.MjModel, kp: float) -> None:
-    for a in range(model.nu):
-        if not welding.is_motor(model, a):
-            continue
-        act = spec.actuators[a]
-        limited = bool(model.actuator_ctrllimited[a])
-        torque = float(np.abs(model.actuator_ctrlrange[a]).max() * model.actuator_gainprm[a, 0])
-        gear2 = float(model.actuator_gear[a, 0]) ** 2
-        act.gaintype = mujoco.mjtGain.mjGAIN_FIXED
-        act.biastype = mujoco.mjtBias.mjBIAS_AFFINE
-        act.gainprm[:3] = [kp / gear2, 0.0, 0.0]
-        act.biasprm[:3] = [0.0, -kp / gear2, -PD_DAMPING_S * kp / gear2]
-        act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
-        if limited:
-            act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
-            act.forcerange = [-torque, torque]
-
 
 def _add_feet(
     spec: mujoco.MjSpec, model: mujoco.MjModel, home: np.ndarray, names: tuple[str, ...]
 ) -> None:
-    data = mujoco.MjData(model)
-    data.qpos[:] = home
-    mujoco.mj_kinematics(model, data)
+    data = floating.at_pose(model, home)
     h = float(home[2])
     half = np.array([FOOT_LENGTH, FOOT_WIDTH, FOOT_HEIGHT]) * h / 2
     for name in names:
@@ -164,19 +125,15 @@ def _arm_chain(model: mujoco.MjModel, hand_body: int, joint_of: np.ndarray) -> l
 
 @functools.cache
 def _build(name: str, window: float, stance_window: float) -> HumanoidBody:
-    robot = get_robot(name)
-    if robot.robot_class != "humanoid":
-        raise ValueError(f"robot: {name!r} is not a humanoid or biped")
-    spec = _scene_spec(robot)
-    first = spec.compile()
+    robot, spec, first = floating.scene(name, "humanoid", "a humanoid or biped")
     home = welding.home_qpos_of(first)
-    free = [j for j in range(first.njnt) if first.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
+    free = floating.free_joints(first)
     if len(free) != 1 or free[0] != 0:
         raise ValueError(f"{name}: expected one free joint, the first, found {free}")
     base = int(first.jnt_bodyid[0])
     mass = float(first.body_subtreemass[base])
     kp = PD_STIFFNESS * mass * 9.81 * float(home[2])
-    _motors_to_pd(spec, first, kp)
+    floating.motors_to_pd(spec, first, kp, PD_DAMPING_S * kp)
     _add_feet(spec, first, home, FOOT_BOXES.get(name, ()))
     body_name, point = welding.effector_point(first, robot)
     spec.body(body_name).add_site(name=HAND_SITE, pos=point, size=[0.01, 0.01, 0.01])
@@ -185,43 +142,23 @@ def _build(name: str, window: float, stance_window: float) -> HumanoidBody:
     for key in list(spec.keys):
         spec.delete(key)
     model = spec.compile()
-    if (model.actuator_trntype != mujoco.mjtTrn.mjTRN_JOINT).any():
-        raise ValueError(f"{name}: every actuator must drive a joint")
-    joint_of = model.actuator_trnid[:, 0].copy()
-    qadr, dadr = model.jnt_qposadr[joint_of], model.jnt_dofadr[joint_of]
+    joint_of = floating.actuated_joints(name, model)
     hand_site = model.site(HAND_SITE).id
     arm = _arm_chain(model, int(model.site_bodyid[hand_site]), joint_of)
     if len(arm) < 2:
         raise ValueError(f"{name}: the hand's arm chain has {len(arm)} actuated joints")
-    scale, stiff = np.empty(model.nu), np.empty(model.nu)
-    low, high = np.empty(model.nu), np.empty(model.nu)
-    for a, j in enumerate(joint_of):
-        s = welding.servo_scale(model, a)
-        if s is None:
-            raise ValueError(f"{name}: actuator {model.actuator(a).name!r} is not a servo")
-        lo, hi = model.jnt_range[j] if model.jnt_limited[j] else (-np.inf, np.inf)
-        if model.actuator_ctrllimited[a]:
-            c_lo, c_hi = sorted(model.actuator_ctrlrange[a] / s)
-            lo, hi = max(lo, c_lo), min(hi, c_hi)
-        q, w = home[qadr[a]], window if a in arm else stance_window
-        low[a], high[a], scale[a] = max(lo, q - w), min(hi, q + w), s
-        stiff[a] = float(model.actuator_gainprm[a, 0]) * s * float(model.actuator_gear[a, 0])
-    data = mujoco.MjData(model)
-    data.qpos[:] = home
-    mujoco.mj_kinematics(model, data)
+    windows = [window if a in arm else stance_window for a in range(model.nu)]
+    servos = floating.servo_fields(robot, model, home, joint_of, windows)
+    gain, gear = model.actuator_gainprm[:, 0], model.actuator_gear[:, 0]
+    stiff = np.array(
+        [float(gain[a]) * float(s) * float(gear[a]) for a, s in enumerate(servos["ctrl_scale"])]
+    )
+    data = floating.at_pose(model, home)
     # The arm's length scale: the farthest arm joint (the shoulder) to the hand at home.
     hand = data.site_xpos[hand_site]
     reach = float(max(np.linalg.norm(data.xanchor[joint_of[a]] - hand) for a in arm))
     return HumanoidBody(
-        robot=robot,
-        model=model,
-        home_qpos=home,
-        standing_height=float(home[2]),
-        joint_qpos=np.asarray(qadr, int),
-        joint_dof=np.asarray(dadr, int),
-        low=low,
-        high=high,
-        ctrl_scale=scale,
+        **servos,
         stiffness=stiff,
         arm=np.asarray(arm, int),
         effector_site=hand_site,

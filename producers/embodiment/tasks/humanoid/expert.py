@@ -35,7 +35,8 @@ import mujoco
 import numpy as np
 
 from producers.embodiment.sim.rollout import Array, SimState, pytree_controller
-from producers.embodiment.tasks.humanoid.task import HumanoidTask, joints_to_action, pose_qpos
+from producers.embodiment.tasks.floating import joints_to_action
+from producers.embodiment.tasks.humanoid.task import HumanoidTask, pose_qpos
 
 __all__ = ["ExpertConfig", "HumanoidExpert", "ankle_axes", "plan", "solve_ik"]
 

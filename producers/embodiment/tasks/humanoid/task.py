@@ -43,7 +43,8 @@ import numpy as np
 
 from producers.embodiment.sim import welding
 from producers.embodiment.sim.robots import ROBOTS, Robot, get_robot
-from producers.embodiment.sim.rollout import Array, effector_distance
+from producers.embodiment.sim.rollout import Array, control_substeps
+from producers.embodiment.tasks.floating import FloatingTask, gravity_in_base, to_base
 from producers.embodiment.tasks.humanoid.body import HumanoidBody, build_body
 
 #: Recorded in every experiment's protocol: bump it whenever a change here changes rows.
@@ -86,29 +87,14 @@ class HumanoidConfig:
 
 
 @dataclass(frozen=True, eq=False)
-class HumanoidTask:
+class HumanoidTask(FloatingTask[HumanoidBody, HumanoidConfig]):
     """One body's stand-and-reach task: its model plus the task constants."""
 
-    body: HumanoidBody
-    config: HumanoidConfig
-    n_substeps: int  # physics steps per control step
     coupling: np.ndarray  # (nv, nu) joint motion per actuated joint motion at home
-
-    @property
-    def robot(self) -> Robot:
-        return self.body.robot
-
-    @property
-    def model(self) -> mujoco.MjModel:
-        return self.body.model
 
     @property
     def obs_dim(self) -> int:
         return 2 * self.body.nu + 7 + TASK_FRAME
-
-    @property
-    def action_dim(self) -> int:
-        return self.body.nu
 
     @property
     def task_frame(self) -> tuple[int, int]:
@@ -116,52 +102,34 @@ class HumanoidTask:
         return self.obs_dim - TASK_FRAME, self.obs_dim
 
     @property
-    def control_dt(self) -> float:
-        return self.n_substeps * float(self.model.opt.timestep)
-
-    @property
-    def horizon(self) -> int:
-        return self.config.horizon
-
-    @property
     def tolerance_m(self) -> float:
         """The success radius in metres."""
         return self.config.tolerance * self.body.reach
 
-    @property
-    def home_action(self) -> np.ndarray:
-        """``(nu,)`` the action that holds the standing pose."""
-        b = self.body
-        return joints_to_action(self, b.home_qpos[b.joint_qpos][None], np)[0]
+    success_radius = tolerance_m
 
-    @property
-    def home_ctrl(self) -> np.ndarray:
-        return action_to_ctrl(self, self.home_action[None], np)[0]
-
-    # The backends' side of the task (``sim.rollout.Task``): the module functions below.
-    def observe(
-        self,
-        qpos: Array,
-        qvel: Array,
-        effector: Array,
-        goal: Array,
-        xp: ModuleType = np,
-        *,
-        t: Any = 0,  # a stand-and-reach has no clock
+    def observation(
+        self, qpos: Array, qvel: Array, hand: Array, goal: Array, t: Any, xp: ModuleType
     ) -> Array:
-        return observe(self, qpos, qvel, effector, goal, xp)
-
-    def action_to_ctrl(self, action: Array, xp: ModuleType = np) -> Array:
-        return action_to_ctrl(self, action, xp)
-
-    def distance(self, effector: Array, goal: Array, xp: ModuleType = np) -> Array:
-        return effector_distance(effector, goal, xp)
-
-    def fallen(self, qpos: Array, xp: ModuleType = np) -> Array:
-        return fallen(self, qpos, xp)
-
-    def is_success(self, final_distance: Array, fell: Array) -> Array:
-        return (final_distance <= self.tolerance_m) & ~fell
+        """Observations ``(B, obs_dim)`` from ``qpos (B, nq)``, ``qvel (B, nv)``, the hand
+        and goal ``(B, 3)`` (module docstring; a stand-and-reach has no clock)."""
+        b = self.body
+        mid, half = 0.5 * (b.high + b.low), 0.5 * (b.high - b.low)
+        quat, base = qpos[:, 3:7], qpos[:, 0:3]
+        h, r = b.standing_height, 1.0 / b.reach
+        return xp.concatenate(
+            [
+                (qpos[:, b.joint_qpos] - mid) / half,
+                qvel[:, b.joint_dof] * (self.control_dt / half),
+                gravity_in_base(quat, xp),
+                qvel[:, 3:6] * self.control_dt,  # a free joint's angular velocity is in its frame
+                (qpos[:, 2:3] - h) / h,
+                to_base(quat, goal - hand, xp) * r,
+                to_base(quat, hand - base, xp) * r,
+                to_base(quat, goal - base, xp) * r,
+            ],
+            axis=-1,
+        )
 
 
 DEFAULT_CONFIG = HumanoidConfig()
@@ -172,13 +140,7 @@ DEFAULT_CONFIG = HumanoidConfig()
 @functools.cache
 def _make_task(name: str, config: HumanoidConfig) -> HumanoidTask:
     body = build_body(name, config.action_window, config.stance_window)
-    ratio = 1.0 / (config.control_hz * float(body.model.opt.timestep))
-    n_substeps = int(round(ratio))
-    if n_substeps < 1 or abs(ratio - n_substeps) > 1e-6:
-        raise ValueError(
-            f"control_hz: {config.control_hz} Hz is not a whole number of "
-            f"{body.model.opt.timestep} s timesteps for {name!r}"
-        )
+    n_substeps = control_substeps(name, config.control_hz, body.model)
     coupling = welding.coupling_matrix(body.model, body.joint_dof, body.home_qpos)
     return HumanoidTask(body, config, n_substeps, coupling)
 
@@ -190,61 +152,6 @@ def make_task(robot: Robot | str, config: HumanoidConfig | None = None) -> Human
     if name not in HUMANOIDS:
         raise ValueError(f"robot: the humanoid task is for {HUMANOIDS}, not {name!r}")
     return _make_task(name, config or DEFAULT_CONFIG)
-
-
-def to_base(quat: Array, v: Array, xp: ModuleType = np) -> Array:
-    """``R(quat)^T v``: world vectors ``v (..., 3)`` in the frame of unit quaternions
-    ``quat (..., 4)`` (w, x, y, z)."""
-    w, u = quat[..., :1], quat[..., 1:]
-    return v + 2.0 * xp.cross(u, xp.cross(u, v) - w * v)
-
-
-def joints_to_action(task: HumanoidTask, q: Array, xp: ModuleType = np) -> Array:
-    """Normalised actions ``(B, nu)`` for joint targets ``q (B, nu)`` (actuator order)."""
-    b = task.body
-    return xp.clip(2.0 * (q - b.low) / (b.high - b.low) - 1.0, -1.0, 1.0)
-
-
-def action_to_ctrl(task: HumanoidTask, action: Array, xp: ModuleType = np) -> Array:
-    """MuJoCo ``ctrl (B, nu)`` for normalised actions ``(B, nu)``, clipped to [-1, 1]."""
-    b = task.body
-    unit = 0.5 * (xp.clip(action, -1.0, 1.0) + 1.0)
-    return (b.low + unit * (b.high - b.low)) * b.ctrl_scale
-
-
-def observe(
-    task: HumanoidTask, qpos: Array, qvel: Array, hand: Array, goal: Array, xp: ModuleType = np
-) -> Array:
-    """Observations ``(B, obs_dim)`` from ``qpos (B, nq)``, ``qvel (B, nv)``, the hand and
-    goal ``(B, 3)`` (module docstring)."""
-    b = task.body
-    mid, half = 0.5 * (b.high + b.low), 0.5 * (b.high - b.low)
-    quat, base = qpos[:, 3:7], qpos[:, 0:3]
-    down = xp.zeros(quat.shape[:-1] + (3,)) + xp.asarray([0.0, 0.0, -1.0])
-    h, r = b.standing_height, 1.0 / b.reach
-    return xp.concatenate(
-        [
-            (qpos[:, b.joint_qpos] - mid) / half,
-            qvel[:, b.joint_dof] * (task.control_dt / half),
-            to_base(quat, down, xp),
-            qvel[:, 3:6] * task.control_dt,  # a free joint's angular velocity is in its frame
-            (qpos[:, 2:3] - h) / h,
-            to_base(quat, goal - hand, xp) * r,
-            to_base(quat, hand - base, xp) * r,
-            to_base(quat, goal - base, xp) * r,
-        ],
-        axis=-1,
-    )
-
-
-def fallen(task: HumanoidTask, qpos: Array, xp: ModuleType = np) -> Array:
-    """``(...)`` bool: base below ``fall_height`` of standing or tilted past
-    ``fall_tilt_deg``, for ``qpos (..., nq)``."""
-    c = task.config
-    quat = qpos[..., 3:7]
-    upright = 1.0 - 2.0 * (quat[..., 1] ** 2 + quat[..., 2] ** 2)  # R[2, 2], cos(tilt)
-    low = qpos[..., 2] < c.fall_height * task.body.standing_height
-    return low | (upright < np.cos(np.radians(c.fall_tilt_deg)))
 
 
 def pose_qpos(task: HumanoidTask, q_arm: np.ndarray, stand: np.ndarray | None = None) -> np.ndarray:

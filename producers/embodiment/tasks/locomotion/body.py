@@ -42,9 +42,9 @@ import numpy as np
 
 from producers.embodiment.sim import welding
 from producers.embodiment.sim.robots import Robot, get_robot
+from producers.embodiment.tasks import floating
+from producers.embodiment.tasks.floating import BASE_SITE, FloatingBody
 
-BASE_SITE = "gate_base"
-SCENE_ENTRY = "scene"  # every quadruped's Menagerie scene: the robot on a flat floor
 PD_KP = 100.0  # N m / rad, go2's PD layer (module docstring)
 PD_KD = 0.0  # N m s / rad on top of the joint's own damping
 FOOT_RADIUS = 0.0175  # m, google_barkour_vb's added foot spheres (module docstring)
@@ -52,7 +52,7 @@ FOOT_FRICTION = 0.8  # its bkvb/foot class's sliding friction
 
 
 @dataclass(frozen=True, eq=False)
-class LocomotionBody:
+class LocomotionBody(FloatingBody):
     """A quadruped on the floor. ``k = nu = 12`` actuators, each driving one hinge.
 
     Legs are ordered front-left, front-right, hind-left, hind-right in the base frame
@@ -60,43 +60,9 @@ class LocomotionBody:
     hip flexion, knee).
     """
 
-    robot: Robot
-    model: mujoco.MjModel
-    home_qpos: np.ndarray  # (nq,) the standing pose: base position, quaternion, joints
-    standing_height: float  # base height of home_qpos, metres
-    joint_qpos: np.ndarray  # (nu,) qpos address of the joint each actuator drives
-    joint_dof: np.ndarray  # (nu,) its dof address
-    low: np.ndarray  # (nu,) commandable range of that joint: action -1
-    high: np.ndarray  # (nu,) action +1
-    ctrl_scale: np.ndarray  # (nu,) ctrl = ctrl_scale * joint target
     legs: np.ndarray  # (4, 3) actuator ids, rows FL, FR, HL, HR
     effector_site: int  # the base site
     base_body: int
-
-    @property
-    def nu(self) -> int:
-        return int(self.model.nu)
-
-
-def _scene_spec(robot: Robot) -> mujoco.MjSpec:
-    import mujoco_menagerie
-
-    return mujoco_menagerie.get(robot.registry).spec(SCENE_ENTRY)
-
-
-def _motors_to_pd(spec: mujoco.MjSpec, model: mujoco.MjModel) -> None:
-    for a in range(model.nu):
-        if not welding.is_motor(model, a):
-            continue
-        act = spec.actuators[a]
-        torque = float(np.abs(model.actuator_ctrlrange[a]).max() * model.actuator_gainprm[a, 0])
-        act.gaintype = mujoco.mjtGain.mjGAIN_FIXED
-        act.biastype = mujoco.mjtBias.mjBIAS_AFFINE
-        act.gainprm[:3] = [PD_KP, 0.0, 0.0]
-        act.biasprm[:3] = [0.0, -PD_KP, -PD_KD]
-        act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
-        act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
-        act.forcerange = [-torque, torque]
 
 
 def _foot_spheres(spec: mujoco.MjSpec, model: mujoco.MjModel, base: int) -> int:
@@ -157,50 +123,20 @@ def _depth(model: mujoco.MjModel, body: int) -> int:
 
 @functools.cache
 def _build(name: str, window: float) -> LocomotionBody:
-    robot = get_robot(name)
-    if robot.robot_class != "quadruped":
-        raise ValueError(f"robot: {name!r} is not a quadruped")
-    spec = _scene_spec(robot)
-    first = spec.compile()
+    robot, spec, first = floating.scene(name, "quadruped", "a quadruped")
     home = welding.home_qpos_of(first)
-    free = [j for j in range(first.njnt) if first.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
+    free = floating.free_joints(first)
     if len(free) != 1:
         raise ValueError(f"{name}: expected one free joint, found {len(free)}")
     base = int(first.jnt_bodyid[free[0]])
-    _motors_to_pd(spec, first)
+    floating.motors_to_pd(spec, first, PD_KP, PD_KD)
     _foot_spheres(spec, first, base)
     spec.body(first.body(base).name).add_site(name=BASE_SITE, size=[0.01, 0.01, 0.01])
     model = spec.compile()
-    joint_of = model.actuator_trnid[:, 0].copy()
-    if (model.actuator_trntype != mujoco.mjtTrn.mjTRN_JOINT).any():
-        raise ValueError(f"{name}: every actuator must drive a joint")
-    qadr, dadr = model.jnt_qposadr[joint_of], model.jnt_dofadr[joint_of]
-    scale = np.empty(model.nu)
-    low, high = np.empty(model.nu), np.empty(model.nu)
-    for a, j in enumerate(joint_of):
-        s = welding.servo_scale(model, a)
-        if s is None:
-            raise ValueError(f"{name}: actuator {model.actuator(a).name!r} is not a servo")
-        lo, hi = model.jnt_range[j] if model.jnt_limited[j] else (-np.inf, np.inf)
-        if model.actuator_ctrllimited[a]:
-            c_lo, c_hi = sorted(model.actuator_ctrlrange[a] / s)
-            lo, hi = max(lo, c_lo), min(hi, c_hi)
-        q = home[qadr[a]]
-        low[a], high[a], scale[a] = max(lo, q - window), min(hi, q + window), s
-    data = mujoco.MjData(model)
-    data.qpos[:] = home
-    mujoco.mj_kinematics(model, data)
+    joint_of = floating.actuated_joints(name, model)
     return LocomotionBody(
-        robot=robot,
-        model=model,
-        home_qpos=home,
-        standing_height=float(home[2]),
-        joint_qpos=np.asarray(qadr, int),
-        joint_dof=np.asarray(dadr, int),
-        low=low,
-        high=high,
-        ctrl_scale=scale,
-        legs=_legs(model, data, base, joint_of),
+        **floating.servo_fields(robot, model, home, joint_of, [window] * model.nu),
+        legs=_legs(model, floating.at_pose(model, home), base, joint_of),
         effector_site=model.site(BASE_SITE).id,
         base_body=base,
     )

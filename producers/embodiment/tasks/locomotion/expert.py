@@ -47,12 +47,8 @@ import mujoco
 import numpy as np
 
 from producers.embodiment.sim.rollout import Array, SimState, pytree_controller
-from producers.embodiment.tasks.locomotion.task import (
-    LocomotionTask,
-    clock,
-    gravity_in_base,
-    joints_to_action,
-)
+from producers.embodiment.tasks.floating import gravity_in_base, joints_to_action
+from producers.embodiment.tasks.locomotion.task import LocomotionTask, clock
 
 GAITS_PATH = Path(__file__).with_name("gaits.json")
 PHASE_OFFSETS = np.array([0.0, np.pi, np.pi, 0.0])  # FL, FR, HL, HR: a trot

@@ -34,11 +34,16 @@ from dataclasses import dataclass
 from types import ModuleType
 from typing import Any
 
-import mujoco
 import numpy as np
 
 from producers.embodiment.sim.robots import Robot, get_robot
-from producers.embodiment.sim.rollout import Array
+from producers.embodiment.sim.rollout import Array, control_substeps
+from producers.embodiment.tasks.floating import (
+    FloatingTask,
+    gravity_in_base,
+    horizontal_distance,
+    to_base,
+)
 from producers.embodiment.tasks.locomotion.body import LocomotionBody, build_body
 
 #: Recorded in every experiment's protocol: bump it whenever a change here changes rows.
@@ -94,76 +99,43 @@ DEFAULT_CONFIG = LocomotionConfig()
 
 
 @dataclass(frozen=True, eq=False)
-class LocomotionTask:
+class LocomotionTask(FloatingTask[LocomotionBody, LocomotionConfig]):
     """One quadruped's locomotion task: its model plus the task constants."""
-
-    body: LocomotionBody
-    config: LocomotionConfig
-    n_substeps: int  # physics steps per control step
-
-    @property
-    def robot(self) -> Robot:
-        return self.body.robot
-
-    @property
-    def model(self) -> mujoco.MjModel:
-        return self.body.model
 
     @property
     def obs_dim(self) -> int:
         return 2 * self.body.nu + 14
 
     @property
-    def action_dim(self) -> int:
-        return self.body.nu
-
-    @property
-    def control_dt(self) -> float:
-        return self.n_substeps * float(self.model.opt.timestep)
-
-    @property
-    def horizon(self) -> int:
-        return self.config.horizon
-
-    @property
     def success_radius(self) -> float:
         """Metres: ``tolerance`` standing heights (the success rule, module docstring)."""
         return self.config.tolerance * self.body.standing_height
 
-    @property
-    def home_action(self) -> np.ndarray:
-        """``(nu,)`` the action that holds the standing pose."""
-        b = self.body
-        return joints_to_action(self, b.home_qpos[b.joint_qpos][None], np)[0]
-
-    @property
-    def home_ctrl(self) -> np.ndarray:
-        return action_to_ctrl(self, self.home_action[None], np)[0]
-
-    # The backends' side of the task (``sim.rollout.Task``): the module functions below.
-    def observe(
-        self,
-        qpos: Array,
-        qvel: Array,
-        effector: Array,
-        goal: Array,
-        xp: ModuleType = np,
-        *,
-        t: Any = 0,
-    ) -> Array:
-        return observe(self, qpos, qvel, goal, t, xp)
-
-    def action_to_ctrl(self, action: Array, xp: ModuleType = np) -> Array:
-        return action_to_ctrl(self, action, xp)
-
     def distance(self, effector: Array, goal: Array, xp: ModuleType = np) -> Array:
         return horizontal_distance(effector, goal, xp)
 
-    def fallen(self, qpos: Array, xp: ModuleType = np) -> Array:
-        return fallen(self, qpos, xp)
-
-    def is_success(self, final_distance: Array, fell: Array) -> Array:
-        return (final_distance <= self.success_radius) & ~fell
+    def observation(
+        self, qpos: Array, qvel: Array, effector: Array, goal: Array, t: Any, xp: ModuleType
+    ) -> Array:
+        """Observations ``(B, obs_dim)`` from ``qpos (B, nq)``, ``qvel (B, nv)``, ``goal
+        (B, 3)`` at control step ``t`` (module docstring; the effector is the base)."""
+        b, c = self.body, self.config
+        mid, half = 0.5 * (b.high + b.low), 0.5 * (b.high - b.low)
+        quat = qpos[:, 3:7]
+        phase = clock(self, t, xp) + xp.zeros(qpos.shape[:1])
+        return xp.concatenate(
+            [
+                (qpos[:, b.joint_qpos] - mid) / half,
+                qvel[:, b.joint_dof] * (self.control_dt / half),
+                gravity_in_base(quat, xp),
+                to_base(quat, qvel[:, 0:3], xp) / b.standing_height,
+                qvel[:, 3:6] * self.control_dt,  # a free joint's angular velocity is in its frame
+                to_base(quat, goal - qpos[:, 0:3], xp) / c.target_distance,
+                xp.sin(phase)[:, None],
+                xp.cos(phase)[:, None],
+            ],
+            axis=-1,
+        )
 
 
 @functools.cache
@@ -171,13 +143,7 @@ def _make_task(name: str, config: LocomotionConfig) -> LocomotionTask:
     if name not in QUADRUPEDS:
         raise ValueError(f"robot: {name!r} is not one of the locomotion bodies {QUADRUPEDS}")
     body = build_body(name, config.action_window)
-    ratio = 1.0 / (config.control_hz * float(body.model.opt.timestep))
-    n_substeps = int(round(ratio))
-    if n_substeps < 1 or abs(ratio - n_substeps) > 1e-6:
-        raise ValueError(
-            f"control_hz: {config.control_hz} Hz is not a whole number of "
-            f"{body.model.opt.timestep} s timesteps for {name!r}"
-        )
+    n_substeps = control_substeps(name, config.control_hz, body.model)
     return LocomotionTask(body, config, n_substeps)
 
 
@@ -186,74 +152,9 @@ def make_task(robot: Robot | str, config: LocomotionConfig | None = None) -> Loc
     return _make_task(get_robot(robot).name, config or DEFAULT_CONFIG)
 
 
-def to_base(quat: Array, v: Array, xp: ModuleType = np) -> Array:
-    """``R(quat)^T v``: world vectors ``v (..., 3)`` in the frame of unit quaternions
-    ``quat (..., 4)`` (w, x, y, z)."""
-    w, u = quat[..., :1], quat[..., 1:]
-    return v + 2.0 * xp.cross(u, xp.cross(u, v) - w * v)
-
-
-def gravity_in_base(quat: Array, xp: ModuleType = np) -> Array:
-    """``(..., 3)`` the unit gravity direction seen from the base."""
-    down = xp.zeros(quat.shape[:-1] + (3,)) + xp.asarray([0.0, 0.0, -1.0])
-    return to_base(quat, down, xp)
-
-
-def joints_to_action(task: LocomotionTask, q: Array, xp: ModuleType = np) -> Array:
-    """Normalised actions ``(B, nu)`` for joint targets ``q (B, nu)`` (actuator order)."""
-    b = task.body
-    return xp.clip(2.0 * (q - b.low) / (b.high - b.low) - 1.0, -1.0, 1.0)
-
-
-def action_to_ctrl(task: LocomotionTask, action: Array, xp: ModuleType = np) -> Array:
-    """MuJoCo ``ctrl (B, nu)`` for normalised actions ``(B, nu)``, clipped to [-1, 1]."""
-    b = task.body
-    unit = 0.5 * (xp.clip(action, -1.0, 1.0) + 1.0)
-    return (b.low + unit * (b.high - b.low)) * b.ctrl_scale
-
-
 def clock(task: LocomotionTask, t: Any, xp: ModuleType = np) -> Any:
     """The gait clock's phase (rad) at control step ``t``."""
     return 2.0 * np.pi * task.config.clock_hz * task.control_dt * t
-
-
-def observe(
-    task: LocomotionTask, qpos: Array, qvel: Array, goal: Array, t: Any, xp: ModuleType = np
-) -> Array:
-    """Observations ``(B, obs_dim)`` from ``qpos (B, nq)``, ``qvel (B, nv)``, ``goal (B, 3)``
-    at control step ``t`` (module docstring)."""
-    b, c = task.body, task.config
-    mid, half = 0.5 * (b.high + b.low), 0.5 * (b.high - b.low)
-    quat = qpos[:, 3:7]
-    phase = clock(task, t, xp) + xp.zeros(qpos.shape[:1])
-    return xp.concatenate(
-        [
-            (qpos[:, b.joint_qpos] - mid) / half,
-            qvel[:, b.joint_dof] * (task.control_dt / half),
-            gravity_in_base(quat, xp),
-            to_base(quat, qvel[:, 0:3], xp) / b.standing_height,
-            qvel[:, 3:6] * task.control_dt,  # a free joint's angular velocity is in its frame
-            to_base(quat, goal - qpos[:, 0:3], xp) / c.target_distance,
-            xp.sin(phase)[:, None],
-            xp.cos(phase)[:, None],
-        ],
-        axis=-1,
-    )
-
-
-def horizontal_distance(effector: Array, goal: Array, xp: ModuleType = np) -> Array:
-    """``(B,)`` distance on the floor plane between ``effector`` and ``goal (B, 3)``."""
-    return xp.sqrt(xp.sum((effector[..., :2] - goal[..., :2]) ** 2, axis=-1))
-
-
-def fallen(task: LocomotionTask, qpos: Array, xp: ModuleType = np) -> Array:
-    """``(...)`` bool: base below ``fall_height`` of standing or tilted past ``fall_tilt_deg``,
-    for ``qpos (..., nq)``."""
-    c = task.config
-    quat = qpos[..., 3:7]
-    upright = 1.0 - 2.0 * (quat[..., 1] ** 2 + quat[..., 2] ** 2)  # R[2, 2], cos(tilt)
-    low = qpos[..., 2] < c.fall_height * task.body.standing_height
-    return low | (upright < np.cos(np.radians(c.fall_tilt_deg)))
 
 
 def sample_goals(task: LocomotionTask, rng: np.random.Generator, n: int) -> np.ndarray:

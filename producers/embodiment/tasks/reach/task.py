@@ -36,7 +36,7 @@ import mujoco
 import numpy as np
 
 from producers.embodiment.sim.robots import Robot, get_robot
-from producers.embodiment.sim.rollout import Array, effector_distance
+from producers.embodiment.sim.rollout import Array, control_substeps, effector_distance
 from producers.embodiment.sim.task_model import (
     TaskModel,
     build_task_model,
@@ -144,13 +144,7 @@ class ReachTask:
 @functools.cache
 def _make_task(name: str, config: ReachConfig) -> ReachTask:
     body = build_task_model(name)
-    ratio = 1.0 / (config.control_hz * float(body.model.opt.timestep))
-    n_substeps = int(round(ratio))
-    if n_substeps < 1 or abs(ratio - n_substeps) > 1e-6:
-        raise ValueError(
-            f"control_hz: {config.control_hz} Hz is not a whole number of "
-            f"{body.model.opt.timestep} s timesteps for {name!r}"
-        )
+    n_substeps = control_substeps(name, config.control_hz, body.model)
     return ReachTask(body, config, n_substeps)
 
 
