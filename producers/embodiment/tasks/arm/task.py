@@ -92,7 +92,7 @@ class ArmTask(ReachTask):
 
 DEFAULT_CONFIG = ArmConfig()
 """What ``make_task`` builds without a config; only the scratch calibration
-(``scripts/arm_calibration.py``) replaces it, before any task is built."""
+(``scripts/calibrate.py --family arm``) replaces it, before any task is built."""
 
 
 @functools.cache

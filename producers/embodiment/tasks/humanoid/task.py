@@ -134,7 +134,7 @@ class HumanoidTask(FloatingTask[HumanoidBody, HumanoidConfig]):
 
 DEFAULT_CONFIG = HumanoidConfig()
 """What ``make_task`` builds without a config; only the scratch calibration
-(``scripts/humanoid_calibration.py``) replaces it, before any task is built."""
+(``scripts/calibrate.py --family humanoid``) replaces it, before any task is built."""
 
 
 @functools.cache

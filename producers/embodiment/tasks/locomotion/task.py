@@ -94,7 +94,7 @@ class LocomotionConfig:
 DEMO_NOISE = 0.0
 
 #: The configuration ``make_task`` uses when given none (the frozen constants; the
-#: scratch calibration, ``scripts/locomotion_calibration.py``, replaces it for its run).
+#: scratch calibration, ``scripts/calibrate.py --family locomotion``, replaces it for its run).
 DEFAULT_CONFIG = LocomotionConfig()
 
 
