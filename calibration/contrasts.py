@@ -42,7 +42,9 @@ PAIRED = ExperimentSpec.model_validate(
 )
 
 
-def _paired_data(d: np.ndarray) -> ClaimData:
+def paired_data(d: np.ndarray) -> ClaimData:
+    """``PAIRED``'s claim data for differences ``d (n,)``: unit ``i`` has ``a = d[i]``,
+    ``b = 0``."""
     rows: list[Row] = [
         ({"seed": f"{i:03d}"}, None, {"a": float(di), "b": 0.0}, {}) for i, di in enumerate(d)
     ]
@@ -64,7 +66,7 @@ def _gate_ci(rng: np.random.Generator, d: np.ndarray) -> tuple[str, tuple[float,
         n_boot=N_BOOT,
         seed=int(rng.integers(2**31)),
     )
-    evaluation = evaluate_claim(spec, _paired_data(d))
+    evaluation = evaluate_claim(spec, paired_data(d))
     return evaluation.verdict, evaluation.ci
 
 

@@ -25,7 +25,7 @@ from gate_service.claims import evaluate_claim
 from gate_service.stats import mean_t_interval, sign_flip_test
 
 from . import Scenario, Trial
-from .contrasts import PAIRED, _paired_data
+from .contrasts import PAIRED, paired_data
 from .data import claim_spec
 
 N_BOOT = 500
@@ -56,7 +56,7 @@ def after(n: int) -> Trial:
             n_boot=N_BOOT,
             seed=int(rng.integers(2**31)),
         )
-        return evaluate_claim(spec, _paired_data(d)).verdict == "pass"
+        return evaluate_claim(spec, paired_data(d)).verdict == "pass"
 
     return trial
 
@@ -73,7 +73,7 @@ def median(n: int, direction: str) -> Trial:
             direction=direction,
             estimand="median",
         )
-        return evaluate_claim(spec, _paired_data(d)).verdict == "pass"
+        return evaluate_claim(spec, paired_data(d)).verdict == "pass"
 
     return trial
 

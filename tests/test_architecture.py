@@ -306,44 +306,77 @@ RULES: tuple[Rule, ...] = (
     Rule(f"{GS}.ingest", ("schemas",), "ingest imports only schemas (db calls it)"),
     Rule(
         f"{GS}.db",
-        ("schemas", f"{GS}.ingest", f"{GS}.units", f"{GS}.hashing", f"{GS}.errors",
-         f"{GS}.settings"),
+        (
+            "schemas",
+            f"{GS}.ingest",
+            f"{GS}.units",
+            f"{GS}.hashing",
+            f"{GS}.errors",
+            f"{GS}.settings",
+        ),
         "db reaches schemas and ingest's prepared batches, never claims, verdicts or api",
     ),
     Rule(
         f"{GS}.verdicts",
-        ("schemas", f"{GS}.claims", f"{GS}.stats", f"{GS}.db", f"{GS}.errors", f"{GS}.hashing",
-         GS),
+        ("schemas", f"{GS}.claims", f"{GS}.stats", f"{GS}.db", f"{GS}.errors", f"{GS}.hashing", GS),
         "verdicts run claims on db snapshots; never api, web or cli",
     ),
     Rule(
         f"{GS}.api",
-        ("schemas", f"{GS}.verdicts", f"{GS}.db", f"{GS}.web", f"{GS}.errors",
-         f"{GS}.settings", f"{GS}.hashing", GS),
+        (
+            "schemas",
+            f"{GS}.verdicts",
+            f"{GS}.db",
+            f"{GS}.web",
+            f"{GS}.errors",
+            f"{GS}.settings",
+            f"{GS}.hashing",
+            GS,
+        ),
         "api reaches verdicts and schemas (and the store), never claims or stats",
     ),
     Rule(
         f"{GS}.web",
-        ("schemas", f"{GS}.verdicts", f"{GS}.api", f"{GS}.db", f"{GS}.errors",
-         f"{GS}.hashing", GS),
+        ("schemas", f"{GS}.verdicts", f"{GS}.api", f"{GS}.db", f"{GS}.errors", f"{GS}.hashing", GS),
         "web reaches verdicts and schemas (and the store), never claims or stats",
     ),
     Rule(
         f"{GS}.cli",
-        ("schemas", "gate_client", "producers", f"{GS}.api", f"{GS}.db", f"{GS}.server",
-         f"{GS}.settings", f"{GS}.errors", f"{GS}.stats.units_needed", GS),
+        (
+            "schemas",
+            "gate_client",
+            "producers",
+            f"{GS}.api",
+            f"{GS}.db",
+            f"{GS}.server",
+            f"{GS}.settings",
+            f"{GS}.errors",
+            f"{GS}.stats.units_needed",
+            GS,
+        ),
         "cli starts the service and talks to it with the client, never claims or stats "
         "(but `gate plan`'s closed-form units-needed formulas, which need no data)",
     ),
     Rule(
         f"{GS}.cli.report",
-        ("schemas", "producers", f"{GS}.cli", f"{GS}.server", f"{GS}.settings", f"{GS}.errors",
-         f"{GS}.claims.predictors", GS),
+        (
+            "schemas",
+            "producers",
+            f"{GS}.cli",
+            f"{GS}.server",
+            f"{GS}.settings",
+            f"{GS}.errors",
+            f"{GS}.claims.predictors",
+            GS,
+        ),
         "the report talks to the service like the cli; its one descriptive plain-fit row "
         "(Table 2 row 3) refits the gate's own model definitions (claims.predictors)",
     ),
-    Rule(f"{GS}.server", (f"{GS}.api", f"{GS}.db", f"{GS}.settings", f"{GS}.errors"),
-         "server runs the app"),
+    Rule(
+        f"{GS}.server",
+        (f"{GS}.api", f"{GS}.db", f"{GS}.settings", f"{GS}.errors"),
+        "server runs the app",
+    ),
     Rule(f"{GS}.units", ("schemas", f"{GS}.hashing"), "units collapses rows to units"),
     Rule(f"{GS}.hashing", ("schemas",), "hashing hashes canonical JSON"),
     Rule(f"{GS}.errors", (), "errors imports nothing of ours"),
@@ -381,13 +414,13 @@ def rule_for(module: str, rules: Iterable[Rule] = RULES) -> Rule | None:
     return max(found, key=lambda r: len(r.package), default=None)
 
 
-def rule_violations(imports: Iterable[Import], rule: Rule, rules: Iterable[Rule] = RULES) -> list[str]:
+def rule_violations(
+    imports: Iterable[Import], rule: Rule, rules: Iterable[Rule] = RULES
+) -> list[str]:
     """The imports of the modules that follow ``rule`` that it does not allow, one line per
     statement. Type-only imports count here: they tie the layers together just the same."""
     rules = tuple(rules)
-    found = [
-        i for i in imports if rule_for(i.source, rules) == rule and not rule.allows(i.target)
-    ]
+    found = [i for i in imports if rule_for(i.source, rules) == rule and not rule.allows(i.target)]
     return list(dict.fromkeys(i.describe() for i in found))
 
 
@@ -407,9 +440,7 @@ def test_every_module_has_a_rule() -> None:
 @pytest.mark.parametrize("rule", RULES, ids=[r.package for r in RULES])
 def test_package_boundaries(rule: Rule) -> None:
     violations = rule_violations(collect_imports(ROOT, PACKAGES), rule)
-    assert not violations, f"{rule.words}; violated by:\n" + "\n".join(
-        f"  {v}" for v in violations
-    )
+    assert not violations, f"{rule.words}; violated by:\n" + "\n".join(f"  {v}" for v in violations)
 
 
 EMBODIMENT = "producers.embodiment"
@@ -460,6 +491,65 @@ def test_embodiment_layers(package: str, allowed: Callable[[str], bool], rule: s
     assert (ROOT / package.replace(".", "/") / "__init__.py").is_file(), f"{package}: missing"
     violations = boundary_violations(collect_imports(ROOT, PACKAGES), package, allowed)
     assert not violations, f"{rule}; violated by:\n" + "\n".join(f"  {v}" for v in violations)
+
+
+def _private(name: str) -> bool:
+    return name.startswith("_") and not name.startswith("__")
+
+
+def private_uses(root: Path, packages: Iterable[str]) -> list[str]:
+    """Where a module reaches into another's private names: ``from m import _name`` and
+    ``m._name`` on a name bound to module ``m``, for ``m`` a module of ``packages`` other
+    than the one reading it (issue 23: a private name stays in its module)."""
+    files = module_files(root, packages)
+    known = set(files)
+    found = []
+    for module, path in files.items():
+        tree = ast.parse(path.read_text(), filename=str(path))
+        where = str(path.relative_to(root))
+        bound: dict[str, str] = {}  # local name -> the project module it is bound to
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom):
+                base = _base_of(node, module, path.name == "__init__.py")
+                if _project_module(base, known) is None:
+                    continue
+                for alias in node.names:
+                    if _private(alias.name) and base != module:
+                        found.append(f"{where}:{node.lineno}: `{ast.unparse(node)}`")
+                    if f"{base}.{alias.name}" in known:
+                        bound[alias.asname or alias.name] = f"{base}.{alias.name}"
+            elif isinstance(node, ast.Import):
+                for alias in node.names:
+                    if alias.name in known and alias.asname:
+                        bound[alias.asname] = alias.name
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Attribute) and _private(node.attr):
+                owner = bound.get(node.value.id) if isinstance(node.value, ast.Name) else None
+                if owner is not None and owner != module:
+                    found.append(f"{where}:{node.lineno}: `{ast.unparse(node)}`")
+    return sorted(found)
+
+
+def test_no_private_name_is_used_across_modules() -> None:
+    uses = private_uses(ROOT, PACKAGES)
+    assert not uses, "private names used outside their module:\n" + "\n".join(uses)
+
+
+def test_private_uses_finds_both_forms(tmp_path: Path) -> None:
+    _write(
+        tmp_path,
+        {
+            "pkg/__init__.py": "",
+            "pkg/a.py": "def _hidden(): ...\ndef shown(): ...\n_x = _hidden()\n",
+            "pkg/b.py": "from pkg.a import _hidden, shown\n",
+            "pkg/c.py": "from pkg import a\nimport pkg.a as aa\nx = a._hidden\ny = aa.shown\n",
+            "pkg/d.py": "from .a import shown\nfrom os import _exit\nimport pkg.a\n",
+        },
+    )
+    assert private_uses(tmp_path, ["pkg"]) == [
+        "pkg/b.py:1: `from pkg.a import _hidden, shown`",
+        "pkg/c.py:3: `a._hidden`",
+    ]
 
 
 # --- the graph builder on a tiny tree ------------------------------------------------
@@ -620,9 +710,14 @@ def test_each_allow_list_catches_its_violation(tmp_path: Path) -> None:
         ],
     }
     # a sub-package's rule replaces its parent's; a module outside every rule has none
-    assert getattr(rule_for("producers.embodiment.sim.robots"), "package", None) == "producers.embodiment"
+    assert (
+        getattr(rule_for("producers.embodiment.sim.robots"), "package", None)
+        == "producers.embodiment"
+    )
     assert getattr(rule_for("producers.client"), "package", None) == "producers"
-    assert getattr(rule_for("gate_service.verdicts.pool"), "package", None) == "gate_service.verdicts"
+    assert (
+        getattr(rule_for("gate_service.verdicts.pool"), "package", None) == "gate_service.verdicts"
+    )
     assert getattr(rule_for("gate_service"), "package", None) == "gate_service"
     assert rule_for("elsewhere.module") is None
 

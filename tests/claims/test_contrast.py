@@ -271,7 +271,7 @@ def test_at_six_pairs_nothing_is_said_about_the_attainable_p() -> None:
 
 
 def test_a_skewed_mean_of_few_pairs_is_inconclusive_with_its_skewness() -> None:
-    from calibration.contrasts import PAIRED, _paired_data
+    from calibration.contrasts import PAIRED, paired_data
     from gate_service.claims.contrast import skew_limit
 
     d = np.array([-1.0, -0.9, -0.95, -1.0, -0.92, -0.98, -0.91, -1.0, -0.97, -0.5])
@@ -279,14 +279,14 @@ def test_a_skewed_mean_of_few_pairs_is_inconclusive_with_its_skewness() -> None:
         kind="contrast", experiment=PAIRED.name, measures=["a", "b"], direction="less",
         n_boot=200,
     )
-    evaluation = evaluate_claim(spec, _paired_data(d))
+    evaluation = evaluate_claim(spec, paired_data(d))
     g1 = stats.skew(d, bias=False)
     assert evaluation.verdict == "inconclusive"
     assert f"sample skewness {g1:+.2f}, beyond 0.30 at n = 10" in evaluation.reason
     # right skew makes a claim of a positive mean conservative: not refused for it
     shifted = d + 2.0  # the same right skew, all positive
     greater = evaluate_claim(
-        spec.model_copy(update={"direction": "greater"}), _paired_data(shifted)
+        spec.model_copy(update={"direction": "greater"}), paired_data(shifted)
     )
     assert greater.verdict == "pass"
     assert evaluation.tests["skewness"]["g1"] == pytest.approx(g1)
@@ -296,7 +296,7 @@ def test_a_skewed_mean_of_few_pairs_is_inconclusive_with_its_skewness() -> None:
     )
     # a symmetric sample of the same size is decided as before
     sym = -np.array([0.9, 1.1, 1.0, 0.95, 1.05, 0.98, 1.02, 0.97, 1.03, 1.0])
-    assert evaluate_claim(spec, _paired_data(sym)).verdict == "pass"
+    assert evaluate_claim(spec, paired_data(sym)).verdict == "pass"
 
 
 # ---- estimand: median (issue 25 #4) ----------------------------------------------------
@@ -316,9 +316,9 @@ def _median_claim(direction: str = "greater", **fields):
 
 
 def _differences(values):
-    from calibration.contrasts import _paired_data
+    from calibration.contrasts import paired_data
 
-    return _paired_data(np.asarray(values, dtype=float))
+    return paired_data(np.asarray(values, dtype=float))
 
 
 def test_a_median_contrast_by_hand() -> None:

@@ -80,7 +80,7 @@ def test_gravity_lead_is_load_over_stiffness() -> None:
     # The planned configuration is held at rest under the command q + lead.
     b, m = task.body, task.model
     data = mujoco.MjData(m)
-    data.qpos[:] = expert._chain_qpos(task, q[0])
+    data.qpos[:] = expert.chain_qpos(task, q[0])
     mujoco.mj_forward(m, data)
     dofs = b.actuator_joint[b.chain]
     held = b.stiffness[b.chain] * lead[0]

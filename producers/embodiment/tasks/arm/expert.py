@@ -26,7 +26,7 @@ from producers.embodiment.sim.rollout import Array, SimState, pytree_controller
 from producers.embodiment.tasks.arm.task import ArmTask
 from producers.embodiment.tasks.reach.expert import (
     ExpertConfig,
-    _chain_qpos,
+    chain_qpos,
     solve_ik,
     velocity_gain,
 )
@@ -42,7 +42,7 @@ def gravity_lead(task: ArmTask, q_chain: np.ndarray) -> np.ndarray:
     dofs = b.actuator_joint[b.chain]
     lead = np.empty_like(np.asarray(q_chain, dtype=float))
     for i, q in enumerate(q_chain):
-        data.qpos[:] = _chain_qpos(task, q)
+        data.qpos[:] = chain_qpos(task, q)
         data.qvel[:] = 0.0
         mujoco.mj_forward(m, data)
         lead[i] = (data.qfrc_bias[dofs] - data.qfrc_passive[dofs]) / b.stiffness[b.chain]

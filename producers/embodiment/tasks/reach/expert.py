@@ -79,7 +79,9 @@ class IkSolution:
     converged: np.ndarray  # (B,) bool, residual below the IK tolerance
 
 
-def _chain_qpos(task: ReachTask, q_chain: np.ndarray) -> np.ndarray:
+def chain_qpos(task: ReachTask, q_chain: np.ndarray) -> np.ndarray:
+    """``(nq,)`` the home pose with the effector chain's joints at ``q_chain (c,)`` and the
+    joints they drive moved with them (``coupling``), clipped to the joint ranges."""
     b = task.body
     joints = b.actuator_joint[b.chain]
     full = b.home_qpos + b.coupling[:, b.chain] @ (q_chain - b.home_qpos[joints])
@@ -98,7 +100,7 @@ def _descend(
     jac = np.empty((3, m.nv))
     best_q, best = q, np.inf
     for _ in range(config.ik_iterations):
-        data.qpos[:] = _chain_qpos(task, q)
+        data.qpos[:] = chain_qpos(task, q)
         mujoco.mj_kinematics(m, data)
         mujoco.mj_comPos(m, data)
         err = goal - data.site_xpos[b.effector_site]
