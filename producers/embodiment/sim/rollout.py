@@ -15,12 +15,14 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from types import ModuleType
-from typing import TYPE_CHECKING, Any, Protocol, TypeVar
+from typing import TYPE_CHECKING, Any, Generic, Protocol, TypeVar
 
 import numpy as np
 
 if TYPE_CHECKING:
     import mujoco
+
+    from producers.embodiment.sim.robots import Robot
 
 Array = Any  # numpy.ndarray or jax.Array
 C = TypeVar("C", bound=type)
@@ -94,6 +96,86 @@ class Task(Protocol):
     def fallen(self, qpos: Array, xp: ModuleType = np) -> Array: ...  # (..., nq) -> (...) bool
 
     def is_success(self, final_distance: Array, fell: Array) -> Array: ...  # (B,) bool
+
+
+class _Body(Protocol):
+    """What ``TaskBase`` reads of a task's body."""
+
+    @property
+    def robot(self) -> Robot: ...
+    @property
+    def model(self) -> mujoco.MjModel: ...
+    @property
+    def nu(self) -> int: ...
+
+
+class _Config(Protocol):
+    """What ``TaskBase`` reads of a task's constants."""
+
+    @property
+    def horizon(self) -> int: ...  # control steps per episode
+
+
+BodyT = TypeVar("BodyT", bound=_Body)
+ConfigT = TypeVar("ConfigT", bound=_Config)
+
+
+@dataclass(frozen=True, eq=False)
+class TaskBase(Generic[BodyT, ConfigT]):
+    """What every task of this producer writes the same way: its body, its constants, its
+    physics steps per control step, and the ``Task`` members that follow from them.
+
+    A task subclasses it and adds the rest of ``Task``: ``obs_dim``, ``home_ctrl``,
+    ``observation`` (what ``observe`` returns), ``action_to_ctrl``, ``fallen`` and
+    ``is_success``, and ``distance`` where success is not the effector-goal distance."""
+
+    body: BodyT
+    config: ConfigT
+    n_substeps: int  # physics steps per control step
+
+    @property
+    def robot(self) -> Robot:
+        return self.body.robot
+
+    @property
+    def model(self) -> mujoco.MjModel:
+        return self.body.model
+
+    @property
+    def action_dim(self) -> int:
+        return self.body.nu
+
+    @property
+    def control_dt(self) -> float:
+        return self.n_substeps * float(self.model.opt.timestep)
+
+    @property
+    def horizon(self) -> int:
+        return self.config.horizon
+
+    def observation(
+        self, qpos: Array, qvel: Array, effector: Array, goal: Array, t: Any, xp: ModuleType
+    ) -> Array:
+        """``(B, obs_dim)`` from ``qpos (B, nq)``, ``qvel (B, nv)``, the effector and goal
+        ``(B, 3)``, at control step ``t``: the task's own."""
+        raise NotImplementedError
+
+    def observe(
+        self,
+        qpos: Array,
+        qvel: Array,
+        effector: Array,
+        goal: Array,
+        xp: ModuleType = np,
+        *,
+        t: Any = 0,
+    ) -> Array:
+        return self.observation(qpos, qvel, effector, goal, t, xp)
+
+    def distance(self, effector: Array, goal: Array, xp: ModuleType = np) -> Array:
+        """``(B,)`` what success measures: the effector-goal distance unless the task
+        says otherwise."""
+        return effector_distance(effector, goal, xp)
 
 
 def control_substeps(name: str, control_hz: float, model: mujoco.MjModel) -> int:

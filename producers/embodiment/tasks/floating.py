@@ -9,8 +9,8 @@ upright. This module is that common part, written once:
 
 * the model's side: ``scene``, ``free_joints``, ``motors_to_pd``, ``actuated_joints``, ``at_pose``
   and ``servo_fields`` (the ``FloatingBody`` fields every such body has);
-* the task's side: ``FloatingTask`` (control period, horizon, the standing pose's action
-  and ctrl, the action map, the fall rule) and its array functions ``to_base``,
+* the task's side: ``FloatingTask`` (``sim.rollout.TaskBase`` plus the standing pose's
+  action and ctrl, the action map, the fall rule) and its array functions ``to_base``,
   ``gravity_in_base``, ``joints_to_action``, ``action_to_ctrl``, ``horizontal_distance``
   and ``fallen``, which
   take ``xp`` (``numpy`` or ``jax.numpy``) so both backends run the same arithmetic.
@@ -24,14 +24,14 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from types import ModuleType
-from typing import Any, Generic, Protocol, TypedDict, TypeVar
+from typing import Any, Protocol, TypedDict, TypeVar
 
 import mujoco
 import numpy as np
 
 from producers.embodiment.sim import welding
 from producers.embodiment.sim.robots import Robot, get_robot
-from producers.embodiment.sim.rollout import Array, effector_distance
+from producers.embodiment.sim.rollout import Array, TaskBase
 
 BASE_SITE = "gate_base"  # a site at the floating base's origin
 SCENE_ENTRY = "scene"  # the robot's Menagerie scene: the body on a flat floor
@@ -185,36 +185,12 @@ ConfigT = TypeVar("ConfigT", bound=FloatingConfig)
 
 
 @dataclass(frozen=True, eq=False)
-class FloatingTask(Generic[BodyT, ConfigT]):
+class FloatingTask(TaskBase[BodyT, ConfigT]):
     """One body's floating-base task: its model plus the task constants.
 
     A task subclasses it with its own body and config types and adds what differs:
     ``obs_dim``, ``success_radius``, ``observation`` and, where success is not the
     effector-goal distance, ``distance``."""
-
-    body: BodyT
-    config: ConfigT
-    n_substeps: int  # physics steps per control step
-
-    @property
-    def robot(self) -> Robot:
-        return self.body.robot
-
-    @property
-    def model(self) -> mujoco.MjModel:
-        return self.body.model
-
-    @property
-    def action_dim(self) -> int:
-        return self.body.nu
-
-    @property
-    def control_dt(self) -> float:
-        return self.n_substeps * float(self.model.opt.timestep)
-
-    @property
-    def horizon(self) -> int:
-        return self.config.horizon
 
     @property
     def home_action(self) -> np.ndarray:
@@ -231,33 +207,9 @@ class FloatingTask(Generic[BodyT, ConfigT]):
         """Metres: an episode succeeds if its final ``distance`` is within it."""
         raise NotImplementedError
 
-    def observation(
-        self, qpos: Array, qvel: Array, effector: Array, goal: Array, t: Any, xp: ModuleType
-    ) -> Array:
-        """``(B, obs_dim)`` from ``qpos (B, nq)``, ``qvel (B, nv)``, the effector and goal
-        ``(B, 3)``, at control step ``t``: the task's own."""
-        raise NotImplementedError
-
-    # The backends' side of the task (``sim.rollout.Task``).
-    def observe(
-        self,
-        qpos: Array,
-        qvel: Array,
-        effector: Array,
-        goal: Array,
-        xp: ModuleType = np,
-        *,
-        t: Any = 0,
-    ) -> Array:
-        return self.observation(qpos, qvel, effector, goal, t, xp)
-
+    # The rest of the backends' side of the task (``sim.rollout.Task``).
     def action_to_ctrl(self, action: Array, xp: ModuleType = np) -> Array:
         return action_to_ctrl(self, action, xp)
-
-    def distance(self, effector: Array, goal: Array, xp: ModuleType = np) -> Array:
-        """``(B,)`` what success measures; the effector-goal distance unless the task
-        says otherwise."""
-        return effector_distance(effector, goal, xp)
 
     def fallen(self, qpos: Array, xp: ModuleType = np) -> Array:
         return fallen(self, qpos, xp)

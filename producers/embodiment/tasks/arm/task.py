@@ -77,17 +77,10 @@ class ArmTask(ReachTask):
         """``(start, stop)`` columns of the body-independent task frame."""
         return 2 * self.body.n, 2 * self.body.n + TASK_FRAME
 
-    def observe(
-        self,
-        qpos: Array,
-        qvel: Array,
-        effector: Array,
-        goal: Array,
-        xp: ModuleType = np,
-        *,
-        t: Any = 0,  # a reach has no clock
+    def observation(
+        self, qpos: Array, qvel: Array, effector: Array, goal: Array, t: Any, xp: ModuleType
     ) -> Array:
-        return observe(self, qpos, qvel, effector, goal, xp)
+        return observe(self, qpos, qvel, effector, goal, xp)  # a reach has no clock
 
 
 DEFAULT_CONFIG = ArmConfig()

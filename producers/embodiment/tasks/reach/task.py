@@ -32,11 +32,10 @@ from dataclasses import dataclass
 from types import ModuleType
 from typing import Any
 
-import mujoco
 import numpy as np
 
 from producers.embodiment.sim.robots import Robot, get_robot
-from producers.embodiment.sim.rollout import Array, control_substeps, effector_distance
+from producers.embodiment.sim.rollout import Array, TaskBase, control_substeps
 from producers.embodiment.sim.task_model import (
     TaskModel,
     build_task_model,
@@ -76,32 +75,12 @@ class ReachConfig:
 
 
 @dataclass(frozen=True, eq=False)
-class ReachTask:
+class ReachTask(TaskBase[TaskModel, ReachConfig]):
     """One body's reach task: the welded model plus the task constants."""
-
-    body: TaskModel
-    config: ReachConfig
-    n_substeps: int  # physics steps per control step
-
-    @property
-    def robot(self) -> Robot:
-        return self.body.robot
-
-    @property
-    def model(self) -> mujoco.MjModel:
-        return self.body.model
 
     @property
     def obs_dim(self) -> int:
         return 2 * self.body.n + 6
-
-    @property
-    def action_dim(self) -> int:
-        return self.body.nu
-
-    @property
-    def control_dt(self) -> float:
-        return self.n_substeps * float(self.model.opt.timestep)
 
     @property
     def tolerance_m(self) -> float:
@@ -111,28 +90,14 @@ class ReachTask:
     def home_ctrl(self) -> np.ndarray:
         return action_to_ctrl(self, self.body.home_action[None], np)[0]
 
-    @property
-    def horizon(self) -> int:
-        return self.config.horizon
-
-    # The backends' side of the task (``sim.rollout.Task``): the module functions below.
-    def observe(
-        self,
-        qpos: Array,
-        qvel: Array,
-        effector: Array,
-        goal: Array,
-        xp: ModuleType = np,
-        *,
-        t: Any = 0,  # a reach has no clock
+    def observation(
+        self, qpos: Array, qvel: Array, effector: Array, goal: Array, t: Any, xp: ModuleType
     ) -> Array:
-        return observe(self, qpos, qvel, effector, goal, xp)
+        return observe(self, qpos, qvel, effector, goal, xp)  # a reach has no clock
 
+    # The rest of the backends' side of the task (``sim.rollout.Task``).
     def action_to_ctrl(self, action: Array, xp: ModuleType = np) -> Array:
         return action_to_ctrl(self, action, xp)
-
-    def distance(self, effector: Array, goal: Array, xp: ModuleType = np) -> Array:
-        return effector_distance(effector, goal, xp)
 
     def fallen(self, qpos: Array, xp: ModuleType = np) -> Array:
         return xp.zeros(qpos.shape[:-1], dtype=bool)  # a welded base never falls
