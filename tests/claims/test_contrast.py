@@ -285,9 +285,7 @@ def test_a_skewed_mean_of_few_pairs_is_inconclusive_with_its_skewness() -> None:
     assert f"sample skewness {g1:+.2f}, beyond 0.30 at n = 10" in evaluation.reason
     # right skew makes a claim of a positive mean conservative: not refused for it
     shifted = d + 2.0  # the same right skew, all positive
-    greater = evaluate_claim(
-        spec.model_copy(update={"direction": "greater"}), paired_data(shifted)
-    )
+    greater = evaluate_claim(spec.model_copy(update={"direction": "greater"}), paired_data(shifted))
     assert greater.verdict == "pass"
     assert evaluation.tests["skewness"]["g1"] == pytest.approx(g1)
     assert evaluation.ci is not None and evaluation.ci[1] < 0.0  # it would have passed
