@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from producers.embodiment.sim.robots import ROBOTS, get_robot
-from producers.embodiment.sim.rollout import Array
+from producers.embodiment.sim.rollout import Array, control_substeps
 from producers.embodiment.sim.task_model import build_task_model
 from producers.embodiment.tasks.reach.task import ReachConfig, ReachTask
 from producers.embodiment.tasks.reach.task import observe as reach_observe
@@ -77,34 +77,21 @@ class ArmTask(ReachTask):
         """``(start, stop)`` columns of the body-independent task frame."""
         return 2 * self.body.n, 2 * self.body.n + TASK_FRAME
 
-    def observe(
-        self,
-        qpos: Array,
-        qvel: Array,
-        effector: Array,
-        goal: Array,
-        xp: ModuleType = np,
-        *,
-        t: Any = 0,  # a reach has no clock
+    def observation(
+        self, qpos: Array, qvel: Array, effector: Array, goal: Array, t: Any, xp: ModuleType
     ) -> Array:
-        return observe(self, qpos, qvel, effector, goal, xp)
+        return observe(self, qpos, qvel, effector, goal, xp)  # a reach has no clock
 
 
 DEFAULT_CONFIG = ArmConfig()
 """What ``make_task`` builds without a config; only the scratch calibration
-(``scripts/arm_calibration.py``) replaces it, before any task is built."""
+(``scripts/calibrate.py --family arm``) replaces it, before any task is built."""
 
 
 @functools.cache
 def _make_task(name: str, config: ArmConfig) -> ArmTask:
     body = build_task_model(name, gravity=True)
-    ratio = 1.0 / (config.control_hz * float(body.model.opt.timestep))
-    n_substeps = int(round(ratio))
-    if n_substeps < 1 or abs(ratio - n_substeps) > 1e-6:
-        raise ValueError(
-            f"control_hz: {config.control_hz} Hz is not a whole number of "
-            f"{body.model.opt.timestep} s timesteps for {name!r}"
-        )
+    n_substeps = control_substeps(name, config.control_hz, body.model)
     return ArmTask(body, config, n_substeps)
 
 
