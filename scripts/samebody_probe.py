@@ -57,7 +57,7 @@ def main() -> None:
         task, bodies, measures = control.task, control.bodies, control.measures
     fam = families.family(task)
     if args.no_frame:
-        object.__setattr__(fam, "task_frame", families._no_frame)
+        object.__setattr__(fam, "task_frame", lambda env: None)
         transfer.frame_width = lambda task: 0  # type: ignore[assignment]
     if args.frame_width is not None:
         width = args.frame_width
