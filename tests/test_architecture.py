@@ -331,9 +331,10 @@ RULES: tuple[Rule, ...] = (
     Rule(
         f"{GS}.cli",
         ("schemas", "gate_client", "producers", f"{GS}.api", f"{GS}.db", f"{GS}.server",
-         f"{GS}.settings", f"{GS}.errors", f"{GS}.stats.units_needed", GS),
+         f"{GS}.settings", f"{GS}.errors", f"{GS}.verdicts.units_needed", GS),
         "cli starts the service and talks to it with the client, never claims or stats "
-        "(but `gate plan`'s closed-form units-needed formulas, which need no data)",
+        "(but the units-needed formulas of `gate plan` and `gate check --markdown`, which "
+        "read a verdict's fields or need no data; the claim page shows the same)",
     ),
     Rule(
         f"{GS}.cli.report",

@@ -24,7 +24,7 @@ from xml.etree import ElementTree as ET
 
 from schemas import NAME_PATTERN
 
-from . import units_needed
+from ..verdicts import units_needed
 
 NAME = re.compile(NAME_PATTERN)
 

@@ -9,10 +9,10 @@ from pathlib import Path
 
 from producers.client import ServiceRefused
 
+from ..verdicts.units_needed import PlanRefused, before_data, from_verdict
 from .check import load_claims
 from .connection import add_connection_args, connect
 from .errors import CommandError
-from .units_needed import PlanRefused, before_data, from_verdict
 
 
 def _plan(args: argparse.Namespace) -> int:

@@ -148,6 +148,7 @@ def _claim_context(database: Database, name: str) -> dict[str, object]:
             baselines=views.baseline_table(latest),
             histogram_note=views.histogram_note(latest),
             histogram_caption=views.histogram_caption(latest),
+            units_needed=views.units_needed_text(latest, info.spec),
         )
     return context
 

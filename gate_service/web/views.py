@@ -23,7 +23,7 @@ from schemas import ClaimSpec, Verdict
 
 from ..db.engine import Database
 from ..hashing import content_hash
-from ..verdicts import service
+from ..verdicts import service, units_needed
 from ..verdicts.controls import as_evaluated
 from .distribution import recompute
 from .plots import ForestRow, LruCache, Region, forest_svg, histogram_svg, note_svg
@@ -315,6 +315,25 @@ def baseline_table(verdict: Verdict) -> BaselineTable:
         rows.append(cells)
     titles = [BASELINE_TITLES.get(c, c.replace("_", " ")) for c in columns]
     return BaselineTable(columns, titles, rows, verdict.strongest_baseline)
+
+
+def units_needed_text(verdict: Verdict, spec: ClaimSpec | None) -> str | None:
+    """How many independent units (levels per key, for cluster, crossed and shared
+    designs) give 80% power at the observed effect, as ``gate check --markdown`` says it
+    (`verdicts.units_needed.from_verdict`); None where the verdict has no mde."""
+    if verdict.power is None or verdict.power.mde is None:
+        return None
+    body = verdict.model_dump(mode="json")
+    claim = spec.model_dump(mode="json") if spec is not None else {}
+    plan = units_needed.from_verdict(body, claim)
+    if plan is None:
+        if units_needed.observed_effect(body, claim) is None:
+            return (
+                "no estimate on the claimed side of 0 to plan for: run gate plan CLAIM_FILE "
+                "--effect X to size the design at a stated effect"
+            )
+        return None
+    return plan.text()
 
 
 def histogram_note(verdict: Verdict) -> str | None:

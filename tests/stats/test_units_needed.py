@@ -10,12 +10,12 @@ import pytest
 from scipy import stats
 from statsmodels.stats.power import TTestPower
 
-from gate_service.cli.units_needed import before_data, from_verdict
 from gate_service.stats.units_needed import (
     levels_from_standard_error,
     units_for_correlation,
     units_for_mean_difference,
 )
+from gate_service.verdicts.units_needed import before_data, from_verdict
 
 Z = stats.norm.ppf(0.975) + stats.norm.ppf(0.8)
 

@@ -12,6 +12,7 @@ from fastapi.testclient import TestClient
 
 from gate_service.db.engine import Database
 from gate_service.verdicts.board import history
+from gate_service.verdicts.units_needed import from_verdict, observed_effect
 from gate_service.web import views
 from gate_service.web.distribution import Draws, recompute
 from producers.synthetic import PAIRWISE, SAMEBODY
@@ -116,6 +117,42 @@ def test_the_claim_page_shows_spec_verdict_tests_baselines_power_and_history(
     assert f'src="/claims/{name}/bootstrap.svg"' in html
     table = html[html.index('id="history"') :]
     assert table.count("<tr><td>") == len(history(loaded[0], name)) == 1
+
+
+def test_the_claim_page_says_the_units_needed_as_gate_check_markdown_does(
+    pages: TestClient, loaded: Loaded
+) -> None:
+    database, verdicts = loaded
+    from gate_service.cli.check_report import _with_units_needed
+    from gate_service.verdicts import service
+
+    shown = refused = 0
+    for name, verdict in verdicts.items():
+        html = pages.get(f"/claims/{name}").text
+        spec = service.get_claim(database, name).spec.model_dump(mode="json")
+        plan = from_verdict(verdict, spec)
+        if verdict["power"] is None or verdict["power"]["mde"] is None:
+            assert 'id="units-needed"' not in html, name
+            continue
+        if plan is None:  # e.g. the wrong-sign claim: nothing on its side to plan for
+            if observed_effect(verdict, spec) is None:
+                assert "no estimate on the claimed side of 0 to plan for" in html, name
+                refused += 1
+            continue
+        shown += 1
+        found = re.search(r'<dd id="units-needed">([^<]*)</dd>', html)
+        assert found is not None, name
+        assert found.group(1) == plan.text()  # the same sentence gate check --markdown adds
+        assert f"Units needed: {plan.text()}." in _with_units_needed("", verdict, spec)
+        assert re.fullmatch(
+            r"80% power at an effect of [0-9.e-]+ needs (more than )?[0-9,]+ "
+            r"(independent units|levels of each of [a-z, _]+) \(now [0-9,]+\) \[[a-z_]+\]",
+            plan.text(),
+        ), plan.text()
+    # the iid paired contrast: 10 seeds, the paired t formula (tests/stats checks its values)
+    same = verdicts["same-body-beats-cross-body"]
+    assert from_verdict(same, {"direction": "greater"}).needed.method == "paired_t"  # type: ignore[union-attr]
+    assert shown >= 3 and refused >= 1
 
 
 def test_the_claim_page_of_a_claim_without_interval_says_so(pages: TestClient) -> None:
