@@ -44,6 +44,8 @@ VERDICT_MARKERS = {
     "interim": "v",
 }
 PASS_SHADE = "#009E73"
+#: The histogram's pass-region strip, under the bars, as a fraction of their height.
+STRIP_FRACTION = 0.06
 INK = "#222222"
 MUTED = "#6b6b6b"
 
@@ -251,7 +253,18 @@ def histogram_svg(
         bins = int(min(60, max(10, math.sqrt(draws.shape[0]))))
         counts, edges = np.histogram(draws, bins=bins, range=xlim)
         top = float(counts.max()) * 1.18 or 1.0
-        _shade(axes, pass_region, 0.0, top, xlim)
+        # The pass region is a strip under the bars and the interval a band over them,
+        # never on top of each other: a translucent orange band over a green region
+        # read as olive, neither colour.
+        strip = -STRIP_FRACTION * top
+        for low, high in pass_region:
+            left, right = max(low, xlim[0]), min(high, xlim[1])
+            if right > left:
+                region = axes.fill_between(
+                    [left, right], strip, 0.0, color=PASS_SHADE, alpha=0.45, linewidth=0,
+                    zorder=1,
+                )
+                region.set_gid("pass-region")
         bars = axes.bar(
             edges[:-1],
             counts,
@@ -264,27 +277,34 @@ def histogram_svg(
         )
         for bar in bars:
             bar.set_gid("bootstrap-histogram")
-        band = axes.axvspan(*ci, color=colour, alpha=0.16, linewidth=0, zorder=0)
+        band = axes.fill_between(
+            list(ci), 0.0, top, color=colour, alpha=0.16, linewidth=0, zorder=0
+        )
         band.set_gid("bootstrap-interval")
         for end in ci:
-            axes.axvline(end, color=colour, linewidth=1.6, zorder=3)
-        axes.axvline(estimate, color=INK, linewidth=1.6, zorder=4)
-        for end, align in ((ci[0], "left"), (ci[1], "right")):
-            # inside the band, clear of the zero line and the pass region's edge
-            axes.annotate(
+            axes.plot([end, end], [0.0, top], color=colour, linewidth=1.6, zorder=3)
+        axes.plot([estimate, estimate], [0.0, top], color=INK, linewidth=1.6, zorder=4)
+        (zero,) = axes.plot(
+            [0.0, 0.0], [strip, top], color=INK, linewidth=0.9, linestyle=(0, (4, 3)), zorder=3
+        )
+        zero.set_gid("zero-line")
+        for end, align, name in ((ci[0], "right", "low"), (ci[1], "left", "high")):
+            # above the plot, each reading away from the band: clear of the zero line
+            # (clipped to the axes) and of each other however narrow the interval
+            tag = axes.annotate(
                 _number(end),
                 xy=(end, 1.0),
                 xycoords=("data", "axes fraction"),
-                xytext=(3 if align == "left" else -3, -3),
+                xytext=(-2 if align == "right" else 2, 3),
                 textcoords="offset points",
                 ha=align,
-                va="top",
+                va="bottom",
                 fontsize=9,
                 color=colour,
             )
-        axes.axvline(0.0, color=INK, linewidth=0.9, linestyle=(0, (4, 3)), zorder=3)
+            tag.set_gid(f"ci-label-{name}")
         axes.set_xlim(*xlim)
-        axes.set_ylim(0.0, top)
+        axes.set_ylim(strip, top)
         axes.set_ylabel("draws")
         axes.set_xlabel(label)
         axes.spines["left"].set_visible(False)

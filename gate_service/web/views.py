@@ -399,5 +399,5 @@ def histogram_caption(verdict: Verdict) -> str:
     return (
         f"The coloured band is the reported {level} interval {ci_text(verdict.ci)}, "
         f"{words}; the solid line is the estimate {signed(verdict.estimate)}, the dashed line "
-        "0, the light green region where the whole interval must lie to pass"
+        "0, the green strip under the bars where the whole interval must lie to pass"
     )

@@ -52,6 +52,14 @@ def test_the_histogram_marks_the_interval_and_leaves_out_nan_draws() -> None:
     assert histogram_svg(with_nan, estimate=0.2, ci=(0.1, 0.3), verdict="pass") == svg
     with pytest.raises(ValueError, match="finite draw"):
         histogram_svg(np.array([np.nan]), estimate=0.0, ci=(0.0, 0.0), verdict="fail")
+    # the pass region is drawn (as its own strip) only where the claim has one, and the
+    # interval's two labels and the zero line carry ids (the browser test measures them)
+    assert 'id="pass-region"' not in svg
+    shaded = histogram_svg(draws, estimate=0.2, ci=(0.1, 0.3), verdict="pass",
+                           pass_region=((0.0, INF),))
+    assert shaded.count('<g id="pass-region">') == 1
+    for gid in ("zero-line", "ci-label-low", "ci-label-high"):
+        assert shaded.count(f'<g id="{gid}">') == 1, gid
 
 
 def test_the_cache_keeps_the_most_recent_and_makes_each_key_once() -> None:
