@@ -3,7 +3,9 @@
 Auth reads the bearer token of the ``Authorization`` header. A browser on the dashboard
 sends the token as the ``gate_token`` cookie instead (set by ``POST /login``: HttpOnly,
 SameSite=Strict), and that cookie counts for GET and HEAD requests only: a request that
-changes something always needs the header, so a page can never be made to post.
+changes something always needs the header, so a page can never be made to post. The one
+exception is the claim page's re-evaluate button (`gate_service.web.actions`), which
+also needs an admin token and the page's form check, an HMAC keyed by that token.
 """
 
 from __future__ import annotations

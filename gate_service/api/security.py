@@ -12,7 +12,8 @@ reaches a route this ASGI middleware refuses:
   ``fetch`` always sends them; command-line clients send neither;
 - a write with a body that is not ``application/json``, or declares a charset other than
   UTF-8 (415), except the dashboard's
-  own forms (``/login``, ``/logout``): a page may send ``text/plain``, a form encoding or
+  own forms (``/login``, ``/logout``, a claim page's ``/claims/{name}/reevaluate``): a
+  page may send ``text/plain``, a form encoding or
   no type without asking the browser's CORS preflight, never ``application/json``.
 
 No CORS headers are sent unless ``GATE_ALLOWED_ORIGINS`` names origins; those origins may
@@ -45,6 +46,9 @@ SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
 #: The dashboard's own form posts (``gate_service.web.auth``); they are same-origin
 #: checked like every write, but carry a form body by design.
 FORM_PATHS = frozenset({"/login", "/logout"})
+#: The claim page's re-evaluate button (``gate_service.web.actions``, which checks its
+#: admin token and form check).
+FORM_PATH_PATTERN = re.compile(r"/claims/[a-z0-9][a-z0-9._-]{0,127}/reevaluate")
 JSON_MEDIA_TYPE = "application/json"
 #: Names that always mean this machine.
 LOOPBACK_NAMES = frozenset({"localhost"})
@@ -186,7 +190,7 @@ class SecurityMiddleware:
                     "a page's origin",
                 )
                 return
-            if scope["path"] not in FORM_PATHS and _has_body(scope):
+            if not _form_path(scope["path"]) and _has_body(scope):
                 content_type = _header(scope, b"content-type")
                 media = (content_type or "").split(";")[0].strip().lower()
                 if media != JSON_MEDIA_TYPE:
@@ -209,6 +213,10 @@ class SecurityMiddleware:
                     )
                     return
         await self.app(scope, receive, send)
+
+
+def _form_path(path: str) -> bool:
+    return path in FORM_PATHS or FORM_PATH_PATTERN.fullmatch(path) is not None
 
 
 #: The charset names a JSON body may declare (it is read as UTF-8 whatever it says).

@@ -9,11 +9,12 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from . import auth, pages
+from . import actions, auth, pages
 
 router = APIRouter()
 router.include_router(auth.router)
 router.include_router(pages.router)
 router.include_router(pages.negotiated)
+router.include_router(actions.router)
 
 __all__ = ["router"]

@@ -21,10 +21,11 @@ from ..api.deps import DatabaseDep, ReadRole
 from ..api.evaluating import in_pool
 from ..db import experiments as experiment_store
 from ..db import results as result_store
+from ..db import tokens
 from ..db.engine import Database
 from ..errors import Invalid
 from ..verdicts import board, service
-from . import views
+from . import actions, views
 from .distribution import DrawsStopped
 from .negotiation import NegotiatedPageRoute, PageRoute
 from .plots import note_svg
@@ -128,7 +129,17 @@ async def dashboard_page(
     return page(request, "dashboard.html", {"title": "Verdicts", **context})
 
 
-def _claim_context(database: Database, name: str) -> dict[str, object]:
+def _reevaluate_command(base_url: str, name: str, database: Database) -> str:
+    """The command that re-evaluates claim `name` (with a token once the service has one)."""
+    with database.session() as session:
+        open_mode = not tokens.any_configured(session)
+    auth = "" if open_mode else '-H "Authorization: Bearer $GATE_TOKEN" '
+    return f"curl -X POST {auth}{base_url.rstrip('/')}/claims/{name}/evaluate"
+
+
+def _claim_context(
+    database: Database, name: str, base_url: str = "", token: str | None = None
+) -> dict[str, object]:
     info = service.get_claim(database, name)  # NotFound: the 404 page
     latest: Verdict | None = next(
         (v for v in board.dashboard(database).verdicts if v.claim == name), None
@@ -150,6 +161,12 @@ def _claim_context(database: Database, name: str) -> dict[str, object]:
             histogram_caption=views.histogram_caption(latest),
             units_needed=views.units_needed_text(latest, info.spec),
         )
+        if latest.stale:
+            admin = actions.admin_token(database, token)
+            context.update(
+                reevaluate_command=_reevaluate_command(base_url, name, database),
+                reevaluate_check=None if admin is None else actions.form_check(admin, name),
+            )
     return context
 
 
@@ -159,7 +176,9 @@ def _claim_context(database: Database, name: str) -> dict[str, object]:
 async def claim_page(request: Request, name: str, database: DatabaseDep) -> HTMLResponse:
     """The spec, the latest verdict with its tests, baselines, bootstrap histogram and
     power, and the verdict history."""
-    context = await run_in_threadpool(_claim_context, database, name)
+    context = await run_in_threadpool(
+        _claim_context, database, name, str(request.base_url), actions.presented_token(request)
+    )
     return page(request, "claim.html", {"title": name, **context})
 
 

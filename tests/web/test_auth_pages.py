@@ -13,7 +13,9 @@ from gate_service.api.app import create_app
 from gate_service.db import tokens
 from gate_service.db.engine import Database
 from gate_service.settings import Settings
+from gate_service.web.actions import form_check
 from tests.web.data import claim, load_synthetic
+from tests.web.test_verdict_api import _one_more_samebody_seed
 
 HTML = {"accept": "text/html"}
 NAME = "pairwise-law-distance"
@@ -115,3 +117,69 @@ def test_a_producer_token_is_not_enough_and_next_stays_local(
             headers={"content-type": "application/x-www-form-urlencoded"},
         )
         assert answer.headers["location"] == "/", target
+
+
+STALE = "same-body-beats-cross-body"
+FORM = {"content-type": "application/x-www-form-urlencoded"}
+
+
+def test_a_stale_verdict_shows_the_command_and_an_admin_a_button_that_runs_it(
+    guarded: tuple[TestClient, dict[str, str]],
+) -> None:
+    client, made = guarded
+    admin = {"authorization": f"Bearer {made['admin']}"}
+    first = client.post("/claims", json=claim(STALE), headers=admin).json()
+    _one_more_samebody_seed_as(client, admin)
+
+    _login(client, made["read"])
+    page = client.get(f"/claims/{STALE}", headers=HTML).text
+    command = (
+        'curl -X POST -H "Authorization: Bearer $GATE_TOKEN" '
+        f"http://testserver/claims/{STALE}/evaluate"
+    )
+    assert f'<pre id="reevaluate-command">{command}</pre>' in page.replace("&#34;", '"')
+    assert 'id="reevaluate"' not in page  # a read token sees the command, no button
+    assert made["read"] not in page
+    # a read cookie cannot use the form, even with a check made from its own token
+    refused = client.post(
+        f"/claims/{STALE}/reevaluate",
+        content=f"check={form_check(made['read'], STALE)}",
+        headers={**FORM, **HTML},
+    )
+    assert refused.status_code == 403 and "needs a signed-in admin token" in refused.text
+
+    _login(client, made["admin"])
+    page = client.get(f"/claims/{STALE}", headers=HTML).text
+    check = form_check(made["admin"], STALE)
+    form = re.search(r'<form method="post" action="([^"]+)" id="reevaluate">(.*?)</form>',
+                     page, re.S)
+    assert form is not None and form.group(1) == f"/claims/{STALE}/reevaluate"
+    assert f'name="check" value="{check}"' in form.group(2)
+    assert made["admin"] not in page  # the check is an HMAC of the token, not the token
+    for wrong in ("", form_check(made["admin"], NAME), check[:-1] + "0"):
+        answer = client.post(f"/claims/{STALE}/reevaluate", content=f"check={wrong}",
+                             headers={**FORM, **HTML})
+        assert answer.status_code == 403 and "check" in answer.text, wrong
+    # another site's page: refused before the route (the cookie is SameSite=Strict too)
+    crossed = client.post(f"/claims/{STALE}/reevaluate", content=f"check={check}",
+                          headers={**FORM, "origin": "http://evil.example"})
+    assert crossed.status_code == 403 and "cross-origin" in crossed.text
+    assert client.get(f"/claims/{STALE}/verdicts").json()[0]["stale"] is True
+
+    done = client.post(f"/claims/{STALE}/reevaluate", content=f"check={check}",
+                       headers={**FORM, **HTML})
+    assert done.status_code == 303 and done.headers["location"] == f"/claims/{STALE}"
+    history = client.get(f"/claims/{STALE}/verdicts").json()
+    assert [v["stale"] for v in history] == [False, True]
+    assert history[0]["data_hash"] != first["data_hash"]
+    assert history[1]["data_hash"] == first["data_hash"]
+    page = client.get(f"/claims/{STALE}", headers=HTML).text
+    assert 'id="stale"' not in page and 'id="reevaluate"' not in page
+
+
+def _one_more_samebody_seed_as(client: TestClient, headers: dict[str, str]) -> None:
+    client.headers.update(headers)
+    try:
+        _one_more_samebody_seed(client)
+    finally:
+        del client.headers["authorization"]

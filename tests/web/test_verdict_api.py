@@ -84,6 +84,11 @@ def test_history_is_every_evaluation_newest_first_with_version_data_and_stalenes
     assert f'data-claim="{name}"' in client.get("/?stale=true", headers=HTML).text
     page = client.get(f"/claims/{name}", headers=HTML).text
     assert "the data changed since this verdict" in page and "bootstrap.svg" not in page
+    # the command that re-evaluates it: open mode needs no token (and shows no button,
+    # which is only for a signed-in admin token: tests/web/test_auth_pages.py)
+    command = f"curl -X POST http://testserver/claims/{name}/evaluate"
+    assert f'<pre id="reevaluate-command">{command}</pre>' in page
+    assert 'id="reevaluate"' not in page
     note = client.get(f"/claims/{name}/bootstrap.svg")
     assert note.headers["content-type"] == "image/svg+xml" and "data changed" in note.text
 
