@@ -80,6 +80,9 @@ class ForestRow:
         pass_region: the x ranges the whole interval must lie in for a pass
             (``-inf``/``inf`` for open ends); empty where the kind has none.
         stale: drawn hollow, and named so in the label.
+        experiment: the claim's experiment; rows are grouped by it within a panel.
+        scale: what the estimate measures, in words (e.g. "correlation"): rows of
+            different scales go on separate panels, each with its own axis.
     """
 
     name: str
@@ -88,6 +91,17 @@ class ForestRow:
     verdict: str
     pass_region: tuple[Region, ...] = ()
     stale: bool = False
+    experiment: str = ""
+    scale: str = ""
+
+
+def forest_panels(rows: Sequence[ForestRow]) -> list[tuple[str, list[tuple[str, list[ForestRow]]]]]:
+    """The rows as panels (one per scale, in order of first appearance), each a list of
+    experiments (in order of first appearance) with their rows in the given order."""
+    panels: dict[str, dict[str, list[ForestRow]]] = {}
+    for row in rows:
+        panels.setdefault(row.scale, {}).setdefault(row.experiment, []).append(row)
+    return [(scale, list(groups.items())) for scale, groups in panels.items()]
 
 
 def _number(value: float) -> str:
@@ -137,73 +151,105 @@ def _shade(axes: object, regions: Sequence[Region], y0: float, y1: float, xlim: 
             )
 
 
-def forest_svg(rows: Sequence[ForestRow], *, width: float = 8.0) -> str:
-    """A forest plot: one row per claim, its estimate and interval, top to bottom.
+def _forest_panel(
+    axes: Any, groups: list[tuple[str, list[ForestRow]]], scale: str, *, last: bool
+) -> None:
+    """One panel: a header line per experiment, then its rows, top to bottom."""
+    slots: list[tuple[str, ForestRow | None]] = []
+    for experiment, members in groups:
+        slots.append((experiment, None))
+        slots.extend((experiment, row) for row in members)
+    n = len(slots)
+    values = [v for _, row in slots if row is not None for v in (*row.ci, row.estimate)]
+    xlim = _limits(values)
+    labels: list[str] = []
+    for index, (experiment, row) in enumerate(slots):
+        y = n - 1 - index
+        if row is None:
+            labels.append(experiment or "(no experiment)")
+            if index:
+                axes.axhline(y + 0.5, color="#c8c8c8", linewidth=0.8, zorder=1)
+            continue
+        labels.append(f"{row.name}{' (stale)' if row.stale else ''}")
+        _shade(axes, row.pass_region, y - 0.45, y + 0.45, xlim)
+        colour = VERDICT_COLOURS.get(row.verdict, INK)
+        (line,) = axes.plot(
+            row.ci, [y, y], color=colour, linewidth=2.4, solid_capstyle="butt", zorder=3
+        )
+        line.set_gid(f"interval-{row.name}")
+        caps = axes.plot(
+            row.ci,
+            [y, y],
+            linestyle="none",
+            marker="|",
+            markersize=9,
+            markeredgewidth=1.6,
+            color=colour,
+            zorder=3,
+        )
+        caps[0].set_gid(f"caps-{row.name}")
+        points = axes.plot(
+            [row.estimate],
+            [y],
+            linestyle="none",
+            marker=VERDICT_MARKERS.get(row.verdict, "o"),
+            markersize=7,
+            markerfacecolor="white" if row.stale else colour,
+            markeredgecolor=colour,
+            markeredgewidth=1.4,
+            zorder=4,
+        )
+        points[0].set_gid(f"estimate-{row.name}")
+        axes.annotate(
+            f"{_number(row.estimate)}  [{_number(row.ci[0])}, {_number(row.ci[1])}]",
+            xy=(1.02, y),
+            xycoords=("axes fraction", "data"),
+            va="center",
+            ha="left",
+            fontsize=9,
+            color=INK,
+        )
+    axes.axvline(0.0, color=INK, linewidth=0.9, linestyle=(0, (4, 3)), zorder=1)
+    axes.set_xlim(*xlim)
+    axes.set_ylim(-0.6, n - 0.4)
+    axes.set_yticks(range(n), list(reversed(labels)))
+    for tick, (_, row) in zip(reversed(axes.get_yticklabels()), slots, strict=True):
+        if row is None:  # an experiment's header
+            tick.set_fontweight("bold")
+            tick.set_color(MUTED)
+    axes.tick_params(axis="y", length=0, labelsize=10)
+    axes.spines["left"].set_visible(False)
+    axes.grid(axis="x", color="#e4e4e4", linewidth=0.6, zorder=0)
+    axes.set_axisbelow(True)
+    axes.set_title(scale or "estimate", loc="left", fontsize=10, color=INK, pad=4)
+    if last:
+        axes.set_xlabel("estimate and its two-sided interval")
 
-    Each row's pass region is shaded in its band; the zero line is dashed.
-    """
+
+def forest_svg(rows: Sequence[ForestRow], *, width: float = 8.0) -> str:
+    """A forest plot: a panel per scale (`ForestRow.scale`), each with its own axis, its
+    rows grouped by experiment, top to bottom. Each row's pass region is shaded in its
+    band; the zero line is dashed."""
     if not rows:
         raise ValueError("rows must hold at least one claim with an interval")
+    panels = forest_panels(rows)
 
     def draw() -> Figure:
-        n = len(rows)
-        figure = _new_figure(figsize=(width, 0.9 + 0.42 * n))
-        axes = figure.add_subplot()
-        values = [v for row in rows for v in (*row.ci, row.estimate)]
-        xlim = _limits(values)
-        for index, row in enumerate(rows):
-            y = n - 1 - index
-            _shade(axes, row.pass_region, y - 0.45, y + 0.45, xlim)
-            colour = VERDICT_COLOURS.get(row.verdict, INK)
-            (line,) = axes.plot(
-                row.ci, [y, y], color=colour, linewidth=2.4, solid_capstyle="butt", zorder=3
-            )
-            line.set_gid(f"interval-{row.name}")
-            caps = axes.plot(
-                row.ci,
-                [y, y],
-                linestyle="none",
-                marker="|",
-                markersize=9,
-                markeredgewidth=1.6,
-                color=colour,
-                zorder=3,
-            )
-            caps[0].set_gid(f"caps-{row.name}")
-            points = axes.plot(
-                [row.estimate],
-                [y],
-                linestyle="none",
-                marker=VERDICT_MARKERS.get(row.verdict, "o"),
-                markersize=7,
-                markerfacecolor="white" if row.stale else colour,
-                markeredgecolor=colour,
-                markeredgewidth=1.4,
-                zorder=4,
-            )
-            points[0].set_gid(f"estimate-{row.name}")
-            axes.annotate(
-                f"{_number(row.estimate)}  [{_number(row.ci[0])}, {_number(row.ci[1])}]",
-                xy=(1.02, y),
-                xycoords=("axes fraction", "data"),
-                va="center",
-                ha="left",
-                fontsize=9,
-                color=INK,
-            )
-        axes.axvline(0.0, color=INK, linewidth=0.9, linestyle=(0, (4, 3)), zorder=1)
-        axes.set_xlim(*xlim)
-        axes.set_ylim(-0.6, n - 0.4)
-        axes.set_yticks(
-            range(n), [f"{r.name}{' (stale)' if r.stale else ''}" for r in reversed(rows)]
+        sizes = [sum(1 + len(m) for _, m in groups) for _, groups in panels]
+        figure = _new_figure(
+            figsize=(width, 0.9 + 0.42 * sum(sizes) + 0.75 * (len(panels) - 1)),
+            layout="constrained",
         )
-        axes.tick_params(axis="y", length=0, labelsize=10)
-        axes.spines["left"].set_visible(False)
-        axes.grid(axis="x", color="#e4e4e4", linewidth=0.6, zorder=0)
-        axes.set_axisbelow(True)
-        axes.set_xlabel("estimate and its two-sided interval")
+        grid = figure.add_gridspec(len(panels), 1, height_ratios=[s + 1.2 for s in sizes])
+        first = None
+        for index, (scale, groups) in enumerate(panels):
+            axes = figure.add_subplot(grid[index])
+            axes.set_gid(f"panel-{index}")
+            _forest_panel(axes, groups, scale, last=index == len(panels) - 1)
+            first = first or axes
+        assert first is not None
         handles = [
-            axes.plot(
+            first.plot(
                 [],
                 [],
                 linestyle="-",
@@ -215,10 +261,9 @@ def forest_svg(rows: Sequence[ForestRow], *, width: float = 8.0) -> str:
             if any(r.verdict == v for r in rows)
         ]
         if handles:
-            axes.legend(
+            figure.legend(
                 handles=handles,
-                loc="lower center",
-                bbox_to_anchor=(0.5, 1.0),
+                loc="outside upper center",
                 ncol=len(handles),
                 frameon=False,
                 fontsize=9,

@@ -26,7 +26,14 @@ from ..hashing import content_hash
 from ..verdicts import service, units_needed
 from ..verdicts.controls import as_evaluated
 from .distribution import recompute
-from .plots import ForestRow, LruCache, Region, forest_svg, histogram_svg, note_svg
+from .plots import (
+    ForestRow,
+    LruCache,
+    Region,
+    forest_svg,
+    histogram_svg,
+    note_svg,
+)
 
 VERDICTS = ("pass", "fail", "inconclusive", "descriptive", "interim")
 SORT_KEYS = ("name", "experiment", "kind", "verdict", "estimate", "mde", "units", "stale")
@@ -209,8 +216,30 @@ def sort_rows(rows: Iterable[Row], key: str, descending: bool) -> list[Row]:
     return present + sorted(missing, key=lambda r: r.name)
 
 
+#: Metrics on the correlation scale, -1 to 1 (the forest plot's shared panel).
+CORRELATION_METRICS = frozenset({"spearman", "pearson", "mean_within_curve_spearman"})
+
+
+def scale(verdict: Verdict, spec: ClaimSpec | None) -> str:
+    """What a verdict's estimate measures, in words: the forest plot gives each scale its
+    own panel (a correlation and a 0.01 difference in success on one axis hide the
+    latter). A difference is in its outcome's units, so each outcome has its own."""
+    metric = verdict.metric.name if verdict.metric is not None else ""
+    if metric in CORRELATION_METRICS:
+        if verdict.kind == "beats_baseline":
+            return "correlation gap (claim \u2212 baseline)"
+        return "correlation"
+    if metric in ("mean_difference", "median_difference"):
+        outcome = getattr(spec, "outcome", None)
+        measures = getattr(spec, "measures", None)
+        what = outcome or (" \u2212 ".join(measures) if measures else "the outcome")
+        return f"{metric.replace('_', ' ')} in {what}"
+    return metric.replace("_", " ") or verdict.kind or "estimate"
+
+
 def forest(rows: Sequence[Row]) -> str | None:
-    """The forest plot of the rows with an interval, in their order (None: none has one)."""
+    """The forest plot of the rows with an interval: a panel per `scale`, rows grouped by
+    experiment, each group in the rows' order (None: no row has an interval)."""
     plotted = [
         ForestRow(
             name=r.name,
@@ -219,6 +248,8 @@ def forest(rows: Sequence[Row]) -> str | None:
             verdict=r.verdict.verdict,
             pass_region=pass_region(r.spec),
             stale=r.verdict.stale,
+            experiment=r.verdict.experiment or "",
+            scale=scale(r.verdict, r.spec),
         )
         for r in rows
         if r.plotted
@@ -227,7 +258,13 @@ def forest(rows: Sequence[Row]) -> str | None:
         return None
     key = content_hash(
         [
-            [verdict_hash(r.verdict), r.verdict.stale, r.verdict.verdict, repr(pass_region(r.spec))]
+            [
+                verdict_hash(r.verdict),
+                r.verdict.stale,
+                r.verdict.verdict,
+                repr(pass_region(r.spec)),
+                scale(r.verdict, r.spec),
+            ]
             for r in rows
             if r.plotted
         ]

@@ -75,9 +75,24 @@ def test_filters_narrow_the_rows_and_sorting_orders_them(
     estimates = [verdicts[n]["estimate"] for n in with_estimate]
     assert estimates == sorted(estimates, reverse=True)
     assert with_estimate == _rows(html)[: len(with_estimate)]  # no value: last
-    # the forest plot follows the table's order
+    # the forest plot: a panel per scale, rows grouped by experiment, each group in the
+    # table's order
     plotted = re.findall(r'<g id="interval-([^"]+)"', html)
-    assert plotted == [n for n in _rows(html) if verdicts[n]["ci"] is not None]
+    in_table = [n for n in _rows(html) if verdicts[n]["ci"] is not None]
+    database = loaded[0]
+    from gate_service.verdicts import service
+
+    def scale(name: str) -> str:
+        verdict = Verdict.model_validate(verdicts[name])
+        return views.scale(verdict, service.get_claim(database, name).spec)
+
+    panels: dict[str, dict[str, list[str]]] = {}
+    for name in in_table:
+        group = panels.setdefault(scale(name), {})
+        group.setdefault(verdicts[name]["experiment"], []).append(name)
+    assert plotted == [n for g in panels.values() for names in g.values() for n in names]
+    assert set(panels) >= {"correlation", "mean difference in success_fewshot"}
+    assert html.count('<g id="panel-') == len(panels) >= 3
 
     ascending = _rows(pages.get("/?sort=name").text)
     assert ascending == sorted(CLAIMS)

@@ -13,6 +13,7 @@ from gate_service.web.plots import (
     VERDICT_COLOURS,
     ForestRow,
     LruCache,
+    forest_panels,
     forest_svg,
     histogram_svg,
 )
@@ -41,6 +42,26 @@ def test_the_forest_plot_is_deterministic_with_one_interval_per_row() -> None:
     assert forest_svg(ROWS[:2]) != first
     with pytest.raises(ValueError, match="at least one claim"):
         forest_svg([])
+
+
+def test_the_forest_plot_puts_each_scale_on_its_own_panel_grouped_by_experiment() -> None:
+    rows = [
+        ForestRow("r1", 0.3, (0.1, 0.5), "pass", experiment="e2", scale="correlation"),
+        ForestRow("d1", 0.009, (-0.002, 0.02), "inconclusive", experiment="e3",
+                  scale="mean difference in success"),
+        ForestRow("r2", -0.4, (-0.6, -0.2), "pass", experiment="e1", scale="correlation"),
+        ForestRow("r3", 0.2, (-0.1, 0.5), "fail", experiment="e2", scale="correlation"),
+    ]
+    panels = forest_panels(rows)
+    assert [(s, [(e, [r.name for r in m]) for e, m in g]) for s, g in panels] == [
+        ("correlation", [("e2", ["r1", "r3"]), ("e1", ["r2"])]),
+        ("mean difference in success", [("e3", ["d1"])]),
+    ]
+    svg = forest_svg(rows)
+    assert re.findall(r'<g id="interval-([^"]+)"', svg) == ["r1", "r3", "r2", "d1"]
+    assert svg.count('<g id="panel-') == 2
+    for text in ("correlation", "mean difference in success", "e1", "e2", "e3"):
+        assert f"{text}</text>" in svg, text
 
 
 def test_the_histogram_marks_the_interval_and_leaves_out_nan_draws() -> None:
