@@ -21,7 +21,15 @@ from schemas import ClaimSpec, ExperimentSpec
 from ..hashing import sha256_text
 from . import experiments
 from .engine import begin_write
-from .models import ClaimRow, EntityRefRow, EntityRow, ExperimentRow, ResultRecord, VerdictRow
+from .models import (
+    ClaimRefusalRow,
+    ClaimRow,
+    EntityRefRow,
+    EntityRow,
+    ExperimentRow,
+    ResultRecord,
+    VerdictRow,
+)
 from .store_util import chunks
 
 #: Bound parameters per IN (...) lookup; far below SQLite's and PostgreSQL's limits.
@@ -357,3 +365,58 @@ def verdict_history(session: Session, name: str) -> list[tuple[StoredClaim, Stor
         .order_by(VerdictRow.id.desc())
     ).all()
     return [(_claim(claim), _verdict(verdict)) for claim, verdict in rows]
+
+
+@dataclass(frozen=True)
+class StoredRefusal:
+    """The latest refused post of a claim name.
+
+    Attributes:
+        spec: the posted spec (it parsed: only a valid spec is refused by the gate).
+        reason: the refusal, as the 422 said it.
+        refused_at: when (UTC).
+    """
+
+    name: str
+    experiment: str
+    spec: ClaimSpec
+    reason: str
+    refused_at: datetime
+
+
+def _refusal(row: ClaimRefusalRow) -> StoredRefusal:
+    return StoredRefusal(
+        name=row.name,
+        experiment=row.experiment,
+        spec=parse_spec(row.spec),
+        reason=row.reason,
+        refused_at=_utc(row.refused_at),
+    )
+
+
+def record_refusal(session: Session, spec: ClaimSpec, reason: str, now: datetime) -> None:
+    """Keep `spec`'s refusal as its name's latest (the caller commits)."""
+    begin_write(session)
+    body = spec.model_dump_json(exclude_none=True)
+    row = session.scalars(select(ClaimRefusalRow).where(ClaimRefusalRow.name == spec.name)).first()
+    if row is None:
+        session.add(
+            ClaimRefusalRow(
+                name=spec.name, experiment=spec.experiment, spec=body, reason=reason,
+                refused_at=now,
+            )
+        )
+        return
+    row.experiment, row.spec, row.reason, row.refused_at = spec.experiment, body, reason, now
+
+
+def refusal(session: Session, name: str) -> StoredRefusal | None:
+    """The latest refusal of claim `name`, or None."""
+    row = session.scalars(select(ClaimRefusalRow).where(ClaimRefusalRow.name == name)).first()
+    return None if row is None else _refusal(row)
+
+
+def refusals(session: Session) -> list[StoredRefusal]:
+    """The latest refusal of every claim name, by name."""
+    rows = session.scalars(select(ClaimRefusalRow).order_by(ClaimRefusalRow.name))
+    return [_refusal(row) for row in rows]

@@ -128,6 +128,20 @@ class ClaimRow(Base):
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
 
 
+class ClaimRefusalRow(Base):
+    """The latest refused post of a claim name: what was posted and why it was refused
+    (a refused claim stores no claim version, so its page shows this instead)."""
+
+    __tablename__ = "claim_refusals"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    name: Mapped[str] = mapped_column(String(128), unique=True)
+    experiment: Mapped[str] = mapped_column(String(128))
+    spec: Mapped[str] = mapped_column(Text)
+    reason: Mapped[str] = mapped_column(Text)
+    refused_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+
+
 class VerdictRow(Base):
     """One evaluation of a claim version; ``data_state`` tells whether it went stale."""
 

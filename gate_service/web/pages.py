@@ -7,6 +7,7 @@ keys of plain links and GET forms, so no page needs JavaScript.
 
 from __future__ import annotations
 
+from datetime import datetime
 from typing import Annotated
 from urllib.parse import urlencode
 
@@ -23,8 +24,8 @@ from ..db import experiments as experiment_store
 from ..db import results as result_store
 from ..db import tokens
 from ..db.engine import Database
-from ..errors import Invalid
-from ..verdicts import board, service
+from ..errors import Invalid, NotFound
+from ..verdicts import board, refusals, service
 from . import actions, views
 from .distribution import DrawsStopped
 from .negotiation import NegotiatedPageRoute, PageRoute
@@ -36,6 +37,10 @@ router = APIRouter(route_class=PageRoute, include_in_schema=False)
 negotiated = APIRouter(route_class=NegotiatedPageRoute, include_in_schema=False)
 
 UNITS_PER_PAGE = 50
+
+
+def _moment(text: str) -> datetime:
+    return datetime.fromisoformat(text.replace("Z", "+00:00"))
 
 
 def _spec_yaml(spec: object) -> str:
@@ -82,6 +87,11 @@ def _dashboard_context(
     )
     with database.session() as session:
         names = [info.spec.name for info in experiment_store.list_all(session)]
+    registered = set(specs)
+    refused = [
+        r for r in refusals.list_all(database)
+        if r.name not in registered and (experiment is None or r.experiment == experiment)
+    ]
     filters = {"experiment": experiment, "verdict": verdict, "stale": stale_text}
 
     def link(**change: str | None) -> str:
@@ -102,6 +112,7 @@ def _dashboard_context(
         "unplotted": [r for r in rows if not r.plotted],
         "forest": views.forest(rows),
         "unevaluated": shown.summary.unevaluated,
+        "refused": refused,
         "experiments": names,
         "filters": filters,
         "sort": sort_key,
@@ -145,7 +156,10 @@ def _claim_context(
         (v for v in board.dashboard(database).verdicts if v.claim == name), None
     )
     history = board.history(database, name)
+    refused = refusals.get(database, name)
     context: dict[str, object] = {
+        # a post refused after this version was stored: the page says so
+        "refusal": refused if refused and refused.refused_at >= _moment(info.created_at) else None,
         "info": info,
         "spec_yaml": _spec_yaml(info.spec),
         "verdict": latest,
@@ -176,9 +190,16 @@ def _claim_context(
 async def claim_page(request: Request, name: str, database: DatabaseDep) -> HTMLResponse:
     """The spec, the latest verdict with its tests, baselines, bootstrap histogram and
     power, and the verdict history."""
-    context = await run_in_threadpool(
-        _claim_context, database, name, str(request.base_url), actions.presented_token(request)
-    )
+    try:
+        context = await run_in_threadpool(
+            _claim_context, database, name, str(request.base_url), actions.presented_token(request)
+        )
+    except NotFound:
+        refused = await run_in_threadpool(refusals.get, database, name)
+        if refused is None:
+            raise
+        refused_context = {"refusal": refused, "spec_yaml": _spec_yaml(refused.spec)}
+        return page(request, "refused.html", {"title": name, **refused_context})
     return page(request, "claim.html", {"title": name, **context})
 
 

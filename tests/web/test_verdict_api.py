@@ -3,7 +3,9 @@ SQLite and PostgreSQL; staleness as the pages show it."""
 
 from __future__ import annotations
 
+import html
 import json
+import re
 from typing import Any
 
 import httpx
@@ -185,3 +187,36 @@ def test_a_preregistered_claim_is_listed_unevaluated(client: TestClient) -> None
     assert "Not evaluated yet." in page.text and "preregister: true" in page.text
     experiment = client.get("/experiments/synthetic.later.v1", headers=HTML).text
     assert "No rows yet." in experiment and 'href="/claims/later-same-body"' in experiment
+
+
+def test_a_refused_claim_has_a_page_with_its_reason_and_spec(client: TestClient) -> None:
+    load_synthetic(client)
+    name = "diversity-helps-at-fixed-budget"
+    confounded = {k: v for k, v in claim(name).items() if k != "volume_control"}
+    answer = client.post("/claims", json=confounded)
+    assert answer.status_code == 422  # the answer is the refusal, as before
+    reason = answer.json()["detail"]
+    assert isinstance(reason, str) and "volume" in reason
+    assert client.get(f"/claims/{name}").status_code == 404  # no claim version is stored
+    assert client.get("/verdicts").json()["verdicts"] == []
+
+    page = client.get(f"/claims/{name}", headers=HTML)
+    assert page.status_code == 200 and 'data-verdict="refused"' in page.text
+    shown = re.search(r'<div class="reason fail" id="refusal-reason">(.*?)</div>', page.text, re.S)
+    assert shown is not None and html.unescape(shown.group(1)) == f"<strong>refused</strong> · {reason}"
+    spec = html.unescape(page.text[page.text.index('<pre id="spec">') :])
+    assert "kind: contrast" in spec and "factor: k" in spec and "volume_control" not in spec
+    dashboard = client.get("/", headers=HTML).text
+    listed = dashboard[dashboard.index('id="refused"') :]
+    assert f'<a href="/claims/{name}">{name}</a>' in listed
+    assert client.get("/claims/never-posted", headers=HTML).status_code == 404
+
+    # fixed and posted again: the claim's own page, and the refused list forgets it
+    assert _post(client, claim(name))["verdict"] in ("pass", "fail", "inconclusive")
+    page = client.get(f"/claims/{name}", headers=HTML).text
+    assert 'id="refusal-reason"' not in page and 'id="reason"' in page
+    assert 'id="refused"' not in client.get("/", headers=HTML).text
+    # a later refused post of the same name: its page says so above the standing version
+    assert client.post("/claims", json=confounded).status_code == 422
+    page = client.get(f"/claims/{name}", headers=HTML).text
+    assert "the latest post was refused" in page and "version 1 below stands" in page

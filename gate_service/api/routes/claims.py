@@ -18,7 +18,8 @@ from schemas import ClaimInfo, ClaimSpec, Dashboard, Registration, Verdict
 from schemas.responses import ErrorDetail
 from schemas.verdicts import VerdictName
 
-from ...verdicts import board, service
+from ...errors import Invalid
+from ...verdicts import board, refusals, service
 from ..deps import AdminRole, DatabaseDep, ReadRole
 from ..errors_doc import errors
 from ..evaluating import in_pool, loop_limiter
@@ -92,8 +93,13 @@ async def post_claim(
 
     A claim whose estimated cost exceeds the time limit is refused (422, with the
     estimate); one stopped at the limit is ``inconclusive`` saying so, and not stored as
-    a verdict."""
-    outcome = await in_pool(request, lambda pool: service.submit(database, spec, pool))
+    a verdict. A refusal stores no claim; its spec and reason are kept for the claim's
+    page."""
+    try:
+        outcome = await in_pool(request, lambda pool: service.submit(database, spec, pool))
+    except Invalid as exc:  # refused: the claim's page shows why (`refusals`)
+        await anyio.to_thread.run_sync(refusals.record, database, spec, exc.detail)
+        raise
     if isinstance(outcome, Registration):
         return _exact(outcome, status_code=201)
     return _exact(outcome)
