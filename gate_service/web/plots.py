@@ -221,7 +221,8 @@ def _forest_panel(
     axes.spines["left"].set_visible(False)
     axes.grid(axis="x", color="#e4e4e4", linewidth=0.6, zorder=0)
     axes.set_axisbelow(True)
-    axes.set_title(scale or "estimate", loc="left", fontsize=10, color=INK, pad=4)
+    axes.set_title(scale or "estimate", loc="left", fontsize=11, fontweight="bold",
+                   color=INK, pad=8)
     if last:
         axes.set_xlabel("estimate and its two-sided interval")
 
@@ -240,6 +241,8 @@ def forest_svg(rows: Sequence[ForestRow], *, width: float = 8.0) -> str:
             figsize=(width, 0.9 + 0.42 * sum(sizes) + 0.75 * (len(panels) - 1)),
             layout="constrained",
         )
+        engine: Any = figure.get_layout_engine()
+        engine.set(h_pad=0.12)  # the panels apart, each title with its own panel
         grid = figure.add_gridspec(len(panels), 1, height_ratios=[s + 1.2 for s in sizes])
         first = None
         for index, (scale, groups) in enumerate(panels):
