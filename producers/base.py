@@ -8,7 +8,7 @@ resume, execution and posting.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
@@ -33,6 +33,46 @@ class WorkItem:
     def key(self) -> tuple[str, tuple[tuple[str, str], ...], str | None]:
         rep = None if self.replicate is None else str(self.replicate)
         return (self.experiment, tuple(sorted(self.unit.items())), rep)
+
+    def label(self) -> str:
+        """A short name for progress lines: the unit's values, then the replicate."""
+        unit = "\u2192".join(self.unit.values())
+        return unit if self.replicate is None else f"{unit} #{self.replicate}"
+
+
+# --- phases: what the item running in this process is doing, for the progress bar -------
+
+#: Receives (item label, phase); "" as the phase: the item is done. Set in a worker.
+PhaseSink = Callable[[str, str], None]
+_PHASES: dict[str, Any] = {"sink": None, "item": ""}
+
+
+def set_phase_sink(sink: PhaseSink | None) -> None:
+    """Where `report_phase` goes in this process (a runner's worker sets it)."""
+    _PHASES["sink"] = sink
+
+
+def begin_item(label: str) -> None:
+    """The item `label` starts in this process (the runner's `run_item` says so)."""
+    _PHASES["item"] = label
+    report_phase("running")
+
+
+def end_item() -> None:
+    report_phase("")
+    _PHASES["item"] = ""
+
+
+def report_phase(name: str) -> None:
+    """Say which phase the running item is in (``demos``, ``transfer``, ...): the runner's
+    progress bar shows it, so a long item is seen moving. A no-op outside a runner, and
+    never part of a result."""
+    sink = _PHASES["sink"]
+    if sink is not None:
+        try:
+            sink(_PHASES["item"], name)
+        except Exception:  # noqa: BLE001 - progress must never fail an item
+            pass
 
 
 @runtime_checkable

@@ -11,16 +11,17 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import queue
 import signal
 import threading
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from typing import Protocol
+from typing import Any, Protocol
 
 from schemas import ResultRow
 
-from .base import WorkItem
+from .base import WorkItem, set_phase_sink
 from .work import POLL_SECONDS, ExecutorUnavailable, run_item
 
 __all__ = [
@@ -29,18 +30,54 @@ __all__ = [
     "ExecutorUnavailable",
     "InlineExecutor",
     "LocalExecutor",
+    "PhaseBoard",
     "make_executor",
     "run_item",
 ]
 
 
-def _exit_with_parent(parent: int) -> None:
-    """Worker initialiser: end this worker when the runner that started it is gone.
+class PhaseBoard:
+    """What each worker's item is doing, as its worker reported (`base.report_phase`):
+    the progress bar's phase-level view inside long items. Thread-safe."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._running: dict[int, tuple[str, str, float]] = {}  # worker -> (item, phase, since)
+
+    def note(self, worker: int, item: str, phase: str, at: float) -> None:
+        with self._lock:
+            if phase:
+                self._running[worker] = (item, phase, at)
+            else:
+                self._running.pop(worker, None)
+
+    def running(self, now: float | None = None) -> list[tuple[str, str, float]]:
+        """(item, phase, seconds in it) of every item running now, longest first."""
+        now = time.time() if now is None else now
+        with self._lock:
+            found = [(item, phase, max(0.0, now - at)) for item, phase, at in self._running.values()]
+        return sorted(found, key=lambda entry: -entry[2])
+
+
+def _queue_sink(queue: Any) -> Callable[[str, str], None]:
+    pid = os.getpid()
+
+    def sink(item: str, phase: str) -> None:
+        queue.put_nowait((pid, item, phase, time.time()))
+
+    return sink
+
+
+def _start_worker(parent: int, phases: Any = None) -> None:
+    """Worker initialiser: phases go to the runner's queue, and the worker ends when the
+    runner that started it is gone.
 
     A pool's workers hold both ends of their task queue, so a runner killed with
     SIGKILL would otherwise leave them waiting forever (each with its simulators
     and JAX runtime loaded).
     """
+    if phases is not None:
+        set_phase_sink(_queue_sink(phases))
 
     def watch() -> None:
         while os.getppid() == parent:
@@ -70,6 +107,10 @@ class Executor(Protocol):
 class InlineExecutor:
     """Runs items one after another in this process (workers=0; handy for debugging)."""
 
+    def __init__(self) -> None:
+        self.phases = PhaseBoard()
+        set_phase_sink(lambda item, phase: self.phases.note(0, item, phase, time.time()))
+
     def map_unordered(
         self, producer_name: str, items: Iterable[WorkItem], stop: threading.Event
     ) -> Iterator[tuple[WorkItem, list[ResultRow]]]:
@@ -80,7 +121,7 @@ class InlineExecutor:
             yield item, run_item(producer_name, item)
 
     def close(self) -> None:
-        pass
+        set_phase_sink(None)
 
 
 class LocalExecutor:
@@ -88,13 +129,30 @@ class LocalExecutor:
 
     def __init__(self, workers: int) -> None:
         self.workers = max(1, workers)
+        context = multiprocessing.get_context("spawn")
+        self.phases = PhaseBoard()
+        self._phase_queue: Any = context.Queue()
         self._pool = ProcessPoolExecutor(
             max_workers=self.workers,
-            mp_context=multiprocessing.get_context("spawn"),
-            initializer=_exit_with_parent,
-            initargs=(os.getpid(),),
+            mp_context=context,
+            initializer=_start_worker,
+            initargs=(os.getpid(), self._phase_queue),
         )
+        self._reading = threading.Event()
+        self._reader = threading.Thread(target=self._read_phases, name="phases", daemon=True)
+        self._reader.start()
         self._start_workers()
+
+    def _read_phases(self) -> None:
+        """Move the workers' phase reports onto `phases` until `close`."""
+        while not self._reading.is_set():
+            try:
+                worker, item, phase, at = self._phase_queue.get(timeout=POLL_SECONDS)
+            except queue.Empty:
+                continue
+            except (EOFError, OSError, ValueError):  # the queue was closed
+                return
+            self.phases.note(worker, item, phase, at)
 
     def _start_workers(self) -> None:
         """Start every worker now, with SIGINT ignored while they are spawned.
@@ -155,6 +213,10 @@ class LocalExecutor:
                 process.terminate()
         for process in workers:
             process.join(timeout=5)
+        self._reading.set()
+        self._reader.join(timeout=2)
+        self._phase_queue.close()
+        self._phase_queue.cancel_join_thread()  # a terminated worker may hold its lock
 
 
 EXECUTORS = ("local", "ray")

@@ -17,11 +17,14 @@ experiments an admin registered (entities, protocols and rows need only ``produc
 
 from __future__ import annotations
 
+import math
+import shutil
 import sys
 import threading
 import time
 import uuid
 from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import TextIO
 
@@ -31,7 +34,7 @@ from schemas.experiments import ExperimentProtocol
 from .base import Producer, WorkItem
 from .client import GateClient, ServiceRefused
 from .deciding import UntilDecided
-from .executors import make_executor
+from .executors import PhaseBoard, make_executor
 from .protocol import plan_protocols
 from .registry import load_producer
 from .stopping import StopOnSignals
@@ -86,10 +89,15 @@ def _clock(seconds: float) -> str:
 class Progress:
     """A one-line progress bar on a terminal; periodic lines otherwise.
 
-    The ETA is shown once ``eta_after`` items are done, from the time per item smoothed
-    over windows of at least ``window_s`` (an exponential moving average with weight
-    ``smoothing`` on the newest window). The wait for the first item (worker start-up,
-    imports, compilation) never enters it, so a short job does not show hours.
+    It ticks on its own (`ticking`): a line at once, then every ``tick_s`` seconds
+    whether or not an item finished, with the phase each running item is in (``status``,
+    from the executor's `PhaseBoard`), so a run is never silent while its workers start
+    or a long item runs. The ETA is shown once ``eta_after`` items are done (default
+    one), from the time per item smoothed over windows of at least ``window_s`` (an
+    exponential moving average with weight ``smoothing`` on the newest window). Until a
+    second window is measured, the first items' mean since the start stands in for it
+    (worker start-up included, so it errs long); after that the wait for the first item
+    (start-up, imports, compilation) no longer enters it.
     """
 
     total: int
@@ -97,16 +105,22 @@ class Progress:
     stream: TextIO = field(default_factory=lambda: sys.stderr)
     enabled: bool = True
     clock: Callable[[], float] = time.monotonic
-    eta_after: int = 5
+    eta_after: int = 1
     window_s: float = 1.0
     smoothing: float = 0.3
+    tick_s: float = 5.0
+    #: what the running items are doing (a short text), asked at every line
+    status: Callable[[], str] | None = None
     started: float = -1.0
     done: int = 0
     rows: int = 0
-    _last_line: float = 0.0
+    phase: str = ""  # what the run itself is doing before its items run
+    _last_line: float = -math.inf
     _mark: tuple[float, int] | None = None  # (time, done) where the current window began
     _since_first: tuple[float, int] | None = None
     _per_item: float | None = None  # smoothed seconds per item
+    _lock: threading.Lock = field(default_factory=threading.Lock)
+    _ended: bool = False
 
     def __post_init__(self) -> None:
         if self.started < 0:
@@ -128,23 +142,34 @@ class Progress:
 
     def eta(self, now: float) -> float | None:
         """Seconds left at ``now``, or None while too few items are done to say."""
-        if self.done < self.eta_after or self._since_first is None:
+        if self.done < self.eta_after or self._since_first is None or self.done <= 0:
             return None
         per_item = self._per_item
-        if per_item is None:  # all within the first window: the mean since the first item
+        if per_item is None:  # all within the first window
             first_time, first_done = self._since_first
-            if self.done <= first_done:
-                return None
-            per_item = (now - first_time) / (self.done - first_done)
+            if self.done > first_done:  # the mean since the first item
+                per_item = (now - first_time) / (self.done - first_done)
+            else:  # only the first items: their mean since the start (start-up included)
+                per_item = (first_time - self.started) / first_done
         return max(0.0, (self.total - self.done) * per_item)
 
     def update(self, items: int, rows: int) -> None:
-        self.done += items
-        self.rows += rows
-        now = self.clock()
-        self._observe(now)
-        if not self.enabled:
-            return
+        with self._lock:
+            self.done += items
+            self.rows += rows
+            self.phase = ""  # items run now: their phases (status) say what is going on
+            now = self.clock()
+            self._observe(now)
+            self._draw(now, ticked=False)
+
+    def tick(self, phase: str | None = None) -> None:
+        """Draw the line now (a tick: the time goes on even when no item finishes)."""
+        with self._lock:
+            if phase is not None:
+                self.phase = phase
+            self._draw(self.clock(), ticked=True)
+
+    def _text(self, now: float) -> str:
         eta = self.eta(now)
         width = 24
         filled = int(width * self.done / max(self.total, 1))
@@ -153,14 +178,62 @@ class Progress:
             f"items, {self.rows} rows, elapsed {_clock(now - self.started)}, "
             f"ETA {'--:--' if eta is None else _clock(eta)}"
         )
+        doing = self.status() if self.status is not None else ""
+        if doing or self.phase:
+            text += f" | {doing or self.phase}"
+        return text
+
+    def _draw(self, now: float, *, ticked: bool) -> None:
+        if not self.enabled or self._ended:
+            return
+        finished = self.done >= self.total
+        self._ended = finished  # the last line is drawn once; later ticks draw nothing
         if self.stream.isatty():
-            self.stream.write("\r" + text)
-            if self.done >= self.total:
+            text = self._text(now)
+            columns = shutil.get_terminal_size((120, 24)).columns
+            # one terminal line, so the carriage return redraws it in place
+            self.stream.write("\r" + text[: columns - 1].ljust(columns - 1))
+            if finished:
                 self.stream.write("\n")
-        elif self.done >= self.total or now - self._last_line > 10:
-            self.stream.write(text + "\n")
+        elif finished or (ticked and now - self._last_line >= self.tick_s / 2):
+            self.stream.write(self._text(now) + "\n")
             self._last_line = now
+        else:
+            return
         self.stream.flush()
+
+    @contextmanager
+    def ticking(self) -> Iterator[Progress]:
+        """Within ``with``, a line at once and then one every ``tick_s`` seconds."""
+        stop = threading.Event()
+
+        def run() -> None:
+            while True:
+                self.tick()
+                if stop.wait(self.tick_s):
+                    return
+
+        ticker = threading.Thread(target=run, name="progress", daemon=True)
+        ticker.start()
+        try:
+            yield self
+        finally:
+            stop.set()
+            ticker.join(timeout=self.tick_s + 1)
+
+
+def phase_status(board: PhaseBoard | None, limit: int = 3) -> Callable[[], str]:
+    """The running items' phases as a short text: ``ur5e→panda #0: transfer 12 s; ...``."""
+
+    def text() -> str:
+        if board is None:
+            return ""
+        running = board.running()
+        shown = [f"{item}: {phase} {seconds:.0f} s" for item, phase, seconds in running[:limit]]
+        more = f"; +{len(running) - limit} more" if len(running) > limit else ""
+        return "; ".join(shown) + more
+
+    return text
 
 
 def _key(experiment: str, unit: dict[str, str], replicate: object) -> tuple[object, ...]:
@@ -309,25 +382,35 @@ def run_producer(
         if todo:
             ask()
         if todo and not stop.is_set():  # a finished plan needs no executor (nor a cluster)
+            bar = Progress(len(todo), f"{producer.name}/{plan}", stream=out, enabled=progress)
+            bar.phase = (
+                f"starting {workers} worker processes"
+                if executor == "local" and workers
+                else "starting (items run in this process)"
+                if executor == "local"
+                else f"{executor}: waiting for the first item"
+            )
+            # the executor first: one it cannot make (no ray extra) is a one-line error
+            # with no bar line before it; a local pool's workers start (and import) after
             runner = make_executor(
                 executor, workers, ray_address=ray_address, resources=item_resources(producer)
             )
-            signals.install()  # after the executor: Ray installs handlers of its own
-            try:
-                _post_all(
-                    runner.map_unordered(producer_name, todo, stop),
-                    client,
-                    producer,
-                    counts,
-                    batch_rows=batch_rows,
-                    flush_seconds=flush_seconds,
-                    bar=Progress(
-                        len(todo), f"{producer.name}/{plan}", stream=out, enabled=progress
-                    ),
-                    after_batch=ask,
-                )
-            finally:
-                runner.close()
+            bar.status = phase_status(getattr(runner, "phases", None))
+            with bar.ticking():
+                signals.install()  # after the executor: Ray installs handlers of its own
+                try:
+                    _post_all(
+                        runner.map_unordered(producer_name, todo, stop),
+                        client,
+                        producer,
+                        counts,
+                        batch_rows=batch_rows,
+                        flush_seconds=flush_seconds,
+                        bar=bar,
+                        after_batch=ask,
+                    )
+                finally:
+                    runner.close()
     interrupted = stop.is_set() and counts.items < len(todo) and not decided
     return RunSummary(
         producer=producer.name,

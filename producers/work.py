@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from schemas import ResultRow
 
-from .base import Producer, WorkItem
+from .base import Producer, WorkItem, begin_item, end_item, report_phase
 from .registry import load_producer
 
 #: How often a waiting executor looks at the stop flag (seconds).
@@ -24,6 +24,12 @@ _WORKER_PRODUCERS: dict[str, Producer] = {}
 def run_item(producer_name: str, item: WorkItem) -> list[ResultRow]:
     """Run one item in this process, building the producer once per process."""
     producer = _WORKER_PRODUCERS.get(producer_name)
-    if producer is None:
-        producer = _WORKER_PRODUCERS[producer_name] = load_producer(producer_name)
-    return producer.run(item)
+    begin_item(item.label())
+    try:
+        if producer is None:  # the first item of a worker: imports can take a while
+            report_phase(f"loading producer {producer_name}")
+            producer = _WORKER_PRODUCERS[producer_name] = load_producer(producer_name)
+            report_phase("running")
+        return producer.run(item)
+    finally:
+        end_item()

@@ -62,6 +62,9 @@ def test_progress_bar_reports_an_eta(live_server: LiveServer) -> None:
     with GateClient(live_server.url) as client:
         run_producer("synthetic", "smoke", client, workers=0, stream=stream)
     assert "114/114 items" in stream.getvalue() and "ETA" in stream.getvalue()
+    # the first line comes at once, before any item ran (the bar ticks on its own)
+    first = stream.getvalue().splitlines()[0]
+    assert "0/114 items" in first and "starting (items run in this process)" in first, first
 
 
 def _children(pid: int) -> list[int]:

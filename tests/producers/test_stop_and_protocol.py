@@ -18,8 +18,9 @@ import pytest
 
 from gate_service.db import tokens
 from gate_service.db.engine import Database
+from producers.executors import PhaseBoard
 from producers.protocol import plan_protocols
-from producers.runner import Progress
+from producers.runner import Progress, phase_status
 from producers.synthetic import PAIRWISE, SAMEBODY, SyntheticProducer
 from tests.utils.paths import REPO
 from tests.utils.server import LiveServer, wait_until
@@ -233,6 +234,7 @@ def test_eta_waits_for_a_few_items_and_is_smoothed() -> None:
     for _ in range(3):
         now[0] += 0.1
         bar.update(1, 1)
+    bar.tick()  # a line (not on a terminal, items draw none between the ticks)
     assert bar.eta(now[0]) is None and "ETA --:--" in stream.getvalue()  # 4 items: too few
     for _ in range(16):
         now[0] += 0.1
@@ -245,3 +247,46 @@ def test_eta_waits_for_a_few_items_and_is_smoothed() -> None:
     bar.update(1, 1)
     slow = bar.eta(now[0])
     assert slow is not None and slow < 79 * 5.0 * 0.5, slow
+
+
+def test_eta_once_one_item_is_done_and_the_last_line_once() -> None:
+    now = [0.0]
+    stream = io.StringIO()
+    bar = Progress(10, "job", stream=stream, clock=lambda: now[0])
+    bar.tick("starting 2 worker processes")
+    assert bar.eta(now[0]) is None
+    now[0] = 30.0
+    bar.update(1, 2)
+    # one item in 30 s (start-up included): 9 left at 30 s each
+    assert bar.eta(now[0]) == 270.0
+    now[0] = 35.0
+    bar.tick()
+    lines = stream.getvalue().splitlines()
+    assert lines == [
+        "job [........................] 0/10 items, 0 rows, elapsed 0:00:00, ETA --:-- "
+        "| starting 2 worker processes",
+        "job [##......................] 1/10 items, 2 rows, elapsed 0:00:35, ETA 0:04:30",
+    ]
+    for _ in range(9):
+        now[0] += 1.0
+        bar.update(1, 1)
+    now[0] += 5.0
+    bar.tick()  # the ticker goes on until the run ends: nothing after the last line
+    lines = stream.getvalue().splitlines()
+    assert len(lines) == 3 and lines[-1].startswith("job [####") and "10/10 items" in lines[-1]
+
+
+def test_the_bar_ticks_on_its_own_with_the_running_items_phases() -> None:
+    stream = io.StringIO()
+    board = PhaseBoard()
+    board.note(101, "a\u2192b #0", "transfer", time.time() - 12.0)
+    board.note(102, "c\u2192d #1", "demos", time.time() - 3.0)
+    bar = Progress(4, "job", stream=stream, tick_s=0.05, status=phase_status(board))
+    with bar.ticking():
+        deadline = time.monotonic() + 30
+        while stream.getvalue().count("\n") < 3 and time.monotonic() < deadline:
+            time.sleep(0.01)
+    lines = stream.getvalue().splitlines()
+    assert len(lines) >= 3  # no item finished: every line is a tick
+    assert all("0/4 items" in line for line in lines)
+    assert re.search(r"\| a\u2192b #0: transfer 1[2-9] s; c\u2192d #1: demos [3-9] s$", lines[0])

@@ -43,6 +43,7 @@ from typing import Any
 import jax
 import numpy as np
 
+from producers.base import report_phase
 from producers.embodiment.policies import frozen_core as pol
 from producers.embodiment.sim.robots import get_robot
 from producers.embodiment.sim.rollout import Controller, ObservationPolicy, SimState
@@ -122,7 +123,9 @@ _COMPILE_EVENTS = (
 
 @contextmanager
 def timed_phase(name: str) -> Iterator[None]:
-    """Add the wall time of the block to phase ``name``'s total (`phase_times`)."""
+    """Add the wall time of the block to phase ``name``'s total (`phase_times`), and tell
+    the runner's progress bar the item is in it (`report_phase`)."""
+    report_phase(name)
     start = time.perf_counter()
     try:
         yield
