@@ -24,6 +24,16 @@ class ServiceError(RuntimeError):
     """The service could not be reached, or kept failing, after bounded retries."""
 
 
+def key_text(key: Any) -> str:
+    """A stored row's key in words: ``source ur5e, target panda, replicate 0``."""
+    if isinstance(key, dict) and isinstance(key.get("unit"), dict):
+        parts = [f"{name} {value}" for name, value in key["unit"].items()]
+        if "replicate" in key:
+            parts.append(f"replicate {key['replicate']}")
+        return ", ".join(parts)
+    return json.dumps(key, sort_keys=True, default=str)
+
+
 def detail_text(detail: Any) -> str:
     """The service's ``detail`` as a sentence: a message as it is, the first located input
     error as ``field.path: what is wrong`` (and how many more), a key conflict as its
@@ -39,7 +49,7 @@ def detail_text(detail: Any) -> str:
         return f"{where + ': ' if where else ''}{first['msg']}{more}"
     if isinstance(detail, dict) and isinstance(detail.get("keys"), list) and "message" in detail:
         keys = detail["keys"]
-        shown = "; ".join(json.dumps(k, sort_keys=True) for k in keys[:3])
+        shown = "; ".join(key_text(k) for k in keys[:3])
         more = f" and {len(keys) - 3} more" if len(keys) > 3 else ""
         return f"{detail['message']}: {shown}{more}"
     return json.dumps(detail, sort_keys=True, default=str)
