@@ -222,6 +222,59 @@ class Progress:
             ticker.join(timeout=self.tick_s + 1)
 
 
+class SetupLine:
+    """The run's line before its items start (loading the producer, registering, asking
+    what is stored): the first after ``first_s`` (a quick failure's error line stays the
+    only line), then every ``tick_s``; on a terminal it is cleared when the setup ends."""
+
+    def __init__(
+        self, label: str, stream: TextIO, *, enabled: bool = True, first_s: float = 2.5,
+        tick_s: float = 5.0,
+    ) -> None:
+        self.label, self.stream, self.enabled = label, stream, enabled
+        self.first_s, self.tick_s = first_s, tick_s
+        self.phase = ""
+        self.started = time.monotonic()
+        self._stop = threading.Event()
+        self._drawn = False
+        self._thread: threading.Thread | None = None
+
+    def _draw(self) -> None:
+        text = f"{self.label}: {self.phase}, elapsed {_clock(time.monotonic() - self.started)}"
+        if self.stream.isatty():
+            self.stream.write("\r" + text[: shutil.get_terminal_size((120, 24)).columns - 1])
+        else:
+            self.stream.write(text + "\n")
+        self.stream.flush()
+        self._drawn = True
+
+    def start(self, *, terminal_only: bool = False) -> None:
+        """Start ticking (once; again is a no-op). ``terminal_only``: only on a terminal,
+        where the line is cleared if the setup fails (a log keeps every line it got, and a
+        failure there must stay one error line)."""
+        if not self.enabled or self._thread is not None:
+            return
+        if terminal_only and not self.stream.isatty():
+            return
+
+        def run() -> None:
+            wait = self.first_s
+            while not self._stop.wait(wait):
+                self._draw()
+                wait = self.tick_s
+
+        self._thread = threading.Thread(target=run, name="setup-progress", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=self.tick_s + 1)
+        if self._drawn and self.stream.isatty():  # the bar (or an error) takes the line
+            self.stream.write("\r" + " " * (shutil.get_terminal_size((120, 24)).columns - 1) + "\r")
+            self.stream.flush()
+
+
 def phase_status(board: PhaseBoard | None, limit: int = 3) -> Callable[[], str]:
     """The running items' phases as a short text: ``ur5e→panda #0: transfer 12 s; ...``."""
 
@@ -358,17 +411,30 @@ def run_producer(
     started = time.monotonic()
     stop = stop or threading.Event()
     out = stream or sys.stderr
-    producer = load_producer(producer_name)
-    items = list(producer.work(plan))
-    protocols = plan_protocols(producer, plan, items)
+    setup = SetupLine(f"{producer_name}/{plan}", out, enabled=progress)
+    setup.phase = f"loading producer {producer_name}"
+    setup.start(terminal_only=True)  # a missing extra fails here: one error line in a log
+    try:
+        producer = load_producer(producer_name)
+        items = list(producer.work(plan))
+        protocols = plan_protocols(producer, plan, items)
+    except BaseException:
+        setup.stop()
+        raise
+    setup.start()
     run_id = f"{producer.name}-{time.strftime('%Y%m%dT%H%M%S')}-{uuid.uuid4().hex[:6]}"
     counts = _Counts(run_id)
     with StopOnSignals(stop, stream=out) as signals:
-        held = register_experiments(client, producer)
-        record_protocols(client, held, protocols)
-        for entity in producer.entities(plan):
-            client.put_entity(entity)
-        todo, skipped = pending_items(client, items)
+        try:
+            setup.phase = "registering experiments and entities"
+            held = register_experiments(client, producer)
+            record_protocols(client, held, protocols)
+            for entity in producer.entities(plan):
+                client.put_entity(entity)
+            setup.phase = "asking the service which items it holds"
+            todo, skipped = pending_items(client, items)
+        finally:
+            setup.stop()
         decided: list[str] = []
 
         def ask() -> None:

@@ -20,7 +20,7 @@ from gate_service.db import tokens
 from gate_service.db.engine import Database
 from producers.executors import PhaseBoard
 from producers.protocol import plan_protocols
-from producers.runner import Progress, phase_status
+from producers.runner import Progress, SetupLine, phase_status
 from producers.synthetic import PAIRWISE, SAMEBODY, SyntheticProducer
 from tests.utils.paths import REPO
 from tests.utils.server import LiveServer, wait_until
@@ -290,3 +290,36 @@ def test_the_bar_ticks_on_its_own_with_the_running_items_phases() -> None:
     assert len(lines) >= 3  # no item finished: every line is a tick
     assert all("0/4 items" in line for line in lines)
     assert re.search(r"\| a\u2192b #0: transfer 1[2-9] s; c\u2192d #1: demos [3-9] s$", lines[0])
+
+
+def test_the_setup_line_ticks_before_the_items_and_never_before_a_quick_error() -> None:
+    quick = io.StringIO()
+    line = SetupLine("job", quick, first_s=30.0)
+    line.phase = "loading producer x"
+    line.start()
+    line.stop()  # e.g. an unknown plan: its error line must stay the only line
+    assert quick.getvalue() == ""
+    loading = io.StringIO()  # not a terminal: no line while the producer loads
+    line = SetupLine("job", loading, first_s=0.01, tick_s=0.01)
+    line.start(terminal_only=True)
+    time.sleep(0.2)
+    line.stop()
+    assert loading.getvalue() == ""
+
+    slow = io.StringIO()
+    line = SetupLine("job", slow, first_s=0.05, tick_s=0.05)
+    line.phase = "loading producer embodiment"
+    line.start()
+    deadline = time.monotonic() + 30
+    while slow.getvalue().count("\n") < 2 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    line.phase = "registering experiments and entities"
+    while "registering" not in slow.getvalue() and time.monotonic() < deadline:
+        time.sleep(0.01)
+    line.stop()
+    drawn = slow.getvalue()
+    lines = drawn.splitlines()
+    assert lines[0].startswith("job: loading producer embodiment, elapsed 0:00:0"), lines
+    assert lines[-1].startswith("job: registering experiments and entities, elapsed"), lines
+    time.sleep(0.2)
+    assert slow.getvalue() == drawn  # nothing after stop
