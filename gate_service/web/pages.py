@@ -7,6 +7,7 @@ keys of plain links and GET forms, so no page needs JavaScript.
 
 from __future__ import annotations
 
+from datetime import datetime
 from typing import Annotated
 from urllib.parse import urlencode
 
@@ -21,10 +22,11 @@ from ..api.deps import DatabaseDep, ReadRole
 from ..api.evaluating import in_pool
 from ..db import experiments as experiment_store
 from ..db import results as result_store
+from ..db import tokens
 from ..db.engine import Database
-from ..errors import Invalid
-from ..verdicts import board, service
-from . import views
+from ..errors import Invalid, NotFound
+from ..verdicts import board, refusals, service
+from . import actions, views
 from .distribution import DrawsStopped
 from .negotiation import NegotiatedPageRoute, PageRoute
 from .plots import note_svg
@@ -35,6 +37,10 @@ router = APIRouter(route_class=PageRoute, include_in_schema=False)
 negotiated = APIRouter(route_class=NegotiatedPageRoute, include_in_schema=False)
 
 UNITS_PER_PAGE = 50
+
+
+def _moment(text: str) -> datetime:
+    return datetime.fromisoformat(text.replace("Z", "+00:00"))
 
 
 def _spec_yaml(spec: object) -> str:
@@ -81,6 +87,11 @@ def _dashboard_context(
     )
     with database.session() as session:
         names = [info.spec.name for info in experiment_store.list_all(session)]
+    registered = set(specs)
+    refused = [
+        r for r in refusals.list_all(database)
+        if r.name not in registered and (experiment is None or r.experiment == experiment)
+    ]
     filters = {"experiment": experiment, "verdict": verdict, "stale": stale_text}
 
     def link(**change: str | None) -> str:
@@ -101,6 +112,7 @@ def _dashboard_context(
         "unplotted": [r for r in rows if not r.plotted],
         "forest": views.forest(rows),
         "unevaluated": shown.summary.unevaluated,
+        "refused": refused,
         "experiments": names,
         "filters": filters,
         "sort": sort_key,
@@ -128,13 +140,26 @@ async def dashboard_page(
     return page(request, "dashboard.html", {"title": "Verdicts", **context})
 
 
-def _claim_context(database: Database, name: str) -> dict[str, object]:
+def _reevaluate_command(base_url: str, name: str, database: Database) -> str:
+    """The command that re-evaluates claim `name` (with a token once the service has one)."""
+    with database.session() as session:
+        open_mode = not tokens.any_configured(session)
+    auth = "" if open_mode else '-H "Authorization: Bearer $GATE_TOKEN" '
+    return f"curl -X POST {auth}{base_url.rstrip('/')}/claims/{name}/evaluate"
+
+
+def _claim_context(
+    database: Database, name: str, base_url: str = "", token: str | None = None
+) -> dict[str, object]:
     info = service.get_claim(database, name)  # NotFound: the 404 page
     latest: Verdict | None = next(
         (v for v in board.dashboard(database).verdicts if v.claim == name), None
     )
     history = board.history(database, name)
+    refused = refusals.get(database, name)
     context: dict[str, object] = {
+        # a post refused after this version was stored: the page says so
+        "refusal": refused if refused and refused.refused_at >= _moment(info.created_at) else None,
         "info": info,
         "spec_yaml": _spec_yaml(info.spec),
         "verdict": latest,
@@ -148,7 +173,14 @@ def _claim_context(database: Database, name: str) -> dict[str, object]:
             baselines=views.baseline_table(latest),
             histogram_note=views.histogram_note(latest),
             histogram_caption=views.histogram_caption(latest),
+            units_needed=views.units_needed_text(latest, info.spec),
         )
+        if latest.stale:
+            admin = actions.admin_token(database, token)
+            context.update(
+                reevaluate_command=_reevaluate_command(base_url, name, database),
+                reevaluate_check=None if admin is None else actions.form_check(admin, name),
+            )
     return context
 
 
@@ -158,7 +190,16 @@ def _claim_context(database: Database, name: str) -> dict[str, object]:
 async def claim_page(request: Request, name: str, database: DatabaseDep) -> HTMLResponse:
     """The spec, the latest verdict with its tests, baselines, bootstrap histogram and
     power, and the verdict history."""
-    context = await run_in_threadpool(_claim_context, database, name)
+    try:
+        context = await run_in_threadpool(
+            _claim_context, database, name, str(request.base_url), actions.presented_token(request)
+        )
+    except NotFound:
+        refused = await run_in_threadpool(refusals.get, database, name)
+        if refused is None:
+            raise
+        refused_context = {"refusal": refused, "spec_yaml": _spec_yaml(refused.spec)}
+        return page(request, "refused.html", {"title": name, **refused_context})
     return page(request, "claim.html", {"title": name, **context})
 
 

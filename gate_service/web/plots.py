@@ -44,6 +44,8 @@ VERDICT_MARKERS = {
     "interim": "v",
 }
 PASS_SHADE = "#009E73"
+#: The histogram's pass-region strip, under the bars, as a fraction of their height.
+STRIP_FRACTION = 0.06
 INK = "#222222"
 MUTED = "#6b6b6b"
 
@@ -78,6 +80,9 @@ class ForestRow:
         pass_region: the x ranges the whole interval must lie in for a pass
             (``-inf``/``inf`` for open ends); empty where the kind has none.
         stale: drawn hollow, and named so in the label.
+        experiment: the claim's experiment; rows are grouped by it within a panel.
+        scale: what the estimate measures, in words (e.g. "correlation"): rows of
+            different scales go on separate panels, each with its own axis.
     """
 
     name: str
@@ -86,6 +91,17 @@ class ForestRow:
     verdict: str
     pass_region: tuple[Region, ...] = ()
     stale: bool = False
+    experiment: str = ""
+    scale: str = ""
+
+
+def forest_panels(rows: Sequence[ForestRow]) -> list[tuple[str, list[tuple[str, list[ForestRow]]]]]:
+    """The rows as panels (one per scale, in order of first appearance), each a list of
+    experiments (in order of first appearance) with their rows in the given order."""
+    panels: dict[str, dict[str, list[ForestRow]]] = {}
+    for row in rows:
+        panels.setdefault(row.scale, {}).setdefault(row.experiment, []).append(row)
+    return [(scale, list(groups.items())) for scale, groups in panels.items()]
 
 
 def _number(value: float) -> str:
@@ -135,73 +151,108 @@ def _shade(axes: object, regions: Sequence[Region], y0: float, y1: float, xlim: 
             )
 
 
-def forest_svg(rows: Sequence[ForestRow], *, width: float = 8.0) -> str:
-    """A forest plot: one row per claim, its estimate and interval, top to bottom.
+def _forest_panel(
+    axes: Any, groups: list[tuple[str, list[ForestRow]]], scale: str, *, last: bool
+) -> None:
+    """One panel: a header line per experiment, then its rows, top to bottom."""
+    slots: list[tuple[str, ForestRow | None]] = []
+    for experiment, members in groups:
+        slots.append((experiment, None))
+        slots.extend((experiment, row) for row in members)
+    n = len(slots)
+    values = [v for _, row in slots if row is not None for v in (*row.ci, row.estimate)]
+    xlim = _limits(values)
+    labels: list[str] = []
+    for index, (experiment, row) in enumerate(slots):
+        y = n - 1 - index
+        if row is None:
+            labels.append(experiment or "(no experiment)")
+            if index:
+                axes.axhline(y + 0.5, color="#c8c8c8", linewidth=0.8, zorder=1)
+            continue
+        labels.append(f"{row.name}{' (stale)' if row.stale else ''}")
+        _shade(axes, row.pass_region, y - 0.45, y + 0.45, xlim)
+        colour = VERDICT_COLOURS.get(row.verdict, INK)
+        (line,) = axes.plot(
+            row.ci, [y, y], color=colour, linewidth=2.4, solid_capstyle="butt", zorder=3
+        )
+        line.set_gid(f"interval-{row.name}")
+        caps = axes.plot(
+            row.ci,
+            [y, y],
+            linestyle="none",
+            marker="|",
+            markersize=9,
+            markeredgewidth=1.6,
+            color=colour,
+            zorder=3,
+        )
+        caps[0].set_gid(f"caps-{row.name}")
+        points = axes.plot(
+            [row.estimate],
+            [y],
+            linestyle="none",
+            marker=VERDICT_MARKERS.get(row.verdict, "o"),
+            markersize=7,
+            markerfacecolor="white" if row.stale else colour,
+            markeredgecolor=colour,
+            markeredgewidth=1.4,
+            zorder=4,
+        )
+        points[0].set_gid(f"estimate-{row.name}")
+        axes.annotate(
+            f"{_number(row.estimate)}  [{_number(row.ci[0])}, {_number(row.ci[1])}]",
+            xy=(1.02, y),
+            xycoords=("axes fraction", "data"),
+            va="center",
+            ha="left",
+            fontsize=9,
+            color=INK,
+        )
+    axes.axvline(0.0, color=INK, linewidth=0.9, linestyle=(0, (4, 3)), zorder=1)
+    axes.set_xlim(*xlim)
+    axes.set_ylim(-0.6, n - 0.4)
+    axes.set_yticks(range(n), list(reversed(labels)))
+    for tick, (_, row) in zip(reversed(axes.get_yticklabels()), slots, strict=True):
+        if row is None:  # an experiment's header
+            tick.set_fontweight("bold")
+            tick.set_color(MUTED)
+    axes.tick_params(axis="y", length=0, labelsize=10)
+    axes.spines["left"].set_visible(False)
+    axes.grid(axis="x", color="#e4e4e4", linewidth=0.6, zorder=0)
+    axes.set_axisbelow(True)
+    axes.set_title(scale or "estimate", loc="left", fontsize=11, fontweight="bold",
+                   color=INK, pad=8)
+    if last:
+        axes.set_xlabel("estimate and its two-sided interval")
 
-    Each row's pass region is shaded in its band; the zero line is dashed.
-    """
+
+def forest_svg(rows: Sequence[ForestRow], *, width: float = 8.0) -> str:
+    """A forest plot: a panel per scale (`ForestRow.scale`), each with its own axis, its
+    rows grouped by experiment, top to bottom. Each row's pass region is shaded in its
+    band; the zero line is dashed."""
     if not rows:
         raise ValueError("rows must hold at least one claim with an interval")
+    panels = forest_panels(rows)
 
     def draw() -> Figure:
-        n = len(rows)
-        figure = _new_figure(figsize=(width, 0.9 + 0.42 * n))
-        axes = figure.add_subplot()
-        values = [v for row in rows for v in (*row.ci, row.estimate)]
-        xlim = _limits(values)
-        for index, row in enumerate(rows):
-            y = n - 1 - index
-            _shade(axes, row.pass_region, y - 0.45, y + 0.45, xlim)
-            colour = VERDICT_COLOURS.get(row.verdict, INK)
-            (line,) = axes.plot(
-                row.ci, [y, y], color=colour, linewidth=2.4, solid_capstyle="butt", zorder=3
-            )
-            line.set_gid(f"interval-{row.name}")
-            caps = axes.plot(
-                row.ci,
-                [y, y],
-                linestyle="none",
-                marker="|",
-                markersize=9,
-                markeredgewidth=1.6,
-                color=colour,
-                zorder=3,
-            )
-            caps[0].set_gid(f"caps-{row.name}")
-            points = axes.plot(
-                [row.estimate],
-                [y],
-                linestyle="none",
-                marker=VERDICT_MARKERS.get(row.verdict, "o"),
-                markersize=7,
-                markerfacecolor="white" if row.stale else colour,
-                markeredgecolor=colour,
-                markeredgewidth=1.4,
-                zorder=4,
-            )
-            points[0].set_gid(f"estimate-{row.name}")
-            axes.annotate(
-                f"{_number(row.estimate)}  [{_number(row.ci[0])}, {_number(row.ci[1])}]",
-                xy=(1.02, y),
-                xycoords=("axes fraction", "data"),
-                va="center",
-                ha="left",
-                fontsize=9,
-                color=INK,
-            )
-        axes.axvline(0.0, color=INK, linewidth=0.9, linestyle=(0, (4, 3)), zorder=1)
-        axes.set_xlim(*xlim)
-        axes.set_ylim(-0.6, n - 0.4)
-        axes.set_yticks(
-            range(n), [f"{r.name}{' (stale)' if r.stale else ''}" for r in reversed(rows)]
+        sizes = [sum(1 + len(m) for _, m in groups) for _, groups in panels]
+        figure = _new_figure(
+            figsize=(width, 0.9 + 0.42 * sum(sizes) + 0.75 * (len(panels) - 1)),
+            layout="constrained",
         )
-        axes.tick_params(axis="y", length=0, labelsize=10)
-        axes.spines["left"].set_visible(False)
-        axes.grid(axis="x", color="#e4e4e4", linewidth=0.6, zorder=0)
-        axes.set_axisbelow(True)
-        axes.set_xlabel("estimate and its two-sided interval")
+        engine: Any = figure.get_layout_engine()
+        engine.set(h_pad=0.12)  # the panels apart, each title with its own panel
+        grid = figure.add_gridspec(len(panels), 1, height_ratios=[s + 1.2 for s in sizes])
+        first = None
+        for index, (scale, groups) in enumerate(panels):
+            axes = figure.add_subplot(grid[index])
+            axes.set_gid(f"panel-{index}")
+            _forest_panel(axes, groups, scale, last=index == len(panels) - 1)
+            first = first or axes
+        assert first is not None
         handles = [
-            axes.plot(
+            first.plot(
                 [],
                 [],
                 linestyle="-",
@@ -213,10 +264,9 @@ def forest_svg(rows: Sequence[ForestRow], *, width: float = 8.0) -> str:
             if any(r.verdict == v for r in rows)
         ]
         if handles:
-            axes.legend(
+            figure.legend(
                 handles=handles,
-                loc="lower center",
-                bbox_to_anchor=(0.5, 1.0),
+                loc="outside upper center",
                 ncol=len(handles),
                 frameon=False,
                 fontsize=9,
@@ -251,7 +301,18 @@ def histogram_svg(
         bins = int(min(60, max(10, math.sqrt(draws.shape[0]))))
         counts, edges = np.histogram(draws, bins=bins, range=xlim)
         top = float(counts.max()) * 1.18 or 1.0
-        _shade(axes, pass_region, 0.0, top, xlim)
+        # The pass region is a strip under the bars and the interval a band over them,
+        # never on top of each other: a translucent orange band over a green region
+        # read as olive, neither colour.
+        strip = -STRIP_FRACTION * top
+        for low, high in pass_region:
+            left, right = max(low, xlim[0]), min(high, xlim[1])
+            if right > left:
+                region = axes.fill_between(
+                    [left, right], strip, 0.0, color=PASS_SHADE, alpha=0.45, linewidth=0,
+                    zorder=1,
+                )
+                region.set_gid("pass-region")
         bars = axes.bar(
             edges[:-1],
             counts,
@@ -264,27 +325,34 @@ def histogram_svg(
         )
         for bar in bars:
             bar.set_gid("bootstrap-histogram")
-        band = axes.axvspan(*ci, color=colour, alpha=0.16, linewidth=0, zorder=0)
+        band = axes.fill_between(
+            list(ci), 0.0, top, color=colour, alpha=0.16, linewidth=0, zorder=0
+        )
         band.set_gid("bootstrap-interval")
         for end in ci:
-            axes.axvline(end, color=colour, linewidth=1.6, zorder=3)
-        axes.axvline(estimate, color=INK, linewidth=1.6, zorder=4)
-        for end, align in ((ci[0], "left"), (ci[1], "right")):
-            # inside the band, clear of the zero line and the pass region's edge
-            axes.annotate(
+            axes.plot([end, end], [0.0, top], color=colour, linewidth=1.6, zorder=3)
+        axes.plot([estimate, estimate], [0.0, top], color=INK, linewidth=1.6, zorder=4)
+        (zero,) = axes.plot(
+            [0.0, 0.0], [strip, top], color=INK, linewidth=0.9, linestyle=(0, (4, 3)), zorder=3
+        )
+        zero.set_gid("zero-line")
+        for end, align, name in ((ci[0], "right", "low"), (ci[1], "left", "high")):
+            # above the plot, each reading away from the band: clear of the zero line
+            # (clipped to the axes) and of each other however narrow the interval
+            tag = axes.annotate(
                 _number(end),
                 xy=(end, 1.0),
                 xycoords=("data", "axes fraction"),
-                xytext=(3 if align == "left" else -3, -3),
+                xytext=(-2 if align == "right" else 2, 3),
                 textcoords="offset points",
                 ha=align,
-                va="top",
+                va="bottom",
                 fontsize=9,
                 color=colour,
             )
-        axes.axvline(0.0, color=INK, linewidth=0.9, linestyle=(0, (4, 3)), zorder=3)
+            tag.set_gid(f"ci-label-{name}")
         axes.set_xlim(*xlim)
-        axes.set_ylim(0.0, top)
+        axes.set_ylim(strip, top)
         axes.set_ylabel("draws")
         axes.set_xlabel(label)
         axes.spines["left"].set_visible(False)

@@ -23,10 +23,17 @@ from schemas import ClaimSpec, Verdict
 
 from ..db.engine import Database
 from ..hashing import content_hash
-from ..verdicts import service
+from ..verdicts import service, units_needed
 from ..verdicts.controls import as_evaluated
 from .distribution import recompute
-from .plots import ForestRow, LruCache, Region, forest_svg, histogram_svg, note_svg
+from .plots import (
+    ForestRow,
+    LruCache,
+    Region,
+    forest_svg,
+    histogram_svg,
+    note_svg,
+)
 
 VERDICTS = ("pass", "fail", "inconclusive", "descriptive", "interim")
 SORT_KEYS = ("name", "experiment", "kind", "verdict", "estimate", "mde", "units", "stale")
@@ -209,8 +216,30 @@ def sort_rows(rows: Iterable[Row], key: str, descending: bool) -> list[Row]:
     return present + sorted(missing, key=lambda r: r.name)
 
 
+#: Metrics on the correlation scale, -1 to 1 (the forest plot's shared panel).
+CORRELATION_METRICS = frozenset({"spearman", "pearson", "mean_within_curve_spearman"})
+
+
+def scale(verdict: Verdict, spec: ClaimSpec | None) -> str:
+    """What a verdict's estimate measures, in words: the forest plot gives each scale its
+    own panel (a correlation and a 0.01 difference in success on one axis hide the
+    latter). A difference is in its outcome's units, so each outcome has its own."""
+    metric = verdict.metric.name if verdict.metric is not None else ""
+    if metric in CORRELATION_METRICS:
+        if verdict.kind == "beats_baseline":
+            return "correlation gap (claim \u2212 baseline)"
+        return "correlation"
+    if metric in ("mean_difference", "median_difference"):
+        outcome = getattr(spec, "outcome", None)
+        measures = getattr(spec, "measures", None)
+        what = outcome or (" \u2212 ".join(measures) if measures else "the outcome")
+        return f"{metric.replace('_', ' ')} in {what}"
+    return metric.replace("_", " ") or verdict.kind or "estimate"
+
+
 def forest(rows: Sequence[Row]) -> str | None:
-    """The forest plot of the rows with an interval, in their order (None: none has one)."""
+    """The forest plot of the rows with an interval: a panel per `scale`, rows grouped by
+    experiment, each group in the rows' order (None: no row has an interval)."""
     plotted = [
         ForestRow(
             name=r.name,
@@ -219,6 +248,8 @@ def forest(rows: Sequence[Row]) -> str | None:
             verdict=r.verdict.verdict,
             pass_region=pass_region(r.spec),
             stale=r.verdict.stale,
+            experiment=r.verdict.experiment or "",
+            scale=scale(r.verdict, r.spec),
         )
         for r in rows
         if r.plotted
@@ -227,7 +258,13 @@ def forest(rows: Sequence[Row]) -> str | None:
         return None
     key = content_hash(
         [
-            [verdict_hash(r.verdict), r.verdict.stale, r.verdict.verdict, repr(pass_region(r.spec))]
+            [
+                verdict_hash(r.verdict),
+                r.verdict.stale,
+                r.verdict.verdict,
+                repr(pass_region(r.spec)),
+                scale(r.verdict, r.spec),
+            ]
             for r in rows
             if r.plotted
         ]
@@ -317,6 +354,25 @@ def baseline_table(verdict: Verdict) -> BaselineTable:
     return BaselineTable(columns, titles, rows, verdict.strongest_baseline)
 
 
+def units_needed_text(verdict: Verdict, spec: ClaimSpec | None) -> str | None:
+    """How many independent units (levels per key, for cluster, crossed and shared
+    designs) give 80% power at the observed effect, as ``gate check --markdown`` says it
+    (`verdicts.units_needed.from_verdict`); None where the verdict has no mde."""
+    if verdict.power is None or verdict.power.mde is None:
+        return None
+    body = verdict.model_dump(mode="json")
+    claim = spec.model_dump(mode="json") if spec is not None else {}
+    plan = units_needed.from_verdict(body, claim)
+    if plan is None:
+        if units_needed.observed_effect(body, claim) is None:
+            return (
+                "no estimate on the claimed side of 0 to plan for: run gate plan CLAIM_FILE "
+                "--effect X to size the design at a stated effect"
+            )
+        return None
+    return plan.text()
+
+
 def histogram_note(verdict: Verdict) -> str | None:
     """Why the page shows no histogram for `verdict` (None: it shows one)."""
     if verdict.ci is None:
@@ -380,5 +436,5 @@ def histogram_caption(verdict: Verdict) -> str:
     return (
         f"The coloured band is the reported {level} interval {ci_text(verdict.ci)}, "
         f"{words}; the solid line is the estimate {signed(verdict.estimate)}, the dashed line "
-        "0, the light green region where the whole interval must lie to pass"
+        "0, the green strip under the bars where the whole interval must lie to pass"
     )

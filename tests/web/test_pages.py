@@ -12,6 +12,7 @@ from fastapi.testclient import TestClient
 
 from gate_service.db.engine import Database
 from gate_service.verdicts.board import history
+from gate_service.verdicts.units_needed import from_verdict, observed_effect
 from gate_service.web import views
 from gate_service.web.distribution import Draws, recompute
 from producers.synthetic import PAIRWISE, SAMEBODY
@@ -74,9 +75,24 @@ def test_filters_narrow_the_rows_and_sorting_orders_them(
     estimates = [verdicts[n]["estimate"] for n in with_estimate]
     assert estimates == sorted(estimates, reverse=True)
     assert with_estimate == _rows(html)[: len(with_estimate)]  # no value: last
-    # the forest plot follows the table's order
+    # the forest plot: a panel per scale, rows grouped by experiment, each group in the
+    # table's order
     plotted = re.findall(r'<g id="interval-([^"]+)"', html)
-    assert plotted == [n for n in _rows(html) if verdicts[n]["ci"] is not None]
+    in_table = [n for n in _rows(html) if verdicts[n]["ci"] is not None]
+    database = loaded[0]
+    from gate_service.verdicts import service
+
+    def scale(name: str) -> str:
+        verdict = Verdict.model_validate(verdicts[name])
+        return views.scale(verdict, service.get_claim(database, name).spec)
+
+    panels: dict[str, dict[str, list[str]]] = {}
+    for name in in_table:
+        group = panels.setdefault(scale(name), {})
+        group.setdefault(verdicts[name]["experiment"], []).append(name)
+    assert plotted == [n for g in panels.values() for names in g.values() for n in names]
+    assert set(panels) >= {"correlation", "mean difference in success_fewshot"}
+    assert html.count('<g id="panel-') == len(panels) >= 3
 
     ascending = _rows(pages.get("/?sort=name").text)
     assert ascending == sorted(CLAIMS)
@@ -116,6 +132,42 @@ def test_the_claim_page_shows_spec_verdict_tests_baselines_power_and_history(
     assert f'src="/claims/{name}/bootstrap.svg"' in html
     table = html[html.index('id="history"') :]
     assert table.count("<tr><td>") == len(history(loaded[0], name)) == 1
+
+
+def test_the_claim_page_says_the_units_needed_as_gate_check_markdown_does(
+    pages: TestClient, loaded: Loaded
+) -> None:
+    database, verdicts = loaded
+    from gate_service.cli.check_report import _with_units_needed
+    from gate_service.verdicts import service
+
+    shown = refused = 0
+    for name, verdict in verdicts.items():
+        html = pages.get(f"/claims/{name}").text
+        spec = service.get_claim(database, name).spec.model_dump(mode="json")
+        plan = from_verdict(verdict, spec)
+        if verdict["power"] is None or verdict["power"]["mde"] is None:
+            assert 'id="units-needed"' not in html, name
+            continue
+        if plan is None:  # e.g. the wrong-sign claim: nothing on its side to plan for
+            if observed_effect(verdict, spec) is None:
+                assert "no estimate on the claimed side of 0 to plan for" in html, name
+                refused += 1
+            continue
+        shown += 1
+        found = re.search(r'<dd id="units-needed">([^<]*)</dd>', html)
+        assert found is not None, name
+        assert found.group(1) == plan.text()  # the same sentence gate check --markdown adds
+        assert f"Units needed: {plan.text()}." in _with_units_needed("", verdict, spec)
+        assert re.fullmatch(
+            r"80% power at an effect of [0-9.e-]+ needs (more than )?[0-9,]+ "
+            r"(independent units|levels of each of [a-z, _]+) \(now [0-9,]+\) \[[a-z_]+\]",
+            plan.text(),
+        ), plan.text()
+    # the iid paired contrast: 10 seeds, the paired t formula (tests/stats checks its values)
+    same = verdicts["same-body-beats-cross-body"]
+    assert from_verdict(same, {"direction": "greater"}).needed.method == "paired_t"  # type: ignore[union-attr]
+    assert shown >= 3 and refused >= 1
 
 
 def test_the_claim_page_of_a_claim_without_interval_says_so(pages: TestClient) -> None:
