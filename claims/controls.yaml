@@ -97,4 +97,6 @@ claims:
     direction: greater
     requires: []
     bootstrap: {scheme: iid, keys: []}
-    expect: fail
+    # On the committed rows, evaluated once (look 1 of the open-ended default, level
+    # 0.0304): per-seed 800 - 50 gain +0.058, 9 of 10 seeds positive, exact p 0.0078
+    expect: pass

@@ -33,11 +33,15 @@ def test_committed_controls_give_the_expected_verdicts(
     with GateClient(live_server.url) as client:
         load_data(client, DATA)
         control = client.units("embodiment.samebody.v2")
+        humanoid = client.units("embodiment.samebody_humanoid.v1")
+        dose = client.units("embodiment.samebody_dose.v1")
     assert control["n_units"] == 9 and control["n_rows"] == 90
+    assert humanoid["n_units"] == 9 and humanoid["n_rows"] == 90
+    assert dose["n_units"] == 9 and dose["n_rows"] == 90
     done = subprocess.run(
         [sys.executable, "-m", "gate_service.cli", "check", str(CONTROLS), "--url",
          live_server.url, "--junit", str(tmp_path / "report.xml")],
         capture_output=True, text=True, cwd=REPO, env=dict(os.environ), timeout=600,
     )  # fmt: skip
     assert done.returncode == 0, done.stdout + done.stderr
-    assert "2 of 2 verdicts as expected" in done.stderr
+    assert "5 of 5 verdicts as expected" in done.stderr
