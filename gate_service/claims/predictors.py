@@ -175,6 +175,24 @@ def _model(name: str, seed: int, n_train: int) -> Any:
     raise ClaimRefused(f"predictor.model: unknown model {name!r}")
 
 
+def fit_predict(
+    name: str, seed: int, x_train: FloatArray, y_train: FloatArray, x_test: FloatArray
+) -> FloatArray:
+    """`name`'s model (`_model`) fitted on (x_train, y_train), its predictions at x_test.
+
+    The tree ensembles go through `trees`, which builds the same trees as the
+    scikit-learn estimators without their per-tree overhead (identical predictions,
+    several times faster on the gate's small unit tables)."""
+    from . import trees
+
+    if trees.available and name == "random_forest":
+        return trees.forest_predictions(x_train, y_train, x_test, seed, FOREST_TREES)
+    if trees.available and name == "gradient_boosting":
+        return trees.boosting_predictions(x_train, y_train, x_test, seed)
+    fitted = _model(name, seed, x_train.shape[0]).fit(x_train, y_train)
+    return np.asarray(fitted.predict(x_test), dtype=np.float64)
+
+
 def ridge_loo(matrix: FloatArray, y: FloatArray, alpha: float = RIDGE_ALPHA) -> FloatArray | None:
     """Exact leave-one-out predictions of ridge with an unpenalised intercept; None if unstable."""
     n, p = matrix.shape
@@ -249,8 +267,7 @@ def oriented(
         slopes = np.empty(n_folds, dtype=np.float64)
         for fold in range(n_folds):
             train = fold_ids != fold
-            fitted = _model(model, seed, int(np.count_nonzero(train))).fit(z[train], y[train])
-            low, high = fitted.predict(ends)
+            low, high = fit_predict(model, seed, z[train], y[train], ends)
             slopes[fold] = high - low
     return np.asarray(np.sign(slopes)[fold_ids] * column, dtype=np.float64)
 
@@ -290,8 +307,7 @@ def out_of_fold(
         train = ~test
         n_train = int(np.count_nonzero(train))
         _check_training(n_train)
-        fitted = _model(model, seed, n_train).fit(x[train], y[train])
-        out[test] = fitted.predict(x[test])
+        out[test] = fit_predict(model, seed, x[train], y[train], x[test])
     return out
 
 
