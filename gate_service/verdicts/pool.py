@@ -98,12 +98,31 @@ def recorded_bootstraps(spec: Any, data: Any) -> list[tuple[str, Any]]:
     return list(recorded)
 
 
+def _one_blas_thread() -> None:
+    """Limit this process's BLAS / OpenMP pools to one thread.
+
+    The pool runs one evaluation per worker, with as many workers as the machine has
+    cores to spare (GATE_CLAIM_WORKERS): a BLAS call that also spreads over every core
+    (OpenBLAS's default) oversubscribes them, and its threads spin waiting for each
+    other. On the 2-core machine with two workers, one `lstsq` of the two-way
+    residuals (812 x 57) took 0.8 s with OpenBLAS's 2 threads and 0.01 s with one,
+    with the same coefficients bit for bit; the paper's 38 verdicts on data/ are the
+    same bytes either way (docs/benchmarks.md)."""
+    try:
+        from threadpoolctl import threadpool_limits  # scikit-learn's dependency
+    except ImportError:  # pragma: no cover - then the library's default stays
+        return
+    threadpool_limits(limits=1)
+
+
 def _worker_main(connection: Connection) -> None:  # pragma: no cover - runs in the child
     try:
         os.nice(WORKER_NICENESS)
     except OSError:
         pass
     from ..claims import ClaimRefused, evaluate_claim  # noqa: F401 - loaded before "ready"
+
+    _one_blas_thread()
 
     connection.send(("ready", None))
     while True:
