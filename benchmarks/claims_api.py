@@ -14,6 +14,7 @@ same evaluation called in-process (so the HTTP and storage overhead is visible).
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -85,13 +86,25 @@ def in_process(url: str, claim: dict[str, object]) -> float:
     return time.perf_counter() - started
 
 
-def paper_claims(data: Path, workers: int) -> tuple[float, int]:
+def _cpu_s(pid: int) -> float:
+    """User + system CPU seconds of process `pid` so far (Linux /proc; 0 elsewhere)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return 0.0
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def paper_claims(data: Path, workers: int) -> tuple[float, int, float, float]:
     """Seconds to post the paper's claims on ``data`` (a fresh service), ``workers`` at a
-    time, and how many answered; loading the data is not timed."""
+    time, how many answered, and the CPU seconds the evaluation workers and this process
+    (the server's threads and the client) used meanwhile; loading the data is not timed,
+    the workers' start (on the first claim) is."""
     from concurrent.futures import ThreadPoolExecutor
 
     from gate_service.cli.check import load_claims
     from gate_service.cli.demo import CLAIMS_FILE, load_data
+    from gate_service.verdicts.pool import pool_for
 
     claims = load_claims(CLAIMS_FILE)
     with tempfile.TemporaryDirectory() as tmp:
@@ -99,9 +112,14 @@ def paper_claims(data: Path, workers: int) -> tuple[float, int]:
         database = Database(url)
         upgrade(database.engine)
         settings = Settings(database_url=url, claim_workers=max(1, workers))
+        evaluation = pool_for(
+            settings.claim_workers, settings.claim_queue, settings.claim_time_limit_s
+        )
         with BackgroundServer(settings, database) as server:
             with GateClient(server.url, timeout=600) as client:
                 load_data(client, data)
+            before = {w.process.pid: _cpu_s(w.process.pid) for w in evaluation._live}
+            own = time.process_time()
             started = time.perf_counter()
             with ThreadPoolExecutor(max_workers=workers) as pool:
                 codes = list(
@@ -111,8 +129,12 @@ def paper_claims(data: Path, workers: int) -> tuple[float, int]:
                     )
                 )
             elapsed = time.perf_counter() - started
+            own = time.process_time() - own
+            worker_cpu = sum(
+                _cpu_s(w.process.pid) - before.get(w.process.pid, 0.0) for w in evaluation._live
+            )
         database.dispose()
-    return elapsed, sum(code in (200, 422) for code in codes)
+    return elapsed, sum(code in (200, 422) for code in codes), worker_cpu, own
 
 
 def main() -> None:
@@ -127,11 +149,15 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
     if args.paper is not None:
-        one, n_one = paper_claims(Path(args.paper), 1)
-        many, n_many = paper_claims(Path(args.paper), args.workers)
-        print(f"paper claims, one at a time:        {one:7.1f} s ({n_one} answered)")
-        print(f"paper claims, {args.workers} at a time (concurrent): {many:7.1f} s ({n_many} answered)")
+        print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+        one, n_one, cpu_one, own_one = paper_claims(Path(args.paper), 1)
+        many, n_many, cpu_many, own_many = paper_claims(Path(args.paper), args.workers)
+        print(f"paper claims, one at a time:        {one:7.1f} s ({n_one} answered; "
+              f"CPU: workers {cpu_one:.1f} s, server and client {own_one:.1f} s)")
+        print(f"paper claims, {args.workers} at a time (concurrent): {many:7.1f} s ({n_many} "
+              f"answered; CPU: workers {cpu_many:.1f} s, server and client {own_many:.1f} s)")
         print(f"speed-up {one / many:.2f}x; goal: all of them under 10 s")
+        print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
         return
     with tempfile.TemporaryDirectory() as tmp:
         url = f"sqlite:///{Path(tmp) / 'gate.db'}"
