@@ -18,8 +18,10 @@ estimators on varied data, ties and binary features included: a scikit-learn upg
 that changes any of it fails there). They skip only checks whose outcome is known here:
 the inputs are finite float arrays of matching shapes, standardised by `predictors`.
 
-Where the private modules they use are not importable as expected, `available` is
-False and `predictors` uses the public estimators instead (slower, same numbers).
+Only ``sklearn.tree``'s modules are imported, not ``sklearn.ensemble`` (whose import
+alone costs an evaluation worker about a second). Where the private modules they use
+are not importable as expected, `available` is False and `predictors` uses the public
+estimators instead (slower, same numbers).
 """
 
 from __future__ import annotations
@@ -32,7 +34,6 @@ import numpy as np
 from .frame import FloatArray
 
 try:  # scikit-learn's tree internals (stable since 1.4; checked by the tests)
-    from sklearn.ensemble._gradient_boosting import predict_stages
     from sklearn.tree._criterion import MSE
     from sklearn.tree._splitter import BestSplitter
     from sklearn.tree._tree import DepthFirstTreeBuilder, Tree
@@ -120,15 +121,6 @@ def forest_predictions(
     return out
 
 
-class _Stage:
-    """What `predict_stages` reads of a fitted stage: its tree."""
-
-    __slots__ = ("tree_",)
-
-    def __init__(self, tree: Any) -> None:
-        self.tree_ = tree
-
-
 def _initial(constant: np.ndarray, n: int) -> np.ndarray:
     """(n, 1) raw predictions of the initial estimator: DummyRegressor's ``predict``
     (``np.full``, raveled), as float64, through the identity link."""
@@ -153,8 +145,8 @@ def boosting_predictions(
     constant = np.reshape(np.average(np.reshape(y, (-1, 1)), axis=0), (1, -1))
     raw = _initial(constant, n)
     rng = np.random.RandomState(seed)
-    stages = np.empty((BOOSTING_STAGES, 1), dtype=object)
-    for i in range(BOOSTING_STAGES):
+    stages = []
+    for _ in range(BOOSTING_STAGES):
         # HalfSquaredError: gradient = raw - y; the tree is fitted on its negative
         gradient = -(raw[:, 0] - y)
         target = np.ascontiguousarray(gradient.reshape(-1, 1))
@@ -162,8 +154,10 @@ def boosting_predictions(
         # the squared-error leaves need no line search: raw += rate * leaf value
         leaves = tree.apply(x_c)
         raw[:, 0] += BOOSTING_RATE * tree.value[:, 0, 0].take(leaves, axis=0)
-        stages[i, 0] = _Stage(tree)
+        stages.append(tree)
+    # `predict_stages`: stage by stage, out += rate * leaf value (as in the fit above)
     test = np.ascontiguousarray(x_test, dtype=np.float32)
-    out = _initial(constant, test.shape[0])
-    predict_stages(stages, test, BOOSTING_RATE, out)
-    return np.asarray(out.ravel(), dtype=np.float64)
+    out = _initial(constant, test.shape[0])[:, 0]
+    for tree in stages:
+        out += BOOSTING_RATE * tree.predict(test)[:, 0]
+    return np.asarray(out, dtype=np.float64)
