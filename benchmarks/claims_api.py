@@ -95,15 +95,20 @@ def _cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def paper_claims(data: Path, workers: int) -> tuple[float, int, float, float]:
-    """Seconds to post the paper's claims on ``data`` (a fresh service), ``workers`` at a
-    time, how many answered, and the CPU seconds the evaluation workers and this process
-    (the server's threads and the client) used meanwhile; loading the data is not timed,
-    the workers' start (on the first claim) is."""
+def paper_claims(
+    data: Path, workers: int, *, prestart: bool = False
+) -> tuple[float, int, float, float]:
+    """Seconds to post the paper's claims on ``data`` (a fresh service and a fresh
+    evaluation pool), ``workers`` at a time, how many answered, and the CPU seconds the
+    evaluation workers and this process (the server's threads and the client) used
+    meanwhile. Loading the data is not timed; the workers' start is, on the first claim,
+    unless ``prestart`` starts them as the data load (`EvaluationPool.start`, as `gate
+    demo` does)."""
     from concurrent.futures import ThreadPoolExecutor
 
     from gate_service.cli.check import load_claims
     from gate_service.cli.demo import CLAIMS_FILE, load_data
+    from gate_service.verdicts import pool as pool_module
     from gate_service.verdicts.pool import pool_for
 
     claims = load_claims(CLAIMS_FILE)
@@ -115,9 +120,15 @@ def paper_claims(data: Path, workers: int) -> tuple[float, int, float, float]:
         evaluation = pool_for(
             settings.claim_workers, settings.claim_queue, settings.claim_time_limit_s
         )
+        if prestart:
+            evaluation.start()
         with BackgroundServer(settings, database) as server:
             with GateClient(server.url, timeout=600) as client:
                 load_data(client, data)
+            if prestart:  # every worker ready before the clock starts
+                ready = [evaluation._take() for _ in range(evaluation.workers)]
+                for worker in ready:
+                    evaluation._idle.put(worker)
             before = {w.process.pid: _cpu_s(w.process.pid) for w in evaluation._live}
             own = time.process_time()
             started = time.perf_counter()
@@ -134,6 +145,9 @@ def paper_claims(data: Path, workers: int) -> tuple[float, int, float, float]:
                 _cpu_s(w.process.pid) - before.get(w.process.pid, 0.0) for w in evaluation._live
             )
         database.dispose()
+        evaluation.close()  # the next run starts its own workers
+        with pool_module._POOLS_LOCK:
+            pool_module._POOLS.clear()
     return elapsed, sum(code in (200, 422) for code in codes), worker_cpu, own
 
 
@@ -156,7 +170,14 @@ def main() -> None:
               f"CPU: workers {cpu_one:.1f} s, server and client {own_one:.1f} s)")
         print(f"paper claims, {args.workers} at a time (concurrent): {many:7.1f} s ({n_many} "
               f"answered; CPU: workers {cpu_many:.1f} s, server and client {own_many:.1f} s)")
-        print(f"speed-up {one / many:.2f}x; goal: all of them under 10 s")
+        warm, n_warm, cpu_warm, own_warm = paper_claims(
+            Path(args.paper), args.workers, prestart=True
+        )
+        print(f"paper claims, {args.workers} at a time, workers started as the data loaded "
+              f"(as gate demo does): {warm:7.1f} s ({n_warm} answered; CPU: workers "
+              f"{cpu_warm:.1f} s, server and client {own_warm:.1f} s)")
+        print(f"speed-up {one / many:.2f}x concurrent, {one / warm:.2f}x concurrent with the "
+              "workers started; goal: all of them under 10 s")
         print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
         return
     with tempfile.TemporaryDirectory() as tmp:

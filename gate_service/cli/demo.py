@@ -207,6 +207,7 @@ def run_demo(
     port: int = 8000,
 ) -> int:
     from ..server import BackgroundServer, prepare_database
+    from ..verdicts.pool import pool_for
 
     started = time.monotonic()
     claims = load_claims(claims_file)
@@ -216,6 +217,9 @@ def run_demo(
     with tempfile.TemporaryDirectory(prefix="gate-demo-") as tmp:
         settings = Settings(database_url=f"sqlite:///{Path(tmp) / 'gate.db'}")
         database = prepare_database(settings, migrate=True)
+        # the evaluation workers import the evaluators (seconds of CPU each) while the
+        # data load, not on the first claim's clock
+        pool_for(settings.claim_workers, settings.claim_queue, settings.claim_time_limit_s).start()
         # a claim can take longer than a read's default minute on a busy machine; a retried
         # POST of a claim still being evaluated would be refused as changed meanwhile
         client_timeout = 600.0

@@ -24,8 +24,9 @@ Bounds (``GATE_CLAIM_*`` settings):
   depends on the machine's load.
 
 Workers start on the first evaluation (the server itself never loads the
-evaluators), are reused, and a pool is shared by every app of one process with
-the same bounds (`pool_for`).
+evaluators), or earlier where a caller asks (`EvaluationPool.start`), are
+reused, and a pool is shared by every app of one process with the same bounds
+(`pool_for`).
 """
 
 from __future__ import annotations
@@ -206,6 +207,13 @@ class EvaluationPool:
             yield
         finally:
             self._admitted.release()
+
+    def start(self) -> None:
+        """Start the workers now, in a background thread, instead of on the first
+        evaluation: for a caller that knows claims are coming and has other work to do
+        meanwhile (`gate demo` starts them while it loads the data). Returns at once;
+        a claim that arrives before they are ready waits for the first one."""
+        threading.Thread(target=self._warm, name="gate-pool-start", daemon=True).start()
 
     def _warm(self) -> None:
         """Start every worker at once, on the first evaluation: a worker started later, while
