@@ -137,6 +137,15 @@ def socket_url(sock: socket.socket) -> str:
     return f"http://[{host}]:{port}" if sock.family == socket.AF_INET6 else f"http://{host}:{port}"
 
 
+def start_evaluation_workers(settings: Settings) -> None:
+    """Start the evaluation workers of an app with `settings` now, in a background thread,
+    rather than on its first claim (`EvaluationPool.start`): for a caller that knows
+    claims are coming and has other work meanwhile (`gate demo` while it loads data)."""
+    from .api.evaluating import settings_pool
+
+    settings_pool(settings).start()
+
+
 class BackgroundServer:
     """A real uvicorn server on a loopback port, in a thread of this process."""
 

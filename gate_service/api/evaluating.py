@@ -19,6 +19,7 @@ import anyio.to_thread
 from anyio import CapacityLimiter
 from fastapi import HTTPException, Request
 
+from ..settings import Settings
 from ..verdicts.pool import Busy, EvaluationPool, pool_for
 
 T = TypeVar("T")
@@ -29,10 +30,14 @@ _LIMITERS: weakref.WeakKeyDictionary[asyncio.AbstractEventLoop, dict[int, Capaci
 )
 
 
+def settings_pool(settings: Settings) -> EvaluationPool:
+    """The evaluation pool of an app with `settings` (its ``GATE_CLAIM_*`` bounds)."""
+    return pool_for(settings.claim_workers, settings.claim_queue, settings.claim_time_limit_s)
+
+
 def pool_of(request: Request) -> EvaluationPool:
     """The evaluation pool of the app that serves `request` (its ``GATE_CLAIM_*`` bounds)."""
-    settings = request.app.state.settings
-    return pool_for(settings.claim_workers, settings.claim_queue, settings.claim_time_limit_s)
+    return settings_pool(request.app.state.settings)
 
 
 #: Claim threads beyond the pool's workers: those reading a snapshot or storing a verdict

@@ -206,8 +206,7 @@ def run_demo(
     serve: bool = False,
     port: int = 8000,
 ) -> int:
-    from ..server import BackgroundServer, prepare_database
-    from ..verdicts.pool import pool_for
+    from ..server import BackgroundServer, prepare_database, start_evaluation_workers
 
     started = time.monotonic()
     claims = load_claims(claims_file)
@@ -219,7 +218,7 @@ def run_demo(
         database = prepare_database(settings, migrate=True)
         # the evaluation workers import the evaluators (seconds of CPU each) while the
         # data load, not on the first claim's clock
-        pool_for(settings.claim_workers, settings.claim_queue, settings.claim_time_limit_s).start()
+        start_evaluation_workers(settings)
         # a claim can take longer than a read's default minute on a busy machine; a retried
         # POST of a claim still being evaluated would be refused as changed meanwhile
         client_timeout = 600.0
