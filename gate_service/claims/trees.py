@@ -14,14 +14,14 @@ estimators at the settings `predictors` uses (the defaults, ``n_estimators = 100
 ``random_state = seed``), through the same Cython tree builder, splitter, criterion
 and the same random draws, in the same order, so their predictions equal the
 estimators' bit for bit (``tests/claims/test_trees.py`` checks this against the public
-estimators on varied data, ties and binary features included: a scikit-learn upgrade
-that changes any of it fails there). They skip only checks whose outcome is known here:
+estimators on varied data, ties and binary features included). They are used only under
+the scikit-learn versions they were checked with (`CHECKED_VERSIONS`). They skip only checks whose outcome is known here:
 the inputs are finite float arrays of matching shapes, standardised by `predictors`.
 
 Only ``sklearn.tree``'s modules are imported, not ``sklearn.ensemble`` (whose import
-alone costs an evaluation worker about a second). Where the private modules they use
-are not importable as expected, `available` is False and `predictors` uses the public
-estimators instead (slower, same numbers).
+alone costs an evaluation worker about a second). Under another scikit-learn version, or
+where the private modules are not importable, `available` is False and `predictors`
+uses the public estimators instead (slower, same numbers).
 """
 
 from __future__ import annotations
@@ -33,13 +33,22 @@ import numpy as np
 
 from .frame import FloatArray
 
-try:  # scikit-learn's tree internals (stable since 1.4; checked by the tests)
+#: scikit-learn versions (major, minor) whose estimators these paths were checked
+#: against (tests/claims/test_trees.py); under any other, `predictors` uses the public
+#: estimators. Before 1.9 gradient boosting's stage trees used the Friedman MSE
+#: criterion, so its fast path would not equal them; a new version is added here once
+#: the tests pass under it.
+CHECKED_VERSIONS = ((1, 9),)
+
+try:  # scikit-learn's tree internals
+    import sklearn
     from sklearn.tree._criterion import MSE
     from sklearn.tree._splitter import BestSplitter
     from sklearn.tree._tree import DepthFirstTreeBuilder, Tree
 
-    available = True
-except ImportError:  # pragma: no cover - an incompatible scikit-learn: the public path
+    _version = tuple(int(part) for part in sklearn.__version__.split(".")[:2])
+    available = _version in CHECKED_VERSIONS
+except (ImportError, ValueError):  # pragma: no cover - the public estimators instead
     available = False
 
 #: `RandomForestRegressor` and `GradientBoostingRegressor` draw each tree's seed below this.

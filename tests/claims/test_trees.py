@@ -45,7 +45,8 @@ def _case(n: int, p: int, what: str, seed: int) -> tuple[np.ndarray, np.ndarray,
 
 
 def test_the_fast_paths_are_in_use() -> None:
-    # otherwise `predictors` silently runs the public estimators (slower, same numbers)
+    # otherwise `predictors` runs the public estimators (slower, same numbers): under a
+    # new scikit-learn, run these tests and add its version to CHECKED_VERSIONS
     assert trees.available
 
 
