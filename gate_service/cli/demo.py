@@ -206,7 +206,7 @@ def run_demo(
     serve: bool = False,
     port: int = 8000,
 ) -> int:
-    from ..server import BackgroundServer, prepare_database
+    from ..server import BackgroundServer, prepare_database, start_evaluation_workers
 
     started = time.monotonic()
     claims = load_claims(claims_file)
@@ -216,6 +216,9 @@ def run_demo(
     with tempfile.TemporaryDirectory(prefix="gate-demo-") as tmp:
         settings = Settings(database_url=f"sqlite:///{Path(tmp) / 'gate.db'}")
         database = prepare_database(settings, migrate=True)
+        # the evaluation workers import the evaluators (seconds of CPU each) while the
+        # data load, not on the first claim's clock
+        start_evaluation_workers(settings)
         # a claim can take longer than a read's default minute on a busy machine; a retried
         # POST of a claim still being evaluated would be refused as changed meanwhile
         client_timeout = 600.0

@@ -24,8 +24,9 @@ Bounds (``GATE_CLAIM_*`` settings):
   depends on the machine's load.
 
 Workers start on the first evaluation (the server itself never loads the
-evaluators), are reused, and a pool is shared by every app of one process with
-the same bounds (`pool_for`).
+evaluators), or earlier where a caller asks (`EvaluationPool.start`), are
+reused, and a pool is shared by every app of one process with the same bounds
+(`pool_for`).
 """
 
 from __future__ import annotations
@@ -98,12 +99,31 @@ def recorded_bootstraps(spec: Any, data: Any) -> list[tuple[str, Any]]:
     return list(recorded)
 
 
+def _one_blas_thread() -> None:
+    """Limit this process's BLAS / OpenMP pools to one thread.
+
+    The pool runs one evaluation per worker, with as many workers as the machine has
+    cores to spare (GATE_CLAIM_WORKERS): a BLAS call that also spreads over every core
+    (OpenBLAS's default) oversubscribes them, and its threads spin waiting for each
+    other. On the 2-core machine with two workers, one `lstsq` of the two-way
+    residuals (812 x 57) took 0.8 s with OpenBLAS's 2 threads and 0.01 s with one,
+    with the same coefficients bit for bit; the paper's 38 verdicts on data/ are the
+    same bytes either way (docs/benchmarks.md)."""
+    try:
+        from threadpoolctl import threadpool_limits  # scikit-learn's dependency
+    except ImportError:  # pragma: no cover - then the library's default stays
+        return
+    threadpool_limits(limits=1)
+
+
 def _worker_main(connection: Connection) -> None:  # pragma: no cover - runs in the child
     try:
         os.nice(WORKER_NICENESS)
     except OSError:
         pass
     from ..claims import ClaimRefused, evaluate_claim  # noqa: F401 - loaded before "ready"
+
+    _one_blas_thread()
 
     connection.send(("ready", None))
     while True:
@@ -187,6 +207,13 @@ class EvaluationPool:
             yield
         finally:
             self._admitted.release()
+
+    def start(self) -> None:
+        """Start the workers now, in a background thread, instead of on the first
+        evaluation: for a caller that knows claims are coming and has other work to do
+        meanwhile (`gate demo` starts them while it loads the data). Returns at once;
+        a claim that arrives before they are ready waits for the first one."""
+        threading.Thread(target=self._warm, name="gate-pool-start", daemon=True).start()
 
     def _warm(self) -> None:
         """Start every worker at once, on the first evaluation: a worker started later, while
