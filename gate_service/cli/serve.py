@@ -45,6 +45,11 @@ def _start(args: argparse.Namespace) -> tuple[Any, socket.socket, bool]:
 
     settings = load_settings()
     _check_workers(args.workers, settings.database_url)
+    if args.start_workers and args.workers != 1:
+        raise CommandError(
+            f"--start-workers: with --workers {args.workers} each server process starts its "
+            "own evaluation workers on its first claim; use --start-workers with --workers 1"
+        )
     database = prepare_database(settings)
     try:
         open_mode = check_binding(database, args.host)
@@ -65,7 +70,13 @@ def serve(args: argparse.Namespace) -> int:
 
     from ..api.app import create_app
     from ..api.security import server_log_config
-    from ..server import discard_sqlite_file, new_sqlite_file, socket_url, tune_gc
+    from ..server import (
+        discard_sqlite_file,
+        new_sqlite_file,
+        socket_url,
+        start_evaluation_workers,
+        tune_gc,
+    )
 
     created = new_sqlite_file(load_settings().database_url)
     try:
@@ -94,6 +105,8 @@ def serve(args: argparse.Namespace) -> int:
                 log_level=args.log_level,
                 log_config=server_log_config(),
             )
+            if args.start_workers:  # before the first claim, not on its clock
+                start_evaluation_workers(settings)
             tune_gc()
             uvicorn.Server(config).run(sockets=[sock])
         else:
@@ -138,5 +151,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         type=int,
         default=1,
         help="server processes (PostgreSQL only; they share GATE_DB_MAX_CONNECTIONS)",
+    )
+    p.add_argument(
+        "--start-workers",
+        action="store_true",
+        help="start the claim evaluation workers now rather than on the first claim "
+        "(a persistent server: the first claims do not wait for the workers' imports; "
+        "with --workers 1 only)",
     )
     p.set_defaults(handler=serve)
