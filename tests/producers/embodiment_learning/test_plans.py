@@ -27,6 +27,9 @@ def test_registered_plans() -> None:
         "paper-smoke",
         "samebody",
         "samebody-arm",
+        "samebody-dose",
+        "samebody-humanoid",
+        "samebody-quadruped",
         "smoke",
     )
 
