@@ -168,6 +168,7 @@ def parse_plan(data: Mapping[str, Any], *, default_name: str = "plan") -> Plan:
         if not set(bodies) <= set(ARMS):
             others = sorted(set(bodies) - set(ARMS))
             raise PlanError(f"bodies: the arm task is for the fixed-base arms only, not {others}")
+    budget = _budget(data.get("budget", "full"))
     for key, control in CONTROLS.items():
         if seeds.get(key) and not set(bodies) <= set(control.allowed):
             others = sorted(set(bodies) - set(control.allowed))
@@ -175,6 +176,11 @@ def parse_plan(data: Mapping[str, Any], *, default_name: str = "plan") -> Plan:
                 f"bodies: experiments.{key} runs the {control.task} task, defined for "
                 f"{list(control.allowed)} only, not {others}"
             )
+        if seeds.get(key):
+            try:
+                control.check_budget(budget)
+            except ValueError as error:
+                raise PlanError(str(error)) from None
     grid = None
     if "diversity" in experiments:
         try:
@@ -186,7 +192,7 @@ def parse_plan(data: Mapping[str, Any], *, default_name: str = "plan") -> Plan:
         bodies=bodies,
         pairwise_seeds=seeds.get("pairwise", ()),
         loo_seeds=seeds.get("loo", ()),
-        budget=_budget(data.get("budget", "full")),
+        budget=budget,
         description=str(data.get("description", "")),
         campaign_seeds=seeds.get("campaign", ()),
         samebody_seeds=seeds.get("samebody", ()),

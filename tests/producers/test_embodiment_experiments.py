@@ -92,7 +92,12 @@ def test_the_arm_task_plans_arms_only() -> None:
 @pytest.mark.parametrize(
     ("plan_name", "key", "task", "bodies"),
     [
-        ("samebody-quadruped", "samebody_quadruped", "locomotion.v2", ("go2", "anymal_c", "spot")),
+        (
+            "samebody-quadruped",
+            "samebody_quadruped",
+            "locomotion.v2",
+            ("unitree_a1", "anymal_c", "spot"),
+        ),
         (
             "samebody-humanoid",
             "samebody_humanoid",
@@ -124,6 +129,45 @@ def test_class_control_plans_are_the_control_on_each_class_task(
     assert len(work) == 90
     with pytest.raises(plans.PlanError, match=f"experiments.{key} runs the"):
         plans.parse_plan({"bodies": [bodies[0], "ur5e"], "experiments": {key: {"seeds": [0]}}})
+
+
+@pytest.mark.parametrize(
+    ("plan_name", "key", "fixed", "seeds"),
+    [
+        ("samebody-arm-v3", "samebody_arm_v3", {"n_source": 800}, range(10)),
+        ("samebody-arm-v4", "samebody_arm_v4", {"n_source": 800, "n_eval": 200}, range(10, 20)),
+    ],
+)
+def test_the_later_arm_controls_fix_their_budget(
+    plan_name: str, key: str, fixed: dict[str, int], seeds: range
+) -> None:
+    from producers.embodiment.experiments.samebody_class import CONTROLS
+
+    plan = plans.load_plan(plan_name)
+    assert plan.bodies == SAMEBODY_BODIES
+    assert plan.budget == Budget.from_dict({"n_adapt": 5, **fixed}, FULL)
+    items = _items(plan_name, key)
+    pairs = Counter((i.unit["source"], i.unit["target"]) for i in items)
+    assert set(pairs) == set(itertools.product(SAMEBODY_BODIES, repeat=2))
+    assert sorted({i.seed for i in items}) == list(seeds)
+    control = CONTROLS[key]
+    protocol = EmbodimentProducer().protocol(plan_name)[control.name]
+    assert protocol["task"] == "arm.v1"
+    assert {k: protocol["policy"][k] for k in fixed} == fixed
+    assert {k: protocol["budget"][k] for k in fixed} == fixed
+    # a plan whose budget says otherwise is refused, naming the field
+    for field in fixed:
+        with pytest.raises(plans.PlanError, match=f"budget.{field}: experiments.{key} fixes"):
+            plans.parse_plan(
+                {
+                    "bodies": list(SAMEBODY_BODIES),
+                    "experiments": {key: {"seeds": [0]}},
+                    "budget": {"base": "full", "n_adapt": 5, **{**fixed, field: 50}},
+                }
+            )
+    # and so is such a budget reaching the item itself
+    with pytest.raises(ValueError, match="budget.n_source"):
+        control.measures({"source": "ur5e", "target": "ur5e"}, 0, FULL)
 
 
 def test_dose_plan_is_each_arm_to_itself_at_three_source_sizes() -> None:

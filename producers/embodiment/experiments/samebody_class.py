@@ -12,7 +12,15 @@ The bodies were chosen before any control row existed, on the experts and the sc
 calibration alone (docs/tasks.md): per class the three with a competent expert whose
 scratch success at n_adapt 30 lies inside the band and which differ most in size, so
 that a cross-body pair is a different body and not a near copy (go2 0.28, anymal_c 0.32,
-spot 0.14; g1 0.19, robotis_op3 0.43, fourier_n1 0.56).
+spot 0.14; g1 0.19, robotis_op3 0.43, fourier_n1 0.56). The quadrupeds' scratch at the
+control's own budget (n_adapt 5, seeds 0 and 100; docs/tasks.md) then put go2 at the
+floor (0.00 and 0.00), where no design can show a same-body advantage, so unitree_a1
+(0.41, the Unitree body furthest off the floor) took its place before any quadruped
+control row existed; anymal_c (0.23) and spot (0.05) stayed.
+
+``samebody_arm_v3`` (``embodiment.samebody.v3``) is the arm control of
+``embodiment.samebody.v2`` with the source cloned from ``ARM_N_SOURCE`` demonstrations;
+``samebody_arm_v4`` (``embodiment.samebody.v4``) adds ``ARM_N_EVAL`` evaluation episodes.
 """
 
 from __future__ import annotations
@@ -44,6 +52,9 @@ class ClassControl:
     bodies: tuple[str, ...]  # the three bodies of the registered plan
     allowed: tuple[str, ...]  # every body the task is defined for
     what: str  # the task in words, for the spec's description
+    # Budget fields this control fixes, e.g. (("n_source", 800),): the plan's budget must
+    # say the same; the others are the budget's, whatever they are
+    fixed: tuple[tuple[str, int], ...] = ()
 
     @property
     def spec(self) -> ExperimentSpec:
@@ -64,7 +75,17 @@ class ClassControl:
             "interface": fam.interface,
             "encoder_sees_task_frame": False,
             "demo_noise": fam.demo_noise,
+            **dict(self.fixed),
         }
+
+    def check_budget(self, budget: transfer.Budget) -> None:
+        """Refuse a budget that does not say what the control fixes (``fixed``)."""
+        for field, value in self.fixed:
+            if getattr(budget, field) != value:
+                raise ValueError(
+                    f"budget.{field}: experiments.{self.key} fixes it at {value}, "
+                    f"got {getattr(budget, field)}"
+                )
 
     def items(
         self, bodies: Sequence[str], seeds: Sequence[int], budget: dict[str, Any]
@@ -75,6 +96,7 @@ class ClassControl:
     def measures(
         self, unit: Mapping[str, str], seed: int, budget: transfer.Budget
     ) -> dict[str, float | int]:
+        self.check_budget(budget)
         return pairwise.pairwise_item(unit["source"], unit["target"], seed, budget, self.task)
 
 
@@ -85,7 +107,7 @@ def _quadruped() -> ClassControl:
         key="samebody_quadruped",
         name="embodiment.samebody_quadruped.v1",
         task="locomotion",
-        bodies=("go2", "anymal_c", "spot"),
+        bodies=("unitree_a1", "anymal_c", "spot"),
         allowed=QUADRUPEDS,
         what="the quadrupeds' locomote-to-target task",
     )
@@ -104,7 +126,52 @@ def _humanoid() -> ClassControl:
     )
 
 
-CONTROLS: dict[str, ClassControl] = {c.key: c for c in (_quadruped(), _humanoid())}
+def _arm_v3() -> ClassControl:
+    from ..tasks.arm.task import ARMS
+
+    return ClassControl(
+        key="samebody_arm_v3",
+        name="embodiment.samebody.v3",
+        task="arm",
+        bodies=samebody.BODIES,
+        allowed=ARMS,
+        what="the arm task (reach with gravity on), the source cloned from 800 demonstrations",
+        fixed=(("n_source", ARM_N_SOURCE),),
+    )
+
+
+def _arm_v4() -> ClassControl:
+    from ..tasks.arm.task import ARMS
+
+    return ClassControl(
+        key="samebody_arm_v4",
+        name="embodiment.samebody.v4",
+        task="arm",
+        bodies=samebody.BODIES,
+        allowed=ARMS,
+        what="the arm task (reach with gravity on), the source cloned from 800 "
+        "demonstrations, each policy evaluated on 200 episodes",
+        fixed=(("n_source", ARM_N_SOURCE), ("n_eval", ARM_N_EVAL)),
+    )
+
+
+ARM_N_SOURCE = 800
+"""The arm task's source pretraining demonstrations from ``embodiment.samebody.v3`` on
+(docs/policy.md, "The source's demonstrations"): chosen on the arm control's probe seeds
+100-102 (the same-body bonus +0.057 at 800 against +0.037 at 200) and on the
+dose-response check, before any tested claim ran on the arm task."""
+
+ARM_N_EVAL = 200
+"""The arm task's evaluation episodes per policy from ``embodiment.samebody.v4`` on
+(docs/policy.md): v3's per-seed bonus had a standard deviation of 0.047, of which the
+50-episode binomial noise of the transfer successes alone is about 0.032; 200 episodes
+cut that part to a quarter. Chosen from v3's variance, not from its verdict; v4 runs on
+seeds (10-19) that no earlier control used."""
+
+
+CONTROLS: dict[str, ClassControl] = {
+    c.key: c for c in (_quadruped(), _humanoid(), _arm_v3(), _arm_v4())
+}
 """The class controls by plan key."""
 
 

@@ -27,6 +27,8 @@ def test_registered_plans() -> None:
         "paper-smoke",
         "samebody",
         "samebody-arm",
+        "samebody-arm-v3",
+        "samebody-arm-v4",
         "samebody-dose",
         "samebody-humanoid",
         "samebody-quadruped",
