@@ -154,16 +154,65 @@ def refine(robot: str, n: int) -> dict[str, object]:
     return best | {"refined": n}
 
 
+def wide(robot: str, n: int, episodes: int, draw: int) -> dict[str, object]:
+    """A wider search for a body whose gait falls short (google_barkour_vb): ``n`` fresh
+    candidates drawn with ``default_rng([SEED, draw])`` and ``N_REFINE`` refinements around
+    the best, each scored on ``episodes`` targets of the search seed (more than
+    ``N_EPISODES``, so that a lucky score on few targets is less likely to win), against
+    the cached gait scored on the same targets; the cached gait stays unless one scores
+    higher. Deterministic given gaits.json and the three numbers."""
+    task = make_task(robot)
+    goals = sample_goals(task, np.random.default_rng(SEARCH_SEED), episodes)
+    rng = np.random.default_rng([SEED, draw])
+    box = ranges(task)
+    cached = json.loads(GAITS_PATH.read_text())["bodies"][robot]
+    result = score(task, replace(GaitParams(), **cached["params"]), goals)
+    print(f"{robot} cached {result}", flush=True)
+    best: dict[str, object] = dict(cached) | {"search": cached["search"]}
+    best_score = float(result["score"])
+    for i in range(n + N_REFINE):
+        if i < n:
+            drawn = {k: float(rng.uniform(lo, hi)) for k, (lo, hi) in box.items()}
+            params = replace(GaitParams(), **drawn)
+        else:
+            centre = best["params"]
+            assert isinstance(centre, dict)
+            moved = {
+                k: float(
+                    np.clip(centre[k] + REFINE_SCALE * (hi - lo) * rng.standard_normal(), lo, hi)
+                )
+                for k, (lo, hi) in box.items()
+            }
+            params = replace(GaitParams(**centre), **moved)
+        result = score(task, params, goals)
+        print(f"{robot} wide {i:2d} {result}", flush=True)
+        if result["score"] > best_score:
+            best_score = float(result["score"])
+            best = {"params": asdict(params), "search": result, "candidate": f"wide {i}"}
+    return best | {"wide": {"candidates": n, "episodes": episodes, "draw": draw}}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("bodies", nargs="*", default=list(QUADRUPEDS))
     parser.add_argument(
         "--refine", type=int, default=0, help="N more refinements around each cached gait"
     )
+    parser.add_argument(
+        "--wide",
+        type=int,
+        default=0,
+        help="N fresh candidates (and the refinements) against each cached gait",
+    )
+    parser.add_argument("--episodes", type=int, default=2 * N_EPISODES, help="with --wide")
+    parser.add_argument("--draw", type=int, default=1, help="with --wide: the draw's seed")
     args = parser.parse_args(argv)
     for robot in args.bodies:
         began = time.perf_counter()
-        if args.refine:
+        if args.wide:
+            found = wide(robot, args.wide, args.episodes, args.draw)
+            found["wide_wall_s"] = round(time.perf_counter() - began, 1)
+        elif args.refine:
             found = refine(robot, args.refine)
             found["refine_wall_s"] = round(time.perf_counter() - began, 1)
         else:
