@@ -136,6 +136,12 @@ def test_class_control_plans_are_the_control_on_each_class_task(
     [
         ("samebody-arm-v3", "samebody_arm_v3", {"n_source": 800}, range(10)),
         ("samebody-arm-v4", "samebody_arm_v4", {"n_source": 800, "n_eval": 200}, range(10, 20)),
+        (
+            "samebody-arm-v5",
+            "samebody_arm_v5",
+            {"n_source": 800, "n_eval": 200, "interface": 8},
+            range(20, 30),
+        ),
     ],
 )
 def test_the_later_arm_controls_fix_their_budget(

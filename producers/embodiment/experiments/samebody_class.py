@@ -20,7 +20,8 @@ control row existed; anymal_c (0.23) and spot (0.05) stayed.
 
 ``samebody_arm_v3`` (``embodiment.samebody.v3``) is the arm control of
 ``embodiment.samebody.v2`` with the source cloned from ``ARM_N_SOURCE`` demonstrations;
-``samebody_arm_v4`` (``embodiment.samebody.v4``) adds ``ARM_N_EVAL`` evaluation episodes.
+``samebody_arm_v4`` (``embodiment.samebody.v4``) adds ``ARM_N_EVAL`` evaluation episodes;
+``samebody_arm_v5`` (``embodiment.samebody.v5``) narrows the interface to ``ARM_INTERFACE``.
 """
 
 from __future__ import annotations
@@ -155,6 +156,28 @@ def _arm_v4() -> ClassControl:
     )
 
 
+def _arm_v5() -> ClassControl:
+    from ..tasks.arm.task import ARMS
+
+    return ClassControl(
+        key="samebody_arm_v5",
+        name="embodiment.samebody.v5",
+        task="arm",
+        bodies=samebody.BODIES,
+        allowed=ARMS,
+        what="the arm task (reach with gravity on), the source cloned from 800 "
+        "demonstrations, each policy evaluated on 200 episodes, a body/core interface "
+        "8 wide",
+        fixed=(("n_source", ARM_N_SOURCE), ("n_eval", ARM_N_EVAL), ("interface", ARM_INTERFACE)),
+    )
+
+
+ARM_INTERFACE = 8
+"""The arm task's body/core interface width from ``embodiment.samebody.v5`` on
+(docs/policy.md): on the probe seeds 100-105, at v4's budget, interface 8 gave a mean
+same-body bonus of +0.126 against +0.034 at 16 (6 of 6 seeds positive against 5 of 6),
+the scratch arms unchanged (0.046-0.068 against 0.052-0.071). v5 runs on seeds 20-29."""
+
 ARM_N_SOURCE = 800
 """The arm task's source pretraining demonstrations from ``embodiment.samebody.v3`` on
 (docs/policy.md, "The source's demonstrations"): chosen on the arm control's probe seeds
@@ -170,7 +193,7 @@ seeds (10-19) that no earlier control used."""
 
 
 CONTROLS: dict[str, ClassControl] = {
-    c.key: c for c in (_quadruped(), _humanoid(), _arm_v3(), _arm_v4())
+    c.key: c for c in (_quadruped(), _humanoid(), _arm_v3(), _arm_v4(), _arm_v5())
 }
 """The class controls by plan key."""
 

@@ -70,13 +70,17 @@ class Budget:
     loo_steps: int = 3000
     loo_batch_per_body: int = 32
     demo_noise: float = 0.1  # std of the DART perturbation, normalised action units
+    # The policy's body/core interface width (docs/policy.md); 0: the task family's own
+    # (``TaskFamily.interface``). Left out of ``to_dict`` at 0, so budgets that never set
+    # it keep the protocols they had.
+    interface: int = 0
 
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name == "demo_noise" and not value >= 0:
+            if f.name in ("demo_noise", "interface") and not value >= 0:
                 raise ValueError(f"{f.name}: must be non-negative, got {value}")
-            if f.name != "demo_noise" and not value > 0:
+            if f.name not in ("demo_noise", "interface") and not value > 0:
                 raise ValueError(f"{f.name}: must be positive, got {value}")
 
     def policy(self, *, conditioned: bool = False, task_frame: int = 0) -> pol.PolicyConfig:
@@ -85,7 +89,10 @@ class Budget:
         )
 
     def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        out = asdict(self)
+        if not self.interface:
+            del out["interface"]
+        return out
 
     @classmethod
     def from_dict(cls, values: Mapping[str, Any], base: Budget | None = None) -> Budget:
@@ -213,7 +220,7 @@ def layout_of(robot: str, task: str = "reach") -> pol.Layout:
 def policy_config(budget: Budget, task: str, *, conditioned: bool = False) -> pol.PolicyConfig:
     """The network of a ``task`` policy: the budget's sizes, the task's frame and interface."""
     config = budget.policy(conditioned=conditioned, task_frame=frame_width(task))
-    return dataclasses.replace(config, interface=family(task).interface)
+    return dataclasses.replace(config, interface=budget.interface or family(task).interface)
 
 
 def frame_width(task: str) -> int:

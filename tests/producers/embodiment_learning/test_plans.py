@@ -29,6 +29,7 @@ def test_registered_plans() -> None:
         "samebody-arm",
         "samebody-arm-v3",
         "samebody-arm-v4",
+        "samebody-arm-v5",
         "samebody-dose",
         "samebody-humanoid",
         "samebody-quadruped",

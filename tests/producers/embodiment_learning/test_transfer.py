@@ -125,6 +125,21 @@ def test_budget_validation() -> None:
     with pytest.raises(ValueError, match="budget: unknown fields \\['steps'\\]"):
         Budget.from_dict({"steps": 3})
     assert Budget.from_dict(TINY.to_dict()) == TINY
+    with pytest.raises(ValueError, match="interface: must be non-negative"):
+        Budget(interface=-1)
+
+
+def test_a_budget_may_narrow_the_interface_and_old_protocols_stay() -> None:
+    from producers.embodiment.policies.transfer import FULL, policy_config
+
+    # 0, the default, is the task's own and is not written, so the protocols recorded
+    # before the field existed are the ones a budget that never sets it still gives
+    assert "interface" not in FULL.to_dict()
+    assert policy_config(FULL, "arm").interface == 16
+    narrow = Budget.from_dict({"interface": 8})
+    assert narrow.to_dict()["interface"] == 8
+    assert Budget.from_dict(narrow.to_dict()) == narrow
+    assert policy_config(narrow, "arm").interface == 8
 
 
 def test_task_families_key_their_draws_apart_and_leave_reach_unprefixed() -> None:
