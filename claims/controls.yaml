@@ -85,6 +85,25 @@ claims:
     # Not met on the committed rows: same-body +0.064, cross-body +0.036, per-seed bonus
     # +0.028, 8 of 10 seeds positive, t 2.72, exact sign-flip p = 16/1024 = 0.0156
     expect: fail
+  # ---- The arm control with a body/core interface 8 wide, seeds 20-29
+  # (embodiment.samebody.v5).
+  - name: samebody-arm-v5-per-seed
+    hypothesis: on the arm task with the source cloned from 800 demonstrations, 200 evaluation episodes and an interface 8 wide, transferring a source back to its own body gains more than transferring it to another arm, per training seed (paper 4.6; the seed as unit is the paper's disclosed exception)
+    kind: contrast
+    experiment: embodiment.samebody.v5
+    outcome: transfer_gain
+    factor: same_body
+    levels: [true, false]
+    paired_by: [seed]
+    unit: [source, target, seed]
+    unit_exception: "assay sensitivity on a fixed three-arm suite (paper 4.6): each training seed's mean same-body gain paired with its mean cross-body gain; the seed, not the body, is the unit, a disclosed exception scoped to the control"
+    direction: greater
+    alpha: 0.01
+    requires: []
+    bootstrap: {scheme: iid, keys: []}
+    # Not met on the committed rows: same-body +0.136, cross-body +0.044, per-seed bonus
+    # +0.092, 8 of 10 seeds positive, t 2.98, exact sign-flip p = 18/1024 = 0.0176
+    expect: fail
   # ---- 4.6 on the humanoid task (stand and reach, tasks/humanoid): g1, robotis_op3,
   # fourier_n1, all nine ordered pairs with X -> X, ten seeds, n_adapt 5, the arm task's
   # transfer path (docs/policy.md). Rows: data/embodiment.samebody_humanoid.v1.csv.
