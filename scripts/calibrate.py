@@ -62,6 +62,12 @@ def _parser(family: str | None) -> argparse.ArgumentParser:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0])
     parser.add_argument("--demo-noise", type=float, default=None)
     parser.add_argument("--n-eval", type=int, default=50)
+    parser.add_argument(
+        "--interface",
+        type=int,
+        default=0,
+        help="the policy's body/core interface width (the budget's; 0: the task's own)",
+    )
     if family == "locomotion":
         parser.add_argument(
             "--gait-stop",
@@ -102,14 +108,15 @@ def main(argv: list[str] | None = None) -> None:
     budget_noise = {} if own_noise or args.demo_noise is None else {"demo_noise": args.demo_noise}
     noise = {"demo_noise": task.DEMO_NOISE} if own_noise else budget_noise
     config = dataclasses.asdict(task.DEFAULT_CONFIG)
-    print(json.dumps({"version": task.TASK_VERSION, "config": config, **noise, **stop}), flush=True)
+    head = {"version": task.TASK_VERSION, "config": config, **noise, **stop}
+    print(json.dumps({**head, "interface": args.interface}), flush=True)
     if getattr(args, "expert_csv", None) is not None:
         expert_table(bodies, args.seeds, args.n_eval, args.expert_csv)
         return
     summary: dict[str, list[float]] = {}
     for n_adapt in args.n_adapt:
         budget = transfer.Budget.from_dict(
-            {"n_adapt": n_adapt, "n_eval": args.n_eval, **budget_noise}
+            {"n_adapt": n_adapt, "n_eval": args.n_eval, "interface": args.interface, **budget_noise}
         )
         for body in bodies:
             for seed in args.seeds:
