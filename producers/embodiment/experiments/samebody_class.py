@@ -127,48 +127,33 @@ def _humanoid() -> ClassControl:
     )
 
 
-def _arm_v3() -> ClassControl:
+def _arm(version: int, what: str, fixed: tuple[tuple[str, int], ...]) -> ClassControl:
+    """The arm control ``embodiment.samebody.v<version>``: v2's design and bodies with the
+    budget fields ``fixed``."""
     from ..tasks.arm.task import ARMS
 
     return ClassControl(
-        key="samebody_arm_v3",
-        name="embodiment.samebody.v3",
+        key=f"samebody_arm_v{version}",
+        name=f"embodiment.samebody.v{version}",
         task="arm",
         bodies=samebody.BODIES,
         allowed=ARMS,
-        what="the arm task (reach with gravity on), the source cloned from 800 demonstrations",
-        fixed=(("n_source", ARM_N_SOURCE),),
+        what=f"the arm task (reach with gravity on), {what}",
+        fixed=fixed,
     )
 
 
-def _arm_v4() -> ClassControl:
-    from ..tasks.arm.task import ARMS
-
-    return ClassControl(
-        key="samebody_arm_v4",
-        name="embodiment.samebody.v4",
-        task="arm",
-        bodies=samebody.BODIES,
-        allowed=ARMS,
-        what="the arm task (reach with gravity on), the source cloned from 800 "
-        "demonstrations, each policy evaluated on 200 episodes",
-        fixed=(("n_source", ARM_N_SOURCE), ("n_eval", ARM_N_EVAL)),
-    )
-
-
-def _arm_v5() -> ClassControl:
-    from ..tasks.arm.task import ARMS
-
-    return ClassControl(
-        key="samebody_arm_v5",
-        name="embodiment.samebody.v5",
-        task="arm",
-        bodies=samebody.BODIES,
-        allowed=ARMS,
-        what="the arm task (reach with gravity on), the source cloned from 800 "
-        "demonstrations, each policy evaluated on 200 episodes, a body/core interface "
-        "8 wide",
-        fixed=(("n_source", ARM_N_SOURCE), ("n_eval", ARM_N_EVAL), ("interface", ARM_INTERFACE)),
+def _arm_versions() -> tuple[ClassControl, ...]:
+    source = "the source cloned from 800 demonstrations"
+    evaluated = f"{source}, each policy evaluated on 200 episodes"
+    return (
+        _arm(3, source, (("n_source", ARM_N_SOURCE),)),
+        _arm(4, evaluated, (("n_source", ARM_N_SOURCE), ("n_eval", ARM_N_EVAL))),
+        _arm(
+            5,
+            f"{evaluated}, a body/core interface 8 wide",
+            (("n_source", ARM_N_SOURCE), ("n_eval", ARM_N_EVAL), ("interface", ARM_INTERFACE)),
+        ),
     )
 
 
@@ -193,7 +178,7 @@ seeds (10-19) that no earlier control used."""
 
 
 CONTROLS: dict[str, ClassControl] = {
-    c.key: c for c in (_quadruped(), _humanoid(), _arm_v3(), _arm_v4(), _arm_v5())
+    c.key: c for c in (_quadruped(), _humanoid(), *_arm_versions())
 }
 """The class controls by plan key."""
 
