@@ -22,6 +22,12 @@ rate (with its exact 95% interval), power, and the mean items run under each rul
 and the saving of the sequential rule as a ratio of the fixed plan's items.
 
     python -m benchmarks.sequential [--datasets 500] [--designs iid,cluster,crossed]
+        [--rules obrien_fleming,pocock,open_ended]
+
+``--rules`` (default obrien_fleming) runs each named rule on the same looks: the
+Lan-DeMets rules with ``plan: {units: N}``, ``sequential: {looks: 10, spending: ...}``;
+``open_ended`` with neither (look k at 6 alpha / (pi^2 k^2)). Power is a pass at any
+look; ``power / fixed`` is its ratio to the fixed test's on the same datasets.
 
 (as a module from the repository root: run as a file, ``benchmarks/calibration.py``
 would shadow the ``calibration`` package it imports)
@@ -131,33 +137,43 @@ DESIGNS = {
 }
 
 
-def run_design(design: Design, datasets: int) -> dict[str, float]:
-    """Rates and mean items of both rules under the null and the planted effect."""
+#: the sequential rules `--rules` may name: the extra spec fields of each (the plan is
+#: the whole dataset's units, filled in per trial), ``open_ended`` none at all
+RULES = ("obrien_fleming", "pocock", "open_ended")
+
+
+def rule_fields(rule: str, n_plan: int) -> dict[str, object]:
+    if rule == "open_ended":
+        return {}
+    return {"plan": {"units": n_plan}, "sequential": {"looks": LOOKS, "spending": rule}}
+
+
+def run_design(
+    design: Design, datasets: int, rules: tuple[str, ...] = ("obrien_fleming",)
+) -> dict[str, float]:
+    """Rates and mean items of the fixed test and each rule, under the null and the
+    planted effect (keys ``<null|alt>_<fixed|rule>`` and ``..._hits``, ``..._items``)."""
     fixed_spec = design.spec({"sequential": {"looks": 1}})
     out: dict[str, float] = {}
     for effect in (False, True):
-        fixed_pass = seq_pass = 0
-        seq_items = 0.0
-        full_items = 0.0
+        key = "alt" if effect else "null"
+        hits = dict.fromkeys(("fixed", *rules), 0)
+        items = dict.fromkeys(("fixed", *rules), 0.0)
         for trial in range(datasets):
             looks, _ = design.data(trial + (10_000 if effect else 0), effect)
             n_plan = len(looks[-1].table.units)
-            seq_spec = design.spec(
-                {"plan": {"units": n_plan},
-                 "sequential": {"looks": LOOKS, "spending": "obrien_fleming"}}
-            )  # fmt: skip
-            fixed_pass += evaluate_claim(fixed_spec, looks[-1]).verdict == "pass"
-            evaluations = run_looks(seq_spec, looks)
-            seq_pass += evaluations[-1].verdict == "pass"
-            seq_items += len(looks[len(evaluations) - 1].table.units)
-            full_items += n_plan
-        key = "alt" if effect else "null"
-        out[f"{key}_fixed"] = fixed_pass / datasets
-        out[f"{key}_seq"] = seq_pass / datasets
-        out[f"{key}_fixed_hits"] = fixed_pass
-        out[f"{key}_seq_hits"] = seq_pass
-        out[f"{key}_items_fixed"] = full_items / datasets
-        out[f"{key}_items_seq"] = seq_items / datasets
+            hits["fixed"] += evaluate_claim(fixed_spec, looks[-1]).verdict == "pass"
+            items["fixed"] += n_plan
+            for rule in rules:
+                evaluations = run_looks(design.spec(rule_fields(rule, n_plan)), looks)
+                # a pass at any look: the sequential rules stop at their first crossing,
+                # the open-ended rule at its first pass (a fail there is not final)
+                hits[rule] += any(e.verdict == "pass" for e in evaluations)
+                items[rule] += len(looks[len(evaluations) - 1].table.units)
+        for name in hits:
+            out[f"{key}_{name}"] = hits[name] / datasets
+            out[f"{key}_{name}_hits"] = hits[name]
+            out[f"{key}_{name}_items"] = items[name] / datasets
     return out
 
 
@@ -165,30 +181,39 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--datasets", type=int, default=500)
     parser.add_argument("--designs", default="iid,cluster,crossed")
-    args = parser.parse_args()
-    started = time.perf_counter()
-    print(f"{args.datasets} datasets per design and hypothesis; 10 looks (O'Brien-Fleming) "
-          "vs the fixed plan (one test at alpha); one-sided nominal 0.025")  # fmt: skip
-    header = (
-        "| design | false pass fixed | false pass 10 looks | power fixed | power 10 looks "
-        "| items fixed | items 10 looks (null) | items 10 looks (effect) | saving (effect) |"
+    parser.add_argument(
+        "--rules",
+        default="obrien_fleming",
+        help=f"comma-separated, of {', '.join(RULES)}: each against the fixed test",
     )
-    print(header)
-    print("|" + "---|" * 9)
+    args = parser.parse_args()
+    rules = tuple(args.rules.split(","))
+    unknown = sorted(set(rules) - set(RULES))
+    if unknown:
+        parser.error(f"--rules: {unknown} not among {list(RULES)}")
+    started = time.perf_counter()
+    print(f"{args.datasets} datasets per design and hypothesis; {LOOKS} looks under each "
+          "rule vs the fixed plan (one test at alpha); one-sided nominal 0.025")  # fmt: skip
+    print(
+        "| design | rule | false pass | power | power / fixed | items (null) "
+        "| items (effect) | saving (effect) |"
+    )
+    print("|" + "---|" * 8)
     for name in args.designs.split(","):
         t0 = time.perf_counter()
-        r = run_design(DESIGNS[name], args.datasets)
+        r = run_design(DESIGNS[name], args.datasets, rules)
         n = args.datasets
-        lo_f, hi_f = clopper_pearson(int(r["null_fixed_hits"]), n)
-        lo_s, hi_s = clopper_pearson(int(r["null_seq_hits"]), n)
-        saving = 1.0 - r["alt_items_seq"] / r["alt_items_fixed"]
-        print(
-            f"| {name} | {r['null_fixed']:.3f} [{lo_f:.3f}, {hi_f:.3f}] "
-            f"| {r['null_seq']:.3f} [{lo_s:.3f}, {hi_s:.3f}] | {r['alt_fixed']:.3f} "
-            f"| {r['alt_seq']:.3f} | {r['alt_items_fixed']:.1f} | {r['null_items_seq']:.1f} "
-            f"| {r['alt_items_seq']:.1f} | {saving:.0%} ({time.perf_counter() - t0:.0f} s) |",
-            flush=True,
-        )
+        for rule in ("fixed", *rules):
+            low, high = clopper_pearson(int(r[f"null_{rule}_hits"]), n)
+            ratio = r[f"alt_{rule}"] / r["alt_fixed"] if r["alt_fixed"] else float("nan")
+            saving = 1.0 - r[f"alt_{rule}_items"] / r["alt_fixed_items"]
+            print(
+                f"| {name} | {rule} | {r[f'null_{rule}']:.3f} [{low:.3f}, {high:.3f}] "
+                f"| {r[f'alt_{rule}']:.3f} | {ratio:.2f} | {r[f'null_{rule}_items']:.1f} "
+                f"| {r[f'alt_{rule}_items']:.1f} | {saving:.0%} |",
+                flush=True,
+            )
+        print(f"{name}: {time.perf_counter() - t0:.0f} s", flush=True)
     print(f"wall time {time.perf_counter() - started:.0f} s")
 
 
