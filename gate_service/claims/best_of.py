@@ -26,10 +26,13 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from gate_service.stats import bootstrap_correlation
 from schemas import ExperimentSpec
 from schemas.claims import BestOfCandidate, BestOfClaim
 
+from .association import permutation_draws
 from .base import (
     ClaimData,
     ClaimRefused,
@@ -40,6 +43,7 @@ from .base import (
     interval,
     level_text,
     metric_value,
+    p_text,
     plain,
     pvalue,
 )
@@ -47,7 +51,7 @@ from .beats_baseline import validate_model_predictor
 from .checks import measure
 from .frame import FloatArray, Frame, build_frame
 from .names import source_key, target_key
-from .predictors import model_predictions
+from .predictors import claim_matrix, folds, model_predictions
 from .resampling import (
     MIN_CORRELATION_UNITS,
     bootstrap_interval,
@@ -55,6 +59,7 @@ from .resampling import (
     point_correlation,
     resampling,
 )
+from .selection_permutation import Candidate, selection_permutation_test
 
 #: the unit table is enough (see `registry.ClaimKind`)
 NEEDS_ROWS = False
@@ -153,9 +158,7 @@ def evaluate(spec: BestOfClaim, data: ClaimData, report: Report) -> Evaluation:
     adjusted.record(report)
     report.p_boot = adjusted_p
     report.tests["selection"] = {
-        "candidates": [
-            {"label": name, "metric": finite(metric)} for name, _, metric in candidates
-        ],
+        "candidates": [{"label": name, "metric": finite(metric)} for name, _, metric in candidates],
         "selected": selected,
         "m": m,
         "correction": "bonferroni",
@@ -167,8 +170,7 @@ def evaluate(spec: BestOfClaim, data: ClaimData, report: Report) -> Evaluation:
         "unadjusted_ci": [finite(plain_interval.ci[0]), finite(plain_interval.ci[1])],
         "unadjusted_note": "the selected candidate's plain interval: NOT selection-adjusted "
         "(what a paper prints beside 'best of m'); the decision uses the Bonferroni interval",
-        "held_fixed": "every candidate fitted once under its cv; only the evaluation is "
-        "resampled",
+        "held_fixed": "every candidate fitted once under its cv; only the evaluation is resampled",
     }
     low, high = adjusted.ci
     holds = low > 0.0 if spec.direction == "positive" else high < 0.0
@@ -179,6 +181,69 @@ def evaluate(spec: BestOfClaim, data: ClaimData, report: Report) -> Evaluation:
         f"(unadjusted {level_text(spec.alpha)} CI {interval(plain_interval.ci)}, "
         f"p = {pvalue(adjusted_p)} adjusted for the selection)"
     )
-    if holds:
+    if not holds:
+        return report.build("fail", f"{head} does not lie wholly {side}")
+    if scheme.scheme.kind != "iid":
         return report.build("pass", f"{head} lies {side}")
-    return report.build("fail", f"{head} does not lie wholly {side}")
+    independent, why = _permutation_holds(
+        spec, frame, data, y, [values for _, values, _ in candidates], best, report
+    )
+    if not independent:
+        return report.build("fail", f"{head} lies {side}, but {why}")
+    return report.build("pass", f"{head} lies {side}, and {why}")
+
+
+def _permutation_holds(
+    spec: BestOfClaim,
+    frame: Frame,
+    data: ClaimData,
+    y: FloatArray,
+    observed: list[FloatArray],
+    best: float,
+    report: Report,
+) -> tuple[bool, str]:
+    """The refit permutation test of a pass on iid units (`selection_permutation`): its
+    one-sided p of the best metric below alpha / 2, and why in words; recorded in
+    ``tests["permutation"]``."""
+    level = spec.alpha / 2.0
+    candidates = []
+    for candidate in spec.candidates:
+        matrix, _ = claim_matrix(
+            candidate.features,
+            frame,
+            data,
+            source=source_key(data.experiment),
+            target=target_key(data.experiment),
+        )
+        candidates.append(Candidate(candidate.model, matrix, folds(candidate.cv, frame)))
+    sign = 1.0 if spec.direction == "positive" else -1.0
+    test = selection_permutation_test(
+        candidates,
+        observed,
+        y,
+        kind=spec.metric,
+        sign=sign,
+        best=sign * best,
+        draws=permutation_draws(level),
+        rng=np.random.default_rng([spec.seed, 4]),
+        seed=spec.seed,
+    )
+    holds = test.p < level
+    report.tests["permutation"] = {
+        "p": test.p,
+        "p_decision": min(1.0, test.p * spec.alpha / level),
+        "exact": False,
+        "n_permutations": test.n_permutations,
+        "capped": test.capped,
+        "min_attainable_p": test.min_attainable_p,
+        "level": level,
+        "note": "iid units: every candidate refitted on each permutation of the outcome, "
+        "the best selected again; a pass needs the Bonferroni interval and this p below "
+        "the level",
+    }
+    capped = f", {test.n_permutations} refits: capped" if test.capped else ""
+    why = (
+        f"the refit permutation p of the selection {p_text(test.p)} "
+        f"{'<' if holds else '>='} {level:g}{capped}"
+    )
+    return holds, why

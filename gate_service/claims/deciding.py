@@ -11,6 +11,8 @@ By kind (DESIGN §6; each kind's pass rule is in its module):
 - association: the bootstrap interval, p = p_boot, and where a permutation test
   must hold too (iid units, or a binary outcome) the larger of p_boot and its p on
   the two-sided scale (``p_decision``);
+- best_of: the Bonferroni p (p_boot), and on iid units the larger of it and the refit
+  permutation p of the selection on the two-sided scale (``p_decision``);
 - beats_baseline: the bootstrap interval, p = p_boot; a
   beats_baseline that lists ``within_class`` also needs the within-class
   interval above 0, so p = max(p_boot, its p_boot) where that interval exists;
@@ -74,7 +76,11 @@ def _interval_parts(
     if kind == "contrast":
         parts.append(("sign_flip", _p(tests.get("sign_flip"))))
     permutation = tests.get("permutation")
-    if kind == "association" and isinstance(permutation, dict) and "p_decision" in permutation:
+    if (
+        kind in ("association", "best_of")
+        and isinstance(permutation, dict)
+        and "p_decision" in permutation
+    ):
         parts.append(("permutation", finite(permutation["p_decision"])))
     if kind == "beats_baseline" and "within_class" in getattr(spec, "baselines", ()):
         within = tests.get("within_class")

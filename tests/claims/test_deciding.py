@@ -119,3 +119,21 @@ def test_the_evaluator_sets_it(differences: list[float], verdict: str) -> None:
     assert evaluation.verdict == verdict
     n = len(differences)
     assert evaluation.decision_p == DecisionP(p=2 / 2**n, test="sign_flip")
+
+
+def test_a_best_of_on_iid_units_rests_on_the_larger_of_bonferroni_and_permutation_p() -> None:
+    best_of = claim(
+        kind="best_of",
+        experiment=PAIRWISE,
+        outcome="transfer_gain",
+        candidates=[
+            {"model": "ridge", "features": "target", "label": "a"},
+            {"model": "knn", "features": "target", "label": "b"},
+        ],
+    )
+    # one-sided permutation p 0.004 at level 0.025: 0.008 on the two-sided scale
+    permutation = {"permutation": {"p": 0.004, "p_decision": 0.008, "level": 0.025}}
+    binds = _evaluation(p_boot=0.002, estimate=0.6, tests=permutation)
+    assert decision_p(best_of, binds) == DecisionP(p=0.008, test="permutation")
+    bonferroni = _evaluation(p_boot=0.02, estimate=0.6, tests=permutation)
+    assert decision_p(best_of, bonferroni) == DecisionP(p=0.02, test="bootstrap")
