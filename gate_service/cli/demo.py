@@ -14,7 +14,6 @@ file, on ``--port`` (8000; an ephemeral port when that is busy), until Ctrl-C.
 from __future__ import annotations
 
 import argparse
-import errno
 import json
 import os
 import sys
@@ -214,10 +213,6 @@ def run_demo(
     if data is None:
         # the smoke plan is far too small for 10,000-draw intervals to matter; keep it quick
         claims = [{**c, "n_boot": min(int(c.get("n_boot", 10_000)), 2_000)} for c in claims]
-    if data is not None:  # before any worker starts: a missing folder is one error line
-        entities = Path(data) / "entities.morphology.json"
-        if not entities.is_file():
-            raise FileNotFoundError(errno.ENOENT, os.strerror(errno.ENOENT), str(entities))
     with tempfile.TemporaryDirectory(prefix="gate-demo-") as tmp:
         settings = Settings(database_url=f"sqlite:///{Path(tmp) / 'gate.db'}")
         database = prepare_database(settings, migrate=True)

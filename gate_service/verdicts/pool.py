@@ -27,6 +27,16 @@ Workers start on the first evaluation (the server itself never loads the
 evaluators), or earlier where a caller asks (`EvaluationPool.start`), are
 reused, and a pool is shared by every app of one process with the same bounds
 (`pool_for`).
+
+How they start: from a fork server (multiprocessing's ``forkserver`` where the
+platform has one, else ``spawn``), a single-threaded process started once that imports
+the evaluators (`PRELOAD`) before it forks each worker. A worker's start is then a fork,
+not an interpreter that imports numpy, scipy, pydantic and scikit-learn's tree builder
+again: each spawned worker spent 2-3 s of CPU on those imports, and the second of two
+workers paid them again (docs/benchmarks.md, ``benchmarks/claims_api.py --paper``). The
+fork server itself is never a fork of the threaded server. Starting and closing are
+quiet at any moment, interpreter exit included: `close` stops the start in progress
+before it stops the workers.
 """
 
 from __future__ import annotations
@@ -36,6 +46,8 @@ import math
 import multiprocessing
 import os
 import queue as queue_module
+import signal
+import sys
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -50,6 +62,12 @@ from ..errors import GateError
 WORKER_NICENESS = 10
 #: How long a new worker may take to import the evaluators before it counts as failed.
 WORKER_START_S = 120.0
+#: What the fork server imports once, before it forks any worker (`worker_imports`).
+PRELOAD = "gate_service.verdicts.worker_imports"
+#: How long interpreter exit waits for a start in progress (`_close_all`).
+_EXIT_WAIT_S = 0.0
+#: How often a worker's start checks whether the pool is closing meanwhile.
+_START_POLL_S = 0.05
 
 
 class Busy(GateError):
@@ -116,44 +134,101 @@ def _one_blas_thread() -> None:
     threadpool_limits(limits=1)
 
 
-def _worker_main(connection: Connection) -> None:  # pragma: no cover - runs in the child
+def _worker_niceness() -> int:
+    """The nice value of this pool's workers: `WORKER_NICENESS` above the caller's."""
+    try:
+        return min(19, os.nice(0) + WORKER_NICENESS)
+    except OSError:  # pragma: no cover - no nice values on this platform
+        return 0
+
+
+def _lower_this_thread() -> None:
+    """Lower the priority of the calling thread, and so of the processes it starts.
+
+    On Linux a nice value belongs to a thread, and a child process starts with its
+    parent thread's: the fork server started from this thread imports the evaluators
+    at the workers' priority, not the server's, and the server's other threads keep
+    theirs. Elsewhere a nice value is the whole process's, so nothing is changed there
+    (the workers lower their own)."""
+    if sys.platform != "linux":
+        return
     try:
         os.nice(WORKER_NICENESS)
+    except OSError:  # pragma: no cover
+        pass
+
+
+def _worker_main(connection: Connection, niceness: int) -> None:  # pragma: no cover - child
+    # Ctrl-C reaches the whole foreground process group; the parent decides what
+    # stops, and stops its workers itself (a worker's traceback would only be noise)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        lower = niceness - os.nice(0)
+        if lower > 0:  # a fork server already started at the workers' priority: none
+            os.nice(lower)
     except OSError:
         pass
     from ..claims import ClaimRefused, evaluate_claim  # noqa: F401 - loaded before "ready"
 
     _one_blas_thread()
 
-    connection.send(("ready", None))
-    while True:
-        try:
-            job = connection.recv()
-        except (EOFError, OSError):
-            return
-        run, spec, data = job
-        try:
-            connection.send(("ok", run(spec, data)))
-        except ClaimRefused as exc:
-            connection.send(("refused", str(exc)))
-        except Exception as exc:  # reported to the caller, which raises it there
-            connection.send(("error", f"{type(exc).__name__}: {exc}"))
+    try:
+        connection.send(("ready", None))
+        while True:
+            try:
+                job = connection.recv()
+            except EOFError:
+                return
+            run, spec, data = job
+            try:
+                answer = ("ok", run(spec, data))
+            except ClaimRefused as exc:
+                answer = ("refused", str(exc))
+            except Exception as exc:  # reported to the caller, which raises it there
+                answer = ("error", f"{type(exc).__name__}: {exc}")
+            connection.send(answer)
+    except OSError:  # the pool is gone (it closed, or its process exited): so is the worker
+        return
+
+
+def start_context() -> Any:
+    """The multiprocessing context workers start in: a fork server that has imported
+    `PRELOAD` where the platform has one, else spawn (no fork of a threaded server
+    either way). The fork server is the process's one; its preload is set before it
+    first starts (an import that fails there is left to each worker)."""
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        context = multiprocessing.get_context("forkserver")
+        context.set_forkserver_preload([PRELOAD])
+        return context
+    return multiprocessing.get_context("spawn")  # pragma: no cover - e.g. Windows
 
 
 class _Worker:
-    def __init__(self, context: Any) -> None:
+    def __init__(self, context: Any, niceness: int) -> None:
         self.connection, child = context.Pipe()
-        self.process = context.Process(target=_worker_main, args=(child,), daemon=True)
+        self.process = context.Process(
+            target=_worker_main, args=(child, niceness), daemon=True
+        )
         self.process.start()
         child.close()
         self.ready = False
 
-    def wait_ready(self) -> None:
+    def wait_ready(self, closing: threading.Event | None = None) -> bool:
+        """Wait until the worker has imported the evaluators: True when it has, False
+        when `closing` was set meanwhile (the worker is stopped then); raises
+        WorkerFailed when it exits or takes longer than `WORKER_START_S`."""
         if self.ready:
-            return
-        if not self.connection.poll(WORKER_START_S):
-            self.stop()
-            raise WorkerFailed(f"an evaluation worker did not start within {WORKER_START_S:g} s")
+            return True
+        deadline = time.monotonic() + WORKER_START_S
+        while not self.connection.poll(_START_POLL_S if closing is not None else WORKER_START_S):
+            if closing is not None and closing.is_set():
+                self.stop()
+                return False
+            if time.monotonic() > deadline:
+                self.stop()
+                raise WorkerFailed(
+                    f"an evaluation worker did not start within {WORKER_START_S:g} s"
+                )
         try:
             self.connection.recv()
         except EOFError:
@@ -162,6 +237,7 @@ class _Worker:
                 f"an evaluation worker exited while starting (code {self.process.exitcode})"
             ) from None
         self.ready = True
+        return True
 
     def stop(self) -> None:
         if self.process.is_alive():
@@ -180,7 +256,8 @@ class EvaluationPool:
         self.queue = queue
         self.time_limit_s = time_limit_s
         self.capacity = workers + queue
-        self._context = multiprocessing.get_context("spawn")  # no fork of a threaded server
+        self._context = start_context()
+        self._niceness = _worker_niceness()
         self._admitted = threading.BoundedSemaphore(self.capacity)
         # an idle worker, or None for a place whose worker is not started (or was killed);
         # last in, first out: a warm worker is reused before another one is started
@@ -191,7 +268,8 @@ class EvaluationPool:
         self._live: set[_Worker] = set()
         self._mean_s = 1.0  # a running mean of evaluation times, for Retry-After
         self._closed = False
-        self._warmed = False
+        self._closing = threading.Event()  # set by `close`: a start in progress stops
+        self._starter: threading.Thread | None = None
 
     @contextmanager
     def admitted(self) -> Iterator[None]:
@@ -212,34 +290,54 @@ class EvaluationPool:
         """Start the workers now, in a background thread, instead of on the first
         evaluation: for a caller that knows claims are coming and has other work to do
         meanwhile (`gate demo` starts them while it loads the data). Returns at once;
-        a claim that arrives before they are ready waits for the first one."""
-        threading.Thread(target=self._warm, name="gate-pool-start", daemon=True).start()
-
-    def _warm(self) -> None:
-        """Start every worker at once, on the first evaluation: a worker started later, while
-        claims run, would cost a start (a fork, the evaluators' imports) in the middle of
-        the load that reads must not feel."""
+        a claim that arrives before they are ready waits for the first one. Starting
+        twice, or after `close`, does nothing."""
         with self._lock:
-            if self._warmed:
+            if self._starter is not None or self._closing.is_set():
                 return
-            self._warmed = True
-        places = []
-        while True:
-            try:
-                places.append(self._idle.get_nowait())
-            except queue_module.Empty:
-                break
-        started = []
+            # every place is taken here, before the thread runs, so that a claim arriving
+            # meanwhile waits for these workers instead of starting one of its own
+            places: list[_Worker | None] = []
+            while True:
+                try:
+                    places.append(self._idle.get_nowait())
+                except queue_module.Empty:
+                    break
+            self._starter = threading.Thread(
+                target=self._warm, args=(places,), name="gate-pool-start", daemon=True
+            )
+            self._starter.start()
+
+    def _warm(self, places: list[_Worker | None]) -> None:
+        """Start every worker at once: a worker started later, while claims run, would
+        cost a start in the middle of the load that reads must not feel. Runs in the
+        start thread, at the workers' priority (`_lower_this_thread`), so the fork server
+        it starts imports the evaluators at theirs. Quiet when the pool closes meanwhile
+        (e.g. at interpreter exit): what it started is stopped and it returns."""
+        _lower_this_thread()
+        started: list[_Worker | None] = []
         for place in places:
-            if place is None:
-                place = _Worker(self._context)
-                with self._lock:
-                    self._live.add(place)
+            if place is None and not self._closing.is_set():
+                try:
+                    place = _Worker(self._context, self._niceness)
+                except Exception:
+                    if not self._closing.is_set():
+                        raise
+                    place = None
+                else:
+                    with self._lock:
+                        self._live.add(place)
             started.append(place)
         for worker in started:
+            if worker is None:
+                self._idle.put(None)  # started when a claim needs it (or never: closing)
+                continue
             try:
-                worker.wait_ready()
-            except WorkerFailed:
+                ready = worker.wait_ready(self._closing)
+            except (WorkerFailed, OSError):
+                ready = False
+                worker.stop()
+            if not ready:
                 with self._lock:
                     self._live.discard(worker)
                 self._idle.put(None)  # started again when a claim needs it
@@ -247,12 +345,11 @@ class EvaluationPool:
             self._idle.put(worker)
 
     def _take(self) -> _Worker:
-        if not self._warmed:
-            self._warm()
+        self.start()  # the first claim starts every worker (at once, in the start thread)
         worker = self._idle.get()
         if worker is None:
             try:
-                worker = _Worker(self._context)
+                worker = _Worker(self._context, self._niceness)
                 with self._lock:
                     self._live.add(worker)
                 worker.wait_ready()
@@ -318,9 +415,29 @@ class EvaluationPool:
         result: T = value
         return result
 
-    def close(self) -> None:
-        """Stop every worker (at exit)."""
+    def wait_started(self, timeout_s: float) -> bool:
+        """`start` the workers and wait up to `timeout_s` for every one to be ready (or to
+        have failed to start, leaving its place to the next claim): whether the start has
+        ended. For a caller that must not time the start (a benchmark)."""
+        self.start()
+        starter = self._starter
+        if starter is not None:
+            starter.join(timeout=timeout_s)
+        return not self.starting
+
+    @property
+    def starting(self) -> bool:
+        """Whether the start thread is still running (starting workers)."""
+        return self._starter is not None and self._starter.is_alive()
+
+    def close(self, *, wait_s: float = 10.0) -> None:
+        """Stop every worker (at exit): first the start in progress, if any (waiting up
+        to `wait_s` for it, e.g. for a fork server still importing), then the workers."""
         self._closed = True
+        self._closing.set()
+        starter = self._starter
+        if starter is not None and starter is not threading.current_thread():
+            starter.join(timeout=wait_s)
         with self._lock:
             live = list(self._live)
             self._live.clear()
@@ -348,5 +465,27 @@ def pool_for(workers: int, queue: int, time_limit_s: float) -> EvaluationPool:
 def _close_all() -> None:
     with _POOLS_LOCK:
         pools = list(_POOLS.values())
+    starting = False
     for pool in pools:
-        pool.close()
+        # a start still in progress is not waited for: that would only delay the exit
+        pool.close(wait_s=_EXIT_WAIT_S)
+        starting = starting or pool.starting
+    if starting:
+        _stop_fork_server()
+
+
+def _stop_fork_server() -> None:
+    """Kill this process's fork server, at exit with a worker's start still in progress:
+    it would otherwise go on importing the evaluators (at low priority, for as long as
+    that takes on a busy machine) after this process has gone. The start thread then
+    sees its fork server gone and ends quietly (the pool is closing). multiprocessing
+    has no public call for this (`ForkServer._stop` waits for the import to finish), so
+    its pid is read where CPython keeps it; without one, nothing is done."""
+    from multiprocessing import forkserver
+
+    pid = getattr(getattr(forkserver, "_forkserver", None), "_forkserver_pid", None)
+    if isinstance(pid, int):
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except OSError:  # pragma: no cover - already gone
+            pass
