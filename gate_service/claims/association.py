@@ -36,6 +36,8 @@ from gate_service.stats import (
     permutation_correlation_test,
     two_way_residuals,
 )
+from gate_service.stats.design_simulation import simulate_standard_errors
+from gate_service.stats.weights import ResamplingScheme
 from schemas import ExperimentSpec
 from schemas.claims import AssociationClaim
 from schemas.verdicts import VerdictName
@@ -140,6 +142,8 @@ def evaluate(spec: AssociationClaim, data: ClaimData, report: Report) -> Evaluat
     report.metric = metric_value(spec.metric, result.estimate)
     report.estimate = result.estimate
     reported.record(report)
+    if scheme.scheme.kind in SIMULATED_SCHEMES:
+        _simulate_design(spec, x, y, scheme.scheme, report)
     low, high = reported.ci
     holds = {
         "positive": low > 0.0,
@@ -167,6 +171,32 @@ def evaluate(spec: AssociationClaim, data: ClaimData, report: Report) -> Evaluat
     if spec.direction == "nonzero":
         return report.build("fail", f"{head} includes 0")
     return report.build("fail", f"{head} does not lie wholly {side}")
+
+
+#: Schemes whose units needed are simulated (no formula holds for them; `design_simulation`).
+SIMULATED_SCHEMES = frozenset({"cluster", "crossed", "shared"})
+
+
+def _simulate_design(
+    spec: AssociationClaim, x: FloatArray, y: FloatArray, scheme: ResamplingScheme, report: Report
+) -> None:
+    """The correlation's standard error at other sizes of the claim's own design, simulated
+    from these units (``tests["design_simulation"]``): what `verdicts.units_needed` reads
+    for the units needed at any stated effect. Seeded by the claim's seed, so the same
+    spec and data give the same entry; a fixed cost (`design_simulation.FACTORS` x
+    `DRAWS` weighted correlations on these units)."""
+    simulated = simulate_standard_errors(
+        x, y, scheme, metric=spec.metric, rng=np.random.default_rng([spec.seed, 7])
+    )
+    if len(simulated.levels) < 2:
+        return
+    report.tests["design_simulation"] = {
+        **simulated.as_dict(),
+        "note": f"sd of the {spec.metric} correlation over {simulated.draws} designs per size, "
+        f"each drawing that many levels per key with replacement from these "
+        f"{'/'.join(str(n) for n in simulated.pilot_levels)} (the {scheme.kind} scheme at "
+        "another size): the units needed at a stated effect are read from it",
+    }
 
 
 def permutation_draws(level: float) -> int:

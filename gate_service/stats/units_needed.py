@@ -15,6 +15,8 @@ Formulas, each for a two-sided level-alpha test:
   scheme that is exact under equal cluster sizes; for crossed and shared designs it holds
   where the per-key variance terms dominate the interaction term (which falls faster,
   as 1 / levels^2), so it errs on the side of too many levels.
+- a correlation under a cluster, crossed or shared scheme, by simulation from the pilot
+  (`design_simulation`): the method "simulation".
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ from scipy import stats
 
 from .validation import check_int, check_probability, check_real
 
-NeededMethod = Literal["fisher_z", "bonett_wright", "paired_t", "se_scaling"]
+NeededMethod = Literal["fisher_z", "bonett_wright", "paired_t", "se_scaling", "simulation"]
 #: The most units (or levels) a search will try; beyond it the answer is "more than".
 MAX_UNITS = 10_000_000
 

@@ -3,8 +3,12 @@ schemes) a claim's design needs for 80% power at a stated effect.
 
 From a verdict (its own scheme's standard error, `stats.units_needed`): an iid
 correlation by Fisher's z (Pearson) or Bonett and Wright's (Spearman), an iid contrast
-by the paired t with the verdict's difference sd, anything else by scaling its standard
-error with the levels of its resampled keys. Before any data exist (`gate plan`) only
+by the paired t with the verdict's difference sd; a correlation under a cluster, crossed
+or shared scheme, where no formula holds, by simulation (`stats.design_simulation`: the
+standard errors the evaluation simulated at other sizes of its design, in
+``tests["design_simulation"]``, computed once per spec and data and so cached with the
+verdict, read here at any effect); anything else by scaling its standard error with the
+levels of its resampled keys. Before any data exist (`gate plan`) only
 the iid formulas hold; a clustered, crossed or shared design then needs a pilot verdict.
 Computed from the verdict's fields, so every reader (gate check, gate plan) says the same.
 """
@@ -16,6 +20,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from gate_service.stats.design_simulation import SimulatedStandardErrors, levels_by_simulation
 from gate_service.stats.units_needed import (
     UnitsNeeded,
     levels_from_standard_error,
@@ -34,11 +39,14 @@ class Plan:
     needed: UnitsNeeded
     per_key: tuple[str, ...]  # the resampled keys, () for iid units
     now: int | None  # the units (iid) or levels per key the verdict has
+    shared: bool = False  # one entity set in both roles: levels are entities
 
     def text(self) -> str:
         more = "more than " if self.needed.capped else ""
         count = f"{more}{self.needed.units:,}"
-        if self.per_key:
+        if self.shared:
+            what = f"{count} entities (each in both roles: {', '.join(self.per_key)})"
+        elif self.per_key:
             what = f"{count} levels of each of {', '.join(self.per_key)}"
         else:
             what = f"{count} independent units"
@@ -98,6 +106,15 @@ def from_verdict(
             return Plan(
                 units_for_mean_difference(effect, sd, alpha=alpha, power=POWER), (), n_units
             )
+    simulated = _simulated(verdict)
+    if simulated is not None and effect < 1:
+        keys = tuple(bootstrap.get("keys") or ())
+        return Plan(
+            levels_by_simulation(effect, simulated, alpha=alpha, power=POWER),
+            keys,
+            simulated.pilot_levels[0],
+            shared=simulated.kind == "shared",
+        )
     se = power.get("standard_error")
     levels = verdict.get("n_clusters") if scheme != "iid" else n_units
     if not se or not levels or int(levels) < 2:
@@ -105,6 +122,28 @@ def from_verdict(
     needed = levels_from_standard_error(effect, float(se), int(levels), alpha=alpha, power=POWER)
     keys = tuple(bootstrap.get("keys") or ()) if scheme != "iid" else ()
     return Plan(needed, keys, int(levels))
+
+
+def _simulated(verdict: Mapping[str, Any]) -> SimulatedStandardErrors | None:
+    """The verdict's simulated standard errors (``tests["design_simulation"]``), if any."""
+    entry = (verdict.get("tests") or {}).get("design_simulation")
+    if not isinstance(entry, Mapping):
+        return None
+    try:
+        simulated = SimulatedStandardErrors(
+            kind=str(entry["kind"]),
+            pilot_levels=tuple(int(n) for n in entry["pilot_levels"]),
+            levels=tuple(int(n) for n in entry["levels"]),
+            standard_errors=tuple(float(se) for se in entry["standard_errors"]),
+            bootstrap_errors=tuple(float(se) for se in entry["bootstrap_errors"]),
+            draws=int(entry["draws"]),
+        )
+    except (KeyError, TypeError, ValueError):
+        return None
+    ok = len(simulated.levels) >= 2 and (
+        len(simulated.levels) == len(simulated.standard_errors) == len(simulated.bootstrap_errors)
+    )
+    return simulated if ok and simulated.pilot_levels else None
 
 
 class PlanRefused(ValueError):

@@ -56,6 +56,39 @@ def test_the_markdown_table_says_units_needed() -> None:
     )
 
 
+def test_the_markdown_says_units_needed_by_simulation_for_a_crossed_design() -> None:
+    claim = {"name": "pairs", "kind": "association", "direction": "positive"}
+    verdict = {
+        "claim": "pairs",
+        "kind": "association",
+        "verdict": "fail",
+        "reason": "the interval includes 0",
+        "estimate": 0.1,
+        "ci": [-0.1, 0.3],
+        "n_units": 400,
+        "n_clusters": 20,
+        "metric": {"name": "pearson", "value": 0.1},
+        "bootstrap": {"scheme": "crossed", "keys": ["s", "t"]},
+        "power": {"mde": 0.3, "standard_error": 0.1},
+        # se 0.1 at 20 levels falling as 1 / levels: 0.1 / 2.8016 = 0.0357 at 56 levels
+        "tests": {
+            "design_simulation": {
+                "kind": "crossed",
+                "pilot_levels": [20, 20],
+                "levels": [20, 40, 80],
+                "standard_errors": [0.1, 0.05, 0.025],
+                "bootstrap_errors": [0.1, 0.05, 0.025],
+                "draws": 400,
+            }
+        },
+    }
+    text = markdown([Outcome(claim, verdict, True)], source="claims.yaml")
+    assert (
+        "Units needed: 80% power at an effect of 0.1 needs 57 levels of each of s, t (now 20) "
+        "[simulation]." in text
+    ), text
+
+
 def test_the_markdown_links_each_claim_to_its_page() -> None:
     claim = {"name": "law", "kind": "association"}
     verdict = {"claim": "law", "kind": "association", "verdict": "pass", "reason": "r"}

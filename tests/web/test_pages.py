@@ -141,7 +141,7 @@ def test_the_claim_page_says_the_units_needed_as_gate_check_markdown_does(
     from gate_service.cli.check_report import _with_units_needed
     from gate_service.verdicts import service
 
-    shown = refused = 0
+    shown = refused = simulated = 0
     for name, verdict in verdicts.items():
         html = pages.get(f"/claims/{name}").text
         spec = service.get_claim(database, name).spec.model_dump(mode="json")
@@ -155,19 +155,23 @@ def test_the_claim_page_says_the_units_needed_as_gate_check_markdown_does(
                 refused += 1
             continue
         shown += 1
+        simulated += plan.needed.method == "simulation"
         found = re.search(r'<dd id="units-needed">([^<]*)</dd>', html)
         assert found is not None, name
         assert found.group(1) == plan.text()  # the same sentence gate check --markdown adds
         assert f"Units needed: {plan.text()}." in _with_units_needed("", verdict, spec)
         assert re.fullmatch(
             r"80% power at an effect of [0-9.e-]+ needs (more than )?[0-9,]+ "
-            r"(independent units|levels of each of [a-z, _]+) \(now [0-9,]+\) \[[a-z_]+\]",
+            r"(independent units|levels of each of [a-z, _]+|entities \(each in both roles: "
+            r"[a-z, _]+\)) \(now [0-9,]+\) \[[a-z_]+\]",
             plan.text(),
         ), plan.text()
     # the iid paired contrast: 10 seeds, the paired t formula (tests/stats checks its values)
     same = verdicts["same-body-beats-cross-body"]
     assert from_verdict(same, {"direction": "greater"}).needed.method == "paired_t"  # type: ignore[union-attr]
     assert shown >= 3 and refused >= 1
+    # a correlation under a crossed or shared scheme: simulated, where no formula holds
+    assert simulated >= 1
 
 
 def test_the_claim_page_of_a_claim_without_interval_says_so(pages: TestClient) -> None:
