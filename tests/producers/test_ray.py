@@ -116,6 +116,45 @@ def test_the_smoke_plan_through_ray_gives_the_local_executors_rows(
     print(f"\nsmoke plan: local pool {local_s:.1f} s, ray {ray_s:.1f} s")
 
 
+PHASES_THROUGH_RAY = """
+import json, os, sys, threading, time
+from producers.ray_executor import RayExecutor
+from producers.synthetic import SyntheticProducer
+
+items = list(SyntheticProducer().work("smoke"))[:3]
+executor = RayExecutor(address=sys.argv[1], resources={})
+seen = []
+board_note = executor.phases.note
+executor.phases.note = lambda w, i, p, a: (seen.append([w, i, p]), board_note(w, i, p, a))
+try:
+    done = [item.label() for item, _ in executor.map_unordered("synthetic", items, threading.Event())]
+finally:
+    executor.close()  # drains the last reports
+print(json.dumps({"driver": os.getpid(), "items": [i.label() for i in items], "done": done,
+                  "notes": seen, "running": executor.phases.running()}))
+"""
+
+
+def test_ray_tasks_report_their_phases_to_the_driver(ray_cluster: RayCluster) -> None:
+    """The progress bar's phase view (issue 28 #8) through Ray: each task's phases reach
+    the driver's PhaseBoard, as a local worker's cross its queue."""
+    done = subprocess.run(
+        [sys.executable, "-c", PHASES_THROUGH_RAY, ray_cluster.address],
+        capture_output=True, text=True, timeout=600, cwd=REPO, env=ray_cluster.env,
+    )
+    assert done.returncode == 0, done.stderr
+    got = json.loads(done.stdout.strip().splitlines()[-1])
+    assert sorted(got["done"]) == sorted(got["items"])
+    notes = got["notes"]
+    assert notes and all(worker != got["driver"] for worker, _, _ in notes)
+    for label in got["items"]:
+        phases = [phase for _, item, phase in notes if item == label]
+        # each item starts ("running"), may load the producer first, and ends ("")
+        assert phases[0] == "running" and phases[-1] == "", (label, phases)
+    assert any(phase == "loading producer synthetic" for _, _, phase in notes)
+    assert got["running"] == []  # every item ended
+
+
 def test_ray_resumes_and_stops_cleanly_on_sigint(
     ray_cluster: RayCluster, other_server: LiveServer, tmp_path: Path
 ) -> None:
