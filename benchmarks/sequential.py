@@ -45,7 +45,7 @@ import numpy as np
 from calibration import clopper_pearson
 from calibration.data import Row, claim_data, claim_spec
 from calibration.sequential import run_looks
-from gate_service.claims import ClaimData, evaluate_claim
+from gate_service.claims import ClaimData, decisions_only, evaluate_claim
 from producers.synthetic import EXPERIMENTS, PAIRWISE, SAMEBODY
 from producers.synthetic.models import (
     PairwiseConfig,
@@ -201,7 +201,8 @@ def main() -> None:
     print("|" + "---|" * 8)
     for name in args.designs.split(","):
         t0 = time.perf_counter()
-        r = run_design(DESIGNS[name], args.datasets, rules)
+        with decisions_only():  # the verdicts count, not their units-needed extras
+            r = run_design(DESIGNS[name], args.datasets, rules)
         n = args.datasets
         for rule in ("fixed", *rules):
             low, high = clopper_pearson(int(r[f"null_{rule}_hits"]), n)

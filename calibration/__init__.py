@@ -80,9 +80,12 @@ def clopper_pearson(hits: int, n: int, level: float = 0.95) -> tuple[float, floa
 
 def run(scenario: Scenario, datasets: int, seed: int = 0) -> Rate:
     """Run `datasets` independent trials from one seeded generator."""
+    from gate_service.claims import decisions_only
+
     rng = np.random.default_rng([seed, datasets])
     started = time.perf_counter()
-    hits = sum(bool(scenario.trial(rng)) for _ in range(datasets))
+    with decisions_only():  # the verdicts count here, not their units-needed extras
+        hits = sum(bool(scenario.trial(rng)) for _ in range(datasets))
     low, high = clopper_pearson(hits, datasets)
     return Rate(scenario.name, hits, datasets, low, high, time.perf_counter() - started)
 

@@ -5,6 +5,8 @@ Public API (what the service calls):
 - `validate_against_experiment(spec, experiment)`: at registration, before any
   data exist; raises `ClaimRefused` (HTTP 422) naming the field.
 - `needs_rows(spec)`: whether `ClaimData.rows` (raw replicate rows) must be given.
+- `decisions_only()`: a context in which evaluations skip their report-only
+  extras (the design simulation of units needed), for calibration studies.
 - `evaluate_claim(spec, data) -> Evaluation`: deterministic (same spec and data
   give an equal Evaluation); every number finite or None. Raises `ClaimRefused`
   where the data contradict the spec (unequal budgets of a volume-controlled
@@ -29,7 +31,15 @@ from __future__ import annotations
 from schemas import ExperimentSpec
 from schemas.claims import ClaimBase
 
-from .base import ClaimData, ClaimRefused, Evaluation, Inconclusive, RawRow, Report
+from .base import (
+    ClaimData,
+    ClaimRefused,
+    Evaluation,
+    Inconclusive,
+    RawRow,
+    Report,
+    decisions_only,
+)
 from .checks import common
 from .deciding import decision_p
 from .guards import morphology_varies
@@ -42,6 +52,7 @@ __all__ = [
     "ClaimRefused",
     "Evaluation",
     "RawRow",
+    "decisions_only",
     "evaluate_claim",
     "needs_rows",
     "validate_against_experiment",

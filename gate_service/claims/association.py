@@ -53,6 +53,7 @@ from .base import (
     metric_value,
     p_text,
     pvalue,
+    report_extras,
     signed,
 )
 from .checks import in_unit, label, measure, numeric_covariate
@@ -142,7 +143,7 @@ def evaluate(spec: AssociationClaim, data: ClaimData, report: Report) -> Evaluat
     report.metric = metric_value(spec.metric, result.estimate)
     report.estimate = result.estimate
     reported.record(report)
-    if scheme.scheme.kind in SIMULATED_SCHEMES:
+    if scheme.scheme.kind in SIMULATED_SCHEMES and report_extras():
         _simulate_design(spec, x, y, scheme.scheme, report)
     low, high = reported.ci
     holds = {

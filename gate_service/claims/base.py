@@ -11,7 +11,9 @@ that point. Neither lists the fields again.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -117,6 +119,32 @@ def interval(ci: tuple[float, float]) -> str:
 def level_text(alpha: float) -> str:
     """``95%`` for alpha 0.05."""
     return f"{100.0 * (1.0 - alpha):g}%"
+
+
+# ---------------------------------------------------------------- decisions only
+
+#: Whether evaluations add their report-only extras (`decisions_only`).
+_EXTRAS: ContextVar[bool] = ContextVar("gate_claims_report_extras", default=True)
+
+
+@contextmanager
+def decisions_only() -> Iterator[None]:
+    """Within this block, evaluations skip what only the report reads and no verdict
+    rests on: today the design simulation of a cluster, crossed or shared association
+    (``tests["design_simulation"]``, the units needed; about 0.4-0.7 s of CPU on 812
+    pairs). Every verdict, interval, p and power is the same as outside it (tested).
+    For calibration studies that count thousands of verdicts (`calibration.run`,
+    `benchmarks/sequential.py`), never for a verdict that is stored or shown."""
+    token = _EXTRAS.set(False)
+    try:
+        yield
+    finally:
+        _EXTRAS.reset(token)
+
+
+def report_extras() -> bool:
+    """False inside `decisions_only`."""
+    return _EXTRAS.get()
 
 
 # ---------------------------------------------------------------- accumulator

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from gate_service.claims import ClaimData, evaluate_claim
+from gate_service.claims import ClaimData, decisions_only, evaluate_claim
 from tests.claims.datasets import CROSSED, distance_law, distance_world
 
 
@@ -252,3 +252,17 @@ def test_at_seven_units_every_pairing_is_listed() -> None:
     y = np.array([u.measures["y"] for u in data.table.units])
     assert entry["p"] == pytest.approx(_scipy_exact_spearman_p(x, y), abs=1e-12)
     assert "the exact permutation p" in evaluation.reason
+
+
+@pytest.mark.parametrize("slope", [-0.8, 0.0])
+def test_decisions_only_drops_the_design_simulation_and_nothing_else(slope: float) -> None:
+    # calibration counts thousands of verdicts inside decisions_only(): they must be the
+    # stored verdicts, byte for byte, less the units-needed simulation the report reads
+    data = distance_world(slope)
+    full = evaluate_claim(distance_law(), data)
+    with decisions_only():
+        bare = evaluate_claim(distance_law(), data)
+    assert "design_simulation" in full.tests and "design_simulation" not in bare.tests
+    tests = {k: v for k, v in full.tests.items() if k != "design_simulation"}
+    assert bare.model_dump() == full.model_copy(update={"tests": tests}).model_dump()
+    assert "design_simulation" in evaluate_claim(distance_law(), data).tests  # reset after
