@@ -77,7 +77,7 @@ def crossed_pairs(rng: np.random.Generator, bodies: int = BODIES) -> tuple[np.nd
     return source, target, x, y
 
 
-def _pairs_data(source: np.ndarray, target: np.ndarray, x: np.ndarray, y: np.ndarray) -> ClaimData:
+def pairs_data(source: np.ndarray, target: np.ndarray, x: np.ndarray, y: np.ndarray) -> ClaimData:
     rows: list[Row] = [
         ({"source": f"s{s:02d}", "target": f"t{t:02d}"}, None, {"y": float(yi)}, {"x": float(xi)})
         for s, t, xi, yi in zip(source.tolist(), target.tolist(), x, y, strict=True)
@@ -129,7 +129,7 @@ def crossed_after(bodies: int) -> Trial:
     def trial(rng: np.random.Generator) -> bool:
         source, target, x, y = crossed_pairs(rng, bodies)
         spec = _association(seed=int(rng.integers(2**31)))
-        return evaluate_claim(spec, _pairs_data(source, target, x, y)).verdict == "pass"
+        return evaluate_claim(spec, pairs_data(source, target, x, y)).verdict == "pass"
 
     return trial
 

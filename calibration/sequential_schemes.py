@@ -33,7 +33,7 @@ from gate_service.claims import ClaimData, evaluate_claim
 from schemas import ClaimSpec, ExperimentSpec
 
 from . import Scenario
-from .clusters import PAIRS, _pairs_data, crossed_pairs
+from .clusters import PAIRS, crossed_pairs, pairs_data
 from .data import Row, claim_data, claim_spec
 from .sequential import ALPHA, BOUND_200, LOOKS, N_BOOT, run_looks
 from .sequential_kinds import SMALL_ALPHA, SMALL_BOUND, SMALL_DATASETS
@@ -99,7 +99,7 @@ def crossed_looks(rng: np.random.Generator) -> list[ClaimData]:
     order = rng.permutation(source.size)
     cuts = [round(source.size * (k + 1) / LOOKS) for k in range(LOOKS)]
     return [
-        _pairs_data(source[order[:c]], target[order[:c]], x[order[:c]], y[order[:c]]) for c in cuts
+        pairs_data(source[order[:c]], target[order[:c]], x[order[:c]], y[order[:c]]) for c in cuts
     ]
 
 

@@ -22,7 +22,7 @@ from typing import Any, Protocol
 from schemas import ResultRow
 
 from .base import WorkItem, set_phase_sink
-from .work import POLL_SECONDS, ExecutorUnavailable, run_item
+from .work import POLL_SECONDS, ExecutorUnavailable, PhaseBoard, run_item
 
 __all__ = [
     "POLL_SECONDS",
@@ -34,29 +34,6 @@ __all__ = [
     "make_executor",
     "run_item",
 ]
-
-
-class PhaseBoard:
-    """What each worker's item is doing, as its worker reported (`base.report_phase`):
-    the progress bar's phase-level view inside long items. Thread-safe."""
-
-    def __init__(self) -> None:
-        self._lock = threading.Lock()
-        self._running: dict[int, tuple[str, str, float]] = {}  # worker -> (item, phase, since)
-
-    def note(self, worker: int, item: str, phase: str, at: float) -> None:
-        with self._lock:
-            if phase:
-                self._running[worker] = (item, phase, at)
-            else:
-                self._running.pop(worker, None)
-
-    def running(self, now: float | None = None) -> list[tuple[str, str, float]]:
-        """(item, phase, seconds in it) of every item running now, longest first."""
-        now = time.time() if now is None else now
-        with self._lock:
-            found = [(item, phase, max(0.0, now - at)) for item, phase, at in self._running.values()]
-        return sorted(found, key=lambda entry: -entry[2])
 
 
 def _queue_sink(queue: Any) -> Callable[[str, str], None]:

@@ -27,8 +27,7 @@ from typing import Any
 from schemas import ResultRow
 
 from .base import WorkItem, set_phase_sink
-from .executors import PhaseBoard
-from .work import POLL_SECONDS, ExecutorUnavailable, run_item
+from .work import POLL_SECONDS, ExecutorUnavailable, PhaseBoard, run_item
 
 RAY_INSTALL = "pip install -e '.[ray]' (or pip install 'cross-embodiment-gate[ray]')"
 #: Task options Ray takes by name; any other resource goes into ``resources=``.

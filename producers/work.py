@@ -1,10 +1,14 @@
-"""What every executor shares: running one item in a worker, and its error type.
+"""What every executor shares: running one item in a worker, its error type, and the
+board of the phases its workers report.
 
 Kept apart from ``executors`` so that an executor in a module of its own (``ray_executor``)
 imports this, not the module that chooses among executors.
 """
 
 from __future__ import annotations
+
+import threading
+import time
 
 from schemas import ResultRow
 
@@ -34,3 +38,28 @@ def run_item(producer_name: str, item: WorkItem) -> list[ResultRow]:
         return producer.run(item)
     finally:
         end_item()
+
+
+class PhaseBoard:
+    """What each worker's item is doing, as its worker reported (`base.report_phase`):
+    the progress bar's phase-level view inside long items. Thread-safe."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._running: dict[int, tuple[str, str, float]] = {}  # worker -> (item, phase, since)
+
+    def note(self, worker: int, item: str, phase: str, at: float) -> None:
+        with self._lock:
+            if phase:
+                self._running[worker] = (item, phase, at)
+            else:
+                self._running.pop(worker, None)
+
+    def running(self, now: float | None = None) -> list[tuple[str, str, float]]:
+        """(item, phase, seconds in it) of every item running now, longest first."""
+        now = time.time() if now is None else now
+        with self._lock:
+            found = [
+                (item, phase, max(0.0, now - at)) for item, phase, at in self._running.values()
+            ]
+        return sorted(found, key=lambda entry: -entry[2])
