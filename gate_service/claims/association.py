@@ -2,8 +2,9 @@
 
 Passes iff the two-sided (1 - alpha) interval of the correlation lies
 wholly on the stated side of 0 (`nonzero`: excludes 0): the bootstrap's, or
-for a cluster scheme the cluster t interval (and on a crossed design the
-wider of it and the crossed bootstrap's; `resampling.reported_interval`).
+for a cluster scheme the cluster t interval on Fisher's z scale (and on a
+crossed design the wider of it and the crossed bootstrap's;
+`resampling.reported_interval`).
 
 On iid units (without `residualize`) a pass also needs the permutation test of
 the correlation (x against y, every pairing equally likely under independence)
@@ -139,6 +140,7 @@ def evaluate(spec: AssociationClaim, data: ClaimData, report: Report) -> Evaluat
         ),
         what=f"the {spec.metric} correlation",
         support=(-1.0, 1.0),
+        fisher_z=True,
     )
     report.metric = metric_value(spec.metric, result.estimate)
     report.estimate = result.estimate

@@ -28,6 +28,13 @@ of 1000 datasets unless said, nominal 0.05 two-sided, 0.025 one-sided):
   (G-1)/G variance. A null contrast of 7 clusters passes 0.145 of datasets
   under the percentile cluster interval, 0.054 under the cluster t (0.042
   at G = 5, the minimum).
+  A correlation (`fisher_z`) takes the same t interval on Fisher's z scale,
+  atanh(r) +- t_(G-1) SE sqrt(G/(G-1)) / (1 - r^2) (the delta method), mapped
+  back with tanh: on the raw scale a large |r| comes with a small standard
+  error, so the t statistic's tails are heavier than t's, and the interval
+  undercovered at the small levels of sequential looks (a null of 10
+  clusters of 4 at two-sided 0.0076 passed 53/10000 = 0.0053 against a
+  one-sided 0.0038; docs/sequential.md).
 - a one-way cluster scheme on a crossed design (another unit key with at
   least `MIN_CLUSTERS` levels that each recur in two or more clusters, such
   as source when pairs are clustered by target): no one-way interval holds
@@ -430,6 +437,17 @@ def _clip(ci: tuple[float, float], support: tuple[float, float] | None) -> tuple
     return (min(max(ci[0], low), high), max(min(ci[1], high), low))
 
 
+#: How close to +-1 a correlation is taken before its Fisher z (atanh is infinite at 1).
+_FISHER_EDGE = 1.0 - 1e-12
+
+
+def _fisher(r: float, standard_error: float) -> tuple[float, float]:
+    """Fisher's z of a correlation and its standard error by the delta method,
+    se / (1 - r^2); r clipped to within `_FISHER_EDGE` of +-1."""
+    r = min(max(r, -_FISHER_EDGE), _FISHER_EDGE)
+    return math.atanh(r), standard_error / (1.0 - r * r)
+
+
 def reported_interval(
     result: BootstrapResult,
     scheme: Resampling,
@@ -437,6 +455,7 @@ def reported_interval(
     mean_of: FloatArray | None = None,
     support: tuple[float, float] | None = None,
     crossed: BootstrapResult | None = None,
+    fisher_z: bool = False,
 ) -> ReportedInterval:
     """The interval to report for `result` under `scheme` (rules in the module docstring).
 
@@ -450,6 +469,8 @@ def reported_interval(
             interval is clipped to it.
         crossed: the same statistic bootstrapped under ``scheme.crossed``;
             required exactly when that is set.
+        fisher_z: the statistic is a correlation: a cluster t interval is built
+            on Fisher's z scale and mapped back (module docstring).
 
     Raises:
         ValueError: `crossed` given without ``scheme.crossed``, or missing with it.
@@ -466,10 +487,19 @@ def reported_interval(
     if scheme.scheme.kind == "cluster":
         g = scheme.scheme.n_levels[0]
         se = finite(result.standard_error * math.sqrt(g / (g - 1.0))) or 0.0
-        interval = t_interval(estimate, se, g - 1, level=level)
-        ci, df, method = _clip((interval.low, interval.high), support), g - 1, "cluster_t"
-        p = _t_p(estimate, se, df, null)
+        df, method = g - 1, "cluster_t"
+        if fisher_z:
+            z, se_z = _fisher(estimate, se)
+            interval = t_interval(z, se_z, df, level=level)
+            ci = _clip((math.tanh(interval.low), math.tanh(interval.high)), support)
+            p = _t_p(z, se_z, df, _fisher(null, 0.0)[0])
+        else:
+            interval = t_interval(estimate, se, df, level=level)
+            ci = _clip((interval.low, interval.high), support)
+            p = _t_p(estimate, se, df, null)
         entry["cluster_t"] = {"ci": list(ci), "df": df, "p": p, "standard_error": se}
+        if fisher_z:
+            entry["cluster_t"].update(scale="fisher_z", standard_error_z=se_z)
         if crossed is not None:
             assert scheme.crossed_keys is not None
             entry["crossed"] = {
@@ -501,6 +531,7 @@ def bootstrap_interval(
     mean_of: FloatArray | None = None,
     support: tuple[float, float] | None = None,
     null: float = 0.0,
+    fisher_z: bool = False,
 ) -> tuple[BootstrapResult, ReportedInterval]:
     """Bootstrap a statistic under the claim's scheme and report its interval.
 
@@ -513,7 +544,7 @@ def bootstrap_interval(
     Args:
         run: bootstraps the statistic: (scheme, options) -> BootstrapResult.
         what: the statistic in words, for the reasons of an inconclusive.
-        mean_of, support: as `reported_interval`.
+        mean_of, support, fisher_z: as `reported_interval`.
         null: the value p is computed for.
 
     Raises:
@@ -528,7 +559,9 @@ def bootstrap_interval(
         _record(crossed, f"{what} under the crossed scheme")
         _require_defined_draws(crossed, f"{what} under the crossed scheme")
         _require_finite_interval(crossed, f"{what} under the crossed scheme")
-    reported = reported_interval(result, scheme, mean_of=mean_of, support=support, crossed=crossed)
+    reported = reported_interval(
+        result, scheme, mean_of=mean_of, support=support, crossed=crossed, fisher_z=fisher_z
+    )
     if reported.method in ("percentile", "bca"):
         _require_finite_interval(result, what)
     return result, reported

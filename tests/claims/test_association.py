@@ -145,7 +145,7 @@ def test_one_way_cluster_on_a_crossed_design_warns_and_reports_the_wider_interva
     assert tuple(crossed) == pytest.approx(evaluate_claim(own, data).ci, rel=1e-12)
 
 
-def test_cluster_on_nested_units_is_the_cluster_t_interval_without_a_warning() -> None:
+def test_cluster_on_nested_units_is_the_cluster_t_interval_on_fishers_z() -> None:
     # one source per target: the source key recurs in no second cluster, nothing is crossed
     data = distance_world(-0.8)
     pairs = [(f"b{i:02d}", f"b{(i + 1) % 8:02d}") for i in range(8)]
@@ -158,9 +158,17 @@ def test_cluster_on_nested_units_is_the_cluster_t_interval_without_a_warning() -
     assert evaluation.bootstrap is not None and evaluation.bootstrap.interval == "cluster_t"
     assert evaluation.warnings == ()
     entry = evaluation.tests["bootstrap"]
+    # Fisher's z: atanh(r) +- t(G - 1) se / (1 - r^2), se the bootstrap's times sqrt(G/(G-1))
+    r = evaluation.estimate
+    assert r is not None and r < -0.5  # far from 0, where the z scale matters
     se = entry["standard_error"] * np.sqrt(8 / 7)
-    low, high = stats.t.interval(0.95, 7, loc=evaluation.estimate, scale=se)
-    assert evaluation.ci == pytest.approx((max(low, -1.0), min(high, 1.0)), rel=1e-12)
+    low, high = stats.t.interval(0.95, 7, loc=np.arctanh(r), scale=se / (1 - r * r))
+    assert evaluation.ci == pytest.approx((np.tanh(low), np.tanh(high)), rel=1e-12)
+    raw = stats.t.interval(0.95, 7, loc=r, scale=se)  # the raw-scale interval it replaced
+    assert evaluation.ci[1] - r > raw[1] - r and r - evaluation.ci[0] < r - raw[0]
+    t = np.arctanh(r) / (se / (1 - r * r))
+    assert entry["cluster_t"]["p"] == pytest.approx(2 * stats.t.sf(abs(t), 7), rel=1e-12)
+    assert entry["cluster_t"]["scale"] == "fisher_z"
 
 
 def test_crossed_and_iid_schemes_keep_the_bootstrap_interval() -> None:
