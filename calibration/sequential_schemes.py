@@ -15,6 +15,11 @@ the open-ended default, on nulls with the dependence the schemes are for:
   tenth each; x = u_s + v_t + e (sd 1, 1, 0.5), y = a_s + b_t + e' (sd 1, 1, 1),
   independent (`calibration.clusters.crossed_pairs`). ``bootstrap: {scheme: crossed,
   keys: [source, target]}``.
+- ``shared``: all 132 ordered pairs of 12 bodies in a random order, 10 looks of a
+  tenth each, one effect per body in both of its roles: x = u_s + u_t + e, y = a_s +
+  a_t + e' (all standard normal, independent; `calibration.schemes.dyadic`), so x and
+  y are independent but pairs sharing a body are correlated through it in either
+  role. ``bootstrap: {scheme: shared, keys: [source, target]}`` (the design's own).
 
 Direction ``negative`` (as the distance law), alpha 0.05, one-sided nominal 0.025.
 ``.open_ended``: 10 looks under the default, counted a pass at any look.
@@ -35,6 +40,8 @@ from schemas import ClaimSpec, ExperimentSpec
 from . import Scenario
 from .clusters import PAIRS, crossed_pairs, pairs_data
 from .data import Row, claim_data, claim_spec
+from .schemes import PAIRS as BODY_PAIRS
+from .schemes import dyadic
 from .sequential import ALPHA, BOUND_200, LOOKS, N_BOOT, run_looks
 from .sequential_kinds import SMALL_ALPHA, SMALL_BOUND, SMALL_DATASETS
 
@@ -54,7 +61,9 @@ CLUSTERED = ExperimentSpec.model_validate(
 SCHEMES: dict[str, dict[str, Any]] = {
     "cluster": {"scheme": "cluster", "keys": ["target"]},
     "crossed": {"scheme": "crossed", "keys": ["source", "target"]},
+    "shared": {"scheme": "shared", "keys": ["source", "target"]},
 }
+EXPERIMENTS = {"cluster": CLUSTERED.name, "crossed": PAIRS.name, "shared": BODY_PAIRS.name}
 
 
 def association_spec(scheme: str, **fields: Any) -> ClaimSpec:
@@ -62,7 +71,7 @@ def association_spec(scheme: str, **fields: Any) -> ClaimSpec:
     return claim_spec(
         name=f"looks-{scheme}",
         kind="association",
-        experiment=CLUSTERED.name if scheme == "cluster" else PAIRS.name,
+        experiment=EXPERIMENTS[scheme],
         outcome="y",
         x={"covariate": "x"},
         direction="negative",
@@ -103,9 +112,37 @@ def crossed_looks(rng: np.random.Generator) -> list[ClaimData]:
     ]
 
 
+def shared_looks(rng: np.random.Generator) -> list[ClaimData]:
+    """The 10 growing datasets of one shared trial: the pairs in a random order, a body
+    named the same in either role."""
+    source, target, x, y = dyadic(rng, BODIES)
+    order = rng.permutation(source.size)
+    cuts = [round(source.size * (k + 1) / LOOKS) for k in range(LOOKS)]
+    looks = []
+    for c in cuts:
+        rows: list[Row] = [
+            (
+                {"source": f"b{s:02d}", "target": f"b{t:02d}"},
+                None,
+                {"y": float(yi)},
+                {"x": float(xi)},
+            )
+            for s, t, xi, yi in zip(
+                source[order[:c]].tolist(),
+                target[order[:c]].tolist(),
+                x[order[:c]],
+                y[order[:c]],
+                strict=True,
+            )
+        ]
+        looks.append(claim_data(BODY_PAIRS, rows))
+    return looks
+
+
 LOOKS_OF: dict[str, Callable[[np.random.Generator], list[ClaimData]]] = {
     "cluster": cluster_looks,
     "crossed": crossed_looks,
+    "shared": shared_looks,
 }
 
 

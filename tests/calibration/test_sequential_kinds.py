@@ -1,5 +1,5 @@
 """Looks at small levels for the kinds beside association and contrast, and for the
-cluster and crossed schemes (issue 27; `calibration.sequential_kinds`,
+cluster, crossed and shared schemes (issue 27; `calibration.sequential_kinds`,
 `calibration.sequential_schemes`): a null re-evaluated after each of 10 batches passes
 at most the one-sided 0.025 (plus the Monte Carlo slack of the datasets run) under the
 open-ended default and under a 10-look O'Brien-Fleming plan, and one test at the
@@ -17,7 +17,7 @@ from calibration.sequential_schemes import SCENARIOS as SCHEMES
 BY_NAME = {scenario.name: scenario for scenario in [*KINDS, *SCHEMES]}
 
 
-@pytest.mark.slow  # 9-150 s each, about 500 s of CPU for the 13 (docs/sequential.md)
+@pytest.mark.slow  # 9-150 s each, about 590 s of CPU for the 15 (docs/sequential.md)
 @pytest.mark.parametrize("name", sorted(BY_NAME))
 def test_a_null_holds_the_level(name: str) -> None:
     scenario = BY_NAME[name]
