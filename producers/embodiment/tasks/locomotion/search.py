@@ -94,6 +94,25 @@ def score(task: LocomotionTask, params: GaitParams, goals: np.ndarray) -> dict[s
     return out
 
 
+def _drawn(box: dict[str, tuple[float, float]], rng: np.random.Generator) -> GaitParams:
+    """A fresh candidate: every searched parameter uniform in its range."""
+    return replace(GaitParams(), **{k: float(rng.uniform(lo, hi)) for k, (lo, hi) in box.items()})
+
+
+def _refined(
+    centre: object, box: dict[str, tuple[float, float]], rng: np.random.Generator
+) -> GaitParams:
+    """A refinement candidate: each searched parameter of the best so far (`centre`, its
+    params as a dict) moved by ``REFINE_SCALE`` of its range times a standard normal,
+    clipped to the range."""
+    assert isinstance(centre, dict)
+    moved = {
+        k: float(np.clip(centre[k] + REFINE_SCALE * (hi - lo) * rng.standard_normal(), lo, hi))
+        for k, (lo, hi) in box.items()
+    }
+    return replace(GaitParams(**centre), **moved)
+
+
 def search(robot: str) -> dict[str, object]:
     """The best of ``N_CANDIDATES`` gaits for ``robot`` and its scores."""
     task = make_task(robot)
@@ -106,18 +125,9 @@ def search(robot: str) -> dict[str, object]:
         if i == 0:
             params = start(task)
         elif i < N_CANDIDATES:
-            drawn = {k: float(rng.uniform(lo, hi)) for k, (lo, hi) in box.items()}
-            params = replace(GaitParams(), **drawn)
+            params = _drawn(box, rng)
         else:
-            centre = best["params"]
-            assert isinstance(centre, dict)
-            moved = {
-                k: float(
-                    np.clip(centre[k] + REFINE_SCALE * (hi - lo) * rng.standard_normal(), lo, hi)
-                )
-                for k, (lo, hi) in box.items()
-            }
-            params = replace(GaitParams(**centre), **moved)
+            params = _refined(best["params"], box, rng)
         result = score(task, params, goals)
         print(f"{robot} {i:2d} {result}", flush=True)
         if result["score"] > best_score:
@@ -139,13 +149,7 @@ def refine(robot: str, n: int) -> dict[str, object]:
     best_score = float(cached["search"]["score"])
     first = N_CANDIDATES + N_REFINE
     for i in range(first, first + n):
-        centre = best["params"]
-        assert isinstance(centre, dict)
-        moved = {
-            k: float(np.clip(centre[k] + REFINE_SCALE * (hi - lo) * rng.standard_normal(), lo, hi))
-            for k, (lo, hi) in box.items()
-        }
-        params = replace(GaitParams(**centre), **moved)
+        params = _refined(best["params"], box, rng)
         result = score(task, params, goals)
         print(f"{robot} {i:2d} {result}", flush=True)
         if result["score"] > best_score:
@@ -172,18 +176,9 @@ def wide(robot: str, n: int, episodes: int, draw: int) -> dict[str, object]:
     best_score = float(result["score"])
     for i in range(n + N_REFINE):
         if i < n:
-            drawn = {k: float(rng.uniform(lo, hi)) for k, (lo, hi) in box.items()}
-            params = replace(GaitParams(), **drawn)
+            params = _drawn(box, rng)
         else:
-            centre = best["params"]
-            assert isinstance(centre, dict)
-            moved = {
-                k: float(
-                    np.clip(centre[k] + REFINE_SCALE * (hi - lo) * rng.standard_normal(), lo, hi)
-                )
-                for k, (lo, hi) in box.items()
-            }
-            params = replace(GaitParams(**centre), **moved)
+            params = _refined(best["params"], box, rng)
         result = score(task, params, goals)
         print(f"{robot} wide {i:2d} {result}", flush=True)
         if result["score"] > best_score:
