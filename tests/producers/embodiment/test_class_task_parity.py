@@ -19,38 +19,12 @@ import numpy as np
 import pytest
 
 from producers.embodiment.sim import backend_mujoco
+from tests.utils.parity import STEPS, assert_same, run_both
 
 if not os.environ.get("MENAGERIE_ROOT"):
     pytest.importorskip("jax")  # with the variable set (CI) a missing JAX fails instead
 
 pytestmark = [pytest.mark.mujoco, pytest.mark.slow, pytest.mark.usefixtures("menagerie")]
-
-TOLERANCE = 1e-3
-STEPS = 10
-
-
-def _both(task: object, goals: np.ndarray, controller: object) -> tuple[object, object]:
-    import jax
-
-    from producers.embodiment.sim.backend_mjx import MjxRunner
-
-    reference = backend_mujoco.run(task, goals, controller, horizon=STEPS)
-    previous = jax.config.jax_enable_x64
-    jax.config.update("jax_enable_x64", True)
-    try:
-        mjx = MjxRunner(task).run(goals, controller, horizon=STEPS)
-    finally:
-        jax.config.update("jax_enable_x64", previous)
-    return reference, mjx
-
-
-def _assert_same(reference: object, mjx: object) -> None:
-    gap = np.abs(mjx.qpos - reference.qpos).max()  # type: ignore[attr-defined]
-    print(f"max |qpos MJX - MuJoCo C| over {STEPS} control steps: {gap:.2e}")
-    for field in ("qpos", "observations", "distances"):
-        np.testing.assert_allclose(
-            getattr(mjx, field), getattr(reference, field), atol=TOLERANCE, rtol=0, err_msg=field
-        )
 
 
 def test_the_arm_task_under_gravity() -> None:
@@ -66,10 +40,10 @@ def test_the_arm_task_under_gravity() -> None:
     goals = sample_goals(task, rng, 2)
     noise = 0.003 * rng.uniform(-1.0, 1.0, size=(2, STEPS, task.action_dim))
     actions = np.clip(task.body.home_action + noise, -1.0, 1.0)
-    reference, mjx = _both(task, goals, Replay(actions))
+    reference, mjx = run_both(task, goals, Replay(actions))
     # gravity is on: the arm sags or is held, it does not sit at home untouched
-    assert np.abs(reference.qpos[:, -1] - reference.qpos[:, 0]).max() > 1e-6  # type: ignore[attr-defined]
-    _assert_same(reference, mjx)
+    assert np.abs(reference.qpos[:, -1] - reference.qpos[:, 0]).max() > 1e-6
+    assert_same(reference, mjx)
 
 
 def test_the_arm_experts_outcomes_agree() -> None:
@@ -97,9 +71,9 @@ def test_the_new_quadrupeds_with_contacts(robot: str) -> None:
 
     task = make_task(robot)
     goals = sample_goals(task, np.random.default_rng(0), 2)
-    reference, mjx = _both(task, goals, plan(task, goals))
-    _assert_same(reference, mjx)
-    np.testing.assert_array_equal(mjx.fell, reference.fell)  # type: ignore[attr-defined]
+    reference, mjx = run_both(task, goals, plan(task, goals))
+    assert_same(reference, mjx)
+    np.testing.assert_array_equal(mjx.fell, reference.fell)
 
 
 def test_anymal_b_is_cpu_only() -> None:

@@ -16,37 +16,19 @@ import os
 import numpy as np
 import pytest
 
-from producers.embodiment.sim import backend_mujoco
 from producers.embodiment.tasks.locomotion.expert import plan
 from producers.embodiment.tasks.locomotion.task import make_task, sample_goals
+from tests.utils.parity import assert_same, run_both
 
 if not os.environ.get("MENAGERIE_ROOT"):
     pytest.importorskip("jax")  # with the variable set (CI) a missing JAX fails instead
 
 pytestmark = [pytest.mark.mujoco, pytest.mark.slow, pytest.mark.usefixtures("menagerie")]
 
-TOLERANCE = 1e-3
-STEPS = 10
-
 
 def test_same_short_trajectory_with_contacts() -> None:
-    import jax
-
-    from producers.embodiment.sim.backend_mjx import MjxRunner
-
     task = make_task("unitree_a1")
     goals = sample_goals(task, np.random.default_rng(0), 2)
-    expert = plan(task, goals)
-    reference = backend_mujoco.run(task, goals, expert, horizon=STEPS)
-    previous = jax.config.jax_enable_x64
-    jax.config.update("jax_enable_x64", True)
-    try:
-        mjx = MjxRunner(task).run(goals, expert, horizon=STEPS)
-    finally:
-        jax.config.update("jax_enable_x64", previous)
-    gap = np.abs(mjx.qpos - reference.qpos).max()
-    print(f"max |qpos MJX - MuJoCo C| over {STEPS} control steps: {gap:.2e}")
-    np.testing.assert_allclose(mjx.qpos, reference.qpos, atol=TOLERANCE, rtol=0)
-    np.testing.assert_allclose(mjx.observations, reference.observations, atol=TOLERANCE, rtol=0)
-    np.testing.assert_allclose(mjx.distances, reference.distances, atol=TOLERANCE, rtol=0)
+    reference, mjx = run_both(task, goals, plan(task, goals))
+    assert_same(reference, mjx)
     np.testing.assert_array_equal(mjx.fell, reference.fell)
