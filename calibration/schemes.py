@@ -88,7 +88,10 @@ def separate(rng: np.random.Generator, sources: int, targets: int | None) -> tup
     return source, target, x, y
 
 
-def _data(source: np.ndarray, target: np.ndarray, x: np.ndarray, y: np.ndarray) -> ClaimData:
+def body_pairs_data(
+    source: np.ndarray, target: np.ndarray, x: np.ndarray, y: np.ndarray
+) -> ClaimData:
+    """Pairs of `PAIRS` (a body named the same in either role) as claim data."""
     rows = [
         ({"source": f"b{s:02d}", "target": f"b{t:02d}"}, None, {"y": float(yi)}, {"x": float(xi)})
         for s, t, xi, yi in zip(source.tolist(), target.tolist(), x, y, strict=True)
@@ -136,7 +139,7 @@ BY_TARGET = {"bootstrap": {"scheme": "cluster", "keys": ["target"]}}
 
 def _trial(make: Any, **fields: Any) -> Trial:
     def trial(rng: np.random.Generator) -> bool:
-        return passes(_data(*make(rng)), **fields)
+        return passes(body_pairs_data(*make(rng)), **fields)
 
     return trial
 

@@ -41,7 +41,7 @@ from . import Scenario
 from .clusters import PAIRS, crossed_pairs, pairs_data
 from .data import Row, claim_data, claim_spec
 from .schemes import PAIRS as BODY_PAIRS
-from .schemes import dyadic
+from .schemes import body_pairs_data, dyadic
 from .sequential import ALPHA, BOUND_200, LOOKS, N_BOOT, run_looks
 from .sequential_kinds import SMALL_ALPHA, SMALL_BOUND, SMALL_DATASETS
 
@@ -102,41 +102,27 @@ def cluster_looks(rng: np.random.Generator) -> list[ClaimData]:
     return [claim_data(CLUSTERED, rows[: per * (k + 1)]) for k in range(LOOKS)]
 
 
-def crossed_looks(rng: np.random.Generator) -> list[ClaimData]:
-    """The 10 growing datasets of one crossed trial: the pairs in a random order."""
-    source, target, x, y = crossed_pairs(rng, BODIES)
+def _growing(
+    arrays: tuple[np.ndarray, ...],
+    rng: np.random.Generator,
+    data: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], ClaimData],
+) -> list[ClaimData]:
+    """The 10 growing datasets of (source, target, x, y): the pairs in a random order,
+    a tenth more at each look."""
+    source, target, x, y = arrays
     order = rng.permutation(source.size)
     cuts = [round(source.size * (k + 1) / LOOKS) for k in range(LOOKS)]
-    return [
-        pairs_data(source[order[:c]], target[order[:c]], x[order[:c]], y[order[:c]]) for c in cuts
-    ]
+    return [data(source[order[:c]], target[order[:c]], x[order[:c]], y[order[:c]]) for c in cuts]
+
+
+def crossed_looks(rng: np.random.Generator) -> list[ClaimData]:
+    """The 10 growing datasets of one crossed trial."""
+    return _growing(crossed_pairs(rng, BODIES), rng, pairs_data)
 
 
 def shared_looks(rng: np.random.Generator) -> list[ClaimData]:
-    """The 10 growing datasets of one shared trial: the pairs in a random order, a body
-    named the same in either role."""
-    source, target, x, y = dyadic(rng, BODIES)
-    order = rng.permutation(source.size)
-    cuts = [round(source.size * (k + 1) / LOOKS) for k in range(LOOKS)]
-    looks = []
-    for c in cuts:
-        rows: list[Row] = [
-            (
-                {"source": f"b{s:02d}", "target": f"b{t:02d}"},
-                None,
-                {"y": float(yi)},
-                {"x": float(xi)},
-            )
-            for s, t, xi, yi in zip(
-                source[order[:c]].tolist(),
-                target[order[:c]].tolist(),
-                x[order[:c]],
-                y[order[:c]],
-                strict=True,
-            )
-        ]
-        looks.append(claim_data(BODY_PAIRS, rows))
-    return looks
+    """The 10 growing datasets of one shared trial (a body named the same in either role)."""
+    return _growing(dyadic(rng, BODIES), rng, body_pairs_data)
 
 
 LOOKS_OF: dict[str, Callable[[np.random.Generator], list[ClaimData]]] = {
