@@ -10,7 +10,7 @@ from scipy import stats
 
 from calibration.rare import UNITS, _data
 from calibration.schemes import PAIRS
-from calibration.schemes import _data as pairs_data
+from calibration.schemes import body_pairs_data as pairs_data
 from gate_service.claims import evaluate_claim
 from tests.claims.datasets import claim
 
