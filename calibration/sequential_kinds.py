@@ -133,9 +133,10 @@ def flatness_spec(**rule: Any) -> ClaimSpec:
     )
 
 
-def target_looks(rng: np.random.Generator) -> list[ClaimData]:
-    """The 10 growing datasets of one trial: x and scratch equally good copies of the
-    driver (the tied null of beats_baseline), c0 and c1 pure noise (best_of's null)."""
+def target_looks(rng: np.random.Generator, upto: int = LOOKS) -> list[ClaimData]:
+    """The first `upto` of the 10 growing datasets of one trial (the draws are those of
+    all 10): x and scratch equally good copies of the driver (the tied null of
+    beats_baseline), c0 and c1 pure noise (best_of's null)."""
     driver = rng.standard_normal(N)
     y = driver + rng.standard_normal(N)
     x = driver + rng.standard_normal(N)
@@ -150,12 +151,12 @@ def target_looks(rng: np.random.Generator) -> list[ClaimData]:
         )
         for i in range(N)
     ]
-    return [claim_data(TARGETS, rows[: BATCH * (k + 1)]) for k in range(LOOKS)]
+    return [claim_data(TARGETS, rows[: BATCH * (k + 1)]) for k in range(upto)]
 
 
-def curve_looks(rng: np.random.Generator) -> list[ClaimData]:
-    """The 10 growing datasets of one flatness trial: 8 new curves a look, y ~ N(0, 1)
-    independent of x."""
+def curve_looks(rng: np.random.Generator, upto: int = LOOKS) -> list[ClaimData]:
+    """The first `upto` of the 10 growing datasets of one flatness trial: 8 new curves a
+    look, y ~ N(0, 1) independent of x."""
     y = rng.standard_normal((N, len(CURVE_X)))
     rows: list[Row] = [
         ({"curve": f"c{i:03d}", "x": str(j)}, None, {"y": float(y[i, j])}, {"level": level})
@@ -163,28 +164,29 @@ def curve_looks(rng: np.random.Generator) -> list[ClaimData]:
         for j, level in enumerate(CURVE_X)
     ]
     per = len(CURVE_X)
-    return [claim_data(CURVES, rows[: BATCH * per * (k + 1)]) for k in range(LOOKS)]
+    return [claim_data(CURVES, rows[: BATCH * per * (k + 1)]) for k in range(upto)]
 
 
-def _passed(
-    spec: ClaimSpec, looks: Callable[[np.random.Generator], list[ClaimData]]
-) -> Callable[[np.random.Generator], bool]:
+#: a trial's growing datasets: the first `upto` of the 10 looks
+Looks = Callable[[np.random.Generator, int], list[ClaimData]]
+
+
+def _passed(spec: ClaimSpec, looks: Looks) -> Callable[[np.random.Generator], bool]:
     def trial(rng: np.random.Generator) -> bool:
-        return any(e.verdict == "pass" for e in run_looks(spec, looks(rng)))
+        return any(e.verdict == "pass" for e in run_looks(spec, looks(rng, LOOKS)))
 
     return trial
 
 
-def _small_level(
-    spec: ClaimSpec, looks: Callable[[np.random.Generator], list[ClaimData]]
-) -> Callable[[np.random.Generator], bool]:
+def _small_level(spec: ClaimSpec, looks: Looks) -> Callable[[np.random.Generator], bool]:
     def trial(rng: np.random.Generator) -> bool:
-        return evaluate_claim(spec, looks(rng)[1]).verdict == "pass"
+        # only the second look is tested: the later ones are drawn, never built
+        return evaluate_claim(spec, looks(rng, 2)[1]).verdict == "pass"
 
     return trial
 
 
-KINDS: dict[str, tuple[Callable[..., ClaimSpec], Callable[[np.random.Generator], list[ClaimData]]]]
+KINDS: dict[str, tuple[Callable[..., ClaimSpec], Looks]]
 KINDS = {
     "beats_baseline": (beats_baseline_spec, target_looks),
     "best_of": (best_of_spec, target_looks),

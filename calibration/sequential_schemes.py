@@ -82,8 +82,9 @@ def association_spec(scheme: str, **fields: Any) -> ClaimSpec:
     )
 
 
-def cluster_looks(rng: np.random.Generator) -> list[ClaimData]:
-    """The 10 growing datasets of one clustered trial (2 new clusters a look)."""
+def cluster_looks(rng: np.random.Generator, upto: int = LOOKS) -> list[ClaimData]:
+    """The first `upto` of the 10 growing datasets of one clustered trial (2 new
+    clusters a look; the draws are those of all 10)."""
     clusters = LOOKS * CLUSTERS_PER_LOOK
     u, a = rng.standard_normal(clusters), rng.standard_normal(clusters)
     rows: list[Row] = []
@@ -99,33 +100,35 @@ def cluster_looks(rng: np.random.Generator) -> list[ClaimData]:
             for m in range(MEMBERS)
         ]
     per = CLUSTERS_PER_LOOK * MEMBERS
-    return [claim_data(CLUSTERED, rows[: per * (k + 1)]) for k in range(LOOKS)]
+    return [claim_data(CLUSTERED, rows[: per * (k + 1)]) for k in range(upto)]
 
 
 def _growing(
     arrays: tuple[np.ndarray, ...],
     rng: np.random.Generator,
     data: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], ClaimData],
+    upto: int,
 ) -> list[ClaimData]:
-    """The 10 growing datasets of (source, target, x, y): the pairs in a random order,
-    a tenth more at each look."""
+    """The first `upto` of the 10 growing datasets of (source, target, x, y): the pairs
+    in a random order, a tenth more at each look."""
     source, target, x, y = arrays
     order = rng.permutation(source.size)
-    cuts = [round(source.size * (k + 1) / LOOKS) for k in range(LOOKS)]
+    cuts = [round(source.size * (k + 1) / LOOKS) for k in range(upto)]
     return [data(source[order[:c]], target[order[:c]], x[order[:c]], y[order[:c]]) for c in cuts]
 
 
-def crossed_looks(rng: np.random.Generator) -> list[ClaimData]:
-    """The 10 growing datasets of one crossed trial."""
-    return _growing(crossed_pairs(rng, BODIES), rng, pairs_data)
+def crossed_looks(rng: np.random.Generator, upto: int = LOOKS) -> list[ClaimData]:
+    """The first `upto` of the 10 growing datasets of one crossed trial."""
+    return _growing(crossed_pairs(rng, BODIES), rng, pairs_data, upto)
 
 
-def shared_looks(rng: np.random.Generator) -> list[ClaimData]:
-    """The 10 growing datasets of one shared trial (a body named the same in either role)."""
-    return _growing(dyadic(rng, BODIES), rng, body_pairs_data)
+def shared_looks(rng: np.random.Generator, upto: int = LOOKS) -> list[ClaimData]:
+    """The first `upto` of the 10 growing datasets of one shared trial (a body named the
+    same in either role)."""
+    return _growing(dyadic(rng, BODIES), rng, body_pairs_data, upto)
 
 
-LOOKS_OF: dict[str, Callable[[np.random.Generator], list[ClaimData]]] = {
+LOOKS_OF: dict[str, Callable[[np.random.Generator, int], list[ClaimData]]] = {
     "cluster": cluster_looks,
     "crossed": crossed_looks,
     "shared": shared_looks,
@@ -136,7 +139,7 @@ def _open_ended(scheme: str) -> Callable[[np.random.Generator], bool]:
     spec = association_spec(scheme)
 
     def trial(rng: np.random.Generator) -> bool:
-        return any(e.verdict == "pass" for e in run_looks(spec, LOOKS_OF[scheme](rng)))
+        return any(e.verdict == "pass" for e in run_looks(spec, LOOKS_OF[scheme](rng, LOOKS)))
 
     return trial
 
@@ -145,7 +148,8 @@ def _small_level(scheme: str) -> Callable[[np.random.Generator], bool]:
     spec = association_spec(scheme, alpha=SMALL_ALPHA, sequential={"looks": 1})
 
     def trial(rng: np.random.Generator) -> bool:
-        data = LOOKS_OF[scheme](rng)[SMALL_LOOK]
+        # only the fifth look is tested: the later ones are drawn, never built
+        data = LOOKS_OF[scheme](rng, SMALL_LOOK + 1)[SMALL_LOOK]
         return evaluate_claim(spec, data).verdict == "pass"
 
     return trial

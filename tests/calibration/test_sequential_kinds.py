@@ -17,7 +17,7 @@ from calibration.sequential_schemes import SCENARIOS as SCHEMES
 BY_NAME = {scenario.name: scenario for scenario in [*KINDS, *SCHEMES]}
 
 
-@pytest.mark.slow  # 9-150 s each, about 590 s of CPU for the 15 (docs/sequential.md)
+@pytest.mark.slow  # 10-90 s each (docs/sequential.md)
 @pytest.mark.parametrize("name", sorted(BY_NAME))
 def test_a_null_holds_the_level(name: str) -> None:
     scenario = BY_NAME[name]
