@@ -145,27 +145,24 @@ BETA = 0.29
 RHO = BETA / math.sqrt(BETA**2 + 1.0)
 
 
-SHARED_OVERPOWERED = pytest.mark.xfail(
-    strict=True,
-    reason="known: for a shared design the plan is conservative (0.858 at the planned 24 "
-    "entities in this check): a level drawn twice from the pilot repeats its pairs' own "
-    "noise, which fresh entities would not, so the simulated sd at L exceeds the true one",
-)
-
-
-@pytest.mark.slow
+# Seen (2026-12-22): crossed plans 21 levels, power 0.816; shared 21 entities, 0.772;
+# cluster 40 clusters, 0.808 (500 designs each; binomial se 0.018). With pilot 0's
+# bootstrap widths alone (the earlier form of this check) shared planned 24, at 0.858.
+@pytest.mark.slow  # about 60 s for the three
 @pytest.mark.parametrize(
     "design",
-    [crossed, pytest.param(shared, marks=SHARED_OVERPOWERED), cluster],
+    [crossed, shared, cluster],
     ids=lambda d: d.__name__,
 )
 def test_the_promised_power_holds_within_five_points(design: Design) -> None:
     rng = np.random.default_rng(28)
-    # the design's simulated standard errors: their mean over PILOTS pilots. One pilot's
-    # variance split is itself an estimate (about 9% off at 64 levels, which moves the
-    # power of its plan by about 0.07 either way); the promise checked here is the
-    # method's, as for the pilot standard error of the cluster formula in
-    # test_units_needed.py, not one pilot's luck
+    # the design's simulated standard errors and bootstrap widths: their means over PILOTS
+    # pilots. One pilot's variance split is itself an estimate (about 9% off at 64 levels,
+    # which moves the power of its plan by about 0.07 either way), and its bootstrap width
+    # at the smallest sizes is the mean over only INNER_DESIGNS designs (at 16 shared
+    # entities, re-seeding one pilot moves it by 8%, its sampling sd by 3%); the promise
+    # checked here is the method's, as for the pilot standard error of the cluster formula
+    # in test_units_needed.py, not one pilot's luck
     curves = []
     for pilot in range(PILOTS):
         x, y, kind, codes = design(rng, PILOT)
@@ -183,6 +180,9 @@ def test_the_promised_power_holds_within_five_points(design: Design) -> None:
         curves[0],
         standard_errors=tuple(
             float(se) for se in np.mean([c.standard_errors for c in curves], axis=0)
+        ),
+        bootstrap_errors=tuple(
+            float(se) for se in np.mean([c.bootstrap_errors for c in curves], axis=0)
         ),
     )
     needed = levels_by_simulation(RHO, simulated)
