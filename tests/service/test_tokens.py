@@ -157,7 +157,8 @@ def test_a_token_is_looked_up_by_its_digest_only(database: Database) -> None:
     try:
         with database.session() as session:
             assert tokens.authenticate(session, secret) == "read"
-            assert tokens.authenticate(session, secret[:-1] + "x") is None
+            altered = secret[:-1] + ("y" if secret.endswith("x") else "x")  # never itself
+            assert tokens.authenticate(session, altered) is None
     finally:
         event.remove(database.engine, "before_cursor_execute", note)
     assert sent and secret not in repr(sent)

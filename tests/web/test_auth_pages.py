@@ -156,7 +156,9 @@ def test_a_stale_verdict_shows_the_command_and_an_admin_a_button_that_runs_it(
     assert form is not None and form.group(1) == f"/claims/{STALE}/reevaluate"
     assert f'name="check" value="{check}"' in form.group(2)
     assert made["admin"] not in page  # the check is an HMAC of the token, not the token
-    for wrong in ("", form_check(made["admin"], NAME), check[:-1] + "0"):
+    # the last hex digit changed ("0" would be no change when it already ends in 0)
+    altered = check[:-1] + ("1" if check[-1] == "0" else "0")
+    for wrong in ("", form_check(made["admin"], NAME), altered):
         answer = client.post(f"/claims/{STALE}/reevaluate", content=f"check={wrong}",
                              headers={**FORM, **HTML})
         assert answer.status_code == 403 and "check" in answer.text, wrong
