@@ -133,7 +133,7 @@ def flatness_spec(**rule: Any) -> ClaimSpec:
     )
 
 
-def target_looks(rng: np.random.Generator, upto: int = LOOKS) -> list[ClaimData]:
+def target_looks(rng: np.random.Generator, upto: int) -> list[ClaimData]:
     """The first `upto` of the 10 growing datasets of one trial (the draws are those of
     all 10): x and scratch equally good copies of the driver (the tied null of
     beats_baseline), c0 and c1 pure noise (best_of's null)."""
@@ -154,7 +154,7 @@ def target_looks(rng: np.random.Generator, upto: int = LOOKS) -> list[ClaimData]
     return [claim_data(TARGETS, rows[: BATCH * (k + 1)]) for k in range(upto)]
 
 
-def curve_looks(rng: np.random.Generator, upto: int = LOOKS) -> list[ClaimData]:
+def curve_looks(rng: np.random.Generator, upto: int) -> list[ClaimData]:
     """The first `upto` of the 10 growing datasets of one flatness trial: 8 new curves a
     look, y ~ N(0, 1) independent of x."""
     y = rng.standard_normal((N, len(CURVE_X)))

@@ -43,7 +43,7 @@ from .data import Row, claim_data, claim_spec
 from .schemes import PAIRS as BODY_PAIRS
 from .schemes import body_pairs_data, dyadic
 from .sequential import ALPHA, BOUND_200, LOOKS, N_BOOT, run_looks
-from .sequential_kinds import SMALL_ALPHA, SMALL_BOUND, SMALL_DATASETS
+from .sequential_kinds import SMALL_ALPHA, SMALL_BOUND, SMALL_DATASETS, Looks
 
 MEMBERS, CLUSTERS_PER_LOOK = 4, 2
 BODIES = 12
@@ -82,7 +82,7 @@ def association_spec(scheme: str, **fields: Any) -> ClaimSpec:
     )
 
 
-def cluster_looks(rng: np.random.Generator, upto: int = LOOKS) -> list[ClaimData]:
+def cluster_looks(rng: np.random.Generator, upto: int) -> list[ClaimData]:
     """The first `upto` of the 10 growing datasets of one clustered trial (2 new
     clusters a look; the draws are those of all 10)."""
     clusters = LOOKS * CLUSTERS_PER_LOOK
@@ -117,18 +117,18 @@ def _growing(
     return [data(source[order[:c]], target[order[:c]], x[order[:c]], y[order[:c]]) for c in cuts]
 
 
-def crossed_looks(rng: np.random.Generator, upto: int = LOOKS) -> list[ClaimData]:
+def crossed_looks(rng: np.random.Generator, upto: int) -> list[ClaimData]:
     """The first `upto` of the 10 growing datasets of one crossed trial."""
     return _growing(crossed_pairs(rng, BODIES), rng, pairs_data, upto)
 
 
-def shared_looks(rng: np.random.Generator, upto: int = LOOKS) -> list[ClaimData]:
+def shared_looks(rng: np.random.Generator, upto: int) -> list[ClaimData]:
     """The first `upto` of the 10 growing datasets of one shared trial (a body named the
     same in either role)."""
     return _growing(dyadic(rng, BODIES), rng, body_pairs_data, upto)
 
 
-LOOKS_OF: dict[str, Callable[[np.random.Generator, int], list[ClaimData]]] = {
+LOOKS_OF: dict[str, Looks] = {
     "cluster": cluster_looks,
     "crossed": crossed_looks,
     "shared": shared_looks,

@@ -178,12 +178,10 @@ def test_the_promised_power_holds_within_five_points(design: Design) -> None:
     assert len({curve.levels for curve in curves}) == 1
     simulated = replace(
         curves[0],
-        standard_errors=tuple(
-            float(se) for se in np.mean([c.standard_errors for c in curves], axis=0)
-        ),
-        bootstrap_errors=tuple(
-            float(se) for se in np.mean([c.bootstrap_errors for c in curves], axis=0)
-        ),
+        **{
+            field: tuple(np.mean([getattr(c, field) for c in curves], axis=0).tolist())
+            for field in ("standard_errors", "bootstrap_errors")
+        },
     )
     needed = levels_by_simulation(RHO, simulated)
     assert not needed.capped and needed.units != PILOT, needed  # another size than the pilot
