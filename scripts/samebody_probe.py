@@ -10,6 +10,9 @@ controls' 0-9, so the frozen choice is not fitted to the rows the gate then chec
     python scripts/samebody_probe.py --seeds 100 101 102 --budget '{"n_adapt": 5}'
     python scripts/samebody_probe.py --control samebody_humanoid --frame-width 16
 
+``--budget '{"restarts": K}'`` prints each restart's successes and per seed each
+restart's bonus beside their mean (docs/policy.md, "Restarts").
+
 ``--no-frame`` runs the variant whose trunk does not read the task frame (the old
 architecture on the new task), for comparison only. ``--frame-width W`` makes the last
 ``W`` observation columns the task frame the trunk reads, and ``--interface K`` sets
@@ -45,16 +48,16 @@ def main() -> None:
     )
     args = parser.parse_args()
 
-    from producers.embodiment.experiments import samebody_arm
+    from producers.embodiment.experiments import pairwise, samebody_arm
     from producers.embodiment.experiments.samebody_class import CONTROLS
     from producers.embodiment.policies import transfer
     from producers.embodiment.tasks import family as families
 
     if args.control == "samebody_arm":
-        task, bodies, measures = "arm", samebody_arm.BODIES, samebody_arm.measures
+        task, bodies = "arm", samebody_arm.BODIES
     else:
         control = CONTROLS[args.control]
-        task, bodies, measures = control.task, control.bodies, control.measures
+        task, bodies = control.task, control.bodies
     fam = families.family(task)
     if args.no_frame:
         object.__setattr__(fam, "task_frame", lambda env: None)
@@ -92,16 +95,32 @@ def main() -> None:
     print(json.dumps({"budget": budget.to_dict(), "task": task, **variant}), flush=True)
     bonus = []
     for seed in args.seeds:
-        same, cross = [], []
+        # gains per restart, same-body and cross-body: shape (pairs, restarts)
+        same: list[list[float]] = []
+        cross: list[list[float]] = []
         for unit, s, _ in samebody_arm.items(bodies, [seed], {}):
             t = time.perf_counter()
-            row = measures(unit, s, budget)
-            (same if unit["source"] == unit["target"] else cross).append(row["transfer_gain"])
+            trans, scratch = pairwise.restart_successes(
+                unit["source"], unit["target"], s, budget, task
+            )
+            gains = [a - b for a, b in zip(trans, scratch, strict=True)]
+            (same if unit["source"] == unit["target"] else cross).append(gains)
+            row: dict[str, object] = {
+                "success_transfer": float(np.mean(trans)),
+                "success_scratch": float(np.mean(scratch)),
+                "transfer_gain": float(np.mean(gains)),
+            }
+            if budget.restarts > 1:
+                row |= {"transfer_by_restart": trans, "scratch_by_restart": scratch}
             out = {**unit, "seed": s, **row, "s": round(time.perf_counter() - t, 1)}
             print(json.dumps(out), flush=True)
-        bonus.append(float(np.mean(same) - np.mean(cross)))
+        by_restart = np.mean(same, axis=0) - np.mean(cross, axis=0)
+        bonus.append(float(np.mean(by_restart)))
         summary = {"seed": seed, "same": np.mean(same), "cross": np.mean(cross)}
-        print(json.dumps({**summary, "bonus": bonus[-1]}), flush=True)
+        print(
+            json.dumps({**summary, "bonus": bonus[-1], "bonus_by_restart": by_restart.tolist()}),
+            flush=True,
+        )
     print(json.dumps({"mean_bonus": float(np.mean(bonus)), "bonus": bonus}), flush=True)
 
 

@@ -66,6 +66,29 @@ def ordered_pair_items(
     ]
 
 
+def restart_successes(
+    source: str,
+    target: str,
+    seed: int,
+    budget: transfer.Budget = transfer.FULL,
+    task: str = "reach",
+) -> tuple[list[float], list[float]]:
+    """Transfer and scratch success of each of ``budget.restarts`` adaptation restarts:
+    restart r draws the target's demonstrations, encoder/head, batches and scratch core
+    anew (``transfer.restart_purpose``; restart 0 is the one-restart item), under the one
+    source actor of (source, seed), on the (target, seed) evaluation goals."""
+    source, target = get_robot(source).name, get_robot(target).name
+    transfer.check_seed(seed)
+    goals = transfer.evaluation_goals(target, seed, budget.n_eval, task)
+    source_params = transfer.train_source(source, seed, budget, task)
+    trans, scratch = [], []
+    for r in range(budget.restarts):
+        moved = transfer.transfer(source_params, target, seed, budget=budget, task=task, restart=r)
+        trans.append(transfer.evaluate(moved, target, goals, task=task))
+        scratch.append(transfer.scratch_success(target, seed, budget, None, task, r))
+    return trans, scratch
+
+
 def pairwise_item(
     source: str,
     target: str,
@@ -77,14 +100,12 @@ def pairwise_item(
     ``tasks.family`` name: the locomotion experiment runs the very same arms).
 
     ``success_scratch`` is the target's own: identical for every source at a seed.
+    With ``budget.restarts`` = K > 1 both successes are the means over K restarts of the
+    adaptation under the one source (``restart_successes``).
     """
-    source, target = get_robot(source).name, get_robot(target).name
-    transfer.check_seed(seed)
-    goals = transfer.evaluation_goals(target, seed, budget.n_eval, task)
-    source_params = transfer.train_source(source, seed, budget, task)
-    moved = transfer.transfer(source_params, target, seed, budget=budget, task=task)
-    success_transfer = transfer.evaluate(moved, target, goals, task=task)
-    success_scratch = transfer.scratch_success(target, seed, budget, None, task)
+    trans, scratch = restart_successes(source, target, seed, budget, task)
+    success_transfer = sum(trans) / len(trans)
+    success_scratch = sum(scratch) / len(scratch)
     return {
         "success_transfer": success_transfer,
         "success_scratch": success_scratch,

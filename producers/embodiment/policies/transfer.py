@@ -74,6 +74,11 @@ class Budget:
     # (``TaskFamily.interface``). Left out of ``to_dict`` at 0, so budgets that never set
     # it keep the protocols they had.
     interface: int = 0
+    # Independent restarts of the adaptation per item (docs/policy.md, "Restarts"): each
+    # restart draws its own adaptation demonstrations, fresh encoder/head, minibatches and
+    # scratch core under the same source; an item's successes are the restarts' means.
+    # Left out of ``to_dict`` at 1, so budgets that never set it keep their protocols.
+    restarts: int = 1
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -92,6 +97,8 @@ class Budget:
         out = asdict(self)
         if not self.interface:
             del out["interface"]
+        if self.restarts == 1:
+            del out["restarts"]
         return out
 
     @classmethod
@@ -179,6 +186,14 @@ def purpose_seed(purpose: str, robot: str, seed: int) -> int:
 def purpose_key(purpose: str, robot: str, seed: int) -> jax.Array:
     """The JAX key of `purpose_seed`."""
     return jax.random.key(purpose_seed(purpose, robot, seed))
+
+
+def restart_purpose(purpose: str, restart: int) -> str:
+    """The seed purpose of ``purpose`` in adaptation restart ``restart``: restart 0 is the
+    purpose itself, so a one-restart item draws exactly what it always drew."""
+    if not isinstance(restart, int) or isinstance(restart, bool) or restart < 0:
+        raise ValueError(f"restart: must be a non-negative integer, got {restart!r}")
+    return purpose if restart == 0 else f"{purpose}#restart{restart}"
 
 
 def check_seed(seed: int) -> None:
@@ -291,11 +306,14 @@ def _train(budget: Budget, steps: int, batch_size: int | None = None) -> pol.Tra
     return pol.TrainConfig(steps, batch_size or budget.batch_size, budget.learning_rate)
 
 
-def _fresh_target_body(target: str, seed: int, budget: Budget, task: str = "reach") -> Params:
+def _fresh_target_body(
+    target: str, seed: int, budget: Budget, task: str = "reach", restart: int = 0
+) -> Params:
     # Shared by transfer, scratch and the LOO few-shot arms (the shapes do not depend on
     # conditioning), so paired arms start from the same encoder and head.
     config = policy_config(budget, task)
-    return pol.init_body(purpose_key(family(task).purpose("target-body"), target, seed), config)
+    purpose = family(task).purpose(restart_purpose("target-body", restart))
+    return pol.init_body(purpose_key(purpose, target, seed), config)
 
 
 def check_features(features: Any) -> np.ndarray:
@@ -334,14 +352,19 @@ def _adapt(
     frozen: frozenset[str],
     features: Any = None,
     task: str = "reach",
+    restart: int = 0,
 ) -> Params:
-    """Clone ``initial`` on the target's adaptation demonstrations (the same for every arm)."""
-    data = demonstrations(target, seed, n_adapt, "adapt", budget.demo_noise, task)
+    """Clone ``initial`` on the target's adaptation demonstrations (the same for every arm
+    of a restart)."""
+    role = restart_purpose("adapt", restart)
+    data = demonstrations(target, seed, n_adapt, role, budget.demo_noise, task)
     with timed_phase(phase):
         out, _ = pol.behaviour_clone(
             initial,
             data,
-            purpose_key(family(task).purpose("adapt-batches"), target, seed),
+            purpose_key(
+                family(task).purpose(restart_purpose("adapt-batches", restart)), target, seed
+            ),
             _train(budget, budget.adapt_steps),
             frozen=frozen,
             features=features,
@@ -358,18 +381,31 @@ def transfer(
     budget: Budget = FULL,
     features: Any = None,
     task: str = "reach",
+    restart: int = 0,
 ) -> Params:
     """The source's trunk + embedding, frozen, under a fresh target encoder + head
     cloned from ``n_adapt`` (default ``budget.n_adapt``) target demonstrations.
 
     ``features`` (the target's 13-vector) is needed when the core is conditioned.
+    ``restart`` > 0 draws the demonstrations, encoder/head and batches anew
+    (``restart_purpose``).
     """
     target = get_robot(target).name
     check_seed(seed)
     n = budget.n_adapt if n_adapt is None else n_adapt
-    initial = pol.combine(_fresh_target_body(target, seed, budget, task), source_params)
+    body = _fresh_target_body(target, seed, budget, task, restart)
+    initial = pol.combine(body, source_params)
     return _adapt(
-        "transfer", initial, target, seed, n, budget, frozen=pol.CORE, features=features, task=task
+        "transfer",
+        initial,
+        target,
+        seed,
+        n,
+        budget,
+        frozen=pol.CORE,
+        features=features,
+        task=task,
+        restart=restart,
     )
 
 
@@ -382,18 +418,21 @@ def scratch(
     budget: Budget = FULL,
     features: tuple[float, ...] | None = None,
     task: str = "reach",
+    restart: int = 0,
 ) -> Params:
     """The same architecture from random init, every part cloned from the same demonstrations.
 
     With ``features`` (the target's 13-vector, a tuple so it can key the cache)
-    the architecture is the conditioned one of the LOO experiment.
+    the architecture is the conditioned one of the LOO experiment. ``restart`` as in
+    ``transfer``: the scratch of a restart pairs with the transfers of the same restart.
     """
     target = get_robot(target).name
     check_seed(seed)
     n = budget.n_adapt if n_adapt is None else n_adapt
     config = policy_config(budget, task, conditioned=features is not None)
-    core = pol.init_core(purpose_key(family(task).purpose("scratch-core"), target, seed), config)
-    initial = pol.combine(_fresh_target_body(target, seed, budget, task), core)
+    purpose = family(task).purpose(restart_purpose("scratch-core", restart))
+    core = pol.init_core(purpose_key(purpose, target, seed), config)
+    initial = pol.combine(_fresh_target_body(target, seed, budget, task, restart), core)
     return _adapt(
         "scratch",
         initial,
@@ -404,6 +443,7 @@ def scratch(
         frozen=frozenset(),
         features=features,
         task=task,
+        restart=restart,
     )
 
 
@@ -430,9 +470,11 @@ def scratch_success(
     budget: Budget,
     features: tuple[float, ...] | None,
     task: str = "reach",
+    restart: int = 0,
 ) -> float:
-    """The scratch arm's score: one per (target, seed, budget, variant, task) and process."""
-    params = scratch(target, seed, budget=budget, features=features, task=task)
+    """The scratch arm's score: one per (target, seed, budget, variant, task, restart) and
+    process, on the (target, seed) evaluation goals every restart shares."""
+    params = scratch(target, seed, budget=budget, features=features, task=task, restart=restart)
     goals = evaluation_goals(target, seed, budget.n_eval, task)
     return evaluate(params, target, goals, features=features, task=task)
 

@@ -98,6 +98,44 @@ def test_the_same_item_twice_gives_the_same_dict() -> None:
     assert set(first) == {"success_transfer", "success_scratch", "transfer_gain", "n_eval"}
 
 
+def test_adaptation_restarts_draw_anew_and_restart_zero_is_the_one_restart_item() -> None:
+    import dataclasses
+
+    restarted = dataclasses.replace(TINY, restarts=3)
+    transfer.clear_caches()
+    trans, scratch = pairwise.restart_successes(ARM, OTHER_ARM, 0, restarted)
+    assert len(trans) == len(scratch) == 3
+    # restart 0 draws what an item without restarts draws, so old rows stay what they were
+    one = pairwise.pairwise_item(ARM, OTHER_ARM, 0, TINY)
+    assert (one["success_transfer"], one["success_scratch"]) == (trans[0], scratch[0])
+    item = pairwise.pairwise_item(ARM, OTHER_ARM, 0, restarted)
+    assert item["success_transfer"] == sum(trans) / 3
+    assert item["success_scratch"] == sum(scratch) / 3
+    assert item["n_eval"] == TINY.n_eval  # episodes per policy; every restart shares the goals
+    # a later restart: new demonstrations and a new encoder/head under the same frozen core
+    source = transfer.train_source(ARM, 0, restarted)
+    first = transfer.transfer(source, OTHER_ARM, 0, budget=restarted)
+    second = transfer.transfer(source, OTHER_ARM, 0, budget=restarted, restart=1)
+    for part in pol.CORE:
+        assert _equal(second[part], source[part]), part
+    for part in pol.BODY:
+        assert not _equal(second[part], first[part]), part
+    demos = [
+        transfer.demonstrations(OTHER_ARM, 0, 4, role, 0.1) for role in ("adapt", "adapt#restart1")
+    ]
+    assert not np.array_equal(demos[0].obs, demos[1].obs)
+    assert transfer.restart_purpose("adapt-batches", 0) == "adapt-batches"
+    assert transfer.restart_purpose("adapt-batches", 2) == "adapt-batches#restart2"
+    with pytest.raises(ValueError, match="restart: must be a non-negative integer"):
+        transfer.restart_purpose("adapt", -1)
+    with pytest.raises(ValueError, match="restarts: must be positive"):
+        Budget(restarts=0)
+    # 1, the default, is not written: the protocols of every earlier budget stay
+    assert "restarts" not in TINY.to_dict()
+    assert restarted.to_dict()["restarts"] == 3
+    assert Budget.from_dict(restarted.to_dict(), base=TINY) == restarted
+
+
 def test_leave_one_out_item_is_deterministic() -> None:
     bodies = (ARM, OTHER_ARM, QUADRUPED)
     # A stand-in for features.py's normalised vectors: any fixed 13-vector per body.
