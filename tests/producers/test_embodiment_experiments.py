@@ -142,6 +142,12 @@ def test_class_control_plans_are_the_control_on_each_class_task(
             {"n_source": 800, "n_eval": 200, "interface": 8},
             range(20, 30),
         ),
+        (
+            "samebody-arm-v6",
+            "samebody_arm_v6",
+            {"n_source": 800, "n_eval": 200, "interface": 8, "restarts": 4},
+            range(30, 40),
+        ),
     ],
 )
 def test_the_later_arm_controls_fix_their_budget(

@@ -21,7 +21,9 @@ control row existed; anymal_c (0.23) and spot (0.05) stayed.
 ``samebody_arm_v3`` (``embodiment.samebody.v3``) is the arm control of
 ``embodiment.samebody.v2`` with the source cloned from ``ARM_N_SOURCE`` demonstrations;
 ``samebody_arm_v4`` (``embodiment.samebody.v4``) adds ``ARM_N_EVAL`` evaluation episodes;
-``samebody_arm_v5`` (``embodiment.samebody.v5``) narrows the interface to ``ARM_INTERFACE``.
+``samebody_arm_v5`` (``embodiment.samebody.v5``) narrows the interface to ``ARM_INTERFACE``;
+``samebody_arm_v6`` (``embodiment.samebody.v6``) makes each item the mean of
+``ARM_RESTARTS`` adaptation restarts under the one source.
 """
 
 from __future__ import annotations
@@ -146,13 +148,16 @@ def _arm(version: int, what: str, fixed: tuple[tuple[str, int], ...]) -> ClassCo
 def _arm_versions() -> tuple[ClassControl, ...]:
     source = "the source cloned from 800 demonstrations"
     evaluated = f"{source}, each policy evaluated on 200 episodes"
+    narrow = (("n_source", ARM_N_SOURCE), ("n_eval", ARM_N_EVAL), ("interface", ARM_INTERFACE))
     return (
         _arm(3, source, (("n_source", ARM_N_SOURCE),)),
         _arm(4, evaluated, (("n_source", ARM_N_SOURCE), ("n_eval", ARM_N_EVAL))),
+        _arm(5, f"{evaluated}, a body/core interface 8 wide", narrow),
         _arm(
-            5,
-            f"{evaluated}, a body/core interface 8 wide",
-            (("n_source", ARM_N_SOURCE), ("n_eval", ARM_N_EVAL), ("interface", ARM_INTERFACE)),
+            6,
+            f"{evaluated}, a body/core interface 8 wide, each item the mean of "
+            f"{ARM_RESTARTS} adaptation restarts",
+            (*narrow, ("restarts", ARM_RESTARTS)),
         ),
     )
 
@@ -162,6 +167,15 @@ ARM_INTERFACE = 8
 (docs/policy.md): on the probe seeds 100-105, at v4's budget, interface 8 gave a mean
 same-body bonus of +0.126 against +0.034 at 16 (6 of 6 seeds positive against 5 of 6),
 the scratch arms unchanged (0.046-0.068 against 0.052-0.071). v5 runs on seeds 20-29."""
+
+ARM_RESTARTS = 4
+"""Adaptation restarts per item from ``embodiment.samebody.v6`` on (docs/policy.md,
+"Restarts"): v5's per-seed bonus had a standard deviation of 0.098, its binomial part
+0.017. On the probe seeds 100-105 at v5's budget the restarts of one seed spread by 0.061
+(standard deviation of the bonus between restarts), and the seeds' bonus, 0.088 for
+restart 0 alone, fell to 0.053 as the mean of four. Four was set by cost (an item costs
+about twice v5's) and the rule to run v6 (the four-restart spread at most 0.75 of restart
+0's) before the probe was read; v6 runs on seeds 30-39."""
 
 ARM_N_SOURCE = 800
 """The arm task's source pretraining demonstrations from ``embodiment.samebody.v3`` on

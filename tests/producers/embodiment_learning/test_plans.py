@@ -30,6 +30,7 @@ def test_registered_plans() -> None:
         "samebody-arm-v3",
         "samebody-arm-v4",
         "samebody-arm-v5",
+        "samebody-arm-v6",
         "samebody-dose",
         "samebody-humanoid",
         "samebody-quadruped",
