@@ -104,6 +104,25 @@ claims:
     # Not met on the committed rows: same-body +0.136, cross-body +0.044, per-seed bonus
     # +0.092, 8 of 10 seeds positive, t 2.98, exact sign-flip p = 18/1024 = 0.0176
     expect: fail
+  # ---- The arm control with each item the mean of four adaptation restarts, seeds 30-39
+  # (embodiment.samebody.v6).
+  - name: samebody-arm-v6-per-seed
+    hypothesis: on the arm task at embodiment.samebody.v5's budget with each item the mean of four adaptation restarts under the one source, transferring a source back to its own body gains more than transferring it to another arm, per training seed (paper 4.6; the seed as unit is the paper's disclosed exception)
+    kind: contrast
+    experiment: embodiment.samebody.v6
+    outcome: transfer_gain
+    factor: same_body
+    levels: [true, false]
+    paired_by: [seed]
+    unit: [source, target, seed]
+    unit_exception: "assay sensitivity on a fixed three-arm suite (paper 4.6): each training seed's mean same-body gain paired with its mean cross-body gain; the seed, not the body, is the unit, a disclosed exception scoped to the control"
+    direction: greater
+    alpha: 0.01
+    requires: []
+    bootstrap: {scheme: iid, keys: []}
+    # Met on the committed rows: same-body +0.126, cross-body +0.034, per-seed bonus
+    # +0.091, 10 of 10 seeds positive, t 6.58, exact sign-flip p = 2/1024 = 0.0020
+    expect: pass
   # ---- 4.6 on the humanoid task (stand and reach, tasks/humanoid): g1, robotis_op3,
   # fourier_n1, all nine ordered pairs with X -> X, ten seeds, n_adapt 5, the arm task's
   # transfer path (docs/policy.md). Rows: data/embodiment.samebody_humanoid.v1.csv.
