@@ -13,6 +13,9 @@ controls' 0-9, so the frozen choice is not fitted to the rows the gate then chec
 ``--budget '{"restarts": K}'`` prints each restart's successes and per seed each
 restart's bonus beside their mean (docs/policy.md, "Restarts").
 
+``--encoder-norm`` layer-normalises the encoder's code in every arm (a probe of the
+quadruped class, docs/policy.md).
+
 ``--no-frame`` runs the variant whose trunk does not read the task frame (the old
 architecture on the new task), for comparison only. ``--frame-width W`` makes the last
 ``W`` observation columns the task frame the trunk reads, and ``--interface K`` sets
@@ -26,6 +29,35 @@ import json
 import time
 
 import numpy as np
+
+
+def _normalise_the_encoder_code() -> None:
+    """Replace ``frozen_core.apply`` (read at trace time by every jitted function) with
+    the same network whose encoder code is layer-normalised before the silu."""
+    import jax
+    import jax.numpy as jnp
+
+    from producers.embodiment.policies import frozen_core as pol
+
+    def apply(params: pol.Params, body: dict[str, jax.Array], obs: jax.Array) -> jax.Array:
+        x = (obs - body["shift"]) * body["scale"]
+        pre = x @ params["encoder"]["w"] + params["encoder"]["b"]
+        mean = jnp.mean(pre, axis=-1, keepdims=True)
+        std = jnp.sqrt(jnp.var(pre, axis=-1, keepdims=True) + 1e-5)
+        h = jax.nn.silu((pre - mean) / std)
+        emb = params["embedding"]
+        parts = [h, jnp.broadcast_to(emb, (h.shape[0], emb.shape[-1]))]
+        width = body["frame"].shape[-1]
+        if width:
+            parts.append(obs @ body["frame"])
+        if pol.is_conditioned(params, width):
+            parts.append(jnp.broadcast_to(body["features"], (h.shape[0], pol.N_FEATURES)))
+        z = jnp.concatenate(parts, axis=-1)
+        for layer in params["trunk"]:
+            z = jax.nn.silu(z @ layer["w"] + layer["b"])
+        return obs @ body["skip"] + jnp.tanh(z @ params["head"]["w"] + params["head"]["b"])
+
+    pol.apply = apply  # type: ignore[assignment]
 
 
 def main() -> None:
@@ -46,6 +78,12 @@ def main() -> None:
         default=None,
         help="DART noise of the source's demonstrations only (default: the task's)",
     )
+    parser.add_argument(
+        "--encoder-norm",
+        action="store_true",
+        help="standardise the encoder's code per sample (a parameter-free layer norm on "
+        "its pre-activation) in every arm",
+    )
     args = parser.parse_args()
 
     from producers.embodiment.experiments import pairwise, samebody_arm
@@ -61,7 +99,7 @@ def main() -> None:
     fam = families.family(task)
     if args.no_frame:
         object.__setattr__(fam, "task_frame", lambda env: None)
-        transfer.frame_width = lambda task: 0  # type: ignore[assignment]
+        transfer.frame_width = lambda task: 0
     if args.frame_width is not None:
         width = args.frame_width
 
@@ -86,11 +124,14 @@ def main() -> None:
                 object.__setattr__(fam, "demo_noise", own)
 
         transfer.demonstrations = noised  # type: ignore[assignment]
+    if args.encoder_norm:
+        _normalise_the_encoder_code()
     budget = transfer.Budget.from_dict({"n_adapt": 5, **json.loads(args.budget)})
     variant = {
         "frame_width": transfer.frame_width(task),
         "interface": fam.interface,
         "source_noise": args.source_noise,
+        "encoder_norm": args.encoder_norm,
     }
     print(json.dumps({"budget": budget.to_dict(), "task": task, **variant}), flush=True)
     bonus = []
