@@ -13,7 +13,7 @@ controls' 0-9, so the frozen choice is not fitted to the rows the gate then chec
 ``--budget '{"restarts": K}'`` prints each restart's successes and per seed each
 restart's bonus beside their mean (docs/policy.md, "Restarts").
 
-``--encoder-norm`` layer-normalises the encoder's code in every arm (a probe of the
+``--encoder-width E`` narrows the encoder's code alone to ``E``. ``--encoder-norm`` layer-normalises the encoder's code in every arm (a probe of the
 quadruped class, docs/policy.md).
 
 ``--no-frame`` runs the variant whose trunk does not read the task frame (the old
@@ -60,6 +60,35 @@ def _normalise_the_encoder_code() -> None:
     pol.apply = apply  # type: ignore[assignment]
 
 
+def _narrow_the_encoder(width: int) -> None:
+    """Replace ``frozen_core.init_body`` and ``init_core`` (looked up at call time) so the
+    encoder's code is ``width`` wide while the trunk's output and the head's input keep
+    the config's body width."""
+    import jax
+
+    from producers.embodiment.policies import frozen_core as pol
+
+    def init_body(key: jax.Array, config: pol.PolicyConfig) -> pol.Params:
+        k_enc, k_head = jax.random.split(key)
+        return {
+            "encoder": pol._dense(k_enc, pol.OBS_PAD, width),
+            "head": pol._dense(k_head, config.body_width, pol.ACT_PAD, scale=0.1),
+        }
+
+    def init_core(key: jax.Array, config: pol.PolicyConfig) -> pol.Params:
+        k_emb, *k_layers = jax.random.split(key, config.trunk_depth + 1)
+        first = width + config.embedding_dim + config.task_frame
+        first += pol.N_FEATURES if config.conditioned else 0
+        sizes = [first] + [config.hidden] * (config.trunk_depth - 1) + [config.body_width]
+        pairs = zip(k_layers, sizes[:-1], sizes[1:], strict=True)
+        trunk = [pol._dense(k, a, b) for k, a, b in pairs]
+        embedding = jax.random.normal(k_emb, (config.embedding_dim,))
+        return {"embedding": embedding, "trunk": trunk}
+
+    pol.init_body = init_body
+    pol.init_core = init_core
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, nargs="+", default=[100, 101, 102])
@@ -83,6 +112,13 @@ def main() -> None:
         action="store_true",
         help="standardise the encoder's code per sample (a parameter-free layer norm on "
         "its pre-activation) in every arm",
+    )
+    parser.add_argument(
+        "--encoder-width",
+        type=int,
+        default=None,
+        help="the encoder's code width alone; the trunk's output and the head's input "
+        "keep the interface width",
     )
     args = parser.parse_args()
 
@@ -126,12 +162,15 @@ def main() -> None:
         transfer.demonstrations = noised  # type: ignore[assignment]
     if args.encoder_norm:
         _normalise_the_encoder_code()
+    if args.encoder_width is not None:
+        _narrow_the_encoder(args.encoder_width)
     budget = transfer.Budget.from_dict({"n_adapt": 5, **json.loads(args.budget)})
     variant = {
         "frame_width": transfer.frame_width(task),
         "interface": fam.interface,
         "source_noise": args.source_noise,
         "encoder_norm": args.encoder_norm,
+        "encoder_width": args.encoder_width,
     }
     print(json.dumps({"budget": budget.to_dict(), "task": task, **variant}), flush=True)
     bonus = []
