@@ -169,6 +169,12 @@ def parse_plan(data: Mapping[str, Any], *, default_name: str = "plan") -> Plan:
             others = sorted(set(bodies) - set(ARMS))
             raise PlanError(f"bodies: the arm task is for the fixed-base arms only, not {others}")
     budget = _budget(data.get("budget", "full"))
+    unrestarted = sorted(k for k in ("loo", "diversity", "graphpolicy") if k in experiments)
+    if budget.restarts != 1 and unrestarted:
+        raise PlanError(
+            f"budget.restarts: {budget.restarts} restarts are for the experiments of pairwise "
+            f"rows; experiments {unrestarted} adapt once per item"
+        )
     for key, control in CONTROLS.items():
         if seeds.get(key) and not set(bodies) <= set(control.allowed):
             others = sorted(set(bodies) - set(control.allowed))

@@ -150,3 +150,29 @@ def test_the_graphpolicy_plan_holds_each_of_the_13_fixed_base_arms_out_at_three_
     assert len(items) == 39 and len({(i.unit["heldout"], i.seed) for i in items}) == 39
     for item in items:
         assert sorted(item.params["sources"]) == sorted(set(plan.bodies) - {item.unit["heldout"]})
+
+
+def test_restarts_are_refused_for_experiments_that_adapt_once_per_item() -> None:
+    restarted = {"base": "full", "restarts": 4}
+    plan = plans.parse_plan(
+        {
+            "bodies": ["ur5e", "panda"],
+            "experiments": {"campaign": {"seeds": [0]}},
+            "budget": restarted,
+        }
+    )
+    assert plan.budget.restarts == 4
+    for key in ("loo", "graphpolicy"):
+        with pytest.raises(plans.PlanError, match=rf"budget.restarts: 4 restarts .*\['{key}'\]"):
+            plans.parse_plan(
+                {
+                    "bodies": ["ur5e", "panda"],
+                    "experiments": {key: {"seeds": [0]}},
+                    "budget": restarted,
+                }
+            )
+    # one restart, the default, is every plan's
+    assert all(
+        plans.load_plan(name).budget.restarts == 1 for name in ("full", "smoke", "samebody-arm-v5")
+    )
+    assert plans.load_plan("samebody-arm-v6").budget.restarts == 4
