@@ -484,8 +484,57 @@ def _stop_fork_server() -> None:
     from multiprocessing import forkserver
 
     pid = getattr(getattr(forkserver, "_forkserver", None), "_forkserver_pid", None)
-    if isinstance(pid, int):
+    if not isinstance(pid, int):
+        return
+    try:
+        # stopped first, so that it forks no worker while its children are found
+        os.kill(pid, signal.SIGSTOP)
+    except OSError:  # pragma: no cover - already gone
+        return
+    _wait_stopped(pid)
+    # A worker it has forked whose start data this process had not yet written would
+    # read an empty pipe once this process exits and print "EOFError: Ran out of input"
+    # under the exit: it goes first.
+    for child in _children(pid):
         try:
-            os.kill(pid, signal.SIGKILL)
+            os.kill(child, signal.SIGKILL)
         except OSError:  # pragma: no cover - already gone
             pass
+    try:
+        os.kill(pid, signal.SIGKILL)
+    except OSError:  # pragma: no cover - already gone
+        pass
+
+
+def _wait_stopped(pid: int, timeout_s: float = 0.5) -> None:
+    """Until ``pid`` is stopped (its /proc state ``T``), for at most ``timeout_s``."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                state = f.read().rsplit(")", 1)[1].split()[0]
+        except (OSError, IndexError):
+            return  # no /proc (not Linux) or gone: nothing to wait for
+        if state in ("T", "t", "Z", "X"):
+            return
+        time.sleep(0.005)
+
+
+def _children(pid: int) -> list[int]:
+    """The pids whose parent is ``pid``, read from /proc (empty where there is none)."""
+    found = []
+    try:
+        names = os.listdir("/proc")
+    except OSError:
+        return []
+    for name in names:
+        if not name.isdigit():
+            continue
+        try:
+            with open(f"/proc/{name}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        if len(fields) > 1 and fields[1] == str(pid):
+            found.append(int(name))
+    return found

@@ -63,6 +63,41 @@ def test_exit_in_the_middle_of_a_start_is_quiet(tmp_path: Path, delay_s: float) 
     assert time.monotonic() - started < delay_s + 30  # the exit does not wait for the imports
 
 
+FORKED_BUT_NOT_SENT = textwrap.dedent(
+    """
+    import os
+    from multiprocessing import forkserver
+    from gate_service.verdicts import pool
+
+    if __name__ == "__main__":
+        pool.start_context()
+        forkserver.ensure_running()
+        # the fork server forks a worker, whose start data this process never writes:
+        # where an exit stops the start thread between the fork and the write
+        status_r, data_w = forkserver.connect_to_new_process([])
+        child = forkserver.read_signed(status_r)
+        pool._stop_fork_server()
+        print(child, flush=True)
+        raise SystemExit(2)
+    """
+)
+
+
+def test_a_worker_forked_but_not_yet_sent_its_start_is_stopped_at_exit(tmp_path: Path) -> None:
+    # seen once in a CI run: the exit came between the fork server's fork and the write of
+    # the worker's start data, and the worker printed "EOFError: Ran out of input"
+    script = tmp_path / "forked_but_not_sent.py"
+    script.write_text(FORKED_BUT_NOT_SENT)
+    path = os.pathsep.join(p for p in (str(REPO), os.environ.get("PYTHONPATH")) if p)
+    done = subprocess.run(
+        [sys.executable, str(script)], env={**os.environ, "PYTHONPATH": path},
+        cwd=tmp_path, capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 2, done.stderr
+    assert done.stderr == ""
+    assert not _alive(int(done.stdout))
+
+
 def test_workers_fork_from_one_server_and_a_close_while_starting_is_quiet() -> None:
     pool = EvaluationPool(workers=2, queue=0, time_limit_s=60)
     try:
