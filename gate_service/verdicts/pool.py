@@ -506,35 +506,31 @@ def _stop_fork_server() -> None:
         pass
 
 
+def _proc_stat(pid: int | str) -> list[str] | None:
+    """The fields of /proc/PID/stat after the command name ([0] state, [1] parent pid),
+    or None where there is none (not Linux, or the process is gone)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()
+    except (OSError, IndexError):
+        return None
+
+
 def _wait_stopped(pid: int, timeout_s: float = 0.5) -> None:
     """Until ``pid`` is stopped (its /proc state ``T``), for at most ``timeout_s``."""
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
-        try:
-            with open(f"/proc/{pid}/stat") as f:
-                state = f.read().rsplit(")", 1)[1].split()[0]
-        except (OSError, IndexError):
-            return  # no /proc (not Linux) or gone: nothing to wait for
-        if state in ("T", "t", "Z", "X"):
-            return
+        fields = _proc_stat(pid)
+        if not fields or fields[0] in ("T", "t", "Z", "X"):
+            return  # stopped, gone, or no /proc to wait on
         time.sleep(0.005)
 
 
 def _children(pid: int) -> list[int]:
     """The pids whose parent is ``pid``, read from /proc (empty where there is none)."""
-    found = []
     try:
         names = os.listdir("/proc")
     except OSError:
         return []
-    for name in names:
-        if not name.isdigit():
-            continue
-        try:
-            with open(f"/proc/{name}/stat") as f:
-                fields = f.read().rsplit(")", 1)[1].split()
-        except (OSError, IndexError):
-            continue
-        if len(fields) > 1 and fields[1] == str(pid):
-            found.append(int(name))
-    return found
+    stats = ((int(name), _proc_stat(name)) for name in names if name.isdigit())
+    return [child for child, fields in stats if fields and fields[1:2] == [str(pid)]]
