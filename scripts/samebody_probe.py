@@ -13,8 +13,13 @@ controls' 0-9, so the frozen choice is not fitted to the rows the gate then chec
 ``--budget '{"restarts": K}'`` prints each restart's successes and per seed each
 restart's bonus beside their mean (docs/policy.md, "Restarts").
 
-``--encoder-width E`` narrows the encoder's code alone to ``E``. ``--encoder-norm`` layer-normalises the encoder's code in every arm (a probe of the
-quadruped class, docs/policy.md).
+``--encoder-width E`` narrows the encoder's code alone to ``E`` by patching the module (the
+budget's ``encoder_width`` does the same in the producer's own code; a probe of the
+quadruped class, docs/policy.md). ``--encoder-norm`` layer-normalises the encoder's code
+in every arm.
+
+    python scripts/samebody_probe.py --control samebody_quadruped_v2 --seeds 106 \\
+        --budget '{"task_frame": 14, "encoder_width": 64}'
 
 ``--no-frame`` runs the variant whose trunk does not read the task frame (the old
 architecture on the new task), for comparison only. ``--frame-width W`` makes the last
@@ -97,7 +102,12 @@ def main() -> None:
     parser.add_argument(
         "--control",
         default="samebody_arm",
-        choices=["samebody_arm", "samebody_quadruped", "samebody_humanoid"],
+        choices=[
+            "samebody_arm",
+            "samebody_quadruped",
+            "samebody_quadruped_v2",
+            "samebody_humanoid",
+        ],
     )
     parser.add_argument("--frame-width", type=int, default=None)
     parser.add_argument("--interface", type=int, default=None)
@@ -166,11 +176,11 @@ def main() -> None:
         _narrow_the_encoder(args.encoder_width)
     budget = transfer.Budget.from_dict({"n_adapt": 5, **json.loads(args.budget)})
     variant = {
-        "frame_width": transfer.frame_width(task),
-        "interface": fam.interface,
+        "frame_width": transfer.frame_width(task, budget.task_frame),
+        "interface": budget.interface or fam.interface,
         "source_noise": args.source_noise,
         "encoder_norm": args.encoder_norm,
-        "encoder_width": args.encoder_width,
+        "encoder_width": args.encoder_width or budget.encoder_width,
     }
     print(json.dumps({"budget": budget.to_dict(), "task": task, **variant}), flush=True)
     bonus = []

@@ -175,6 +175,12 @@ def parse_plan(data: Mapping[str, Any], *, default_name: str = "plan") -> Plan:
             f"budget.restarts: {budget.restarts} restarts are for the experiments of pairwise "
             f"rows; experiments {unrestarted} adapt once per item"
         )
+    for name in ("task_frame", "encoder_width"):
+        if getattr(budget, name) and unrestarted:
+            raise PlanError(
+                f"budget.{name}: the policy variant is for the experiments of pairwise rows; "
+                f"experiments {unrestarted} build their own networks"
+            )
     for key, control in CONTROLS.items():
         if seeds.get(key) and not set(bodies) <= set(control.allowed):
             others = sorted(set(bodies) - set(control.allowed))

@@ -84,7 +84,7 @@ def restart_successes(
     trans, scratch = [], []
     for r in range(budget.restarts):
         moved = transfer.transfer(source_params, target, seed, budget=budget, task=task, restart=r)
-        trans.append(transfer.evaluate(moved, target, goals, task=task))
+        trans.append(transfer.evaluate(moved, target, goals, task=task, frame=budget.task_frame))
         scratch.append(transfer.scratch_success(target, seed, budget, None, task, r))
     return trans, scratch
 

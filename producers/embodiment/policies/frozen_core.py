@@ -71,12 +71,13 @@ class PolicyConfig:
     conditioned: bool = False
     task_frame: int = 0  # task-frame columns the trunk reads directly (Layout.frame)
     interface: int = 0  # width of the encoder's code and the trunk's output (0: hidden)
+    encoder_width: int = 0  # width of the encoder's code alone (0: the interface's)
 
     def __post_init__(self) -> None:
         for name in ("hidden", "embedding_dim", "trunk_depth"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name}: must be at least 1, got {getattr(self, name)}")
-        for name in ("task_frame", "interface"):
+        for name in ("task_frame", "interface", "encoder_width"):
             if getattr(self, name) < 0:
                 raise ValueError(f"{name}: must be non-negative, got {getattr(self, name)}")
 
@@ -86,9 +87,15 @@ class PolicyConfig:
         return self.interface or self.hidden
 
     @property
+    def code_width(self) -> int:
+        """The encoder's output, the trunk's first input block (``encoder_width`` or the
+        interface)."""
+        return self.encoder_width or self.body_width
+
+    @property
     def trunk_input(self) -> int:
         cond = N_FEATURES if self.conditioned else 0
-        return self.body_width + self.embedding_dim + self.task_frame + cond
+        return self.code_width + self.embedding_dim + self.task_frame + cond
 
 
 @dataclass(frozen=True)
@@ -243,7 +250,7 @@ def init_body(key: jax.Array, config: PolicyConfig) -> Params:
     k_enc, k_head = jax.random.split(key)
     # A small head starts the policy near "hold the chain where it is".
     return {
-        "encoder": _dense(k_enc, OBS_PAD, config.body_width),
+        "encoder": _dense(k_enc, OBS_PAD, config.code_width),
         "head": _dense(k_head, config.body_width, ACT_PAD, scale=0.1),
     }
 

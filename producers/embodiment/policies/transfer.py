@@ -79,13 +79,20 @@ class Budget:
     # scratch core under the same source; an item's successes are the restarts' means.
     # Left out of ``to_dict`` at 1, so budgets that never set it keep their protocols.
     restarts: int = 1
+    # The task frame the trunk reads (docs/policy.md, "Quadrupeds: the task frame"): W > 0
+    # makes the observation's last W columns the frame, in place of the task family's own
+    # (``TaskFamily.task_frame``); 0: the family's. Left out of ``to_dict`` at 0.
+    task_frame: int = 0
+    # The encoder's code width alone (``PolicyConfig.encoder_width``); 0: the interface's.
+    # Left out of ``to_dict`` at 0.
+    encoder_width: int = 0
 
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name in ("demo_noise", "interface") and not value >= 0:
+            if f.name in _NON_NEGATIVE and not value >= 0:
                 raise ValueError(f"{f.name}: must be non-negative, got {value}")
-            if f.name not in ("demo_noise", "interface") and not value > 0:
+            if f.name not in _NON_NEGATIVE and not value > 0:
                 raise ValueError(f"{f.name}: must be positive, got {value}")
 
     def policy(self, *, conditioned: bool = False, task_frame: int = 0) -> pol.PolicyConfig:
@@ -95,8 +102,9 @@ class Budget:
 
     def to_dict(self) -> dict[str, Any]:
         out = asdict(self)
-        if not self.interface:
-            del out["interface"]
+        for name in ("interface", "task_frame", "encoder_width"):
+            if not out[name]:
+                del out[name]
         if self.restarts == 1:
             del out["restarts"]
         return out
@@ -110,6 +118,8 @@ class Budget:
             raise ValueError(f"budget: unknown fields {unknown}; fields are {sorted(known)}")
         return cls(**{**asdict(base or FULL), **values})
 
+
+_NON_NEGATIVE = ("demo_noise", "interface", "task_frame", "encoder_width")
 
 FULL = Budget()
 SMOKE = Budget(
@@ -206,9 +216,21 @@ LAYOUT_SEED = 0
 LAYOUT_STD_FLOOR = 0.1
 
 
+def task_frame_columns(env: Any, task: str, frame: int = 0) -> tuple[int, int] | None:
+    """The observation columns a ``task`` policy's trunk reads as its task frame: the last
+    ``frame`` columns if ``frame`` > 0 (``Budget.task_frame``), else the family's own."""
+    if not frame:
+        return family(task).task_frame(env)
+    dim = int(env.obs_dim)
+    if frame > dim:
+        raise ValueError(f"budget.task_frame: {frame} columns, but the observation has {dim}")
+    return dim - frame, dim
+
+
 @functools.cache
-def layout_of(robot: str, task: str = "reach") -> pol.Layout:
-    """The body's padded layout, a property of the body alone.
+def layout_of(robot: str, task: str = "reach", frame: int = 0) -> pol.Layout:
+    """The body's padded layout, a property of the body (and the policy's task frame,
+    ``task_frame_columns``) alone.
 
     Each effector-chain actuator skips from its joint's position; observations
     are standardised by the mean and standard deviation (floored) of
@@ -224,25 +246,33 @@ def layout_of(robot: str, task: str = "reach") -> pol.Layout:
         ref = fam.run(env, goals, fam.plan(env, goals))
     obs = ref.observations.reshape(-1, env.obs_dim)
     scale = 1.0 / np.maximum(obs.std(axis=0), LAYOUT_STD_FLOOR)
-    frame = fam.task_frame(env)
-    if frame is not None:
+    columns = task_frame_columns(env, task, frame)
+    if columns is not None:
         # The task frame goes to the trunk alone: the encoder sees the body's own state,
         # so the goal can enter the policy only through the core (docs/policy.md).
-        scale[frame[0] : frame[1]] = 0.0
-    return pol.make_layout(env.obs_dim, env.action_dim, pairs, obs.mean(axis=0), scale, frame)
+        scale[columns[0] : columns[1]] = 0.0
+    return pol.make_layout(env.obs_dim, env.action_dim, pairs, obs.mean(axis=0), scale, columns)
 
 
 def policy_config(budget: Budget, task: str, *, conditioned: bool = False) -> pol.PolicyConfig:
-    """The network of a ``task`` policy: the budget's sizes, the task's frame and interface."""
-    config = budget.policy(conditioned=conditioned, task_frame=frame_width(task))
-    return dataclasses.replace(config, interface=budget.interface or family(task).interface)
+    """The network of a ``task`` policy: the budget's sizes, the task's frame and interface
+    (or the budget's, where it sets them), the budget's encoder width."""
+    config = budget.policy(conditioned=conditioned, task_frame=frame_width(task, budget.task_frame))
+    return dataclasses.replace(
+        config,
+        interface=budget.interface or family(task).interface,
+        encoder_width=budget.encoder_width,
+    )
 
 
-def frame_width(task: str) -> int:
-    """How many task-frame columns the trunk of a ``task`` policy reads (0: none)."""
+def frame_width(task: str, frame: int = 0) -> int:
+    """How many task-frame columns the trunk of a ``task`` policy reads (0: none); ``frame``
+    > 0 is a budget's own (``Budget.task_frame``)."""
+    if frame:
+        return frame
     fam = family(task)
-    frame = fam.task_frame(fam.make_task(fam.reference_body))
-    return 0 if frame is None else frame[1] - frame[0]
+    columns = fam.task_frame(fam.make_task(fam.reference_body))
+    return 0 if columns is None else columns[1] - columns[0]
 
 
 @dataclass(eq=False)
@@ -271,14 +301,15 @@ class _Perturbed:
 
 @functools.lru_cache(maxsize=256)
 def demonstrations(
-    robot: str, seed: int, n: int, role: str, noise: float, task: str = "reach"
+    robot: str, seed: int, n: int, role: str, noise: float, task: str = "reach", frame: int = 0
 ) -> pol.Dataset:
     """``n`` expert episodes of ``robot`` executed with ``noise`` and labelled with the clean
     expert action; ``role`` ("source", "adapt") keys the goals and the noise. A task that
-    fixes its own DART noise (``TaskFamily.demo_noise``: locomotion.v2) uses that instead."""
+    fixes its own DART noise (``TaskFamily.demo_noise``: locomotion.v2) uses that instead.
+    ``frame`` is the policy's task frame (``layout_of``); the episodes do not depend on it."""
     fam = family(task)
     noise = noise if fam.demo_noise is None else fam.demo_noise
-    env, layout = fam.make_task(robot), layout_of(robot, task)
+    env, layout = fam.make_task(robot), layout_of(robot, task, frame)
     words = purpose_seed(fam.purpose(f"{role}-demos"), robot, seed)
     goal_seq, noise_seq = np.random.SeedSequence(words).spawn(2)
     with timed_phase("demos"):
@@ -332,7 +363,9 @@ def train_source(robot: str, seed: int, budget: Budget = FULL, task: str = "reac
     robot = get_robot(robot).name
     check_seed(seed)
     fam = family(task)
-    data = demonstrations(robot, seed, budget.n_source, "source", budget.demo_noise, task)
+    data = demonstrations(
+        robot, seed, budget.n_source, "source", budget.demo_noise, task, budget.task_frame
+    )
     with timed_phase("source"):
         config = policy_config(budget, task)
         params = pol.init_params(purpose_key(fam.purpose("source-init"), robot, seed), config)
@@ -357,7 +390,7 @@ def _adapt(
     """Clone ``initial`` on the target's adaptation demonstrations (the same for every arm
     of a restart)."""
     role = restart_purpose("adapt", restart)
-    data = demonstrations(target, seed, n_adapt, role, budget.demo_noise, task)
+    data = demonstrations(target, seed, n_adapt, role, budget.demo_noise, task, budget.task_frame)
     with timed_phase(phase):
         out, _ = pol.behaviour_clone(
             initial,
@@ -448,15 +481,22 @@ def scratch(
 
 
 def evaluate(
-    params: Params, target: str, goals: np.ndarray, *, features: Any = None, task: str = "reach"
+    params: Params,
+    target: str,
+    goals: np.ndarray,
+    *,
+    features: Any = None,
+    task: str = "reach",
+    frame: int = 0,
 ) -> float:
     """Closed-loop success rate of ``params`` on ``target`` over ``goals (n_eval, 3)``.
 
     All episodes run as one MuJoCo batch; the policy is called once per control step.
+    ``frame``: the task frame ``params`` were trained with (``Budget.task_frame``).
     """
     target = get_robot(target).name
     fam = family(task)
-    env, layout = fam.make_task(target), layout_of(target, task)
+    env, layout = fam.make_task(target), layout_of(target, task, frame)
     with timed_phase("evaluate"):
         fn = pol.policy_fn(params, layout, features)
         rollout = fam.run(env, goals, ObservationPolicy(fn))
@@ -476,7 +516,7 @@ def scratch_success(
     process, on the (target, seed) evaluation goals every restart shares."""
     params = scratch(target, seed, budget=budget, features=features, task=task, restart=restart)
     goals = evaluation_goals(target, seed, budget.n_eval, task)
-    return evaluate(params, target, goals, features=features, task=task)
+    return evaluate(params, target, goals, features=features, task=task, frame=budget.task_frame)
 
 
 def pretrain_conditioned(

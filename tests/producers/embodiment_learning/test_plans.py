@@ -176,3 +176,27 @@ def test_restarts_are_refused_for_experiments_that_adapt_once_per_item() -> None
         plans.load_plan(name).budget.restarts == 1 for name in ("full", "smoke", "samebody-arm-v5")
     )
     assert plans.load_plan("samebody-arm-v6").budget.restarts == 4
+
+
+@pytest.mark.parametrize("field", ["task_frame", "encoder_width"])
+def test_a_policy_variant_is_refused_for_experiments_that_build_their_own_networks(
+    field: str,
+) -> None:
+    variant = {"base": "full", field: 14}
+    plan = plans.parse_plan(
+        {
+            "bodies": ["go2", "spot"],
+            "experiments": {"locomotion": {"seeds": [0]}},
+            "budget": variant,
+        }
+    )
+    assert getattr(plan.budget, field) == 14
+    for key in ("loo", "graphpolicy"):
+        with pytest.raises(plans.PlanError, match=rf"budget.{field}: .*\['{key}'\]"):
+            plans.parse_plan(
+                {
+                    "bodies": ["ur5e", "panda"],
+                    "experiments": {key: {"seeds": [0]}},
+                    "budget": variant,
+                }
+            )

@@ -101,6 +101,23 @@ def test_stacked_bodies_share_one_core() -> None:
     assert one["trunk"] is out["trunk"]
 
 
+def test_a_narrow_encoder_feeds_the_trunk_and_the_head_keeps_the_interface() -> None:
+    config = pol.PolicyConfig(32, 8, 2, encoder_width=5)
+    params = pol.init_params(jax.random.key(11), config)
+    assert params["encoder"]["w"].shape == (pol.OBS_PAD, 5)
+    assert params["trunk"][0]["w"].shape == (5 + 8, 32)
+    assert pol.PolicyConfig(32, 8, 2, task_frame=3, encoder_width=5).trunk_input == 5 + 8 + 3
+    assert params["trunk"][-1]["w"].shape == (32, 32)
+    assert params["head"]["w"].shape == (32, pol.ACT_PAD)
+    data = _linear_data(6, 3, 256, seed=12)
+    out, losses = pol.behaviour_clone(params, data, jax.random.key(13), TRAIN)
+    assert losses[-20:].mean() < losses[:5].mean()
+    # 0, the default, is the interface: the networks built before the field existed
+    assert pol.PolicyConfig(32, 8, 2).code_width == 32
+    with pytest.raises(ValueError, match="encoder_width: must be non-negative, got -1"):
+        pol.PolicyConfig(encoder_width=-1)
+
+
 def test_errors_name_the_parameter() -> None:
     data = _linear_data(6, 3, 64, seed=4)
     params = pol.init_params(jax.random.key(10), CONFIG)

@@ -180,6 +180,36 @@ def test_a_budget_may_narrow_the_interface_and_old_protocols_stay() -> None:
     assert policy_config(narrow, "arm").interface == 8
 
 
+def test_a_budget_may_set_the_task_frame_and_the_encoder_width_and_old_protocols_stay() -> None:
+    from producers.embodiment.policies.transfer import FULL, layout_of, policy_config
+
+    for name in ("task_frame", "encoder_width"):
+        assert name not in FULL.to_dict()  # 0, the family's, is not written
+        with pytest.raises(ValueError, match=f"{name}: must be non-negative"):
+            Budget(**{name: -1})
+    assert policy_config(FULL, "locomotion").task_frame == 0
+    assert policy_config(FULL, "locomotion").code_width == 128
+    variant = Budget.from_dict({"task_frame": 14, "encoder_width": 64})
+    assert {k: variant.to_dict()[k] for k in ("task_frame", "encoder_width")} == {
+        "task_frame": 14,
+        "encoder_width": 64,
+    }
+    assert Budget.from_dict(variant.to_dict()) == variant
+    config = policy_config(variant, "locomotion")
+    assert (config.task_frame, config.code_width, config.body_width) == (14, 64, 128)
+    assert config.trunk_input == 64 + 16 + 14
+    # the frame is the observation's last 14 columns (2 nu + 14 numbers: the
+    # body-independent block), read by the trunk and hidden from the encoder
+    own, framed = layout_of("spot", "locomotion"), layout_of("spot", "locomotion", 14)
+    dim = own.obs_dim
+    assert own.frame.shape[1] == 0 and framed.frame.shape == (pol.OBS_PAD, 14)
+    assert np.array_equal(np.argmax(framed.frame, axis=0), np.arange(dim - 14, dim))
+    assert np.all(framed.obs_scale[dim - 14 : dim] == 0)
+    assert np.array_equal(framed.obs_scale[: dim - 14], own.obs_scale[: dim - 14])
+    with pytest.raises(ValueError, match="budget.task_frame: 99 columns, but the observation"):
+        layout_of("spot", "locomotion", 99)
+
+
 def test_task_families_key_their_draws_apart_and_leave_reach_unprefixed() -> None:
     from producers.embodiment.tasks.family import FAMILIES, family
 
