@@ -182,6 +182,39 @@ def test_the_later_arm_controls_fix_their_budget(
         control.measures({"source": "ur5e", "target": "ur5e"}, 0, FULL)
 
 
+def test_the_quadruped_v2_control_fixes_its_task_frame_path() -> None:
+    from producers.embodiment.experiments.samebody_class import CONTROLS
+
+    bodies = ("anymal_c", "anymal_b", "unitree_go1")
+    fixed = {"task_frame": 14, "encoder_width": 64}
+    plan = plans.load_plan("samebody-quadruped-v2")
+    assert plan.bodies == bodies
+    assert plan.budget == Budget.from_dict({"n_adapt": 5, **fixed}, FULL)
+    items = _items("samebody-quadruped-v2", "samebody_quadruped_v2")
+    pairs = Counter((i.unit["source"], i.unit["target"]) for i in items)
+    assert set(pairs) == set(itertools.product(bodies, repeat=2))
+    assert set(pairs.values()) == {10}
+    assert sorted({i.seed for i in items}) == list(range(10))
+    control = CONTROLS["samebody_quadruped_v2"]
+    protocol = EmbodimentProducer().protocol("samebody-quadruped-v2")[control.name]
+    assert control.name == "embodiment.samebody_quadruped.v2"
+    assert protocol["task"] == "locomotion.v2"
+    assert {k: protocol["policy"][k] for k in fixed} == fixed
+    assert {k: protocol["budget"][k] for k in fixed} == fixed
+    for field in fixed:
+        with pytest.raises(plans.PlanError, match=f"budget.{field}: experiments.samebody_quadruped_v2"):
+            plans.parse_plan(
+                {
+                    "bodies": list(bodies),
+                    "experiments": {"samebody_quadruped_v2": {"seeds": [0]}},
+                    "budget": {"base": "full", "n_adapt": 5, **{**fixed, field: 8}},
+                }
+            )
+    # the v1 control and the locomotion experiment keep the family's path
+    v1 = EmbodimentProducer().protocol("samebody-quadruped")[CONTROLS["samebody_quadruped"].name]
+    assert "encoder_width" not in v1["budget"] and "task_frame" not in v1["budget"]
+
+
 def test_dose_plan_is_each_arm_to_itself_at_three_source_sizes() -> None:
     from producers.embodiment.experiments.samebody_class import DOSE_LEVELS, DOSE_NAME
 

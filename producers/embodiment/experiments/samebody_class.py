@@ -24,6 +24,10 @@ control row existed; anymal_c (0.23) and spot (0.05) stayed.
 ``samebody_arm_v5`` (``embodiment.samebody.v5``) narrows the interface to ``ARM_INTERFACE``;
 ``samebody_arm_v6`` (``embodiment.samebody.v6``) makes each item the mean of
 ``ARM_RESTARTS`` adaptation restarts under the one source.
+
+``samebody_quadruped_v2`` (``embodiment.samebody_quadruped.v2``) runs the quadruped control
+on the task-frame path (``QUADRUPED_TASK_FRAME``, ``QUADRUPED_ENCODER_WIDTH``) with the
+bodies chosen on scratch under it (``QUADRUPED_V2_BODIES``).
 """
 
 from __future__ import annotations
@@ -116,6 +120,47 @@ def _quadruped() -> ClassControl:
     )
 
 
+def _quadruped_v2() -> ClassControl:
+    """``embodiment.samebody_quadruped.v2``: the quadruped control on the task-frame path
+    (``QUADRUPED_TASK_FRAME``, ``QUADRUPED_ENCODER_WIDTH``) and its bodies."""
+    from ..tasks.locomotion.task import QUADRUPEDS
+
+    return ClassControl(
+        key="samebody_quadruped_v2",
+        name="embodiment.samebody_quadruped.v2",
+        task="locomotion",
+        bodies=QUADRUPED_V2_BODIES,
+        allowed=QUADRUPEDS,
+        what=(
+            "the quadrupeds' locomote-to-target task, the observation's "
+            f"{QUADRUPED_TASK_FRAME} body-independent columns read by the trunk alone, "
+            f"the encoder's code {QUADRUPED_ENCODER_WIDTH} wide"
+        ),
+        fixed=(
+            ("task_frame", QUADRUPED_TASK_FRAME),
+            ("encoder_width", QUADRUPED_ENCODER_WIDTH),
+        ),
+    )
+
+
+QUADRUPED_TASK_FRAME = 14
+"""The quadrupeds' task frame from ``embodiment.samebody_quadruped.v2`` on (docs/policy.md,
+"Quadrupeds: the task frame"): the last 14 of the locomotion observation's ``2 nu + 14``
+numbers (gravity, the base's velocities, the target in the base frame, ...), which are
+in the same normalised units on every body, go to the trunk as they are and are hidden
+from the encoder, as the arm task's goal and hand are."""
+
+QUADRUPED_ENCODER_WIDTH = 64
+"""The quadrupeds' encoder code width from ``embodiment.samebody_quadruped.v2`` on: on the
+probe seeds 100-105 the same-body bonus was positive on all six (+0.033 to +0.160) at 64,
+against +0.037/+0.040 at 16 and +0.103/-0.007 at 32 (seeds 100, 101)."""
+
+QUADRUPED_V2_BODIES = ("anymal_c", "anymal_b", "unitree_go1")
+"""The v2 control's bodies, chosen on scratch alone under its path (n_adapt 5, seeds
+100-105; docs/tasks.md): mean scratch anymal_b 0.383, anymal_c 0.087, unitree_go1 0.050
+kept or took the places of unitree_a1 (0.040) and spot (0.000), below the floor of 0.05."""
+
+
 def _humanoid() -> ClassControl:
     from ..tasks.humanoid.task import HUMANOIDS
 
@@ -192,7 +237,7 @@ seeds (10-19) that no earlier control used."""
 
 
 CONTROLS: dict[str, ClassControl] = {
-    c.key: c for c in (_quadruped(), _humanoid(), *_arm_versions())
+    c.key: c for c in (_quadruped(), _quadruped_v2(), _humanoid(), *_arm_versions())
 }
 """The class controls by plan key."""
 

@@ -34,6 +34,7 @@ def test_registered_plans() -> None:
         "samebody-dose",
         "samebody-humanoid",
         "samebody-quadruped",
+        "samebody-quadruped-v2",
         "smoke",
     )
 
