@@ -141,6 +141,30 @@ claims:
     requires: []
     bootstrap: {scheme: iid, keys: []}
     expect: pass
+  # ---- 4.6 on the quadrupeds' locomotion task on the task-frame path (the observation's
+  # 14 body-independent columns read by the trunk alone, the encoder's code 64 wide;
+  # docs/policy.md "Fourth round"): anymal_c, anymal_b, unitree_go1 (chosen on scratch
+  # under that path), all nine ordered pairs with X -> X, ten seeds, n_adapt 5.
+  # Rows: data/embodiment.samebody_quadruped.v2.csv.
+  - name: samebody-quadruped-v2-per-seed
+    hypothesis: on the quadrupeds' locomotion task on the task-frame path, transferring a source back to its own body gains more than transferring it to another quadruped, per training seed (paper 4.6's design on the quadruped class)
+    kind: contrast
+    experiment: embodiment.samebody_quadruped.v2
+    outcome: transfer_gain
+    factor: same_body
+    levels: [true, false]
+    paired_by: [seed]
+    unit: [source, target, seed]
+    unit_exception: "assay sensitivity on a fixed three-quadruped suite (paper 4.6): each training seed's mean same-body gain paired with its mean cross-body gain; the seed, not the body, is the unit, a disclosed exception scoped to the control"
+    direction: greater
+    alpha: 0.01
+    requires: []
+    bootstrap: {scheme: iid, keys: []}
+    # Met on the committed rows: same-body -0.029, cross-body -0.151, per-seed bonus
+    # +0.121, 10 of 10 seeds positive, t 5.18, exact sign-flip p = 2/1024 = 0.0020. The
+    # bonus is mostly a foreign core hurting: same-body transfer beats scratch on
+    # anymal_c only (docs/policy.md).
+    expect: pass
   # ---- The dose-response check (issue 22 #4): each control arm X -> X with the source
   # cloned from 50, 200 or 800 demonstrations, ten seeds, n_adapt 5.
   # Rows: data/embodiment.samebody_dose.v1.csv. The check holds if the same-body gain does

@@ -34,11 +34,13 @@ def test_committed_controls_give_the_expected_verdicts(
         load_data(client, DATA)
         control = client.units("embodiment.samebody.v2")
         humanoid = client.units("embodiment.samebody_humanoid.v1")
+        quadruped = client.units("embodiment.samebody_quadruped.v2")
         dose = client.units("embodiment.samebody_dose.v1")
         later = [client.units(f"embodiment.samebody.v{v}") for v in (3, 4, 5, 6)]
     assert all(u["n_units"] == 9 and u["n_rows"] == 90 for u in later)
     assert control["n_units"] == 9 and control["n_rows"] == 90
     assert humanoid["n_units"] == 9 and humanoid["n_rows"] == 90
+    assert quadruped["n_units"] == 9 and quadruped["n_rows"] == 90
     assert dose["n_units"] == 9 and dose["n_rows"] == 90
     done = subprocess.run(
         [sys.executable, "-m", "gate_service.cli", "check", str(CONTROLS), "--url",
@@ -46,4 +48,4 @@ def test_committed_controls_give_the_expected_verdicts(
         capture_output=True, text=True, cwd=REPO, env=dict(os.environ), timeout=600,
     )  # fmt: skip
     assert done.returncode == 0, done.stdout + done.stderr
-    assert "9 of 9 verdicts as expected" in done.stderr
+    assert "10 of 10 verdicts as expected" in done.stderr

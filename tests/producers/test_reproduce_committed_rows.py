@@ -19,8 +19,9 @@ from producers.embodiment.producer import EmbodimentProducer
 
 DATA = Path(__file__).resolve().parents[2] / "data"
 
-# (csv, plan, unit, seed): a same-body item and two cross-body pairs (no locomotion
-# item: no locomotion.v2 rows are committed yet, issue 26)
+# (csv, plan, unit, seed): same-body items and cross-body pairs, one of them on the
+# quadrupeds' locomotion task on the task-frame path (the §4.5 experiment's own
+# locomotion.v2 rows are not committed yet, issue 26)
 CASES = [
     ("embodiment.samebody.v2", "samebody-arm", {"source": "ur5e", "target": "ur5e"}, 0),
     ("embodiment.samebody.v2", "samebody-arm", {"source": "ur10e", "target": "panda"}, 3),
@@ -29,6 +30,12 @@ CASES = [
         "samebody-humanoid",
         {"source": "robotis_op3", "target": "fourier_n1"},
         2,
+    ),
+    (
+        "embodiment.samebody_quadruped.v2",
+        "samebody-quadruped-v2",
+        {"source": "unitree_go1", "target": "unitree_go1"},
+        5,
     ),
 ]
 
