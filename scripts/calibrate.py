@@ -11,6 +11,8 @@ is set on scratch alone, before any transfer run (paper §4.6's rule).
         --bodies all --n-adapt 30 --seeds 0
     python scripts/calibrate.py --family locomotion --tolerance 0.4 --demo-noise 0.0 \\
         --bodies all --n-adapt 30 --seeds 0
+    python scripts/calibrate.py --family locomotion --task-frame 14 --encoder-width 64 \\
+        --bodies all --n-adapt 5 --seeds 100 101 102 103 104 105
 
 Every field of the family's task config is a flag (``--family F --help`` lists them);
 the run replaces the task's ``DEFAULT_CONFIG`` with it before any task is built.
@@ -68,6 +70,19 @@ def _parser(family: str | None) -> argparse.ArgumentParser:
         default=0,
         help="the policy's body/core interface width (the budget's; 0: the task's own)",
     )
+    parser.add_argument(
+        "--task-frame",
+        type=int,
+        default=0,
+        help="the last W observation columns as the trunk's task frame (the budget's "
+        "task_frame; 0: the task's own)",
+    )
+    parser.add_argument(
+        "--encoder-width",
+        type=int,
+        default=0,
+        help="the encoder's code width (the budget's encoder_width; 0: the interface's)",
+    )
     if family == "locomotion":
         parser.add_argument(
             "--gait-stop",
@@ -109,14 +124,19 @@ def main(argv: list[str] | None = None) -> None:
     noise = {"demo_noise": task.DEMO_NOISE} if own_noise else budget_noise
     config = dataclasses.asdict(task.DEFAULT_CONFIG)
     head = {"version": task.TASK_VERSION, "config": config, **noise, **stop}
-    print(json.dumps({**head, "interface": args.interface}), flush=True)
+    policy = {
+        "interface": args.interface,
+        "task_frame": args.task_frame,
+        "encoder_width": args.encoder_width,
+    }
+    print(json.dumps({**head, **policy}), flush=True)
     if getattr(args, "expert_csv", None) is not None:
         expert_table(bodies, args.seeds, args.n_eval, args.expert_csv)
         return
     summary: dict[str, list[float]] = {}
     for n_adapt in args.n_adapt:
         budget = transfer.Budget.from_dict(
-            {"n_adapt": n_adapt, "n_eval": args.n_eval, "interface": args.interface, **budget_noise}
+            {"n_adapt": n_adapt, "n_eval": args.n_eval, **policy, **budget_noise}
         )
         for body in bodies:
             for seed in args.seeds:

@@ -16,7 +16,9 @@ Experiments:
 - ``embodiment.samebody.v2`` and ``embodiment.arm_expert.v1``: the same-body control on
   the arm task (reach with gravity on, ``tasks/arm``) and that task's expert per arm.
 - ``embodiment.samebody_quadruped.v1``, ``embodiment.samebody_humanoid.v1``: the same
-  control on the quadrupeds' and the humanoids' class tasks (``experiments/samebody_class``).
+  control on the quadrupeds' and the humanoids' class tasks (``experiments/samebody_class``);
+  ``embodiment.samebody_quadruped.v2`` the quadrupeds' on the task-frame path, and
+  ``embodiment.samebody.v3``-``v6`` the arm control's later designs.
 """
 
 from __future__ import annotations

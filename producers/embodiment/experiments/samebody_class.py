@@ -145,7 +145,7 @@ def _quadruped_v2() -> ClassControl:
 
 QUADRUPED_TASK_FRAME = 14
 """The quadrupeds' task frame from ``embodiment.samebody_quadruped.v2`` on (docs/policy.md,
-"Quadrupeds: the task frame"): the last 14 of the locomotion observation's ``2 nu + 14``
+quadrupeds "Fourth round"): the last 14 of the locomotion observation's ``2 nu + 14``
 numbers (gravity, the base's velocities, the target in the base frame, ...), which are
 in the same normalised units on every body, go to the trunk as they are and are hidden
 from the encoder, as the arm task's goal and hand are."""

@@ -79,7 +79,7 @@ class Budget:
     # scratch core under the same source; an item's successes are the restarts' means.
     # Left out of ``to_dict`` at 1, so budgets that never set it keep their protocols.
     restarts: int = 1
-    # The task frame the trunk reads (docs/policy.md, "Quadrupeds: the task frame"): W > 0
+    # The task frame the trunk reads (docs/policy.md, quadrupeds "Fourth round"): W > 0
     # makes the observation's last W columns the frame, in place of the task family's own
     # (``TaskFamily.task_frame``); 0: the family's. Left out of ``to_dict`` at 0.
     task_frame: int = 0
