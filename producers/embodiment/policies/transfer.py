@@ -268,10 +268,8 @@ def policy_config(budget: Budget, task: str, *, conditioned: bool = False) -> po
 def frame_width(task: str, frame: int = 0) -> int:
     """How many task-frame columns the trunk of a ``task`` policy reads (0: none); ``frame``
     > 0 is a budget's own (``Budget.task_frame``)."""
-    if frame:
-        return frame
     fam = family(task)
-    columns = fam.task_frame(fam.make_task(fam.reference_body))
+    columns = task_frame_columns(fam.make_task(fam.reference_body), task, frame)
     return 0 if columns is None else columns[1] - columns[0]
 
 
