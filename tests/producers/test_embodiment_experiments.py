@@ -132,39 +132,64 @@ def test_class_control_plans_are_the_control_on_each_class_task(
 
 
 @pytest.mark.parametrize(
-    ("plan_name", "key", "fixed", "seeds"),
+    ("plan_name", "key", "fixed", "seeds", "bodies", "task"),
     [
-        ("samebody-arm-v3", "samebody_arm_v3", {"n_source": 800}, range(10)),
-        ("samebody-arm-v4", "samebody_arm_v4", {"n_source": 800, "n_eval": 200}, range(10, 20)),
+        ("samebody-arm-v3", "samebody_arm_v3", {"n_source": 800}, range(10), SAMEBODY_BODIES, "arm.v1"),
+        (
+            "samebody-arm-v4",
+            "samebody_arm_v4",
+            {"n_source": 800, "n_eval": 200},
+            range(10, 20),
+            SAMEBODY_BODIES,
+            "arm.v1",
+        ),
         (
             "samebody-arm-v5",
             "samebody_arm_v5",
             {"n_source": 800, "n_eval": 200, "interface": 8},
             range(20, 30),
+            SAMEBODY_BODIES,
+            "arm.v1",
         ),
         (
             "samebody-arm-v6",
             "samebody_arm_v6",
             {"n_source": 800, "n_eval": 200, "interface": 8, "restarts": 4},
             range(30, 40),
+            SAMEBODY_BODIES,
+            "arm.v1",
+        ),
+        (
+            "samebody-quadruped-v2",
+            "samebody_quadruped_v2",
+            {"task_frame": 14, "encoder_width": 64},
+            range(10),
+            ("anymal_c", "anymal_b", "unitree_go1"),
+            "locomotion.v2",
         ),
     ],
 )
-def test_the_later_arm_controls_fix_their_budget(
-    plan_name: str, key: str, fixed: dict[str, int], seeds: range
+def test_the_later_class_controls_fix_their_budget(
+    plan_name: str,
+    key: str,
+    fixed: dict[str, int],
+    seeds: range,
+    bodies: tuple[str, ...],
+    task: str,
 ) -> None:
     from producers.embodiment.experiments.samebody_class import CONTROLS
 
     plan = plans.load_plan(plan_name)
-    assert plan.bodies == SAMEBODY_BODIES
+    assert plan.bodies == bodies
     assert plan.budget == Budget.from_dict({"n_adapt": 5, **fixed}, FULL)
     items = _items(plan_name, key)
     pairs = Counter((i.unit["source"], i.unit["target"]) for i in items)
-    assert set(pairs) == set(itertools.product(SAMEBODY_BODIES, repeat=2))
+    assert set(pairs) == set(itertools.product(bodies, repeat=2))
+    assert set(pairs.values()) == {10}
     assert sorted({i.seed for i in items}) == list(seeds)
     control = CONTROLS[key]
     protocol = EmbodimentProducer().protocol(plan_name)[control.name]
-    assert protocol["task"] == "arm.v1"
+    assert protocol["task"] == task
     assert {k: protocol["policy"][k] for k in fixed} == fixed
     assert {k: protocol["budget"][k] for k in fixed} == fixed
     # a plan whose budget says otherwise is refused, naming the field
@@ -172,45 +197,20 @@ def test_the_later_arm_controls_fix_their_budget(
         with pytest.raises(plans.PlanError, match=f"budget.{field}: experiments.{key} fixes"):
             plans.parse_plan(
                 {
-                    "bodies": list(SAMEBODY_BODIES),
+                    "bodies": list(bodies),
                     "experiments": {key: {"seeds": [0]}},
                     "budget": {"base": "full", "n_adapt": 5, **{**fixed, field: 50}},
                 }
             )
     # and so is such a budget reaching the item itself
-    with pytest.raises(ValueError, match="budget.n_source"):
-        control.measures({"source": "ur5e", "target": "ur5e"}, 0, FULL)
+    with pytest.raises(ValueError, match=f"budget.{next(iter(fixed))}"):
+        control.measures({"source": bodies[0], "target": bodies[0]}, 0, FULL)
 
 
-def test_the_quadruped_v2_control_fixes_its_task_frame_path() -> None:
+def test_the_quadruped_v1_control_keeps_the_familys_path() -> None:
     from producers.embodiment.experiments.samebody_class import CONTROLS
 
-    bodies = ("anymal_c", "anymal_b", "unitree_go1")
-    fixed = {"task_frame": 14, "encoder_width": 64}
-    plan = plans.load_plan("samebody-quadruped-v2")
-    assert plan.bodies == bodies
-    assert plan.budget == Budget.from_dict({"n_adapt": 5, **fixed}, FULL)
-    items = _items("samebody-quadruped-v2", "samebody_quadruped_v2")
-    pairs = Counter((i.unit["source"], i.unit["target"]) for i in items)
-    assert set(pairs) == set(itertools.product(bodies, repeat=2))
-    assert set(pairs.values()) == {10}
-    assert sorted({i.seed for i in items}) == list(range(10))
-    control = CONTROLS["samebody_quadruped_v2"]
-    protocol = EmbodimentProducer().protocol("samebody-quadruped-v2")[control.name]
-    assert control.name == "embodiment.samebody_quadruped.v2"
-    assert protocol["task"] == "locomotion.v2"
-    assert {k: protocol["policy"][k] for k in fixed} == fixed
-    assert {k: protocol["budget"][k] for k in fixed} == fixed
-    for field in fixed:
-        with pytest.raises(plans.PlanError, match=f"budget.{field}: experiments.samebody_quadruped_v2"):
-            plans.parse_plan(
-                {
-                    "bodies": list(bodies),
-                    "experiments": {"samebody_quadruped_v2": {"seeds": [0]}},
-                    "budget": {"base": "full", "n_adapt": 5, **{**fixed, field: 8}},
-                }
-            )
-    # the v1 control and the locomotion experiment keep the family's path
+    assert CONTROLS["samebody_quadruped_v2"].name == "embodiment.samebody_quadruped.v2"
     v1 = EmbodimentProducer().protocol("samebody-quadruped")[CONTROLS["samebody_quadruped"].name]
     assert "encoder_width" not in v1["budget"] and "task_frame" not in v1["budget"]
 
